@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.18)
+project(floedem_kernel LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+# Portable bits by default: the same inputs give the same outputs on any x86-64 machine.
+option(FLOEDEM_NATIVE "Tune for the build machine (-march=native); results may change in the last bits" OFF)
+set(FLOEDEM_FLAGS -O3 -fno-fast-math -ffp-contract=off)
+if(FLOEDEM_NATIVE)
+  list(APPEND FLOEDEM_FLAGS -march=native)
+endif()
+
+find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(pybind11 CONFIG REQUIRED)
+
+# Eigen's headers: from the cmeel-eigen wheel (its prefix is not on CMake's search path by
+# itself), else from the system (Debian's libeigen3-dev).
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c
+    "import sys, os; print(';'.join(p for p in (os.path.join(d, 'cmeel.prefix') for d in sys.path) if os.path.isdir(p)))"
+  OUTPUT_VARIABLE CMEEL_PREFIXES OUTPUT_STRIP_TRAILING_WHITESPACE)
+list(APPEND CMAKE_PREFIX_PATH ${CMEEL_PREFIXES})
+find_package(Eigen3 3.3 CONFIG REQUIRED NO_MODULE)
+
+set(FLOEDEM_SOURCES
+  cpp/Integrator.cc cpp/Neighbours.cc cpp/module.cc)
+set(FLOEDEM_HEADERS
+  cpp/Contacts.h cpp/Integrator.h cpp/Neighbours.h cpp/Params.h cpp/State.h)
+
+# Kernel hash: the C++ sources and the flags that compiled them.
+set(_hash_input "${FLOEDEM_FLAGS};${CMAKE_CXX_COMPILER_ID};Eigen ${Eigen3_VERSION}")
+foreach(f IN LISTS FLOEDEM_HEADERS FLOEDEM_SOURCES)
+  file(SHA256 "${CMAKE_CURRENT_SOURCE_DIR}/${f}" _h)
+  string(APPEND _hash_input ";${f}:${_h}")
+endforeach()
+string(SHA256 FLOEDEM_KERNEL_HASH "${_hash_input}")
+string(SUBSTRING "${FLOEDEM_KERNEL_HASH}" 0 16 FLOEDEM_KERNEL_HASH)
+string(REPLACE ";" " " FLOEDEM_FLAGS_STR "${FLOEDEM_FLAGS}")
+file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/generated/kernel_hash.h"
+  "#pragma once\n#define FLOEDEM_KERNEL_HASH \"${FLOEDEM_KERNEL_HASH}\"\n#define FLOEDEM_BUILD_FLAGS \"${FLOEDEM_FLAGS_STR}\"\n")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${FLOEDEM_SOURCES} ${FLOEDEM_HEADERS})
+
+pybind11_add_module(_kernel ${FLOEDEM_SOURCES})
+target_include_directories(_kernel PRIVATE cpp "${CMAKE_CURRENT_BINARY_DIR}/generated")
+target_link_libraries(_kernel PRIVATE Eigen3::Eigen)
+# Replace CMake's per-configuration optimisation flags with ours.
+set(CMAKE_CXX_FLAGS_RELEASE "")
+target_compile_options(_kernel PRIVATE ${FLOEDEM_FLAGS} -Wall -Wextra)
+install(TARGETS _kernel LIBRARY DESTINATION floedem)

@@ -1,0 +1,214 @@
+#include "Integrator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "Neighbours.h"
+
+namespace floedem {
+
+double oscillator_dt(double k, double c, double m) {
+    const double w = std::sqrt(k / m);
+    const double z = c / (2.0 * std::sqrt(k * m));
+    return (2.0 / w) / (std::sqrt(1.0 + z * z) + z);
+}
+
+namespace {
+
+struct IntervalSums {
+    double s[12] = {0};  // normal xx xy yx yy, tangential xx xy yx yy, (unused)
+    double contacts = 0, failing = 0, chatter = 0, ke = 0;
+    std::int64_t steps = 0;
+    void reset() { *this = IntervalSums(); }
+};
+
+constexpr double kPi = 3.14159265358979323846;
+
+template <ForceLaw Law, bool Friction>
+void time_loop(State& s, const Params& p, const Hooks& hooks, PhaseResult& out) {
+    const std::size_t n = s.n();
+    const double dt = p.dt;
+    const double r_max = max_radius(s);
+    NeighbourList list;
+    if (!s.has_list) list.refresh(s, p.margin);
+
+    std::vector<double> fx(n), fy(n), tq(n), dt_m(n), dt_i(n), lim2(n);
+    double disk_area = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+        dt_m[i] = dt / s.mass[i];
+        dt_i[i] = dt / s.inertia[i];
+        const double l = p.max_move_fraction * s.radius[i];
+        lim2[i] = l * l;
+        disk_area += kPi * s.radius[i] * s.radius[i];
+    }
+    const double t0 = s.time;
+    const std::int64_t n_steps = p.n_intervals * p.interval_steps;
+    std::size_t next_snapshot = 0;
+    IntervalSums acc;
+    Intervals& iv = out.intervals;
+    auto last_poll = std::chrono::steady_clock::now();
+
+    auto fail = [&](std::int64_t step, std::int64_t disk, const std::string& what) {
+        out.status = Status::Unstable;
+        out.bad_step = step;
+        out.bad_time = t0 + step * dt;
+        out.bad_disk = disk;
+        out.what = what;
+        out.refreshes = list.refreshes();
+    };
+
+    for (std::int64_t step = 0; step < n_steps; ++step) {
+        double ex = p.ex, ey = p.ey;
+        if (p.servo_pressure > 0.0) {
+            double g = 1.0 - s.pressure_prev / p.servo_pressure;
+            g = std::min(1.0, std::max(-1.0, g));
+            ex = p.ex * g;
+            ey = p.ey * g;
+        }
+        std::fill(fx.begin(), fx.end(), 0.0);
+        std::fill(fy.begin(), fy.end(), 0.0);
+        if constexpr (Friction) std::fill(tq.begin(), tq.end(), 0.0);
+
+        StepSums sums;
+        const bool snap = next_snapshot < p.snapshot_steps.size() &&
+                          p.snapshot_steps[next_snapshot] == step;
+        bool ok;
+        if (snap) {
+            out.snapshots.push_back({step, t0 + step * dt, s.lx, s.ly, {}});
+            ok = contact_forces<Law, Friction, true>(s, p, ex, ey, fx, fy, tq, sums,
+                                                     &out.snapshots.back().contacts);
+            ++next_snapshot;
+        } else {
+            ok = contact_forces<Law, Friction, false>(s, p, ex, ey, fx, fy, tq, sums, nullptr);
+        }
+        if (!ok) return fail(step, -1, "two disks with coincident centres");
+
+        const double area = s.lx * s.ly;
+        const double sn[4] = {sums.sn_xx, sums.sn_xy, sums.sn_xy, sums.sn_yy};
+        const double st[4] = {sums.st_xx, sums.st_xy, sums.st_yx, sums.st_yy};
+        for (int c = 0; c < 4; ++c) {
+            acc.s[c] += sn[c] / area;
+            acc.s[4 + c] += st[c] / area;
+        }
+        acc.contacts += static_cast<double>(sums.contacts);
+        acc.failing += static_cast<double>(sums.failing);
+        acc.chatter += static_cast<double>(sums.chatter);
+        s.pressure_prev = 0.5 * (sn[0] + sn[3] + st[0] + st[3]) / area;
+
+        // eq. (2) then eq. (1): velocities to n + 1/2, positions to n + 1
+        const double dex = dt * ex, dey = dt * ey;
+        const double ax = 1.0 - dex, ay = 1.0 - dey;
+        double ke = 0.0, disp2 = 0.0, speed2 = 0.0;
+        for (std::size_t i = 0; i < n; ++i) {
+            const double vxi = s.vx[i] + fx[i] * dt_m[i];
+            const double vyi = s.vy[i] + fy[i] * dt_m[i];
+            s.vx[i] = vxi;
+            s.vy[i] = vyi;
+            double wi = s.omega[i];
+            if constexpr (Friction) {
+                wi += tq[i] * dt_i[i];
+                s.omega[i] = wi;
+            }
+            const double mx = dt * vxi, my = dt * vyi;
+            const double move2 = mx * mx + my * my;
+            if (!(move2 <= lim2[i]) || !(std::abs(wi) * dt <= 1.0)) {
+                const bool finite = std::isfinite(move2) && std::isfinite(wi);
+                return fail(step, static_cast<std::int64_t>(i),
+                            finite ? "a disk moved more than the allowed fraction of its "
+                                     "radius (or turned more than 1 rad) in one step"
+                                   : "non-finite velocity");
+            }
+            s.x[i] = s.x[i] + mx - dex * s.x[i];
+            s.y[i] = s.y[i] + my - dey * s.y[i];
+            const double dxi = ax * s.disp_x[i] + mx;
+            const double dyi = ay * s.disp_y[i] + my;
+            s.disp_x[i] = dxi;
+            s.disp_y[i] = dyi;
+            disp2 = std::max(disp2, dxi * dxi + dyi * dyi);
+            const double v2 = vxi * vxi + vyi * vyi;
+            speed2 = std::max(speed2, v2);
+            ke += 0.5 * s.mass[i] * v2 + 0.5 * s.inertia[i] * wi * wi;
+        }
+        s.lx = s.lx - dex * s.lx;
+        s.ly = s.ly - dey * s.ly;
+        s.growth_x *= ax;
+        s.growth_y *= ay;
+        s.time = t0 + (step + 1) * dt;
+        acc.ke += ke;
+        ++acc.steps;
+        out.steps = step + 1;
+
+        if (acc.steps == p.interval_steps) {
+            const double m = static_cast<double>(acc.steps);
+            iv.time.push_back(s.time);
+            for (int c = 0; c < 4; ++c) {
+                const double a = acc.s[c] / m, b = acc.s[4 + c] / m;
+                iv.stress_normal.push_back(a);
+                iv.stress_tangential.push_back(b);
+                iv.stress.push_back(a + b);
+            }
+            const double contacts = acc.contacts / m;
+            iv.contacts.push_back(contacts);
+            iv.coordination.push_back(2.0 * contacts / static_cast<double>(n));
+            iv.failing_fraction.push_back(acc.contacts > 0 ? acc.failing / acc.contacts : 0.0);
+            iv.chatter.push_back(acc.chatter / m);
+            iv.chatter_fraction.push_back(acc.contacts > 0 ? acc.chatter / acc.contacts : 0.0);
+            iv.kinetic_energy.push_back(acc.ke / m);
+            iv.kinetic_energy_end.push_back(ke);
+            iv.speed_max_end.push_back(std::sqrt(speed2));
+            iv.lx.push_back(s.lx);
+            iv.ly.push_back(s.ly);
+            iv.area_fraction.push_back(disk_area / (s.lx * s.ly));
+            acc.reset();
+            if (hooks.on_interval && !hooks.on_interval(iv, step + 1)) {
+                out.status = Status::Interrupted;
+                break;
+            }
+            const std::size_t k = iv.size() - 1;
+            const StopCriteria& c = p.stop;
+            const double pressure = 0.5 * (iv.stress[4 * k] + iv.stress[4 * k + 3]);
+            if (c.enabled && pressure >= c.pressure_min && pressure <= c.pressure_max &&
+                iv.coordination[k] >= c.coordination_min && ke <= c.kinetic_energy_max &&
+                iv.speed_max_end[k] <= c.speed_max) {
+                out.status = Status::Stopped;
+                break;
+            }
+        }
+
+        if (NeighbourList::needs_refresh(s, disp2, p.margin, r_max)) {
+            const double range = interaction_range(r_max, p.margin);
+            if (s.lx < 2.0 * range || s.ly < 2.0 * range)
+                return fail(step, -1, "the cell has shrunk below twice the interaction range");
+            list.refresh(s, p.margin);
+        }
+        if ((step & 255) == 255 && hooks.keep_going) {
+            const auto now = std::chrono::steady_clock::now();
+            if (now - last_poll > std::chrono::milliseconds(100)) {
+                last_poll = now;
+                if (!hooks.keep_going()) {
+                    out.status = Status::Interrupted;
+                    break;
+                }
+            }
+        }
+    }
+    out.refreshes = list.refreshes();
+}
+
+}  // namespace
+
+PhaseResult run_phase(State& s, const Params& p, const Hooks& hooks) {
+    PhaseResult out;
+    const bool friction = p.mu > 0.0;
+    if (p.law == ForceLaw::ViscousPlastic) {
+        if (friction) time_loop<ForceLaw::ViscousPlastic, true>(s, p, hooks, out);
+        else time_loop<ForceLaw::ViscousPlastic, false>(s, p, hooks, out);
+    } else {
+        if (friction) time_loop<ForceLaw::Elastic, true>(s, p, hooks, out);
+        else time_loop<ForceLaw::Elastic, false>(s, p, hooks, out);
+    }
+    return out;
+}
+
+}  // namespace floedem

@@ -1,0 +1,47 @@
+// Parameters of one phase (a compaction, a relaxation, an experiment), trusted after the
+// Python layer has validated them.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+namespace floedem {
+
+enum class ForceLaw : int {
+    ViscousPlastic = 0,  // eq. (4)-(5): kv * closing speed, capped at P*, no tension
+    Elastic = 1,         // preparation: kn * overlap (+ cn * closing speed), no tension
+};
+
+// A phase stops early, at the end of an interval, once every enabled bound holds.
+struct StopCriteria {
+    bool enabled = false;
+    double pressure_min = -std::numeric_limits<double>::infinity();  // interval mean, N/m
+    double pressure_max = std::numeric_limits<double>::infinity();
+    double coordination_min = 0.0;                                   // interval mean
+    double kinetic_energy_max = std::numeric_limits<double>::infinity();  // at interval end, J
+    double speed_max = std::numeric_limits<double>::infinity();      // at interval end, m/s
+};
+
+struct Params {
+    ForceLaw law = ForceLaw::ViscousPlastic;
+    double ex = 0.0, ey = 0.0;  // principal strain rates of space, convergence positive (1/s)
+    double kv = 0.0;            // viscous coefficient (N s/m)
+    double ks = 0.0;            // tangential spring (N/m)
+    double pstar = 0.0;         // plastic limit P* (N)
+    double mu = 0.0;            // Coulomb friction coefficient
+    double kn = 0.0;            // elastic normal stiffness (N/m), preparation only
+    double cn = 0.0;            // normal damping (N s/m), preparation only
+    double dt = 0.0;
+    std::int64_t n_intervals = 0;
+    std::int64_t interval_steps = 0;
+    double margin = 0.0;             // neighbour-list skin (m)
+    double max_move_fraction = 0.5;  // instability: displacement per step over radius
+    // Pressure servo for compaction: the isotropic rate is ex * clamp(1 - p / p_target, -1, 1),
+    // with p the previous step's pressure. Disabled when servo_pressure <= 0.
+    double servo_pressure = 0.0;
+    StopCriteria stop;
+    std::vector<std::int64_t> snapshot_steps;  // step indices within the phase, sorted
+};
+
+}  // namespace floedem

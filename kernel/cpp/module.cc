@@ -1,0 +1,279 @@
+// pybind11 bindings: arrays in, arrays out. The Python layer (floedem.kernel) validates every
+// input; here we check only what could corrupt memory (shapes and indices).
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include "Integrator.h"
+#include "Neighbours.h"
+#include "kernel_hash.h"
+
+namespace py = pybind11;
+using namespace floedem;
+
+namespace {
+
+template <class T>
+using Array = py::array_t<T, py::array::c_style | py::array::forcecast>;
+
+template <class T>
+std::vector<T> column(const py::dict& d, const char* key, std::size_t rows, std::size_t cols,
+                      std::size_t col) {
+    Array<T> a = d[key].cast<Array<T>>();
+    const bool ok = (cols == 1) ? (a.ndim() == 1 && static_cast<std::size_t>(a.shape(0)) == rows)
+                                : (a.ndim() == 2 && static_cast<std::size_t>(a.shape(0)) == rows &&
+                                   static_cast<std::size_t>(a.shape(1)) == cols);
+    if (!ok) throw std::invalid_argument(std::string("array '") + key + "' has the wrong shape");
+    std::vector<T> out(rows);
+    const T* p = a.data();
+    for (std::size_t i = 0; i < rows; ++i) out[i] = p[i * cols + col];
+    return out;
+}
+
+template <class T>
+py::array_t<T> stack(const std::vector<T>& a, const std::vector<T>& b) {
+    py::array_t<T> out({a.size(), std::size_t(2)});
+    auto m = out.template mutable_unchecked<2>();
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        m(i, 0) = a[i];
+        m(i, 1) = b[i];
+    }
+    return out;
+}
+
+template <class T>
+py::array_t<T> vec(const std::vector<T>& a) {
+    return py::array_t<T>(a.size(), a.data());
+}
+
+State state_from_dict(const py::dict& d) {
+    State s;
+    const std::size_t n = d["radius"].cast<Array<double>>().size();
+    s.x = column<double>(d, "x", n, 2, 0);
+    s.y = column<double>(d, "x", n, 2, 1);
+    s.vx = column<double>(d, "v", n, 2, 0);
+    s.vy = column<double>(d, "v", n, 2, 1);
+    s.omega = column<double>(d, "omega", n, 1, 0);
+    s.radius = column<double>(d, "radius", n, 1, 0);
+    s.mass = column<double>(d, "mass", n, 1, 0);
+    s.inertia = column<double>(d, "inertia", n, 1, 0);
+    auto cell = column<double>(d, "cell", 2, 1, 0);
+    s.lx = cell[0];
+    s.ly = cell[1];
+    s.time = d["time"].cast<double>();
+    s.pressure_prev = d["pressure_prev"].cast<double>();
+    if (d.contains("pairs") && !d["pairs"].is_none()) {
+        const std::size_t np = d["pairs"].cast<Array<std::int32_t>>().shape(0);
+        s.pair_i = column<std::int32_t>(d, "pairs", np, 2, 0);
+        s.pair_j = column<std::int32_t>(d, "pairs", np, 2, 1);
+        s.shift_x = column<std::int32_t>(d, "shifts", np, 2, 0);
+        s.shift_y = column<std::int32_t>(d, "shifts", np, 2, 1);
+        s.ft = column<double>(d, "ft", np, 1, 0);
+        s.fstate = column<std::int8_t>(d, "fstate", np, 1, 0);
+        s.disp_x = column<double>(d, "disp", n, 2, 0);
+        s.disp_y = column<double>(d, "disp", n, 2, 1);
+        auto g = column<double>(d, "growth", 2, 1, 0);
+        s.growth_x = g[0];
+        s.growth_y = g[1];
+        for (std::size_t k = 0; k < np; ++k) {
+            if (s.pair_i[k] < 0 || s.pair_j[k] <= s.pair_i[k] ||
+                static_cast<std::size_t>(s.pair_j[k]) >= n)
+                throw std::invalid_argument("pair list: indices must satisfy 0 <= i < j < N");
+            if (k > 0 && (s.pair_i[k] < s.pair_i[k - 1] ||
+                          (s.pair_i[k] == s.pair_i[k - 1] && s.pair_j[k] <= s.pair_j[k - 1])))
+                throw std::invalid_argument("pair list: pairs must be sorted and unique");
+        }
+        s.has_list = true;
+    }
+    return s;
+}
+
+py::dict state_to_dict(const State& s) {
+    py::dict d;
+    d["x"] = stack(s.x, s.y);
+    d["v"] = stack(s.vx, s.vy);
+    d["omega"] = vec(s.omega);
+    d["radius"] = vec(s.radius);
+    d["mass"] = vec(s.mass);
+    d["inertia"] = vec(s.inertia);
+    d["cell"] = vec(std::vector<double>{s.lx, s.ly});
+    d["time"] = s.time;
+    d["pressure_prev"] = s.pressure_prev;
+    d["pairs"] = stack(s.pair_i, s.pair_j);
+    d["shifts"] = stack(s.shift_x, s.shift_y);
+    d["ft"] = vec(s.ft);
+    d["fstate"] = vec(s.fstate);
+    d["disp"] = stack(s.disp_x, s.disp_y);
+    d["growth"] = vec(std::vector<double>{s.growth_x, s.growth_y});
+    return d;
+}
+
+Params params_from_dict(const py::dict& d) {
+    Params p;
+    const auto law = d["law"].cast<std::string>();
+    if (law == "viscous_plastic") p.law = ForceLaw::ViscousPlastic;
+    else if (law == "elastic") p.law = ForceLaw::Elastic;
+    else throw std::invalid_argument("law must be 'viscous_plastic' or 'elastic', got " + law);
+    auto rate = d["strain_rate"].cast<std::pair<double, double>>();
+    p.ex = rate.first;
+    p.ey = rate.second;
+    p.kv = d["kv"].cast<double>();
+    p.ks = d["ks"].cast<double>();
+    p.pstar = d["pstar"].cast<double>();
+    p.mu = d["mu"].cast<double>();
+    p.kn = d["kn"].cast<double>();
+    p.cn = d["cn"].cast<double>();
+    p.dt = d["dt"].cast<double>();
+    p.n_intervals = d["n_intervals"].cast<std::int64_t>();
+    p.interval_steps = d["interval_steps"].cast<std::int64_t>();
+    p.margin = d["margin"].cast<double>();
+    p.max_move_fraction = d["max_move_fraction"].cast<double>();
+    p.servo_pressure = d["servo_pressure"].cast<double>();
+    p.snapshot_steps = d["snapshot_steps"].cast<std::vector<std::int64_t>>();
+    if (d.contains("stop") && !d["stop"].is_none()) {
+        py::dict c = d["stop"].cast<py::dict>();
+        p.stop.enabled = true;
+        p.stop.pressure_min = c["pressure_min"].cast<double>();
+        p.stop.pressure_max = c["pressure_max"].cast<double>();
+        p.stop.coordination_min = c["coordination_min"].cast<double>();
+        p.stop.kinetic_energy_max = c["kinetic_energy_max"].cast<double>();
+        p.stop.speed_max = c["speed_max"].cast<double>();
+    }
+    return p;
+}
+
+py::array_t<double> tensors(const std::vector<double>& flat) {
+    py::array_t<double> out({flat.size() / 4, std::size_t(2), std::size_t(2)});
+    std::copy(flat.begin(), flat.end(), out.mutable_data());
+    return out;
+}
+
+py::dict result_to_dict(const PhaseResult& r) {
+    static const char* names[] = {"completed", "stopped", "unstable", "interrupted"};
+    py::dict d;
+    d["status"] = names[static_cast<int>(r.status)];
+    d["steps"] = r.steps;
+    d["refreshes"] = r.refreshes;
+    d["bad_step"] = r.bad_step;
+    d["bad_time"] = r.bad_time;
+    d["bad_disk"] = r.bad_disk;
+    d["what"] = r.what;
+    const Intervals& iv = r.intervals;
+    py::dict v;
+    v["time"] = vec(iv.time);
+    v["stress"] = tensors(iv.stress);
+    v["stress_normal"] = tensors(iv.stress_normal);
+    v["stress_tangential"] = tensors(iv.stress_tangential);
+    v["contacts"] = vec(iv.contacts);
+    v["coordination"] = vec(iv.coordination);
+    v["failing_fraction"] = vec(iv.failing_fraction);
+    v["chatter"] = vec(iv.chatter);
+    v["chatter_fraction"] = vec(iv.chatter_fraction);
+    v["kinetic_energy"] = vec(iv.kinetic_energy);
+    v["kinetic_energy_end"] = vec(iv.kinetic_energy_end);
+    v["speed_max_end"] = vec(iv.speed_max_end);
+    v["cell"] = stack(iv.lx, iv.ly);
+    v["area_fraction"] = vec(iv.area_fraction);
+    d["intervals"] = v;
+    py::list snaps;
+    for (const Snapshot& s : r.snapshots) {
+        const std::size_t m = s.contacts.size();
+        py::array_t<std::int32_t> pairs({m, std::size_t(2)});
+        py::array_t<double> point({m, std::size_t(2)}), normal({m, std::size_t(2)});
+        py::array_t<double> fn(m), ft(m);
+        auto pr = pairs.mutable_unchecked<2>();
+        auto pt = point.mutable_unchecked<2>();
+        auto nr = normal.mutable_unchecked<2>();
+        auto fnr = fn.mutable_unchecked<1>();
+        auto ftr = ft.mutable_unchecked<1>();
+        for (std::size_t k = 0; k < m; ++k) {
+            const ContactRecord& c = s.contacts[k];
+            pr(k, 0) = c.i; pr(k, 1) = c.j;
+            pt(k, 0) = c.px; pt(k, 1) = c.py;
+            nr(k, 0) = c.nx; nr(k, 1) = c.ny;
+            fnr(k) = c.fn; ftr(k) = c.ft;
+        }
+        py::dict sd;
+        sd["step"] = s.step;
+        sd["time"] = s.time;
+        sd["cell"] = vec(std::vector<double>{s.lx, s.ly});
+        sd["pairs"] = pairs;
+        sd["point"] = point;
+        sd["normal"] = normal;
+        sd["fn"] = fn;
+        sd["ft"] = ft;
+        snaps.append(sd);
+    }
+    d["snapshots"] = snaps;
+    return d;
+}
+
+py::tuple run_phase_py(const py::dict& state, const py::dict& params, py::object progress) {
+    State s = state_from_dict(state);
+    const Params p = params_from_dict(params);
+    std::optional<py::error_already_set> error;
+    Hooks hooks;
+    hooks.keep_going = [&error]() {
+        py::gil_scoped_acquire gil;
+        if (PyErr_CheckSignals() != 0) {
+            error.emplace();
+            return false;
+        }
+        return true;
+    };
+    if (!progress.is_none()) {
+        hooks.on_interval = [&](const Intervals& iv, std::int64_t step) {
+            py::gil_scoped_acquire gil;
+            const std::size_t k = iv.size() - 1;
+            try {
+                py::dict info;
+                info["interval"] = k;
+                info["step"] = step;
+                info["time"] = iv.time[k];
+                info["pressure"] = 0.5 * (iv.stress[4 * k] + iv.stress[4 * k + 3]);
+                info["coordination"] = iv.coordination[k];
+                info["area_fraction"] = iv.area_fraction[k];
+                info["kinetic_energy"] = iv.kinetic_energy_end[k];
+                progress(info);
+            } catch (py::error_already_set& e) {
+                error.emplace(std::move(e));
+                return false;
+            }
+            return true;
+        };
+    }
+    PhaseResult r;
+    {
+        py::gil_scoped_release nogil;
+        r = run_phase(s, p, hooks);
+    }
+    if (error) throw *error;
+    return py::make_tuple(state_to_dict(s), result_to_dict(r));
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_kernel, m) {
+    m.doc() = "floedem C++ kernel: one phase of a granular viscous-plastic disk simulation";
+    m.attr("KERNEL_HASH") = FLOEDEM_KERNEL_HASH;
+    m.attr("BUILD_FLAGS") = FLOEDEM_BUILD_FLAGS;
+    m.def("run_phase", &run_phase_py, py::arg("state"), py::arg("params"),
+          py::arg("progress") = py::none(),
+          "Run one phase (validated inputs) and return (state, result) as dicts of arrays.");
+    m.def("oscillator_dt", &oscillator_dt, py::arg("k"), py::arg("c"), py::arg("m"),
+          "eq. (10): stable step of the explicit damped oscillator.");
+    m.def(
+        "refresh_neighbours",
+        [](const py::dict& state, double margin) {
+            State s = state_from_dict(state);
+            NeighbourList list;
+            list.refresh(s, margin);
+            return state_to_dict(s);
+        },
+        py::arg("state"), py::arg("margin"),
+        "Wrap positions and rebuild the near-neighbour list (for tests and inspection).");
+}

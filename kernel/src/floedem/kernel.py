@@ -1,0 +1,343 @@
+"""The Python face of the C++ kernel: typed parameters, validation, one call per phase.
+
+A phase (a compaction, a relaxation, an experiment) runs start to end inside C++ with the GIL
+released; Python only checks the inputs, picks the time step (SPEC eq. 10) and wraps the
+arrays that come back. Every bad input is a ``ValueError`` naming the parameter and its value,
+raised before any work.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Optional
+
+import numpy as np
+
+from . import _kernel
+
+KERNEL_HASH: str = _kernel.KERNEL_HASH
+BUILD_FLAGS: str = _kernel.BUILD_FLAGS
+
+LAWS = ("viscous_plastic", "elastic")
+
+
+class InstabilityError(RuntimeError):
+    """The explicit scheme blew up: raised instead of letting a non-finite value out."""
+
+    def __init__(self, what: str, step: int, time: float, disk: int):
+        self.what, self.step, self.time, self.disk = what, step, time, disk
+        where = f", disk {disk}" if disk >= 0 else ""
+        super().__init__(f"unstable at step {step} (t = {time:.6g} s{where}): {what}")
+
+
+@dataclass
+class State:
+    """Disks, cell and contact history; arrays are float64 unless noted.
+
+    ``x`` (N, 2) positions in m, ``v`` (N, 2) peculiar velocities at the half step in m/s,
+    ``omega`` (N,) rad/s, ``radius``, ``mass``, ``inertia`` (N,), ``cell`` (2,) side lengths
+    in m. The neighbour block (``pairs`` ... ``growth``) is None for a fresh sample and is
+    filled by the kernel; it carries the tangential-force history and what the neighbour
+    list needs to continue a run bitwise.
+    """
+
+    x: np.ndarray
+    v: np.ndarray
+    omega: np.ndarray
+    radius: np.ndarray
+    mass: np.ndarray
+    inertia: np.ndarray
+    cell: np.ndarray
+    time: float = 0.0
+    pressure_prev: float = 0.0
+    pairs: Optional[np.ndarray] = None   # (P, 2) int32, i < j, sorted
+    shifts: Optional[np.ndarray] = None  # (P, 2) int32 periodic image of j
+    ft: Optional[np.ndarray] = None      # (P,) tangential force history, N
+    fstate: Optional[np.ndarray] = None  # (P,) int8: 0 no force, 1 creeping, 2 failing
+    disp: Optional[np.ndarray] = None    # (N, 2) peculiar displacement since refresh, m
+    growth: Optional[np.ndarray] = None  # (2,) growth of space since refresh
+
+    NEIGHBOUR_FIELDS = ("pairs", "shifts", "ft", "fstate", "disp", "growth")
+
+    @classmethod
+    def from_disks(cls, x, radius, cell, rho: float = 1.0, v=None, omega=None) -> "State":
+        """Disks of unit thickness: m = rho pi r^2, I = m r^2 / 2 (SPEC 1)."""
+        x = np.array(x, dtype=float)
+        radius = np.array(radius, dtype=float)
+        n = radius.shape[0] if radius.ndim == 1 else -1
+        _check_finite_positive("rho", rho)
+        mass = rho * np.pi * radius**2
+        return cls(
+            x=x,
+            v=np.zeros((n, 2)) if v is None else np.array(v, dtype=float),
+            omega=np.zeros(n) if omega is None else np.array(omega, dtype=float),
+            radius=radius,
+            mass=mass,
+            inertia=0.5 * mass * radius**2,
+            cell=np.array(cell, dtype=float),
+        )
+
+    @property
+    def n(self) -> int:
+        return int(self.radius.shape[0])
+
+    @property
+    def area_fraction(self) -> float:
+        return float(np.pi * np.sum(self.radius**2) / (self.cell[0] * self.cell[1]))
+
+    def copy(self) -> "State":
+        return dataclasses.replace(
+            self, **{f.name: _copy(getattr(self, f.name)) for f in dataclasses.fields(self)}
+        )
+
+    def without_history(self) -> "State":
+        """The same disks with the neighbour list and contact history dropped."""
+        return dataclasses.replace(self.copy(), **{k: None for k in self.NEIGHBOUR_FIELDS})
+
+    def to_kernel(self) -> dict:
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        if self.pairs is None:
+            for k in self.NEIGHBOUR_FIELDS:
+                d.pop(k)
+        return d
+
+    @classmethod
+    def from_kernel(cls, d: dict) -> "State":
+        return cls(**{f.name: d[f.name] for f in dataclasses.fields(cls)})
+
+
+def _copy(a):
+    return a.copy() if isinstance(a, np.ndarray) else a
+
+
+@dataclass(frozen=True)
+class Stop:
+    """Stop a phase at the end of the first interval where every bound holds."""
+
+    pressure_min: float = -math.inf      # interval mean pressure, N/m
+    pressure_max: float = math.inf
+    coordination_min: float = 0.0        # interval mean
+    kinetic_energy_max: float = math.inf  # at the interval end, J
+    speed_max: float = math.inf          # largest disk speed at the interval end, m/s
+
+
+@dataclass(frozen=True)
+class Phase:
+    """Parameters of one phase. Rates are principal strain rates along x and y, convergence
+    positive (1/s); forces in N, stiffnesses in N/m, viscosities in N s/m, times in s.
+    ``margin`` is the neighbour-list skin as a fraction of the mean disk diameter."""
+
+    duration: float
+    interval: float
+    strain_rate: tuple = (0.0, 0.0)
+    law: str = "viscous_plastic"
+    mu: float = 0.5
+    kv: float = 100.0
+    ks: float = 2.5e5
+    pstar: float = 0.00625
+    kn: float = 0.0
+    cn: float = 0.0
+    safety_factor: float = 0.5
+    margin: float = 0.1
+    max_move_fraction: float = 0.5
+    servo_pressure: float = 0.0
+    stop: Optional[Stop] = None
+    snapshot_times: tuple = ()
+
+
+@dataclass
+class PhaseResult:
+    """Per-interval series (``intervals``, arrays of length n_done) and the run's numbers."""
+
+    intervals: dict
+    status: str
+    dt: float
+    dt_limit: float
+    steps: int
+    interval_steps: int
+    n_intervals: int
+    refreshes: int
+    safety_factor: float
+    snapshots: list = field(default_factory=list)
+
+    @property
+    def above_stable_limit(self) -> bool:
+        return self.safety_factor > 1.0
+
+
+def _check_finite_positive(name, value, allow_zero=False):
+    ok = isinstance(value, (int, float, np.floating, np.integer)) and math.isfinite(value)
+    ok = ok and (value >= 0 if allow_zero else value > 0)
+    if not ok:
+        need = "non-negative" if allow_zero else "positive"
+        raise ValueError(f"{name} must be {need} and finite, got {value!r}")
+
+
+def _check_array(name, a, shape, dtype=float):
+    if not isinstance(a, np.ndarray):
+        raise ValueError(f"{name} must be a NumPy array, got {type(a).__name__}")
+    if a.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {a.shape}")
+    if np.issubdtype(dtype, np.floating) and not np.all(np.isfinite(a)):
+        bad = np.argwhere(~np.isfinite(a))[0]
+        raise ValueError(f"{name} must be finite, got {a[tuple(bad)]!r} at index {tuple(bad)}")
+
+
+def interaction_range(state: State, phase: Phase) -> float:
+    """Largest separation the neighbour list keeps: 2 r_max + margin (m)."""
+    return 2.0 * float(np.max(state.radius)) + margin_length(state, phase)
+
+
+def margin_length(state: State, phase: Phase) -> float:
+    return phase.margin * 2.0 * float(np.mean(state.radius))
+
+
+def validate_state(state: State) -> None:
+    n = state.n
+    if state.radius.ndim != 1 or n == 0:
+        raise ValueError(f"N (number of disks) must be positive, got radius shape {state.radius.shape}")
+    if n >= 2**31:
+        raise ValueError(f"N must be below 2**31, got {n}")
+    _check_array("radius", state.radius, (n,))
+    for name in ("radius", "mass", "inertia"):
+        a = getattr(state, name)
+        _check_array(name, a, (n,))
+        if np.any(a <= 0):
+            i = int(np.argmin(a))
+            raise ValueError(f"{name} must be positive, got {a[i]!r} for disk {i}")
+    _check_array("x", state.x, (n, 2))
+    _check_array("v", state.v, (n, 2))
+    _check_array("omega", state.omega, (n,))
+    _check_array("cell", state.cell, (2,))
+    if np.any(state.cell <= 0):
+        raise ValueError(f"cell side lengths must be positive, got {state.cell.tolist()}")
+    for name in ("time", "pressure_prev"):
+        if not math.isfinite(getattr(state, name)):
+            raise ValueError(f"{name} must be finite, got {getattr(state, name)!r}")
+    # A fresh sample lies in the cell; a continued one may have drifted out since its last
+    # neighbour refresh (positions are wrapped at refreshes only), never by a whole cell.
+    lo, hi = (0.0, 1.0) if state.pairs is None else (-1.0, 2.0)
+    rel = state.x / state.cell
+    if np.any(rel < lo) or np.any(rel > hi):
+        i = int(np.argwhere((rel < lo) | (rel > hi))[0][0])
+        raise ValueError(
+            f"disk {i} at x = {state.x[i].tolist()} lies outside the cell {state.cell.tolist()}"
+        )
+    if state.pairs is not None:
+        p = state.pairs.shape[0] if state.pairs.ndim == 2 else -1
+        missing = [k for k in State.NEIGHBOUR_FIELDS if getattr(state, k) is None]
+        if missing:
+            raise ValueError(f"neighbour block incomplete: {missing} missing")
+        _check_array("pairs", state.pairs, (p, 2), np.int32)
+        _check_array("shifts", state.shifts, (p, 2), np.int32)
+        _check_array("ft", state.ft, (p,))
+        _check_array("fstate", state.fstate, (p,), np.int8)
+        _check_array("disp", state.disp, (n, 2))
+        _check_array("growth", state.growth, (2,))
+
+
+def validate_phase(phase: Phase) -> None:
+    if phase.law not in LAWS:
+        raise ValueError(f"law must be one of {LAWS}, got {phase.law!r}")
+    try:
+        ex, ey = (float(r) for r in phase.strain_rate)
+    except (TypeError, ValueError):
+        raise ValueError(f"strain_rate must be two numbers (ex, ey), got {phase.strain_rate!r}")
+    if not (math.isfinite(ex) and math.isfinite(ey)):
+        raise ValueError(f"strain_rate must be finite, got {phase.strain_rate!r}")
+    _check_finite_positive("duration", phase.duration)
+    _check_finite_positive("interval", phase.interval)
+    n_int = phase.duration / phase.interval
+    if abs(n_int - round(n_int)) > 1e-9 * max(1.0, n_int) or round(n_int) < 1:
+        raise ValueError(
+            f"interval {phase.interval!r} must divide duration {phase.duration!r} a whole number of times"
+        )
+    for name in ("mu", "kv", "ks", "pstar", "kn", "cn", "servo_pressure"):
+        _check_finite_positive(name, getattr(phase, name), allow_zero=True)
+    if phase.law == "viscous_plastic":
+        _check_finite_positive("pstar", phase.pstar)
+        _check_finite_positive("ks", phase.ks)
+    else:
+        _check_finite_positive("kn", phase.kn)
+        if phase.mu > 0:
+            _check_finite_positive("ks", phase.ks)
+    _check_finite_positive("safety_factor", phase.safety_factor)
+    _check_finite_positive("margin", phase.margin)
+    _check_finite_positive("max_move_fraction", phase.max_move_fraction)
+    for t in phase.snapshot_times:
+        if not (isinstance(t, (int, float)) and 0 <= t <= phase.duration):
+            raise ValueError(f"snapshot time {t!r} must lie in [0, duration = {phase.duration}]")
+    if phase.stop is not None:
+        for f in dataclasses.fields(phase.stop):
+            v = getattr(phase.stop, f.name)
+            if not isinstance(v, (int, float)) or math.isnan(v):
+                raise ValueError(f"stop.{f.name} must be a number, got {v!r}")
+
+
+def time_step(state: State, phase: Phase) -> tuple[float, float, int, int]:
+    """SPEC eq. (10) for the lightest disk, times the safety factor, rounded down so that a
+    whole number of steps fills each interval. Returns (dt, dt_limit, interval_steps,
+    n_intervals).
+
+    The oscillator is k = ks, c = kv in the viscous-plastic phase and k = kn, c = cn while
+    preparing (with friction, the stiffer of kn and ks, since the tangential spring also acts).
+    """
+    m = float(np.min(state.mass))
+    if phase.law == "viscous_plastic":
+        k, c = phase.ks, phase.kv
+    else:
+        k, c = (max(phase.kn, phase.ks) if phase.mu > 0 else phase.kn), phase.cn
+    dt_limit = _kernel.oscillator_dt(k, c, m)
+    target = phase.safety_factor * dt_limit
+    interval_steps = max(1, math.ceil(phase.interval / target * (1 - 1e-12)))
+    dt = phase.interval / interval_steps
+    n_intervals = int(round(phase.duration / phase.interval))
+    return dt, dt_limit, interval_steps, n_intervals
+
+
+def run_phase(
+    state: State, phase: Phase, progress: Optional[Callable[[dict], None]] = None
+) -> tuple[State, PhaseResult]:
+    """Run one phase from ``state``; returns the new state and the per-interval results.
+
+    ``progress`` is called at the end of every interval with a small dict (interval, step,
+    time, pressure, coordination, area_fraction, kinetic_energy). Raises ``ValueError`` on
+    bad input, ``InstabilityError`` if the state blows up, ``KeyboardInterrupt`` on Ctrl-C.
+    """
+    validate_state(state)
+    validate_phase(phase)
+    rng = interaction_range(state, phase)
+    if min(state.cell) < 2.0 * rng:
+        raise ValueError(
+            f"cell {state.cell.tolist()} m is smaller than twice the interaction range "
+            f"{rng:.6g} m (2 r_max + margin): the minimum image would break"
+        )
+    dt, dt_limit, interval_steps, n_intervals = time_step(state, phase)
+    snapshot_steps = sorted({min(int(round(t / dt)), n_intervals * interval_steps - 1)
+                             for t in phase.snapshot_times})
+    params = dict(
+        law=phase.law,
+        strain_rate=tuple(float(r) for r in phase.strain_rate),
+        kv=float(phase.kv), ks=float(phase.ks), pstar=float(phase.pstar), mu=float(phase.mu),
+        kn=float(phase.kn), cn=float(phase.cn), dt=dt,
+        n_intervals=n_intervals, interval_steps=interval_steps,
+        margin=margin_length(state, phase),
+        max_move_fraction=float(phase.max_move_fraction),
+        servo_pressure=float(phase.servo_pressure),
+        stop=None if phase.stop is None else dataclasses.asdict(phase.stop),
+        snapshot_steps=snapshot_steps,
+    )
+    out_state, res = _kernel.run_phase(state.to_kernel(), params, progress)
+    if res["status"] == "unstable":
+        raise InstabilityError(res["what"], res["bad_step"], res["bad_time"], res["bad_disk"])
+    if res["status"] == "interrupted":  # a callback asked to stop without raising
+        raise KeyboardInterrupt("phase interrupted")
+    result = PhaseResult(
+        intervals=res["intervals"], status=res["status"], dt=dt, dt_limit=dt_limit,
+        steps=res["steps"], interval_steps=interval_steps, n_intervals=n_intervals,
+        refreshes=res["refreshes"], safety_factor=float(phase.safety_factor),
+        snapshots=res["snapshots"],
+    )
+    return State.from_kernel(out_state), result
