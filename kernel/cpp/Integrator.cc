@@ -43,6 +43,7 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, PhaseResult& out) 
         disk_area += kPi * s.radius[i] * s.radius[i];
     }
     const double t0 = s.time;
+    const double drag_dt = p.drag * dt;
     const std::int64_t n_steps = p.n_intervals * p.interval_steps;
     std::size_t next_snapshot = 0;
     IntervalSums acc;
@@ -101,15 +102,18 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, PhaseResult& out) 
         const double ax = 1.0 - dex, ay = 1.0 - dey;
         double ke = 0.0, disp2 = 0.0, speed2 = 0.0;
         for (std::size_t i = 0; i < n; ++i) {
-            const double vxi = s.vx[i] + fx[i] * dt_m[i];
-            const double vyi = s.vy[i] + fy[i] * dt_m[i];
+            double vxi = s.vx[i] + fx[i] * dt_m[i];
+            double vyi = s.vy[i] + fy[i] * dt_m[i];
+            double wi = s.omega[i];
+            if constexpr (Friction) wi += tq[i] * dt_i[i];
+            if (drag_dt > 0.0) {  // preparation only: background drag
+                vxi -= drag_dt * s.vx[i];
+                vyi -= drag_dt * s.vy[i];
+                wi -= drag_dt * s.omega[i];
+            }
             s.vx[i] = vxi;
             s.vy[i] = vyi;
-            double wi = s.omega[i];
-            if constexpr (Friction) {
-                wi += tq[i] * dt_i[i];
-                s.omega[i] = wi;
-            }
+            s.omega[i] = wi;
             const double mx = dt * vxi, my = dt * vyi;
             const double move2 = mx * mx + my * my;
             if (!(move2 <= lim2[i]) || !(std::abs(wi) * dt <= 1.0)) {

@@ -32,6 +32,7 @@ struct Params {
     double mu = 0.0;            // Coulomb friction coefficient
     double kn = 0.0;            // elastic normal stiffness (N/m), preparation only
     double cn = 0.0;            // normal damping (N s/m), preparation only
+    double drag = 0.0;          // background drag on peculiar motion (1/s), preparation only
     double dt = 0.0;
     std::int64_t n_intervals = 0;
     std::int64_t interval_steps = 0;

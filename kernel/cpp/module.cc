@@ -127,6 +127,7 @@ Params params_from_dict(const py::dict& d) {
     p.mu = d["mu"].cast<double>();
     p.kn = d["kn"].cast<double>();
     p.cn = d["cn"].cast<double>();
+    p.drag = d["drag"].cast<double>();
     p.dt = d["dt"].cast<double>();
     p.n_intervals = d["n_intervals"].cast<std::int64_t>();
     p.interval_steps = d["interval_steps"].cast<std::int64_t>();

@@ -143,6 +143,7 @@ class Phase:
     margin: float = 0.1
     max_move_fraction: float = 0.5
     servo_pressure: float = 0.0
+    drag: float = 0.0  # background drag on peculiar motion (1/s), for preparation only
     stop: Optional[Stop] = None
     snapshot_times: tuple = ()
 
@@ -254,7 +255,7 @@ def validate_phase(phase: Phase) -> None:
         raise ValueError(
             f"interval {phase.interval!r} must divide duration {phase.duration!r} a whole number of times"
         )
-    for name in ("mu", "kv", "ks", "pstar", "kn", "cn", "servo_pressure"):
+    for name in ("mu", "kv", "ks", "pstar", "kn", "cn", "servo_pressure", "drag"):
         _check_finite_positive(name, getattr(phase, name), allow_zero=True)
     if phase.law == "viscous_plastic":
         _check_finite_positive("pstar", phase.pstar)
@@ -326,6 +327,7 @@ def run_phase(
         margin=margin_length(state, phase),
         max_move_fraction=float(phase.max_move_fraction),
         servo_pressure=float(phase.servo_pressure),
+        drag=float(phase.drag),
         stop=None if phase.stop is None else dataclasses.asdict(phase.stop),
         snapshot_steps=snapshot_steps,
     )

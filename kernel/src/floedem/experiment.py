@@ -1,0 +1,149 @@
+"""One experiment (SPEC 8, steps 2-4): a relaxed sample deformed at constant principal strain
+rates, e_c on one axis and e_v on the other, with the viscous-plastic force on. Writes one
+netCDF file of per-interval averages (layout: docs/data.md)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time as _time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Optional
+
+import numpy as np
+import xarray as xr
+
+from . import io
+from .kernel import Phase, run_phase
+
+ORIENTATIONS = ("x", "y")
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """Parameters of one experiment; rates in 1/s, convergence positive."""
+
+    mu: float = 0.5
+    kv: float = 100.0
+    e_c: float = 0.02
+    e_v: float = -0.02
+    orientation: str = "x"   # "x": e_c on the x axis; "y": e_c on y
+    duration: float = 0.1
+    interval: float = 0.02
+    safety_factor: float = 0.5
+    margin: float = 0.1      # neighbour-list skin over the mean diameter
+    ks: float = 2.5e5
+    pstar: float = 0.00625
+    snapshot_times: tuple = ()
+    set: str = ""
+    size: str = "normal"
+
+    def validate(self) -> None:
+        if self.orientation not in ORIENTATIONS:
+            raise ValueError(f"orientation must be 'x' or 'y', got {self.orientation!r}")
+        for name in ("e_c", "e_v"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"{name} must be a finite number, got {v!r}")
+        if self.e_c == 0:
+            raise ValueError("e_c (the constant principal strain rate) must not be zero")
+
+    @property
+    def strain_rate(self) -> tuple[float, float]:
+        return (self.e_c, self.e_v) if self.orientation == "x" else (self.e_v, self.e_c)
+
+    def phase(self) -> Phase:
+        return Phase(
+            law="viscous_plastic", duration=self.duration, interval=self.interval,
+            strain_rate=self.strain_rate, mu=self.mu, kv=self.kv, ks=self.ks, pstar=self.pstar,
+            safety_factor=self.safety_factor, margin=self.margin,
+            snapshot_times=tuple(self.snapshot_times),
+        )
+
+
+_INTERVAL_VARS = {
+    "time": (("interval",), "s", "end of the averaging interval"),
+    "stress": (("interval", "i", "j"), "N m-1", "average stress tensor (compression positive)"),
+    "stress_normal": (("interval", "i", "j"), "N m-1", "average stress tensor, normal-force part"),
+    "stress_tangential": (("interval", "i", "j"), "N m-1",
+                          "average stress tensor, tangential-force part"),
+    "contacts": (("interval",), "1", "mean number of contacts"),
+    "coordination": (("interval",), "1", "mean coordination number 2 contacts / N"),
+    "failing_fraction": (("interval",), "1", "fraction of contacts at the plastic limit"),
+    "chatter": (("interval",), "1",
+                "mean number per step of contacts whose normal force flipped between 0 and P*"),
+    "chatter_fraction": (("interval",), "1", "chatter over the mean number of contacts"),
+    "kinetic_energy": (("interval",), "J", "mean kinetic energy (peculiar and rotational)"),
+    "area_fraction": (("interval",), "1", "area fraction at the interval end"),
+    "cell": (("interval", "axis"), "m", "cell side lengths at the interval end"),
+}
+
+
+def run_experiment(sample: xr.Dataset, exp: Experiment,
+                   progress: Optional[Callable[[str], None]] = None,
+                   sample_file: str = "") -> xr.Dataset:
+    """Run ``exp`` from the relaxed ``sample`` and return the experiment's dataset."""
+    exp.validate()
+    if sample.attrs.get("stage") != "relax":
+        raise ValueError(f"experiments start from a relaxed sample, got stage {sample.attrs.get('stage')!r}")
+    state = io.state_from_dataset(sample)
+    phase = exp.phase()
+    t0 = _time.perf_counter()
+
+    def report(info):
+        if progress:
+            progress(f"interval {info['interval'] + 1}: t = {info['time']:.4f} s, "
+                     f"mean stress {info['pressure'] / exp.pstar:.4g} P*/m^2, "
+                     f"coordination {info['coordination']:.3f}")
+
+    out, res = run_phase(state, phase, report)
+    wall = _time.perf_counter() - t0
+    iv = res.intervals
+    data = {name: xr.Variable(dims, iv[name], {"units": u, "long_name": ln})
+            for name, (dims, u, ln) in _INTERVAL_VARS.items()}
+    ds = xr.Dataset(data, coords={"i": ["x", "y"], "j": ["x", "y"], "axis": ["x", "y"]})
+    a = dataclasses.asdict(exp)
+    a.pop("snapshot_times")
+    a.update(
+        ratio=exp.e_v / exp.e_c, strain_rate_x=exp.strain_rate[0], strain_rate_y=exp.strain_rate[1],
+        seed=int(sample.attrs["seed"]), n_disks=int(sample.attrs["n_disks"]),
+        sample_mu=float(sample.attrs["mu"]), sample_file=str(sample_file),
+        mean_diameter=float(2 * np.mean(sample["radius"].values)),
+        sample_area_fraction=float(sample.attrs["area_fraction"]),
+        dt=res.dt, dt_limit=res.dt_limit, steps=res.steps, interval_steps=res.interval_steps,
+        neighbour_refreshes=res.refreshes, above_stable_limit=int(res.above_stable_limit),
+        K=float(2 * np.mean(sample["radius"].values)) * exp.e_c * exp.kv / exp.pstar,
+        wall_time_s=wall,
+    )
+    ds.attrs.update(a)
+    ds.attrs.update(io.provenance())
+    for k, snap in enumerate(res.snapshots):
+        ds = ds.merge(_snapshot_vars(snap, k))
+    io.assert_finite(ds)
+    return ds
+
+
+def _snapshot_vars(snap: dict, k: int) -> xr.Dataset:
+    """The contact network at one requested time (for Figure 1)."""
+    dim = f"contact_{k}"
+    return xr.Dataset({
+        f"snapshot_{k}_pairs": xr.Variable((dim, "pair_end"), snap["pairs"],
+                                           {"units": "1", "long_name": "disks in contact (i, j)",
+                                            "time": snap["time"]}),
+        f"snapshot_{k}_point": xr.Variable((dim, "axis"), snap["point"],
+                                           {"units": "m", "long_name": "contact point"}),
+        f"snapshot_{k}_normal": xr.Variable((dim, "axis"), snap["normal"],
+                                            {"units": "1", "long_name": "unit normal from i to j"}),
+        f"snapshot_{k}_fn": xr.Variable((dim,), snap["fn"],
+                                        {"units": "N", "long_name": "normal contact force"}),
+        f"snapshot_{k}_ft": xr.Variable((dim,), snap["ft"],
+                                        {"units": "N", "long_name": "tangential force on j along t"}),
+    }, coords={"pair_end": ["i", "j"]})
+
+
+def yield_point(ds: xr.Dataset) -> np.ndarray:
+    """Default yield-curve point of one experiment (SPEC 8 choice): the mean of the interval
+    averages after the first interval. Returns the 2x2 tensor."""
+    s = ds["stress"].values
+    return s[1:].mean(axis=0) if s.shape[0] > 1 else s[0]

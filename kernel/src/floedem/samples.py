@@ -1,0 +1,310 @@
+"""Sample preparation (SPEC 8, step 1): loose fill, elastic isotropic compaction to the
+densest state, viscous-plastic relaxation to rest. Each stage is a pure function of its input
+state and parameters, and each is stored in its own netCDF file.
+
+Densest state (the stop criterion): the cell converges isotropically under a pressure servo
+(the strain rate falls as the mean pressure nears its target, and reverses past it). The
+densest state is reached, and the compaction stops, at the end of the first interval whose
+mean pressure lies within ``stop_tolerance`` of ``stop_pressure * kn`` while the contact network
+is connected (coordination >= ``stop_coordination``) and quasi-static (every disk slower than
+``stop_speed``). Since p ~ z kn delta phi / (pi d), the target
+``stop_pressure`` is close to the mean overlap over diameter that the sample will have.
+
+Rest (the relaxation criterion): the first interval at zero strain rate, with the
+viscous-plastic force on, whose end has every disk slower than ``rest_speed``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time as _time
+from dataclasses import dataclass
+from typing import Callable, Optional
+
+import numpy as np
+import xarray as xr
+
+from . import io
+from .kernel import Phase, State, Stop, run_phase
+
+
+@dataclass(frozen=True)
+class Preparation:
+    """Every choice of the preparation (SPEC 8: the paper leaves them open)."""
+
+    n_disks: int = 1000
+    mean_diameter: float = 0.05      # m (SPEC 7)
+    rho: float = 1.0                 # kg m-2 (unit thickness)
+    ks: float = 2.5e5                # N/m, tangential spring (SPEC 7)
+    pstar: float = 0.00625           # N, plastic limit, relaxation (SPEC 7)
+    kv: float = 100.0                # N s/m, relaxation
+    fill_area_fraction: float = 0.4  # loose fill
+    aspect_ratio: float = 1.0        # Ly / Lx
+    fill_speed: float = 0.01         # m/s, rms random speed per component
+    kn: float = 2.5e5                # N/m, elastic normal stiffness (compaction only)
+    damping_ratio: float = 0.3       # normal damping cn = 2 zeta sqrt(kn m_mean / 2)
+    compaction_rate: float = 1.0     # 1/s, isotropic, before the servo slows it
+    drag: float = 20.0               # 1/s, background drag on peculiar motion (rattlers)
+    stop_pressure: float = 0.03      # target pressure in units of kn (~ mean overlap / d)
+    stop_tolerance: float = 0.02     # relative band around the target pressure
+    stop_coordination: float = 3.0   # connected network
+    stop_speed: float = 1e-4         # m/s, peak disk speed at the densest state
+    compaction_interval: float = 0.005  # s
+    compaction_max_time: float = 5.0    # s: no densest state by then is an error
+    relax_interval: float = 0.005       # s
+    relax_max_time: float = 1.0         # s
+    rest_speed: float = 1e-5            # m/s
+    safety_factor: float = 0.2
+    margin: float = 0.1
+
+    @classmethod
+    def from_config(cls, cfg: dict) -> "Preparation":
+        known = {f.name: f for f in dataclasses.fields(cls)}
+        for key in cfg:
+            if key not in known:
+                raise ValueError(f"preparation: unknown key {key!r} (known: {sorted(known)})")
+        p = cls(**cfg)
+        p.validate()
+        return p
+
+    def validate(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.name == "n_disks":
+                if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < 2:
+                    raise ValueError(f"preparation.n_disks must be an integer >= 2, got {v!r}")
+                continue
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
+                raise ValueError(f"preparation.{f.name} must be positive and finite, got {v!r}")
+        if not self.fill_area_fraction < 0.55:
+            raise ValueError(
+                "preparation.fill_area_fraction must be below 0.55 (random sequential "
+                f"addition jams near 0.547), got {self.fill_area_fraction!r}")
+        if not self.stop_tolerance < 1:
+            raise ValueError(f"preparation.stop_tolerance must be below 1, got {self.stop_tolerance!r}")
+
+    def doubled(self) -> "Preparation":
+        """The size check's sample: twice N at the same fill density, so twice the area."""
+        return dataclasses.replace(self, n_disks=2 * self.n_disks)
+
+
+def draw_diameters(n: int, mean_diameter: float, rng: np.random.Generator) -> np.ndarray:
+    """SPEC eq. (9): d = <d> sqrt(1.5 - R), R uniform in [0, 1)."""
+    return mean_diameter * np.sqrt(1.5 - rng.random(n))
+
+
+def fill(prep: Preparation, mu: float, seed: int) -> State:
+    """Loose random sample: random sequential addition without overlaps (largest disks first),
+    random velocities of zero total momentum, all drawn from ``seed``."""
+    rng = np.random.default_rng([seed, prep.n_disks])
+    d = np.sort(draw_diameters(prep.n_disks, prep.mean_diameter, rng))[::-1]
+    r = 0.5 * d
+    area = np.pi * np.sum(r**2) / prep.fill_area_fraction
+    lx = math.sqrt(area / prep.aspect_ratio)
+    cell = np.array([lx, prep.aspect_ratio * lx])
+    x = _place_without_overlaps(r, cell, rng)
+    # restore the drawing order, so that disk k is the k-th diameter drawn
+    state = State.from_disks(x, r, cell, rho=prep.rho)
+    v = rng.normal(0.0, prep.fill_speed, size=(prep.n_disks, 2))
+    v -= np.sum(state.mass[:, None] * v, axis=0) / np.sum(state.mass)
+    state.v = v
+    return state
+
+
+def _place_without_overlaps(r, cell, rng, max_tries=100000):
+    """Random sequential addition on a bin grid (minimum image)."""
+    n = r.shape[0]
+    bin_size = 2 * r.max()
+    nb = np.maximum((cell // bin_size).astype(int), 1)
+    bins: dict[tuple[int, int], list[int]] = {}
+    x = np.empty((n, 2))
+    for k in range(n):
+        for _ in range(max_tries):
+            p = rng.random(2) * cell
+            b = (int(p[0] / cell[0] * nb[0]) % nb[0], int(p[1] / cell[1] * nb[1]) % nb[1])
+            near = [j for dx in (-1, 0, 1) for dy in (-1, 0, 1)
+                    for j in bins.get(((b[0] + dx) % nb[0], (b[1] + dy) % nb[1]), ())]
+            if near:
+                s = x[near] - p
+                s -= cell * np.round(s / cell)
+                if np.any(np.einsum("ij,ij->i", s, s) < (r[near] + r[k]) ** 2):
+                    continue
+            x[k] = p
+            bins.setdefault(b, []).append(k)
+            break
+        else:
+            raise RuntimeError(f"could not place disk {k} without overlap: lower fill_area_fraction")
+    return x
+
+
+def contact_summary(state: State) -> dict:
+    """Geometric contacts (overlapping pairs) of a state with a neighbour list."""
+    i, j = state.pairs[:, 0], state.pairs[:, 1]
+    s = state.x[j] - state.x[i] + state.shifts * state.cell
+    dist = np.hypot(s[:, 0], s[:, 1])
+    reach = state.radius[i] + state.radius[j]
+    touching = dist < reach
+    overlap = (reach - dist)[touching] / (2.0 * np.mean(state.radius))
+    n = state.n
+    per_disk = np.bincount(i[touching], minlength=n) + np.bincount(j[touching], minlength=n)
+    rattler = per_disk < 2
+    ii, jj = i[touching], j[touching]
+    backbone = ~rattler[ii] & ~rattler[jj]
+    n_bb = int(np.sum(~rattler))
+    return dict(
+        contacts=int(np.sum(touching)),
+        coordination=2.0 * np.sum(touching) / n,
+        n_rattlers=int(np.sum(rattler)),
+        coordination_no_rattlers=(2.0 * np.sum(backbone) / n_bb) if n_bb else 0.0,
+        overlap_mean=float(np.mean(overlap)) if overlap.size else 0.0,
+        overlap_max=float(np.max(overlap)) if overlap.size else 0.0,
+        area_fraction=state.area_fraction,
+    )
+
+
+def _normal_damping(prep: Preparation, state: State) -> float:
+    return 2.0 * prep.damping_ratio * math.sqrt(prep.kn * float(np.mean(state.mass)) / 2.0)
+
+
+def compact(state: State, prep: Preparation, mu: float,
+            progress: Optional[Callable[[dict], None]] = None) -> tuple[State, dict]:
+    """Elastic isotropic compaction under the pressure servo to the densest state."""
+    p_target = prep.stop_pressure * prep.kn
+    n_int = max(1, round(prep.compaction_max_time / prep.compaction_interval))
+    phase = Phase(
+        law="elastic", duration=n_int * prep.compaction_interval,
+        interval=prep.compaction_interval,
+        strain_rate=(prep.compaction_rate, prep.compaction_rate), mu=mu, ks=prep.ks,
+        kn=prep.kn, cn=_normal_damping(prep, state), safety_factor=prep.safety_factor,
+        margin=prep.margin, servo_pressure=p_target, drag=prep.drag,
+        stop=Stop(pressure_min=(1 - prep.stop_tolerance) * p_target,
+                  pressure_max=(1 + prep.stop_tolerance) * p_target,
+                  coordination_min=prep.stop_coordination, speed_max=prep.stop_speed),
+    )
+    out, res = run_phase(state, phase, progress)
+    iv = res.intervals
+    if res.status != "stopped":
+        p_last = 0.5 * (iv["stress"][-1, 0, 0] + iv["stress"][-1, 1, 1])
+        raise RuntimeError(
+            f"compaction did not reach the densest state within compaction_max_time = "
+            f"{prep.compaction_max_time} s (last pressure {p_last:.4g} N/m, target {p_target:.4g}; "
+            f"coordination {iv['coordination'][-1]:.3f}, kinetic energy "
+            f"{iv['kinetic_energy_end'][-1]:.3g} J, peak speed {iv['speed_max_end'][-1]:.3g} m/s): raise compaction_max_time or "
+            f"lower compaction_rate")
+    history = dict(
+        time=iv["time"], pressure=0.5 * (iv["stress"][:, 0, 0] + iv["stress"][:, 1, 1]),
+        area_fraction=iv["area_fraction"], coordination=iv["coordination"],
+        kinetic_energy=iv["kinetic_energy_end"],
+    )
+    return out, dict(history=history, dt=res.dt, steps=res.steps, cn=phase.cn)
+
+
+def relax(state: State, prep: Preparation, mu: float,
+          progress: Optional[Callable[[dict], None]] = None) -> tuple[State, dict]:
+    """Viscous-plastic relaxation at zero strain rate until every disk is slower than
+    ``rest_speed``."""
+    n_int = max(1, round(prep.relax_max_time / prep.relax_interval))
+    phase = Phase(
+        law="viscous_plastic", duration=n_int * prep.relax_interval,
+        interval=prep.relax_interval, strain_rate=(0.0, 0.0), mu=mu, kv=prep.kv, ks=prep.ks,
+        pstar=prep.pstar, safety_factor=prep.safety_factor, margin=prep.margin,
+        drag=prep.drag, stop=Stop(speed_max=prep.rest_speed),
+    )
+    start = state.time
+    out, res = run_phase(state, phase, progress)
+    if res.status != "stopped":
+        raise RuntimeError(
+            f"the sample did not come to rest within relax_max_time = {prep.relax_max_time} s "
+            f"(peak speed {res.intervals['speed_max_end'][-1]:.3g} m/s, rest_speed "
+            f"{prep.rest_speed}): raise relax_max_time")
+    out.time = start  # the experiment clock starts at the relaxed sample
+    return out, dict(dt=res.dt, steps=res.steps,
+                     kinetic_energy=float(res.intervals["kinetic_energy_end"][-1]),
+                     speed_max=float(res.intervals["speed_max_end"][-1]))
+
+
+STAGES = ("fill", "compact", "relax")
+
+
+def sample_name(mu: float, n_disks: int, seed: int) -> str:
+    """File name of a sample: ``mu{mu}_N{n}_seed{seed}.nc`` (under results/samples/<stage>/)."""
+    return f"mu{mu:g}_N{n_disks}_seed{seed}.nc"
+
+
+def sample_dataset(state: State, prep: Preparation, mu: float, seed: int, stage: str,
+                   extra: Optional[dict] = None) -> xr.Dataset:
+    ds = io.state_to_dataset(state)
+    attrs = dict(stage=stage, n_disks=state.n, seed=int(seed), mu=float(mu))
+    attrs.update({f"prep_{k}": v for k, v in dataclasses.asdict(prep).items()})
+    attrs["area_fraction"] = state.area_fraction
+    if state.pairs is not None:
+        attrs.update(contact_summary(state))
+    attrs["kinetic_energy"] = float(
+        0.5 * np.sum(state.mass * np.sum(state.v**2, axis=1)) + 0.5 * np.sum(state.inertia * state.omega**2))
+    for k, v in (extra or {}).items():
+        if k == "history":
+            for name, a in v.items():
+                units, long_name = _HISTORY[name]
+                ds[f"compaction_{name}"] = xr.Variable(
+                    ("compaction_interval",), a, {"units": units, "long_name": long_name})
+        else:
+            attrs[k] = v
+    ds.attrs.update(attrs)
+    ds.attrs.update(io.provenance())
+    return ds
+
+
+_HISTORY = {
+    "time": ("s", "end of compaction interval"),
+    "pressure": ("N m-1", "interval mean pressure (sigma_xx + sigma_yy) / 2 during compaction"),
+    "area_fraction": ("1", "area fraction at the interval end during compaction"),
+    "coordination": ("1", "interval mean coordination number during compaction"),
+    "kinetic_energy": ("J", "kinetic energy at the interval end during compaction"),
+}
+
+
+def prepare_stage(stage: str, prep: Preparation, mu: float, seed: int, source=None,
+                  log: Callable[[str], None] = print) -> xr.Dataset:
+    """Run one stage (``fill`` from nothing; ``compact`` and ``relax`` from the previous
+    stage's dataset) and return its dataset, ready to write."""
+    if stage not in STAGES:
+        raise ValueError(f"stage must be one of {STAGES}, got {stage!r}")
+    t0 = _time.perf_counter()
+
+    def report(info):
+        log(f"[{stage}] t = {info['time']:.4f} s  area fraction {info['area_fraction']:.4f}  "
+            f"mean stress {info['pressure']:.4g} N/m  coordination {info['coordination']:.3f}")
+
+    if stage == "fill":
+        state, extra = fill(prep, mu, seed), {}
+    else:
+        if source is None:
+            raise ValueError(f"stage {stage!r} needs the previous stage's sample")
+        _check_source(source, prep, mu, seed, STAGES[STAGES.index(stage) - 1])
+        state = io.state_from_dataset(source)
+        if stage == "compact":
+            state, extra = compact(state, prep, mu, report)
+        else:
+            state, extra = relax(state, prep, mu, report)
+            extra["history"] = {k[len("compaction_"):]: source[k].values
+                                for k in source.data_vars if k.startswith("compaction_")}
+    extra = {k: v for k, v in extra.items() if k != "cn" or stage == "compact"}
+    extra[f"wall_time_s"] = _time.perf_counter() - t0
+    ds = sample_dataset(state, prep, mu, seed, stage, extra)
+    a = ds.attrs
+    log(f"[{stage}] done in {a['wall_time_s']:.2f} s: N = {a['n_disks']}, area fraction "
+        f"{a['area_fraction']:.4f}" + (f", coordination {a['coordination']:.3f}, rattlers "
+        f"{a['n_rattlers']}, mean overlap {a['overlap_mean']:.4f} d" if "coordination" in a else ""))
+    io.assert_finite(ds)
+    return ds
+
+
+def _check_source(ds: xr.Dataset, prep: Preparation, mu: float, seed: int, stage: str) -> None:
+    a = ds.attrs
+    if a.get("stage") != stage:
+        raise ValueError(f"expected a {stage!r} sample, got stage {a.get('stage')!r}")
+    if int(a["n_disks"]) != prep.n_disks or int(a["seed"]) != seed or float(a["mu"]) != mu:
+        raise ValueError(
+            f"sample (N = {a['n_disks']}, seed = {a['seed']}, mu = {a['mu']}) does not match "
+            f"the requested N = {prep.n_disks}, seed = {seed}, mu = {mu}")
