@@ -88,6 +88,7 @@ def run_experiment(sample: xr.Dataset, exp: Experiment,
     if sample.attrs.get("stage") != "relax":
         raise ValueError(f"experiments start from a relaxed sample, got stage {sample.attrs.get('stage')!r}")
     state = io.state_from_dataset(sample)
+    state.time = 0.0  # the experiment clock starts at the relaxed sample
     phase = exp.phase()
     t0 = _time.perf_counter()
 

@@ -51,7 +51,8 @@ def provenance() -> dict:
 
 
 # Attributes that change from run to run of the same inputs; comparisons ignore them.
-RUNTIME_ATTRS = ("created", "host", "wall_time_s", "wall_time_compact_s", "wall_time_relax_s")
+RUNTIME_ATTRS = ("created", "host", "wall_time_s", "wall_time_fill_s", "wall_time_compact_s",
+                 "wall_time_relax_s")
 
 
 def state_to_dataset(state: State) -> xr.Dataset:

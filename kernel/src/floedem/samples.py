@@ -211,20 +211,34 @@ def relax(state: State, prep: Preparation, mu: float,
         pstar=prep.pstar, safety_factor=prep.safety_factor, margin=prep.margin,
         drag=prep.drag, stop=Stop(speed_max=prep.rest_speed),
     )
-    start = state.time
     out, res = run_phase(state, phase, progress)
     if res.status != "stopped":
         raise RuntimeError(
             f"the sample did not come to rest within relax_max_time = {prep.relax_max_time} s "
             f"(peak speed {res.intervals['speed_max_end'][-1]:.3g} m/s, rest_speed "
             f"{prep.rest_speed}): raise relax_max_time")
-    out.time = start  # the experiment clock starts at the relaxed sample
     return out, dict(dt=res.dt, steps=res.steps,
                      kinetic_energy=float(res.intervals["kinetic_energy_end"][-1]),
                      speed_max=float(res.intervals["speed_max_end"][-1]))
 
 
 STAGES = ("fill", "compact", "relax")
+
+# The preparation parameters each stage uses: the workflow passes each stage only its own, so
+# that changing a later stage's parameter never reruns an earlier stage.
+STAGE_KEYS = {
+    "fill": ("n_disks", "mean_diameter", "rho", "fill_area_fraction", "aspect_ratio",
+             "fill_speed"),
+    "compact": ("ks", "kn", "damping_ratio", "compaction_rate", "drag", "stop_pressure",
+                "stop_tolerance", "stop_coordination", "stop_speed", "compaction_interval",
+                "compaction_max_time", "safety_factor", "margin"),
+    "relax": ("ks", "pstar", "kv", "drag", "relax_interval", "relax_max_time", "rest_speed",
+              "safety_factor", "margin"),
+}
+
+
+def stage_parameters(prep: "Preparation", stage: str) -> dict:
+    return {k: getattr(prep, k) for k in STAGE_KEYS[stage]}
 
 
 def sample_name(mu: float, n_disks: int, seed: int) -> str:
@@ -233,10 +247,11 @@ def sample_name(mu: float, n_disks: int, seed: int) -> str:
 
 
 def sample_dataset(state: State, prep: Preparation, mu: float, seed: int, stage: str,
-                   extra: Optional[dict] = None) -> xr.Dataset:
+                   extra: Optional[dict] = None, inherited: Optional[dict] = None) -> xr.Dataset:
     ds = io.state_to_dataset(state)
     attrs = dict(stage=stage, n_disks=state.n, seed=int(seed), mu=float(mu))
-    attrs.update({f"prep_{k}": v for k, v in dataclasses.asdict(prep).items()})
+    attrs.update(inherited or {})
+    attrs.update({f"prep_{k}": v for k, v in stage_parameters(prep, stage).items()})
     attrs["area_fraction"] = state.area_fraction
     if state.pairs is not None:
         attrs.update(contact_summary(state))
@@ -272,7 +287,13 @@ def prepare_stage(stage: str, prep: Preparation, mu: float, seed: int, source=No
         raise ValueError(f"stage must be one of {STAGES}, got {stage!r}")
     t0 = _time.perf_counter()
 
-    def report(info):
+    last = [t0]
+
+    def report(info):  # at most one line a second
+        now = _time.perf_counter()
+        if now - last[0] < 1.0:
+            return
+        last[0] = now
         log(f"[{stage}] t = {info['time']:.4f} s  area fraction {info['area_fraction']:.4f}  "
             f"mean stress {info['pressure']:.4g} N/m  coordination {info['coordination']:.3f}")
 
@@ -281,7 +302,7 @@ def prepare_stage(stage: str, prep: Preparation, mu: float, seed: int, source=No
     else:
         if source is None:
             raise ValueError(f"stage {stage!r} needs the previous stage's sample")
-        _check_source(source, prep, mu, seed, STAGES[STAGES.index(stage) - 1])
+        _check_source(source, mu, seed, STAGES[STAGES.index(stage) - 1])
         state = io.state_from_dataset(source)
         if stage == "compact":
             state, extra = compact(state, prep, mu, report)
@@ -289,9 +310,19 @@ def prepare_stage(stage: str, prep: Preparation, mu: float, seed: int, source=No
             state, extra = relax(state, prep, mu, report)
             extra["history"] = {k[len("compaction_"):]: source[k].values
                                 for k in source.data_vars if k.startswith("compaction_")}
-    extra = {k: v for k, v in extra.items() if k != "cn" or stage == "compact"}
-    extra[f"wall_time_s"] = _time.perf_counter() - t0
-    ds = sample_dataset(state, prep, mu, seed, stage, extra)
+    if stage == "compact":
+        extra = {"compact_dt": extra["dt"], "compact_steps": extra["steps"], "prep_cn": extra["cn"],
+                 "history": extra["history"]}
+    elif stage == "relax":
+        extra = {"relax_dt": extra["dt"], "relax_steps": extra["steps"],
+                 "relax_speed_max": extra["speed_max"], "history": extra["history"]}
+    inherited = {} if source is None else {
+        k: v for k, v in source.attrs.items()
+        if k.startswith(("prep_", "compact_", "wall_time_"))}
+    if source is not None:
+        inherited[f"wall_time_{STAGES[STAGES.index(stage) - 1]}_s"] = source.attrs["wall_time_s"]
+    extra["wall_time_s"] = _time.perf_counter() - t0
+    ds = sample_dataset(state, prep, mu, seed, stage, extra, inherited)
     a = ds.attrs
     log(f"[{stage}] done in {a['wall_time_s']:.2f} s: N = {a['n_disks']}, area fraction "
         f"{a['area_fraction']:.4f}" + (f", coordination {a['coordination']:.3f}, rattlers "
@@ -300,11 +331,11 @@ def prepare_stage(stage: str, prep: Preparation, mu: float, seed: int, source=No
     return ds
 
 
-def _check_source(ds: xr.Dataset, prep: Preparation, mu: float, seed: int, stage: str) -> None:
+def _check_source(ds: xr.Dataset, mu: float, seed: int, stage: str) -> None:
     a = ds.attrs
     if a.get("stage") != stage:
         raise ValueError(f"expected a {stage!r} sample, got stage {a.get('stage')!r}")
-    if int(a["n_disks"]) != prep.n_disks or int(a["seed"]) != seed or float(a["mu"]) != mu:
+    if int(a["seed"]) != seed or float(a["mu"]) != mu:
         raise ValueError(
-            f"sample (N = {a['n_disks']}, seed = {a['seed']}, mu = {a['mu']}) does not match "
-            f"the requested N = {prep.n_disks}, seed = {seed}, mu = {mu}")
+            f"sample (seed = {a['seed']}, mu = {a['mu']}) does not match the requested "
+            f"seed = {seed}, mu = {mu}")

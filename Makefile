@@ -1,0 +1,40 @@
+# Set-up and the two main jobs. `make reproduce` runs the full reproduction, `make test` the
+# tests; each first builds .venv from the pinned requirements (once, and again when they or
+# the kernel change).
+PYTHON ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.floedem-installed
+KERNEL_FILES := $(wildcard kernel/cpp/* kernel/src/floedem/*.py) kernel/pyproject.toml kernel/CMakeLists.txt
+
+.PHONY: install reproduce quick test benchmarks calibrate report clean-venv
+
+$(STAMP): requirements.lock $(KERNEL_FILES)
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -r requirements.lock
+	$(BIN)/python -m pip install -q --no-build-isolation --no-deps --force-reinstall ./kernel
+	touch $(STAMP)
+
+install: $(STAMP)
+
+reproduce: install
+	$(BIN)/snakemake -j2
+
+quick: install
+	$(BIN)/snakemake -j2 --configfile config/quick.yaml
+
+test: install
+	$(BIN)/python -m pytest -q tests
+
+benchmarks: install
+	$(BIN)/snakemake -j2 benchmarks
+
+calibrate: install
+	$(BIN)/snakemake -j2 calibrate
+
+report: install
+	$(BIN)/snakemake --report results/report.html
+
+clean-venv:
+	rm -rf $(VENV)

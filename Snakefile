@@ -1,0 +1,24 @@
+# floedem: reproduce Hopkins & Hibler (1991) and go beyond. `snakemake -j2` runs it all.
+from snakemake.utils import min_version, validate
+
+min_version("9.0")
+
+
+configfile: "config/config.yaml"
+
+
+validate(config, "workflow/schemas/config.schema.yaml")
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/samples.smk"
+include: "workflow/rules/experiments.smk"
+include: "workflow/rules/aggregation.smk"
+include: "workflow/rules/figures.smk"
+include: "workflow/rules/report.smk"
+include: "workflow/rules/benchmarks.smk"
+
+
+rule all:
+    input:
+        final_products(),

@@ -1,0 +1,75 @@
+# The paper's programme: Hopkins & Hibler (1991), SPEC sections 7-8.
+# Every value the paper leaves open is marked (choice).
+
+constants:                    # SPEC 7
+  mean_diameter: 0.05         # m
+  pstar: 0.00625              # N, plastic limit
+  ks: 2.5e+5                  # N/m, tangential spring
+  rho: 1.0                    # kg/m^2 (unit thickness)
+
+# Sample preparation (SPEC 8 step 1); keys of floedem.samples.Preparation.
+preparation:
+  n_disks: 1000               # (choice) N, SPEC 2
+  fill_area_fraction: 0.4     # (choice) loose random fill
+  aspect_ratio: 1.0           # (choice) Ly / Lx
+  fill_speed: 0.01            # (choice) m/s, rms random velocity per component
+  kn: 2.5e+5                  # (choice) N/m, elastic normal stiffness, compaction only
+  damping_ratio: 0.3          # (choice) normal contact damping while compacting
+  drag: 20.0                  # (choice) 1/s, background drag while preparing
+  compaction_rate: 1.0        # (choice) 1/s, isotropic, slowed by the pressure servo
+  stop_pressure: 0.03         # (choice) densest state: target pressure in units of kn
+  stop_tolerance: 0.02        # (choice) relative band around the target pressure
+  stop_coordination: 3.0      # (choice) connected network at the densest state
+  stop_speed: 1.0e-4          # (choice) m/s, quasi-static at the densest state
+  compaction_interval: 0.005  # s
+  compaction_max_time: 5.0    # s, bound: no densest state by then is an error
+  relax_interval: 0.005       # s
+  relax_max_time: 1.0         # s, bound: not at rest by then is an error
+  rest_speed: 1.0e-5          # (choice) m/s, rest criterion: every disk slower
+  safety_factor: 0.2          # time-step safety factor while preparing
+  margin: 0.1                 # neighbour-list skin over the mean diameter
+
+samples:
+  seeds: [1, 2, 3]            # SPEC 7: three samples per friction value
+  mu: [0.1, 0.5, 1.0]
+  doubled_mu: [0.5]           # SPEC 8 step 4: doubled CA samples (twice N and area)
+
+experiments:
+  e_c: 0.02                   # 1/s, constant principal strain rate
+  e_v: [0.02, 0.01, 0.005, 0.0, -0.01, -0.02]   # variable principal strain rates
+  orientations: [x, y]        # e_c on x, then on y
+  margin: 0.1                 # (choice) neighbour-list skin over the mean diameter
+  # per kv: duration and averaging interval (SPEC 7), time-step safety factor (choice)
+  timing:
+    - {kv: 25, duration: 0.1, interval: 0.02, safety_factor: 0.5}
+    - {kv: 100, duration: 0.1, interval: 0.02, safety_factor: 0.5}
+    - {kv: 2000, duration: 0.03, interval: 0.002, safety_factor: 0.3}
+
+sets:
+  friction: {kv: [100], mu: [0.1, 0.5, 1.0]}        # Figure 2
+  damping: {kv: [25, 100, 2000], mu: [0.5]}         # Figure 3
+  divergence:                                       # Figure 4
+    kv: 2000
+    mu: 0.5
+    e_v: [-0.03, -0.04, -0.05, -0.076, -0.10]
+    times: [0.01, 0.02, 0.03]
+  size_check: {kv: 100, mu: 0.5}                    # doubled CA against the normal CA
+
+figure1:                      # the snapshot drawn in Figure 1
+  mu: 0.5
+  kv: 100
+  e_v: -0.02
+  orientation: x
+  seed: 1
+  time: 0.05
+
+calibration:                  # `snakemake -j2 calibrate` (SPEC 8: the one published value)
+  target: 6.9                 # P*/m^2: deviatoric principal stress, mu 0.5, kv 100, pure shear
+  mu: 0.5
+  kv: 100
+  stop_pressure: [0.03, 0.05, 0.08, 0.12]
+  sensitivity:                # one parameter changed at a time from the defaults above
+    kn: [1.0e+5, 1.0e+6]
+    compaction_rate: [0.3, 3.0]
+  overlap_limit: 0.05         # physically sensible: mean overlap below 5% of a diameter
+  result: results/calibration/calibration.csv

@@ -1,0 +1,100 @@
+"""Command line: ``floedem prepare`` (one sample stage) and ``floedem experiment`` (one run),
+writing the same netCDF files as the workflow."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import yaml
+
+from . import io, samples
+from .experiment import Experiment, run_experiment
+
+
+def _log(msg: str) -> None:
+    print(f"{time.strftime('%H:%M:%S')} {msg}", flush=True)
+
+
+def prepare(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="floedem prepare", description=(
+        "Make one stage of a sample: fill (loose), compact (elastic, to the densest state) or "
+        "relax (viscous-plastic, to rest). Preparation parameters come from the 'preparation' "
+        "section of a config file, overridden by --set key=value."))
+    ap.add_argument("stage", choices=samples.STAGES)
+    ap.add_argument("--mu", type=float, required=True, help="friction coefficient of the sample")
+    ap.add_argument("--seed", type=int, required=True)
+    ap.add_argument("--config", help="YAML file with a 'preparation' section")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override one preparation parameter (repeatable)")
+    ap.add_argument("--input", help="the previous stage's sample (compact, relax)")
+    ap.add_argument("--output", required=True)
+    a = ap.parse_args(argv)
+    cfg = {}
+    if a.config:
+        with open(a.config) as f:
+            cfg = dict(yaml.safe_load(f).get("preparation", {}))
+    for kv in a.set:
+        key, _, value = kv.partition("=")
+        cfg[key] = yaml.safe_load(value)
+    prep = samples.Preparation.from_config(cfg)
+    source = io.open_dataset(a.input) if a.input else None
+    ds = samples.prepare_stage(a.stage, prep, a.mu, a.seed, source, log=_log)
+    io.write_atomic(ds, a.output)
+    _log(f"wrote {a.output}")
+    return 0
+
+
+def experiment(argv=None) -> int:
+    d = Experiment()
+    ap = argparse.ArgumentParser(prog="floedem experiment", description=(
+        "Run one experiment from a relaxed sample: constant rate e_c on one axis, e_v on the "
+        "other (1/s, convergence positive), viscous-plastic contacts."))
+    ap.add_argument("--sample", required=True, help="relaxed sample (netCDF)")
+    ap.add_argument("--output", required=True)
+    ap.add_argument("--mu", type=float, default=None, help="friction (default: the sample's)")
+    ap.add_argument("--kv", type=float, default=d.kv)
+    ap.add_argument("--e-c", type=float, default=d.e_c)
+    ap.add_argument("--e-v", type=float, default=d.e_v)
+    ap.add_argument("--orientation", choices=("x", "y"), default=d.orientation)
+    ap.add_argument("--duration", type=float, default=d.duration)
+    ap.add_argument("--interval", type=float, default=d.interval)
+    ap.add_argument("--safety-factor", type=float, default=d.safety_factor)
+    ap.add_argument("--margin", type=float, default=d.margin)
+    ap.add_argument("--ks", type=float, default=d.ks)
+    ap.add_argument("--pstar", type=float, default=d.pstar)
+    ap.add_argument("--snapshot", type=float, action="append", default=[],
+                    help="record the contact network at this time (s; repeatable)")
+    a = ap.parse_args(argv)
+    sample = io.open_dataset(a.sample)
+    exp = Experiment(
+        mu=float(sample.attrs["mu"]) if a.mu is None else a.mu, kv=a.kv, e_c=a.e_c, e_v=a.e_v,
+        orientation=a.orientation, duration=a.duration, interval=a.interval,
+        safety_factor=a.safety_factor, margin=a.margin, ks=a.ks, pstar=a.pstar,
+        snapshot_times=tuple(a.snapshot))
+    ds = run_experiment(sample, exp, progress=_log, sample_file=a.sample)
+    io.write_atomic(ds, a.output)
+    _log(f"wrote {a.output} ({ds.attrs['steps']} steps, dt = {ds.attrs['dt']:.4g} s) "
+         f"in {ds.attrs['wall_time_s']:.2f} s")
+    return 0
+
+
+COMMANDS = {"prepare": prepare, "experiment": experiment}
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv or argv[0] not in COMMANDS:
+        print("usage: floedem {prepare,experiment} ... (see floedem COMMAND --help)",
+              file=sys.stderr)
+        return 2
+    try:
+        return COMMANDS[argv[0]](argv[1:])
+    except (ValueError, RuntimeError) as e:
+        print(f"floedem {argv[0]}: error: {e}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,206 @@
+# Helpers: the programme as file lists, and the parameters each job needs, all from config.
+from floedem.samples import Preparation, STAGE_KEYS, sample_name
+from floedem.workflow_support import code_hash
+
+# Code versions as params: a job reruns when the kernel or the modules it runs change.
+KERNEL = code_hash("kernel")
+SAMPLES_CODE = code_hash("kernel", "io", "samples")
+EXPERIMENT_CODE = code_hash("kernel", "io", "experiment")
+CALIBRATION_CODE = code_hash("kernel", "io", "samples", "experiment", "calibration")
+ANALYSIS_CODE = code_hash("analysis")
+
+wildcard_constraints:
+    mu=r"[0-9.]+",
+    kv=r"[0-9.]+",
+    n=r"\d+",
+    seed=r"\d+",
+    stage=r"fill|compact|relax",
+    ev=r"-?[0-9.]+",
+    o=r"x|y",
+    set=r"friction|damping|divergence|size_check",
+
+
+def fmt(value):
+    """Numbers in file names: 0.5 -> '0.5', 100.0 -> '100', -0.02 -> '-0.02'."""
+    return f"{float(value):g}"
+
+
+def n_disks(size="normal"):
+    n = config["preparation"]["n_disks"]
+    return 2 * n if size == "doubled" else n
+
+
+def preparation(stage, n):
+    """The preparation parameters of one stage (and only those, so that a changed parameter
+    reruns only the stages that use it)."""
+    cfg = dict(config["preparation"], n_disks=int(n))
+    cfg.update({k: config["constants"][k] for k in ("mean_diameter", "rho") if stage == "fill"})
+    if stage != "fill":
+        cfg.update(ks=config["constants"]["ks"])
+    if stage == "relax":
+        cfg.update(pstar=config["constants"]["pstar"])
+    prep = Preparation.from_config({k: v for k, v in cfg.items() if k in Preparation.__dataclass_fields__})
+    return {k: getattr(prep, k) for k in STAGE_KEYS[stage]}
+
+
+def fill_parameters(wildcards):
+    return preparation("fill", wildcards.n)
+
+
+def compact_parameters(wildcards):
+    return preparation("compact", wildcards.n)
+
+
+def relax_parameters(wildcards):
+    return preparation("relax", wildcards.n)
+
+
+def sample_path(stage, mu, n, seed):
+    return f"results/samples/{stage}/{sample_name(float(mu), int(n), int(seed))}"
+
+
+def timing(kv):
+    for row in config["experiments"]["timing"]:
+        if float(row["kv"]) == float(kv):
+            return row
+    raise ValueError(f"experiments.timing has no entry for kv = {kv}")
+
+
+def sweep_rates():
+    return [fmt(e) for e in config["experiments"]["e_v"]]
+
+
+def divergence_rates():
+    return [fmt(e) for e in config["sets"]["divergence"]["e_v"]]
+
+
+def run_dir(kind, mu, kv, n, seed):
+    return f"results/experiments/{kind}/mu{fmt(mu)}_kv{fmt(kv)}_N{n}_seed{seed}"
+
+
+def run_files(kind, mu, kv, n, seed):
+    rates = sweep_rates() if kind == "sweep" else divergence_rates()
+    d = run_dir(kind, mu, kv, n, seed)
+    return [f"{d}/ev{ev}_{o}.nc" for ev in rates for o in config["experiments"]["orientations"]]
+
+
+def experiment_runs(kind, wildcards):
+    """One job runs every rate and orientation of one sample and kv (per-job overhead)."""
+    rates = sweep_rates() if kind == "sweep" else divergence_rates()
+    t = timing(wildcards.kv)
+    return [
+        dict(mu=float(wildcards.mu), kv=float(wildcards.kv), e_c=float(config["experiments"]["e_c"]),
+             e_v=float(ev), orientation=o, duration=float(t["duration"]),
+             interval=float(t["interval"]), safety_factor=float(t["safety_factor"]),
+             margin=float(config["experiments"]["margin"]), ks=float(config["constants"]["ks"]),
+             pstar=float(config["constants"]["pstar"]),
+             size="doubled" if int(wildcards.n) == n_disks("doubled") else "normal")
+        for ev in rates for o in config["experiments"]["orientations"]
+    ]
+
+
+def sweep_runs(wildcards):
+    return experiment_runs("sweep", wildcards)
+
+
+def divergence_runs(wildcards):
+    return experiment_runs("divergence", wildcards)
+
+
+def set_experiments(set_name):
+    """Every experiment file a set's yield curves are assembled from."""
+    seeds = config["samples"]["seeds"]
+    s = config["sets"][set_name]
+    files = []
+    if set_name in ("friction", "damping"):
+        for mu in s["mu"]:
+            for kv in s["kv"]:
+                for seed in seeds:
+                    files += run_files("sweep", mu, kv, n_disks(), seed)
+    elif set_name == "divergence":
+        for seed in seeds:
+            files += run_files("sweep", s["mu"], s["kv"], n_disks(), seed)
+            files += run_files("divergence", s["mu"], s["kv"], n_disks(), seed)
+    else:  # size_check: the normal and the doubled cell
+        for size in ("normal", "doubled"):
+            for seed in seeds:
+                files += run_files("sweep", s["mu"], s["kv"], n_disks(size), seed)
+    return files
+
+
+SETS = ("friction", "damping", "divergence", "size_check")
+FIGURES = ("fig1", "fig2", "fig3", "fig4", "normality", "failing_fraction", "size_check")
+TABLES = ("table1", "yield_fits", "size_check")
+
+
+def final_products():
+    out = [f"results/yield_curves/{s}.nc" for s in SETS]
+    out += [f"results/figures/{f}.{ext}" for f in FIGURES for ext in ("png", "pdf")]
+    out += [f"results/tables/{t}.csv" for t in TABLES]
+    return out
+
+
+def figure1_sample():
+    f = config["figure1"]
+    return sample_path("relax", f["mu"], n_disks(), f["seed"])
+
+
+def figure1_run():
+    f = config["figure1"]
+    t = timing(f["kv"])
+    return dict(mu=float(f["mu"]), kv=float(f["kv"]), e_c=float(config["experiments"]["e_c"]),
+                e_v=float(f["e_v"]), orientation=f["orientation"], duration=float(t["duration"]),
+                interval=float(t["interval"]), safety_factor=float(t["safety_factor"]),
+                margin=float(config["experiments"]["margin"]), ks=float(config["constants"]["ks"]),
+                pstar=float(config["constants"]["pstar"]), snapshot_times=(float(f["time"]),))
+
+
+def calibration_variants():
+    c = config["calibration"]
+    names = [f"stop_pressure={fmt(v)}" for v in c["stop_pressure"]]
+    names += [f"{k}={fmt(v)}" for k, values in c.get("sensitivity", {}).items() for v in values]
+    return names
+
+
+def calibration_variant(wildcards):
+    """The preparation of one calibration variant: the defaults with one parameter changed."""
+    key, _, value = wildcards.variant.partition("=")
+    cfg = dict(config["preparation"])
+    if key not in Preparation.__dataclass_fields__:
+        raise ValueError(f"calibration: unknown preparation parameter {key!r}")
+    cfg[key] = float(value)
+    cfg.update(mean_diameter=config["constants"]["mean_diameter"], rho=config["constants"]["rho"],
+               ks=config["constants"]["ks"], pstar=config["constants"]["pstar"])
+    return dict(prep=cfg, mu=float(config["calibration"]["mu"]), seeds=config["samples"]["seeds"])
+
+
+def calibration_experiment(wildcards):
+    c = config["calibration"]
+    t = timing(c["kv"])
+    return dict(mu=float(c["mu"]), kv=float(c["kv"]), e_c=float(config["experiments"]["e_c"]),
+                e_v=-float(config["experiments"]["e_c"]), duration=float(t["duration"]),
+                interval=float(t["interval"]), safety_factor=float(t["safety_factor"]),
+                margin=float(config["experiments"]["margin"]), ks=float(config["constants"]["ks"]),
+                pstar=float(config["constants"]["pstar"]))
+
+
+FIGURE_SETS = {
+    "fig2": ("friction",),
+    "fig3": ("damping",),
+    "fig4": ("divergence",),
+    "normality": SETS,
+    "failing_fraction": SETS,
+    "size_check": ("size_check",),
+}
+
+
+def figure_inputs(wildcards):
+    """The yield-curve files a figure reads (and, for the time series, a few experiments)."""
+    sets = FIGURE_SETS[wildcards.figure]
+    inputs = {s: f"results/yield_curves/{s}.nc" for s in sets}
+    if wildcards.figure == "failing_fraction":
+        seed = config["samples"]["seeds"][0]
+        for kv in config["sets"]["damping"]["kv"]:
+            inputs[f"series_kv{fmt(kv)}"] = run_files(
+                "sweep", config["sets"]["damping"]["mu"][0], kv, n_disks(), seed)[-2]
+    return inputs

@@ -1,0 +1,85 @@
+# Sample preparation (SPEC 8 step 1): fill -> compact -> relax, one file per stage.
+
+
+rule prepare_fill:
+    output:
+        "results/samples/fill/mu{mu}_N{n}_seed{seed}.nc",
+    params:
+        stage="fill",
+        prep=fill_parameters,
+        code=SAMPLES_CODE,
+    log:
+        "logs/samples/fill/mu{mu}_N{n}_seed{seed}.log",
+    benchmark:
+        "benchmarks/samples/fill/mu{mu}_N{n}_seed{seed}.tsv"
+    script:
+        "../scripts/prepare_sample.py"
+
+
+rule prepare_compact:
+    input:
+        "results/samples/fill/mu{mu}_N{n}_seed{seed}.nc",
+    output:
+        "results/samples/compact/mu{mu}_N{n}_seed{seed}.nc",
+    params:
+        stage="compact",
+        prep=compact_parameters,
+        code=SAMPLES_CODE,
+    log:
+        "logs/samples/compact/mu{mu}_N{n}_seed{seed}.log",
+    benchmark:
+        "benchmarks/samples/compact/mu{mu}_N{n}_seed{seed}.tsv"
+    script:
+        "../scripts/prepare_sample.py"
+
+
+rule prepare_relax:
+    input:
+        "results/samples/compact/mu{mu}_N{n}_seed{seed}.nc",
+    output:
+        "results/samples/relax/mu{mu}_N{n}_seed{seed}.nc",
+    params:
+        stage="relax",
+        prep=relax_parameters,
+        code=SAMPLES_CODE,
+    log:
+        "logs/samples/relax/mu{mu}_N{n}_seed{seed}.log",
+    benchmark:
+        "benchmarks/samples/relax/mu{mu}_N{n}_seed{seed}.tsv"
+    script:
+        "../scripts/prepare_sample.py"
+
+
+# Calibration of the densest state against the one published value, and the sensitivity of
+# the experiment stresses to the preparation's choices: `snakemake -j2 calibrate`.
+rule calibration_variant:
+    output:
+        "results/calibration/variants/{variant}.nc",
+    params:
+        variant=calibration_variant,
+        experiment=calibration_experiment,
+        code=CALIBRATION_CODE,
+    log:
+        "logs/calibration/{variant}.log",
+    benchmark:
+        "benchmarks/calibration/{variant}.tsv"
+    script:
+        "../scripts/calibration_variant.py"
+
+
+rule calibrate:
+    input:
+        expand("results/calibration/variants/{variant}.nc", variant=calibration_variants()),
+    output:
+        table=config["calibration"]["result"],
+        sensitivity="results/tables/preparation_sensitivity.csv",
+        figure="results/figures/preparation_sensitivity.png",
+    params:
+        variants=calibration_variants(),
+        target=config["calibration"]["target"],
+        overlap_limit=config["calibration"]["overlap_limit"],
+        chosen=config["preparation"]["stop_pressure"],
+    log:
+        "logs/calibration/calibrate.log",
+    script:
+        "../scripts/calibrate.py"

@@ -1,0 +1,14 @@
+"""Prepare and shear the samples of one calibration variant (rule calibration_variant)."""
+from floedem import io
+from floedem.calibration import run_variant
+from floedem.experiment import Experiment
+from floedem.samples import Preparation
+from floedem.workflow_support import job_log
+
+with job_log(snakemake.log[0]) as log:
+    v = snakemake.params.variant
+    prep = Preparation.from_config(v["prep"])
+    log(f"variant {snakemake.wildcards.variant}: mu {v['mu']}, seeds {v['seeds']}")
+    ds = run_variant(prep, v["mu"], v["seeds"], Experiment(**snakemake.params.experiment), log)
+    ds.attrs["variant"] = snakemake.wildcards.variant
+    io.write_atomic(ds, snakemake.output[0])

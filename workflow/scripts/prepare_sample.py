@@ -1,0 +1,13 @@
+"""One stage of a sample (rules prepare_fill, prepare_compact, prepare_relax)."""
+import logging
+
+from floedem import io, samples
+from floedem.workflow_support import job_log
+
+with job_log(snakemake.log[0]) as log:
+    w = snakemake.wildcards
+    prep = samples.Preparation(**snakemake.params.prep)
+    source = io.open_dataset(snakemake.input[0]) if snakemake.input else None
+    ds = samples.prepare_stage(snakemake.params.stage, prep, float(w.mu), int(w.seed), source,
+                               log=log)
+    io.write_atomic(ds, snakemake.output[0])

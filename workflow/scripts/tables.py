@@ -1,0 +1,11 @@
+"""Table 1, the yield-curve fits and the size check as CSV (rule tables)."""
+from floedem import analysis
+from floedem.workflow_support import job_log
+
+with job_log(snakemake.log[0]) as log:
+    curves = {s: analysis.load_yield_curve(p) for s, p in snakemake.input.items()}
+    analysis.write_table1(curves["friction"], snakemake.output.table1)
+    analysis.write_yield_fits(list(curves.values()), snakemake.output.yield_fits)
+    analysis.write_size_check(curves["size_check"], snakemake.output.size_check)
+    for name in ("table1", "yield_fits", "size_check"):
+        log(f"{name}:\n" + open(snakemake.output[name]).read())
