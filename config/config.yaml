@@ -17,7 +17,9 @@ preparation:
   damping_ratio: 0.3          # (choice) normal contact damping while compacting
   drag: 20.0                  # (choice) 1/s, background drag while preparing
   compaction_rate: 1.0        # (choice) 1/s, isotropic, slowed by the pressure servo
-  stop_pressure: 0.03         # (choice) densest state: target pressure in units of kn
+  compaction_mu: null         # (choice) friction while compacting; null: the sample's own mu
+  stop_pressure: 0.05         # (choice) densest state: target pressure in units of kn,
+                              #   calibrated: results/calibration/calibration.csv
   stop_tolerance: 0.02        # (choice) relative band around the target pressure
   stop_coordination: 3.0      # (choice) connected network at the densest state
   stop_speed: 1.0e-4          # (choice) m/s, quasi-static at the densest state
@@ -30,9 +32,7 @@ preparation:
   margin: 0.1                 # neighbour-list skin over the mean diameter
 
 samples:
-  seeds: [1, 2, 3]            # SPEC 7: three samples per friction value
-  mu: [0.1, 0.5, 1.0]
-  doubled_mu: [0.5]           # SPEC 8 step 4: doubled CA samples (twice N and area)
+  seeds: [1, 2, 3]            # SPEC 7: three samples per friction value (and per set)
 
 experiments:
   e_c: 0.02                   # 1/s, constant principal strain rate
@@ -67,9 +67,10 @@ calibration:                  # `snakemake -j2 calibrate` (SPEC 8: the one publi
   target: 6.9                 # P*/m^2: deviatoric principal stress, mu 0.5, kv 100, pure shear
   mu: 0.5
   kv: 100
-  stop_pressure: [0.03, 0.05, 0.08, 0.12]
+  stop_pressure: [0.03, 0.04, 0.05, 0.06, 0.08, 0.12]
   sensitivity:                # one parameter changed at a time from the defaults above
     kn: [1.0e+5, 1.0e+6]
     compaction_rate: [0.3, 3.0]
+    compaction_mu: [0.0]      # what it would take: frictionless compaction
   overlap_limit: 0.05         # physically sensible: mean overlap below 5% of a diameter
   result: results/calibration/calibration.csv

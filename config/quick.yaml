@@ -4,8 +4,7 @@ preparation:
   n_disks: 200
 samples:
   seeds: [1]
-  mu: [0.1, 0.5, 1.0]
-  doubled_mu: [0.5]
+
 experiments:
   e_c: 0.02
   e_v: [0.02, 0.0, -0.02]

@@ -31,7 +31,7 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, PhaseResult& out) 
     const double dt = p.dt;
     const double r_max = max_radius(s);
     NeighbourList list;
-    if (!s.has_list) list.refresh(s, p.margin);
+    if (!s.has_list || !list.covers(s, p.margin)) list.refresh(s, p.margin);
 
     std::vector<double> fx(n), fy(n), tq(n), dt_m(n), dt_i(n), lim2(n);
     double disk_area = 0.0;
@@ -76,7 +76,7 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, PhaseResult& out) 
                           p.snapshot_steps[next_snapshot] == step;
         bool ok;
         if (snap) {
-            out.snapshots.push_back({step, t0 + step * dt, s.lx, s.ly, {}});
+            out.snapshots.push_back({step, s.time, s.lx, s.ly, {}, s.x, s.y});
             ok = contact_forces<Law, Friction, true>(s, p, ex, ey, fx, fy, tq, sums,
                                                      &out.snapshots.back().contacts);
             ++next_snapshot;
@@ -138,7 +138,9 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, PhaseResult& out) 
         s.ly = s.ly - dey * s.ly;
         s.growth_x *= ax;
         s.growth_y *= ay;
-        s.time = t0 + (step + 1) * dt;
+        // The clock advances like the rest of the state, one step at a time, so that a run
+        // split in two through the State reports bitwise the same times as one run.
+        s.time = s.time + dt;
         acc.ke += ke;
         ++acc.steps;
         out.steps = step + 1;

@@ -33,6 +33,7 @@ struct Snapshot {
     double time;
     double lx, ly;
     std::vector<ContactRecord> contacts;
+    std::vector<double> x, y;  // disk positions at the snapshot
 };
 
 struct PhaseResult {

@@ -88,6 +88,42 @@ void NeighbourList::build_grid(const State& s, double margin) {
     }
 }
 
+bool NeighbourList::covers(const State& s, double margin) {
+    if (!(s.growth_x > 0.0) || !(s.growth_y > 0.0)) return false;
+    State r;  // the disks and the cell as they were at the last refresh
+    r.lx = s.lx / s.growth_x;
+    r.ly = s.ly / s.growth_y;
+    r.radius = s.radius;
+    const double range = interaction_range(max_radius(s), margin);
+    if (!(r.lx >= 2.0 * range) || !(r.ly >= 2.0 * range)) return false;
+    const std::size_t n = s.n();
+    r.x.resize(n);
+    r.y.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        r.x[i] = wrap((s.x[i] - s.disp_x[i]) / s.growth_x, r.lx);
+        r.y[i] = wrap((s.y[i] - s.disp_y[i]) / s.growth_y, r.ly);
+    }
+    keys_.clear();
+    new_sx_.clear();
+    new_sy_.clear();
+    if (std::floor(r.lx / range) >= 3 && std::floor(r.ly / range) >= 3)
+        build_grid(r, margin);
+    else
+        build_all_pairs(r, margin);
+    std::sort(keys_.begin(), keys_.end());
+    std::size_t k = 0;
+    const std::size_t np = s.n_pairs();
+    for (const std::uint64_t key : keys_) {
+        auto listed = [&s](std::size_t m) {
+            return (static_cast<std::uint64_t>(s.pair_i[m]) << 32) |
+                   static_cast<std::uint32_t>(s.pair_j[m]);
+        };
+        while (k < np && listed(k) < key) ++k;
+        if (k == np || listed(k) != key) return false;
+    }
+    return true;
+}
+
 void NeighbourList::refresh(State& s, double margin) {
     const std::size_t n = s.n();
     for (std::size_t i = 0; i < n; ++i) {

@@ -24,6 +24,11 @@ public:
     // The displacements since the last refresh could have brought an unlisted pair into contact.
     static bool needs_refresh(const State& s, double max_disp2, double margin, double r_max);
 
+    // A list handed in with a state may have been built with another margin. It can be kept
+    // only if it holds every pair that was within r_i + r_j + margin at its last refresh (the
+    // positions then follow from the bookkeeping: x = growth * x_refresh + disp).
+    bool covers(const State& s, double margin);
+
 private:
     void build_grid(const State& s, double margin);
     void build_all_pairs(const State& s, double margin);

@@ -202,6 +202,7 @@ py::dict result_to_dict(const PhaseResult& r) {
         sd["step"] = s.step;
         sd["time"] = s.time;
         sd["cell"] = vec(std::vector<double>{s.lx, s.ly});
+        sd["x"] = stack(s.x, s.y);
         sd["pairs"] = pairs;
         sd["point"] = point;
         sd["normal"] = normal;

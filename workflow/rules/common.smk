@@ -7,7 +7,7 @@ KERNEL = code_hash("kernel")
 SAMPLES_CODE = code_hash("kernel", "io", "samples")
 EXPERIMENT_CODE = code_hash("kernel", "io", "experiment")
 CALIBRATION_CODE = code_hash("kernel", "io", "samples", "experiment", "calibration")
-ANALYSIS_CODE = code_hash("analysis")
+ANALYSIS_CODE = code_hash("analysis", "plots", "experiment")
 
 wildcard_constraints:
     mu=r"[0-9.]+",

@@ -8,10 +8,11 @@ def curves(*sets):
 rule fig1:
     input:
         snapshot="results/experiments/snapshot/figure1.nc",
-        sample=figure1_sample(),
     output:
         png=report("results/figures/fig1.png", caption="../report/fig1.rst", category="Figures"),
         pdf="results/figures/fig1.pdf",
+    params:
+        code=ANALYSIS_CODE,
     log:
         "logs/figures/fig1.log",
     script:
@@ -27,6 +28,8 @@ rule yield_curve_figure:
         pdf="results/figures/{figure}.pdf",
     wildcard_constraints:
         figure="fig2|fig3|fig4|normality|failing_fraction|size_check",
+    params:
+        code=ANALYSIS_CODE,
     log:
         "logs/figures/{figure}.log",
     script:
@@ -43,6 +46,8 @@ rule tables:
                           category="Tables"),
         size_check=report("results/tables/size_check.csv", caption="../report/size_check_table.rst",
                           category="Tables"),
+    params:
+        code=ANALYSIS_CODE,
     log:
         "logs/figures/tables.log",
     script:

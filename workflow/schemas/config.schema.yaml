@@ -28,6 +28,7 @@ properties:
       damping_ratio: {$ref: "#/definitions/positive"}
       drag: {$ref: "#/definitions/positive"}
       compaction_rate: {$ref: "#/definitions/positive"}
+      compaction_mu: {type: ["number", "null"], minimum: 0}
       stop_pressure: {$ref: "#/definitions/positive"}
       stop_tolerance: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
       stop_coordination: {$ref: "#/definitions/positive"}
@@ -42,11 +43,9 @@ properties:
   samples:
     type: object
     additionalProperties: false
-    required: [seeds, mu, doubled_mu]
+    required: [seeds]
     properties:
       seeds: {type: array, minItems: 1, items: {type: integer, minimum: 0}, uniqueItems: true}
-      mu: {type: array, minItems: 1, items: {type: number, minimum: 0}, uniqueItems: true}
-      doubled_mu: {type: array, items: {type: number, minimum: 0}}
   experiments:
     type: object
     additionalProperties: false
@@ -123,6 +122,6 @@ properties:
       stop_pressure: {type: array, minItems: 1, items: {$ref: "#/definitions/positive"}}
       sensitivity:
         type: object
-        additionalProperties: {type: array, minItems: 1, items: {$ref: "#/definitions/positive"}}
+        additionalProperties: {type: array, minItems: 1, items: {type: number, minimum: 0}}
       overlap_limit: {$ref: "#/definitions/positive"}
       result: {type: string}

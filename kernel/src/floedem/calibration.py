@@ -52,7 +52,8 @@ def run_variant(prep: samples.Preparation, mu: float, seeds, exp: Experiment,
     units = dict(dev_pure_shear="P* m-2", pressure_isotropic="P* m-2", wall_time_s="s")
     for name in out.data_vars:
         out[name].attrs.update(units=units.get(name, "1"), long_name=name.replace("_", " "))
-    out.attrs.update({f"prep_{k}": v for k, v in dataclasses.asdict(prep).items()})
+    out.attrs.update({f"prep_{k}": samples.attr_value(v)
+                      for k, v in dataclasses.asdict(prep).items()})
     out.attrs.update(mu=mu, kv=exp.kv, e_c=exp.e_c, duration=exp.duration, interval=exp.interval)
     out.attrs.update(io.provenance())
     return out

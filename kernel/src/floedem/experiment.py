@@ -121,6 +121,8 @@ def run_experiment(sample: xr.Dataset, exp: Experiment,
     ds.attrs.update(io.provenance())
     for k, snap in enumerate(res.snapshots):
         ds = ds.merge(_snapshot_vars(snap, k))
+    if res.snapshots:
+        ds["radius"] = xr.Variable(("disk",), state.radius, {"units": "m", "long_name": "disk radius"})
     io.assert_finite(ds)
     return ds
 
@@ -129,6 +131,11 @@ def _snapshot_vars(snap: dict, k: int) -> xr.Dataset:
     """The contact network at one requested time (for Figure 1)."""
     dim = f"contact_{k}"
     return xr.Dataset({
+        f"snapshot_{k}_x": xr.Variable(("disk", "axis"), snap["x"],
+                                       {"units": "m", "long_name": "disk centre at the snapshot",
+                                        "time": snap["time"]}),
+        f"snapshot_{k}_cell": xr.Variable(("axis",), snap["cell"],
+                                          {"units": "m", "long_name": "cell side lengths at the snapshot"}),
         f"snapshot_{k}_pairs": xr.Variable((dim, "pair_end"), snap["pairs"],
                                            {"units": "1", "long_name": "disks in contact (i, j)",
                                             "time": snap["time"]}),
@@ -148,3 +155,21 @@ def yield_point(ds: xr.Dataset) -> np.ndarray:
     averages after the first interval. Returns the 2x2 tensor."""
     s = ds["stress"].values
     return s[1:].mean(axis=0) if s.shape[0] > 1 else s[0]
+
+
+def snapshot(ds: xr.Dataset, k: int = 0) -> xr.Dataset:
+    """The k-th contact-network snapshot of an experiment as one dataset: x(disk, axis),
+    radius(disk), cell(axis) and per contact pairs, point, normal, fn, ft (Figure 1)."""
+    pre = f"snapshot_{k}_"
+    if f"{pre}x" not in ds:
+        raise ValueError(f"the experiment has no snapshot {k}")
+    names = ("pairs", "point", "normal", "fn", "ft")
+    out = xr.Dataset(
+        {n: ds[pre + n].rename({f"contact_{k}": "contact"}) for n in names},
+        coords={"axis": ["x", "y"], "pair_end": ["i", "j"]})
+    out["x"] = ds[pre + "x"]
+    out["cell"] = ds[pre + "cell"]
+    out["radius"] = ds["radius"]
+    out.attrs.update(ds.attrs)
+    out.attrs["time"] = float(ds[pre + "x"].attrs["time"])
+    return out

@@ -45,6 +45,7 @@ class Preparation:
     kn: float = 2.5e5                # N/m, elastic normal stiffness (compaction only)
     damping_ratio: float = 0.3       # normal damping cn = 2 zeta sqrt(kn m_mean / 2)
     compaction_rate: float = 1.0     # 1/s, isotropic, before the servo slows it
+    compaction_mu: Optional[float] = None  # friction while compacting (None: the sample's mu)
     drag: float = 20.0               # 1/s, background drag on peculiar motion (rattlers)
     stop_pressure: float = 0.03      # target pressure in units of kn (~ mean overlap / d)
     stop_tolerance: float = 0.02     # relative band around the target pressure
@@ -71,6 +72,10 @@ class Preparation:
     def validate(self) -> None:
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
+            if f.name == "compaction_mu":
+                if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                    raise ValueError(f"preparation.compaction_mu must be null or a non-negative number, got {v!r}")
+                continue
             if f.name == "n_disks":
                 if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < 2:
                     raise ValueError(f"preparation.n_disks must be an integer >= 2, got {v!r}")
@@ -169,7 +174,10 @@ def _normal_damping(prep: Preparation, state: State) -> float:
 
 def compact(state: State, prep: Preparation, mu: float,
             progress: Optional[Callable[[dict], None]] = None) -> tuple[State, dict]:
-    """Elastic isotropic compaction under the pressure servo to the densest state."""
+    """Elastic isotropic compaction under the pressure servo to the densest state, with the
+    sample's friction ``mu`` unless ``prep.compaction_mu`` is set."""
+    if prep.compaction_mu is not None:
+        mu = prep.compaction_mu
     p_target = prep.stop_pressure * prep.kn
     n_int = max(1, round(prep.compaction_max_time / prep.compaction_interval))
     phase = Phase(
@@ -229,12 +237,17 @@ STAGES = ("fill", "compact", "relax")
 STAGE_KEYS = {
     "fill": ("n_disks", "mean_diameter", "rho", "fill_area_fraction", "aspect_ratio",
              "fill_speed"),
-    "compact": ("ks", "kn", "damping_ratio", "compaction_rate", "drag", "stop_pressure",
+    "compact": ("ks", "kn", "damping_ratio", "compaction_rate", "compaction_mu", "drag", "stop_pressure",
                 "stop_tolerance", "stop_coordination", "stop_speed", "compaction_interval",
                 "compaction_max_time", "safety_factor", "margin"),
     "relax": ("ks", "pstar", "kv", "drag", "relax_interval", "relax_max_time", "rest_speed",
               "safety_factor", "margin"),
 }
+
+
+def attr_value(v):
+    """netCDF attributes cannot be None: an unset choice is stored as "none"."""
+    return "none" if v is None else v
 
 
 def stage_parameters(prep: "Preparation", stage: str) -> dict:
@@ -251,7 +264,7 @@ def sample_dataset(state: State, prep: Preparation, mu: float, seed: int, stage:
     ds = io.state_to_dataset(state)
     attrs = dict(stage=stage, n_disks=state.n, seed=int(seed), mu=float(mu))
     attrs.update(inherited or {})
-    attrs.update({f"prep_{k}": v for k, v in stage_parameters(prep, stage).items()})
+    attrs.update({f"prep_{k}": attr_value(v) for k, v in stage_parameters(prep, stage).items()})
     attrs["area_fraction"] = state.area_fraction
     if state.pairs is not None:
         attrs.update(contact_summary(state))

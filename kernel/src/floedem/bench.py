@@ -1,0 +1,167 @@
+"""The kernel benchmark (issue 2, "Benchmark"): ``python -m floedem.bench``.
+
+Dense, jammed, random periodic samples of N = 1000, 4000 and 16000 disks are made on the fly
+(loose fill, then the elastic servo compaction of ``floedem.samples`` with mu = 0.5 to its
+densest state; nothing is cached), their velocities are set to zero, and each runs the same
+fixed number of viscous-plastic steps under a mixed strain rate on one thread. The last line
+printed is one JSON object.
+
+Definitions (per disk, averaged over the timed steps):
+
+- ``contacts_per_disk``: 2 * contacts / N, the coordination number;
+- ``neighbour_entries_per_disk``: 2 * listed pairs / N, a disk's entries in the Verlet list;
+- ``particle_steps_per_s``: N * steps / wall time of the kernel call;
+- ``contact_updates_per_s``: contacts (overlapping pairs, summed over the steps) / wall time;
+- ``pair_updates_per_s``: listed pairs evaluated (summed over the steps) / wall time.
+
+Each size repeats its run (from the same state, so with the same bits) until it has run about
+``min_particle_steps``; the rates come from the fastest repeat, ``*_median`` from the median.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import statistics
+import sys
+import time
+from typing import Callable, Sequence
+
+import numpy as np
+
+from . import _kernel, samples
+from .kernel import BUILD_FLAGS, KERNEL_HASH, Phase, State, run_phase, time_step
+
+SIZES = (1000, 4000, 16000)
+STRAIN_RATE = (0.02, -0.01)  # convergence along x, extension along y (1/s)
+KV, MU = 100.0, 0.5
+STEPS = 4000
+MIN_PARTICLE_STEPS = 3.2e7
+SAFETY_FACTOR = 0.5
+SEED = 1
+
+
+def make_sample(n: int, seed: int = SEED, log: Callable[[str], None] = print) -> State:
+    """A jammed random sample of n disks: fill, frictional elastic servo compaction to the
+    densest state (coordination about 4), velocities and spins set to zero."""
+    prep = samples.Preparation(n_disks=n)
+    t0 = time.perf_counter()
+    state = samples.fill(prep, MU, seed)
+    state, info = samples.compact(state, prep, MU)
+    state.v = np.zeros_like(state.v)
+    state.omega = np.zeros_like(state.omega)
+    s = samples.contact_summary(state)
+    log(f"N = {n}: sample in {time.perf_counter() - t0:.1f} s ({info['steps']} compaction steps), "
+        f"area fraction {s['area_fraction']:.4f}, coordination {s['coordination']:.3f}, "
+        f"mean overlap {s['overlap_mean']:.4f} d, {2 * state.pairs.shape[0] / n:.3f} list "
+        f"entries per disk")
+    return state
+
+
+def bench_phase(state: State, steps: int) -> Phase:
+    """A phase of exactly ``steps`` steps at the safety factor's step, four intervals."""
+    probe = Phase(duration=1.0, interval=1.0, strain_rate=STRAIN_RATE, kv=KV, mu=MU,
+                  safety_factor=SAFETY_FACTOR)
+    _, dt_limit, _, _ = time_step(state, probe)
+    n_int = 4 if steps % 4 == 0 else 1
+    interval = (steps // n_int) * SAFETY_FACTOR * dt_limit
+    return Phase(duration=n_int * interval, interval=interval, strain_rate=STRAIN_RATE, kv=KV,
+                 mu=MU, safety_factor=SAFETY_FACTOR)
+
+
+def time_size(state: State, steps: int, min_particle_steps: float,
+              log: Callable[[str], None] = print) -> dict:
+    n = state.n
+    phase = bench_phase(state, steps)
+    repeats = max(1, int(round(min_particle_steps / (n * steps))))
+    walls, first = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out, res = run_phase(state, phase)
+        walls.append(time.perf_counter() - t0)
+        if first is None:
+            first = (out, res)
+        elif not np.array_equal(out.x, first[0].x):
+            raise RuntimeError("repeated benchmark runs differ: the kernel is not deterministic")
+    out, res = first
+    if res.steps != steps:
+        raise RuntimeError(f"the benchmark ran {res.steps} steps, expected {steps}")
+    contacts = float(np.mean(res.intervals["contacts"]))  # mean over every step
+    pairs = 0.5 * (state.pairs.shape[0] + out.pairs.shape[0])
+    best, median = min(walls), statistics.median(walls)
+    row = dict(
+        steps=steps, repeats=repeats, dt=res.dt, wall_s=best, wall_s_median=median,
+        particle_steps_per_s=n * steps / best,
+        particle_steps_per_s_median=n * steps / median,
+        contact_updates_per_s=contacts * steps / best,
+        pair_updates_per_s=pairs * steps / best,
+        contacts_per_disk=2.0 * contacts / n,
+        neighbour_entries_per_disk=2.0 * pairs / n,
+        neighbour_refreshes=int(res.refreshes),
+        failing_fraction=float(np.mean(res.intervals["failing_fraction"])),
+    )
+    log(f"N = {n}: {steps} steps x {repeats}, best {best:.3f} s, median {median:.3f} s: "
+        f"{row['particle_steps_per_s']:.3e} particle-steps/s, "
+        f"{row['contact_updates_per_s']:.3e} contact updates/s, "
+        f"{row['contacts_per_disk']:.3f} contacts and {row['neighbour_entries_per_disk']:.3f} "
+        f"list entries per disk, {row['neighbour_refreshes']} refreshes")
+    return row
+
+
+def _cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor()
+
+
+def run(log: Callable[[str], None] = print, sizes: Sequence[int] = SIZES, steps: int = STEPS,
+        min_particle_steps: float = MIN_PARTICLE_STEPS, seed: int = SEED) -> dict:
+    """Run the benchmark and return its numbers (also logged, one line per size)."""
+    t_start = time.perf_counter()
+    rows = {}
+    for n in sizes:
+        state = make_sample(n, seed, log)
+        rows[str(n)] = time_size(state, steps, min_particle_steps, log)
+    keys = ("particle_steps_per_s", "particle_steps_per_s_median", "contact_updates_per_s",
+            "pair_updates_per_s", "contacts_per_disk", "neighbour_entries_per_disk",
+            "neighbour_refreshes", "wall_s", "steps", "repeats")
+    result = {k: {n: r[k] for n, r in rows.items()} for k in keys}
+    per_step = {n: 1.0 / r["particle_steps_per_s"] for n, r in rows.items()}
+    small, large = str(min(sizes)), str(max(sizes))
+    result.update(
+        time_per_particle_step_ns={n: 1e9 * t for n, t in per_step.items()},
+        cost_ratio_largest_to_smallest=per_step[large] / per_step[small],
+        peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+        kernel_hash=KERNEL_HASH,
+        build_flags=BUILD_FLAGS,
+        simd_path=getattr(_kernel, "simd_path", lambda: "scalar")(),
+        strain_rate=list(STRAIN_RATE), kv=KV, mu=MU, safety_factor=SAFETY_FACTOR, seed=seed,
+        threads=1, cpu=_cpu_model(), python=sys.version.split()[0],
+        total_wall_s=time.perf_counter() - t_start,
+    )
+    return result
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m floedem.bench", description=__doc__.split("\n")[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
+    ap.add_argument("--steps", type=int, default=STEPS)
+    ap.add_argument("--min-particle-steps", type=float, default=MIN_PARTICLE_STEPS)
+    ap.add_argument("--seed", type=int, default=SEED)
+    args = ap.parse_args(argv)
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    result = run(print, args.sizes, args.steps, args.min_particle_steps, args.seed)
+    print(json.dumps(result), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,225 @@
+"""A slow, readable NumPy reference of the floedem model (SPEC sections 1-6), for tests only.
+
+Written from SPEC.md, not from the C++: every pair of disks is examined at every step through
+the minimum image (no cell grid, no neighbour list), so it also checks that the kernel's list
+never misses a contact. Meant for tens of disks and hundreds of steps.
+
+Conventions (SPEC 3-5):
+- n is the unit normal from disk i to disk j (i < j), t = (-n_y, n_x).
+- eps_s = diag(-ex, -ey); U = v_j - v_i + eps_s . (x_j - x_i); separating speed un = U . n.
+- viscous-plastic: Fn = clamp(-kv un, 0, P*); elastic: Fn = max(0, kn overlap - cn un).
+- tangential: Ut = U . t - w_i r_i - w_j r_j (disk i's surface at the contact moves with
+  w_i r_i t, disk j's with -w_j r_j t); Ft = clamp(Ft_old - ks dt Ut, -mu Fn, mu Fn).
+- force on j: Fn n + Ft t, on i the opposite; torque on each disk p: -r_p Ft.
+- a contact is a pair whose centres are closer than r_i + r_j; when it opens its Ft is dropped.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def oscillator_dt(k: float, c: float, m: float) -> float:
+    """SPEC eq. (10): dt < (2 / w) (sqrt(1 + z^2) - z), w = sqrt(k/m), z = c / (2 sqrt(k m))."""
+    w = math.sqrt(k / m)
+    z = c / (2.0 * math.sqrt(k * m))
+    return (2.0 / w) * (math.sqrt(1.0 + z * z) - z)
+
+
+@dataclass
+class Law:
+    """The parameters of one phase, in SI units (SPEC 3-4)."""
+
+    law: str = "viscous_plastic"  # or "elastic"
+    ex: float = 0.0
+    ey: float = 0.0
+    kv: float = 100.0
+    ks: float = 2.5e5
+    pstar: float = 0.00625
+    mu: float = 0.5
+    kn: float = 0.0
+    cn: float = 0.0
+    dt: float = 1e-5
+    servo_pressure: float = 0.0  # > 0: isotropic rate scaled by clamp(1 - p_prev / target)
+    drag: float = 0.0  # preparation only: background drag on peculiar motion (1/s)
+
+
+class Reference:
+    """Disks in a deforming periodic cell, advanced one leapfrog step at a time (eq. 1-2)."""
+
+    def __init__(self, x, v, omega, radius, mass, inertia, cell, pressure_prev=0.0,
+                 history=None):
+        self.x = np.array(x, dtype=float)
+        self.v = np.array(v, dtype=float)
+        self.w = np.array(omega, dtype=float)
+        self.r = np.array(radius, dtype=float)
+        self.m = np.array(mass, dtype=float)
+        self.inertia = np.array(inertia, dtype=float)
+        self.cell = np.array(cell, dtype=float)
+        self.pressure_prev = float(pressure_prev)
+        n = len(self.r)
+        self.i, self.j = np.triu_indices(n, 1)  # every pair once, i < j, sorted by (i, j)
+        self.index = {(int(a), int(b)): k for k, (a, b) in enumerate(zip(self.i, self.j))}
+        self.ft = np.zeros(len(self.i))  # tangential force history on j along t
+        self.force_state = np.zeros(len(self.i), dtype=int)  # 0 none, 1 creeping, 2 failing
+        if history is not None:  # {(i, j): (ft, force_state)}
+            for pair, (f, s) in history.items():
+                self.ft[self.index[pair]] = f
+                self.force_state[self.index[pair]] = s
+        self.time = 0.0
+
+    @classmethod
+    def from_state(cls, state) -> "Reference":
+        """From a floedem.State (its contact history included, if it has one)."""
+        history = None
+        if state.pairs is not None:
+            history = {(int(a), int(b)): (float(f), int(s))
+                       for (a, b), f, s in zip(state.pairs, state.ft, state.fstate)}
+        ref = cls(state.x, state.v, state.omega, state.radius, state.mass, state.inertia,
+                  state.cell, state.pressure_prev, history)
+        ref.time = state.time
+        return ref
+
+    # --- one step -----------------------------------------------------------------------
+
+    def contacts(self, law: Law, ex: float, ey: float) -> dict:
+        """Forces of every touching pair at the current positions (eq. 3-7)."""
+        i, j, r = self.i, self.j, self.r
+        sep = self.x[j] - self.x[i]
+        sep -= self.cell * np.round(sep / self.cell)  # minimum image
+        dist = np.sqrt(np.sum(sep**2, axis=1))
+        reach = r[i] + r[j]
+        touching = dist < reach
+        k = np.flatnonzero(touching)
+        i, j, sep, dist, reach = i[k], j[k], sep[k], dist[k], reach[k]
+
+        n = sep / dist[:, None]
+        t = np.stack([-n[:, 1], n[:, 0]], axis=1)
+        # eq. (3): relative velocity of j with respect to i, with the deformation of space
+        u = self.v[j] - self.v[i] + np.array([-ex, -ey]) * sep
+        un = np.sum(u * n, axis=1)  # > 0: separating
+
+        if law.law == "viscous_plastic":  # eq. (4)-(5)
+            viscous = -law.kv * un
+            fn = np.clip(viscous, 0.0, law.pstar)
+            state = np.where(viscous <= 0.0, 0, np.where(viscous >= law.pstar, 2, 1))
+        else:  # preparation: linear elastic, optional normal damping, no tension
+            fn = np.maximum(0.0, law.kn * (reach - dist) - law.cn * un)
+            state = np.where(fn > 0.0, 1, 0)
+
+        # eq. (6)-(7): incremental spring, Coulomb cap
+        ut = np.sum(u * t, axis=1) - self.w[i] * r[i] - self.w[j] * r[j]
+        cap = law.mu * fn
+        ft = np.clip(self.ft[k] - law.ks * law.dt * ut, -cap, cap)
+
+        prev = self.force_state[k]
+        chatter = ((prev == 0) & (state == 2)) | ((prev == 2) & (state == 0))
+        return dict(k=k, i=i, j=j, n=n, t=t, fn=fn, ft=ft, state=state, dist=dist,
+                    reach=reach, chatter=chatter, xi=self.x[i], cell=self.cell.copy())
+
+    def step(self, law: Law) -> dict:
+        """One step: forces at x^n from v^{n-1/2}, then eq. (2) and eq. (1). Returns the
+        instantaneous stress (normal and tangential parts) and the contact counts."""
+        ex, ey = law.ex, law.ey
+        if law.servo_pressure > 0.0:
+            g = min(1.0, max(-1.0, 1.0 - self.pressure_prev / law.servo_pressure))
+            ex, ey = ex * g, ey * g
+        c = self.contacts(law, ex, ey)
+        i, j, n, t, fn, ft = c["i"], c["j"], c["n"], c["t"], c["fn"], c["ft"]
+
+        # contact history: kept for touching pairs, dropped for every other pair
+        self.ft[:] = 0.0
+        self.force_state[:] = 0
+        self.ft[c["k"]] = ft
+        self.force_state[c["k"]] = c["state"]
+
+        f_on_j = fn[:, None] * n + ft[:, None] * t
+        force = np.zeros_like(self.x)
+        np.add.at(force, j, f_on_j)
+        np.add.at(force, i, -f_on_j)
+        torque = np.zeros_like(self.w)
+        np.add.at(torque, i, -self.r[i] * ft)
+        np.add.at(torque, j, -self.r[j] * ft)
+
+        # eq. (8): disk i contributes r_i n F (F the force it exerts on j, n from i to the
+        # contact); disk j contributes r_j (-n)(-F). Together (r_i + r_j) n_a F_b per contact.
+        area = self.cell[0] * self.cell[1]
+        w = c["reach"] / area
+        sigma_n = np.einsum("k,ka,kb->ab", w * fn, n, n)
+        sigma_t = np.einsum("k,ka,kb->ab", w * ft, n, t)
+        self.pressure_prev = 0.5 * np.trace(sigma_n + sigma_t)
+
+        # eq. (2) then eq. (1); the preparation's drag acts on the old peculiar velocity
+        v_old, w_old = self.v, self.w
+        self.v = v_old + force * (law.dt / self.m[:, None])
+        self.w = w_old + torque * (law.dt / self.inertia)
+        if law.drag > 0.0:
+            self.v = self.v - (law.drag * law.dt) * v_old
+            self.w = self.w - (law.drag * law.dt) * w_old
+        rate = law.dt * np.array([ex, ey])
+        self.x = self.x + law.dt * self.v - rate * self.x
+        self.cell = self.cell - rate * self.cell
+        self.time += law.dt
+        return dict(
+            sigma_n=sigma_n, sigma_t=sigma_t, contacts=len(fn),
+            failing=int(np.sum(c["state"] == 2)), chatter=int(np.sum(c["chatter"])),
+            record=c,
+        )
+
+    # --- derived quantities -------------------------------------------------------------
+
+    @property
+    def kinetic_energy(self) -> float:
+        return float(0.5 * np.sum(self.m * np.sum(self.v**2, axis=1))
+                     + 0.5 * np.sum(self.inertia * self.w**2))
+
+    @property
+    def area_fraction(self) -> float:
+        return float(np.pi * np.sum(self.r**2) / (self.cell[0] * self.cell[1]))
+
+    def wrapped_x(self) -> np.ndarray:
+        return self.x - self.cell * np.floor(self.x / self.cell)
+
+    def run(self, law: Law, n_intervals: int, interval_steps: int) -> dict:
+        """Per-interval means over every step, and end-of-interval values, as the kernel
+        reports them."""
+        keys = ("stress", "stress_normal", "stress_tangential", "contacts", "coordination",
+                "failing_fraction", "chatter", "chatter_fraction", "kinetic_energy",
+                "kinetic_energy_end", "speed_max_end", "cell", "area_fraction", "time")
+        out = {k: [] for k in keys}
+        steps = []
+        for _ in range(n_intervals):
+            sn = np.zeros((2, 2))
+            st = np.zeros((2, 2))
+            contacts = failing = chatter = 0
+            ke = 0.0
+            for _ in range(interval_steps):
+                s = self.step(law)
+                steps.append(s)
+                sn += s["sigma_n"]
+                st += s["sigma_t"]
+                contacts += s["contacts"]
+                failing += s["failing"]
+                chatter += s["chatter"]
+                ke += self.kinetic_energy
+            m = interval_steps
+            out["stress_normal"].append(sn / m)
+            out["stress_tangential"].append(st / m)
+            out["stress"].append((sn + st) / m)
+            out["contacts"].append(contacts / m)
+            out["coordination"].append(2.0 * contacts / m / len(self.r))
+            out["failing_fraction"].append(failing / contacts if contacts else 0.0)
+            out["chatter"].append(chatter / m)
+            out["chatter_fraction"].append(chatter / contacts if contacts else 0.0)
+            out["kinetic_energy"].append(ke / m)
+            out["kinetic_energy_end"].append(self.kinetic_energy)
+            out["speed_max_end"].append(float(np.max(np.sqrt(np.sum(self.v**2, axis=1)))))
+            out["cell"].append(self.cell.copy())
+            out["area_fraction"].append(self.area_fraction)
+            out["time"].append(self.time)
+        result = {k: np.array(v) for k, v in out.items()}
+        result["steps"] = steps
+        return result

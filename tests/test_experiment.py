@@ -1,0 +1,100 @@
+"""One experiment: the netCDF it writes, the command line, and its errors."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from floedem import io
+from floedem.experiment import Experiment, run_experiment, yield_point
+
+SHORT = dict(duration=0.006, interval=0.002)
+
+
+@pytest.fixture(scope="module")
+def pure_shear(small_stages):
+    return run_experiment(small_stages["relax"], Experiment(e_v=-0.02, **SHORT))
+
+
+def test_layout_units_and_provenance(pure_shear):
+    ds = pure_shear
+    assert ds.sizes["interval"] == 3
+    assert ds["stress"].dims == ("interval", "i", "j")
+    assert np.allclose(ds["time"].values, [0.002, 0.004, 0.006], rtol=1e-12)
+    for name, var in ds.data_vars.items():
+        assert var.attrs["units"] and var.attrs["long_name"], name
+    assert ds["stress"].attrs["units"] == "N m-1"
+    for key in ("mu", "kv", "e_c", "e_v", "orientation", "seed", "dt", "steps", "kernel_hash",
+                "wall_time_s", "pstar", "sample_file"):
+        assert key in ds.attrs, key
+    assert ds.attrs["steps"] == round(ds.attrs["duration"] / ds.attrs["dt"])
+
+
+def test_parts_add_up_and_shear_is_deviatoric(pure_shear):
+    ds = pure_shear
+    total = ds["stress"].values
+    assert np.allclose(ds["stress_normal"].values + ds["stress_tangential"].values, total,
+                       rtol=1e-12, atol=0)
+    s = yield_point(ds)
+    # pure shear (convergence on x, divergence on y): sigma_xx is the larger principal stress
+    assert s[0, 0] > s[1, 1] > 0
+
+
+def test_orientations_exchange_the_axes(small_stages, pure_shear):
+    y = run_experiment(small_stages["relax"], Experiment(e_v=-0.02, orientation="y", **SHORT))
+    sx, sy = yield_point(pure_shear), yield_point(y)
+    # a different sample orientation, not a mirror image: the roles swap within the spread
+    assert sy[1, 1] > sy[0, 0]
+    assert sy[1, 1] == pytest.approx(sx[0, 0], rel=0.5)
+
+
+def test_cli_writes_the_same_file_as_the_function(tmp_path, small_stages, pure_shear):
+    sample = io.write_atomic(small_stages["relax"], tmp_path / "sample.nc")
+    out = tmp_path / "run.nc"
+    subprocess.run([sys.executable, "-m", "floedem", "experiment", "--sample", str(sample),
+                    "--output", str(out), "--e-v", "-0.02", "--duration", "0.006",
+                    "--interval", "0.002"], check=True, capture_output=True)
+    ds = io.open_dataset(out)
+    for name in pure_shear.data_vars:
+        assert np.array_equal(ds[name].values, pure_shear[name].values), name
+
+
+def test_cli_reports_bad_input_clearly(tmp_path, small_stages):
+    sample = io.write_atomic(small_stages["relax"], tmp_path / "sample.nc")
+    r = subprocess.run([sys.executable, "-m", "floedem", "experiment", "--sample", str(sample),
+                        "--output", str(tmp_path / "x.nc"), "--duration", "0.005",
+                        "--interval", "0.002"], capture_output=True, text=True)
+    assert r.returncode == 1
+    assert "interval" in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "x.nc").exists()
+
+
+def test_experiments_need_a_relaxed_sample(small_stages):
+    with pytest.raises(ValueError, match="relaxed"):
+        run_experiment(small_stages["compact"], Experiment(**SHORT))
+
+
+def test_bad_orientation(small_stages):
+    with pytest.raises(ValueError, match="orientation"):
+        run_experiment(small_stages["relax"], Experiment(orientation="z", **SHORT))
+
+
+def test_snapshot_records_the_contact_network(small_stages):
+    ds = run_experiment(small_stages["relax"], Experiment(snapshot_times=(0.002,), **SHORT))
+    fn = ds["snapshot_0_fn"].values
+    assert fn.size > 0 and np.all((fn >= 0) & (fn <= ds.attrs["pstar"]))
+    normal = ds["snapshot_0_normal"].values
+    assert np.allclose(np.hypot(normal[:, 0], normal[:, 1]), 1.0, rtol=1e-12)
+
+
+def test_atomic_write_leaves_nothing_on_failure(tmp_path, pure_shear, monkeypatch):
+    target = tmp_path / "run.nc"
+
+    def boom(*a, **k):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(type(pure_shear), "to_netcdf", boom)
+    with pytest.raises(OSError):
+        io.write_atomic(pure_shear, target)
+    assert list(tmp_path.iterdir()) == []
