@@ -18,7 +18,7 @@ preparation:
   drag: 20.0                  # (choice) 1/s, background drag while preparing
   compaction_rate: 1.0        # (choice) 1/s, isotropic, slowed by the pressure servo
   compaction_mu: null         # (choice) friction while compacting; null: the sample's own mu
-  stop_pressure: 0.05         # (choice) densest state: target pressure in units of kn,
+  stop_pressure: 0.06         # (choice) densest state: target pressure in units of kn,
                               #   calibrated: results/calibration/calibration.csv
   stop_tolerance: 0.02        # (choice) relative band around the target pressure
   stop_coordination: 3.0      # (choice) connected network at the densest state

@@ -1,0 +1,183 @@
+"""The Snakemake workflow: the plan for both programmes, the quick programme end to end,
+reruns of only what a change touches, and recovery from a killed job."""
+
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+import yaml
+from PIL import Image
+
+ROOT = Path(__file__).resolve().parents[1]
+SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+QUICK = ["--configfile", "config/quick.yaml"]
+
+
+def copy_workflow(dest: Path) -> Path:
+    for name in ("Snakefile", "workflow", "config"):
+        src = ROOT / name
+        (shutil.copytree if src.is_dir() else shutil.copy)(src, dest / name)
+    return dest
+
+
+def snakemake(cwd, *args, check=True):
+    r = subprocess.run([*SNAKEMAKE, *args], cwd=cwd, capture_output=True, text=True)
+    if check and r.returncode != 0:
+        raise AssertionError(f"snakemake {' '.join(args)} failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}")
+    return r
+
+
+def planned_jobs(cwd, *args) -> dict:
+    """Rule -> job count of a dry run."""
+    out = snakemake(cwd, "-n", *args).stdout
+    table = out[out.index("Job stats:"):]
+    counts = {}
+    for line in table.splitlines()[3:]:
+        m = re.match(r"^(\w+)\s+(\d+)$", line.strip())
+        if not m:
+            break
+        counts[m.group(1)] = int(m.group(2))
+    return counts
+
+
+# Derivation of the plans (config/config.yaml): samples needed are mu 0.1, 0.5, 1.0 at N = 1000
+# and mu 0.5 at N = 2000 (size check), 3 seeds each: 12 samples x 3 stages. Sweep jobs, one per
+# (mu, kv, N, seed): (0.1, 100), (0.5, 100), (1.0, 100), (0.5, 25), (0.5, 2000) at N = 1000 and
+# (0.5, 100) at N = 2000, times 3 seeds = 18; divergence: 1 per seed = 3; the Figure 1
+# snapshot 1; 4 sets; fig1 + 6 yield-curve figures; 1 tables job; all.
+FULL_PLAN = dict(prepare_fill=12, prepare_compact=12, prepare_relax=12, run_sweep=18,
+                 run_divergence=3, run_snapshot=1, aggregate=4, fig1=1, yield_curve_figure=6,
+                 tables=1, all=1)
+# config/quick.yaml: the same with one seed.
+QUICK_PLAN = dict(prepare_fill=4, prepare_compact=4, prepare_relax=4, run_sweep=6,
+                  run_divergence=1, run_snapshot=1, aggregate=4, fig1=1, yield_curve_figure=6,
+                  tables=1, all=1)
+
+
+@pytest.mark.parametrize("args, plan", [((), FULL_PLAN), (QUICK, QUICK_PLAN)])
+def test_dry_run_plans_the_programme(tmp_path, args, plan):
+    copy_workflow(tmp_path)
+    counts = planned_jobs(tmp_path, *args)
+    assert counts.pop("total") == sum(plan.values())
+    assert counts == plan
+
+
+def test_bad_config_is_refused_naming_the_key(tmp_path):
+    copy_workflow(tmp_path)
+    cfg = yaml.safe_load((tmp_path / "config/quick.yaml").read_text())
+    cfg["experiments"]["e_c"] = 0
+    (tmp_path / "config/bad.yaml").write_text(yaml.safe_dump(cfg))
+    r = snakemake(tmp_path, "-n", "--configfile", "config/bad.yaml", check=False)
+    assert r.returncode != 0 and "e_c" in r.stdout + r.stderr
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    """The quick programme, run once end to end."""
+    cwd = copy_workflow(tmp_path_factory.mktemp("quick"))
+    snakemake(cwd, "-j2", *QUICK)
+    return cwd
+
+
+FIGURES = ("fig1", "fig2", "fig3", "fig4", "normality", "failing_fraction", "size_check")
+
+
+def test_quick_programme_makes_every_product(quick_run):
+    from floedem.plots import pixel_size
+
+    for name in FIGURES:
+        png = quick_run / "results/figures" / f"{name}.png"
+        with Image.open(png) as im:
+            assert im.size == pixel_size(name), name
+            assert len(set(np.asarray(im.convert("L")).ravel().tolist())) > 10, f"{name} looks empty"
+        assert (quick_run / "results/figures" / f"{name}.pdf").stat().st_size > 1000
+    header = (quick_run / "results/tables/table1.csv").read_text().splitlines()[0]
+    assert header == "mu,sigma1_dev_normal,sigma1_dev_tangential,sigma1_dev_total,sigma1_dev_total_std,n_runs"
+    header = (quick_run / "results/tables/yield_fits.csv").read_text().splitlines()[0]
+    assert header == ("set,curve,ellipse_P,ellipse_aspect_ratio,ellipse_aspect_ratio_std,fit_rms,"
+                      "teardrop_rms,lens_rms,max_normality_deviation_deg,mean_normality_deviation_deg")
+    assert (quick_run / "results/tables/size_check.csv").exists()
+
+
+def test_quick_netcdf_files_open_and_carry_units(quick_run):
+    files = sorted((quick_run / "results").rglob("*.nc"))
+    # 4 samples x 3 stages; 6 sweep jobs x 3 rates x 2 orientations; 2 divergent rates x 2;
+    # the snapshot; 4 yield curves
+    assert len(files) == 12 + 36 + 4 + 1 + 4
+    for path in files:
+        with xr.open_dataset(path) as ds:
+            for name, var in ds.data_vars.items():
+                assert "units" in var.attrs, f"{path.name}: {name}"
+            assert ds.attrs.get("kernel_hash"), path.name
+
+
+def test_every_job_logs_its_wall_time(quick_run):
+    logs = sorted((quick_run / "logs").rglob("*.log"))
+    assert logs
+    for log in logs:
+        assert "done: wall time" in log.read_text().splitlines()[-1], log
+
+
+def test_nothing_to_do_after_a_complete_run(quick_run):
+    assert "Nothing to be done" in snakemake(quick_run, "-n", *QUICK).stdout
+
+
+def edited_config(cwd, name, edit):
+    cfg = yaml.safe_load((cwd / "config/quick.yaml").read_text())
+    edit(cfg)
+    (cwd / "config" / name).write_text(yaml.safe_dump(cfg))
+    return ["--configfile", f"config/{name}"]
+
+
+def test_a_changed_parameter_reruns_only_what_it_touches(quick_run):
+    args = edited_config(quick_run, "edit1.yaml", lambda c: c["figure1"].update(time=0.03))
+    assert planned_jobs(quick_run, *args) == dict(run_snapshot=1, fig1=1, all=1, total=3)
+
+    args = edited_config(quick_run, "edit2.yaml",
+                         lambda c: c["preparation"].update(rest_speed=2e-5))
+    counts = planned_jobs(quick_run, *args)
+    assert "prepare_fill" not in counts and "prepare_compact" not in counts
+    assert counts["prepare_relax"] == 4
+
+    def slower_kv25(c):
+        c["experiments"]["timing"][0]["safety_factor"] = 0.25
+
+    counts = planned_jobs(quick_run, *edited_config(quick_run, "edit3.yaml", slower_kv25))
+    assert counts["run_sweep"] == 1 and "prepare_relax" not in counts
+
+
+def test_a_killed_job_leaves_nothing_complete_and_a_rerun_recovers(quick_run, tmp_path):
+    cwd = copy_workflow(tmp_path)
+    sample = "results/samples/relax/mu0.5_N200_seed1.nc"
+    (cwd / sample).parent.mkdir(parents=True)
+    shutil.copy(quick_run / sample, cwd / sample)
+    os.utime(cwd / sample)
+    run_dir = "results/experiments/sweep/mu0.5_kv100_N200_seed1"
+    target = f"{run_dir}/ev-0.02_y.nc"  # the last file the job writes
+    proc = subprocess.Popen([*SNAKEMAKE, "-j1", target, *QUICK], cwd=cwd,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.time() + 120
+    while not list((cwd / run_dir).glob("ev*.nc")) and time.time() < deadline:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    written = sorted(p.name for p in (cwd / run_dir).glob("ev*.nc"))
+    assert 0 < len(written) < 6, written
+    for p in (cwd / run_dir).glob("ev*.nc"):  # what exists is complete
+        with xr.open_dataset(p) as ds:
+            assert ds.sizes["interval"] == 4
+    snakemake(cwd, "--unlock", *QUICK)  # a killed Snakemake leaves its lock behind
+    snakemake(cwd, "-j1", target, "--rerun-incomplete", *QUICK)
+    for p in sorted((quick_run / run_dir).glob("ev*.nc")):
+        with xr.open_dataset(p) as ref, xr.open_dataset(cwd / run_dir / p.name) as new:
+            for name in ref.data_vars:
+                assert np.array_equal(ref[name].values, new[name].values), (p.name, name)
