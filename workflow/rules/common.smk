@@ -130,7 +130,7 @@ def set_experiments(set_name):
 
 SETS = ("friction", "damping", "divergence", "size_check")
 FIGURES = ("fig1", "fig2", "fig3", "fig4", "normality", "failing_fraction", "size_check")
-TABLES = ("table1", "yield_fits", "size_check")
+TABLES = ("table1", "yield_fits", "size_check", "point_vs_last", "divergence_intercepts")
 
 
 def final_products():

@@ -46,6 +46,11 @@ rule tables:
                           category="Tables"),
         size_check=report("results/tables/size_check.csv", caption="../report/size_check_table.rst",
                           category="Tables"),
+        point_vs_last=report("results/tables/point_vs_last.csv",
+                             caption="../report/point_vs_last.rst", category="Tables"),
+        divergence_intercepts=report("results/tables/divergence_intercepts.csv",
+                                     caption="../report/divergence_intercepts.rst",
+                                     category="Tables"),
     params:
         code=ANALYSIS_CODE,
     log:

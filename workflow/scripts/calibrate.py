@@ -13,8 +13,8 @@ with job_log(snakemake.log[0]) as log:
     scan = table[table.parameter == "stop_pressure"].copy()
     scan["chosen"] = scan.variant == best.variant
     scan["in_config"] = scan.value == float(p.chosen)
-    scan.to_csv(snakemake.output.table, index=False, float_format="%.6g")
-    table.to_csv(snakemake.output.sensitivity, index=False, float_format="%.6g")
+    io.write_csv_atomic(scan, snakemake.output.table)
+    io.write_csv_atomic(table, snakemake.output.sensitivity)
     plot_sensitivity(table, p.target, p.overlap_limit, snakemake.output.figure)
     log(f"closest sensible stop_pressure: {best.value:g} (deviatoric stress "
         f"{best.dev_pure_shear:.3f} P*/m^2 against the target {p.target}, misfit "

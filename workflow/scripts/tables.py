@@ -1,5 +1,7 @@
 """Table 1, the yield-curve fits and the size check as CSV (rule tables)."""
-from floedem import analysis
+import pandas as pd
+
+from floedem import analysis, io
 from floedem.workflow_support import job_log
 
 with job_log(snakemake.log[0]) as log:
@@ -7,5 +9,8 @@ with job_log(snakemake.log[0]) as log:
     analysis.write_table1(curves["friction"], snakemake.output.table1)
     analysis.write_yield_fits(list(curves.values()), snakemake.output.yield_fits)
     analysis.write_size_check(curves["size_check"], snakemake.output.size_check)
-    for name in ("table1", "yield_fits", "size_check"):
+    io.write_csv_atomic(pd.concat([analysis.point_vs_last(c) for c in curves.values()]),
+                        snakemake.output.point_vs_last)
+    analysis.write_divergence_intercepts(curves["divergence"], snakemake.output.divergence_intercepts)
+    for name in ("table1", "yield_fits", "size_check", "point_vs_last", "divergence_intercepts"):
         log(f"{name}:\n" + open(snakemake.output[name]).read())

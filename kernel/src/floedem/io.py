@@ -111,3 +111,13 @@ def assert_finite(ds: xr.Dataset) -> None:
             continue
         if not np.all(np.isfinite(var.values)):
             raise ValueError(f"refusing to write non-finite values in variable {name!r}")
+
+
+def write_csv_atomic(table, path) -> Path:
+    """Write a pandas DataFrame as CSV via a temporary file in the same folder."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.part")
+    table.to_csv(tmp, index=False, float_format="%.6g")
+    os.replace(tmp, path)
+    return path
