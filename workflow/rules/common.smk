@@ -204,3 +204,22 @@ def figure_inputs(wildcards):
             inputs[f"series_kv{fmt(kv)}"] = run_files(
                 "sweep", config["sets"]["damping"]["mu"][0], kv, n_disks(), seed)[-2]
     return inputs
+
+
+CURVE_KEY = {"friction": "mu", "damping": "kv", "divergence": "time", "size_check": "size"}
+
+
+def aggregate_inputs(wildcards):
+    return set_experiments(wildcards.set)
+
+
+def aggregate_times(wildcards):
+    return config["sets"]["divergence"]["times"] if wildcards.set == "divergence" else None
+
+
+def aggregate_curve_key(wildcards):
+    return CURVE_KEY[wildcards.set]
+
+
+def curves(*sets):
+    return {s: f"results/yield_curves/{s}.nc" for s in sets}

@@ -1,10 +1,6 @@
 # Every figure and table of the paper (SPEC 9), and the analysis beyond it, from stored results.
 
 
-def curves(*sets):
-    return {s: f"results/yield_curves/{s}.nc" for s in sets}
-
-
 rule fig1:
     input:
         snapshot="results/experiments/snapshot/figure1.nc",
