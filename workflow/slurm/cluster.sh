@@ -63,8 +63,9 @@
 #     The plugin logs (--verbose) "SLURM query command failed: Slurm accounting
 #     storage is disabled", drops the job from its active list after 5 failed
 #     attempts and then waits for ever ("No active jobs; skipping status query."):
-#     the job COMPLETED in SLURM, Snakemake never notices. Measured: a run
-#     killed by `timeout` after 14 min, never finished.
+#     the job COMPLETED in SLURM, Snakemake never notices. Seen here: a
+#     one-level run still waiting after 14 minutes (SIGTERM at 200 s only made
+#     it "exit after finishing currently running jobs"); killed by hand.
 #   * `squeue --states=all` asks slurmctld itself, and slurmctld keeps finished
 #     jobs (COMPLETED, FAILED, TIMEOUT, CANCELLED, OUT_OF_MEMORY, ...) for
 #     MinJobAge seconds. The plugin honours `squeue` only while
@@ -81,11 +82,17 @@
 #   * Other plugin calls that touch accounting, harmless here: without a
 #     slurm_account resource it tries to guess one with sacct (fails, warns
 #     "Unable to guess SLURM account. Trying to proceed without.") and submits
-#     without -A. With a slurm_account it validates it with sacctmgr, then
-#     sshare; that fails without slurmdbd, so set NO slurm_account on this
-#     cluster. (--slurm-no-account exists in 2.8.0 but the code never reads it.)
+#     without -A. With a slurm_account it validates it: sacctmgr fails ("You
+#     are not running a supported accounting_storage plugin"), sshare prints
+#     nothing, the plugin warns "Both 'sacctmgr' and 'sshare' returned empty
+#     results for account '...'. Proceeding without account validation." and
+#     submits with -A <it>, which SLURM accepts (no accounting, no
+#     enforcement). So the profile's slurm_account placeholder, filled in,
+#     does not break this cluster. (--slurm-no-account exists in 2.8.0 but
+#     the code never reads it.)
 #   * Partition: the only partition is Default=YES; the plugin finds it with
-#     `sinfo -o %P` and submits with -p <it>. No slurm_partition needed.
+#     `sinfo -o %P` and submits with -p <it>. No slurm_partition needed (one
+#     naming another partition makes sbatch fail).
 #   * On real clusters (they run slurmdbd) keep the plugin's default, sacct.
 # ---------------------------------------------------------------------------
 set -euo pipefail
@@ -205,25 +212,25 @@ start_munge() {
         log "munged already running (pid $(cat "$MUNGE_DIR/munged.pid"))"
         return 0
     fi
+    # munged insists that every user can reach its socket ("Socket is
+    # inaccessible: execute permissions for all required on ..." for a 0700
+    # directory), so the directory is 0755 and only the key itself is 0400.
     mkdir -p "$MUNGE_DIR"
-    chmod 0700 "$MUNGE_DIR"
+    chmod 0755 "$MUNGE_DIR"
     if [[ ! -s "$MUNGE_DIR/munge.key" ]]; then
         log "creating munge key $MUNGE_DIR/munge.key"
         (umask 077 && dd if=/dev/urandom of="$MUNGE_DIR/munge.key" bs=1024 count=1 status=none)
     fi
     chmod 0400 "$MUNGE_DIR/munge.key"
     rm -f "$MUNGE_SOCKET" "$MUNGE_SOCKET.lock"
-    # --force: munged (as root) otherwise objects to a state directory below
-    # /tmp, a world-writable (sticky) parent.
-    munged --force \
+    munged \
         --key-file="$MUNGE_DIR/munge.key" \
         --socket="$MUNGE_SOCKET" \
         --pid-file="$MUNGE_DIR/munged.pid" \
         --log-file="$MUNGE_DIR/munged.log" \
         --seed-file="$MUNGE_DIR/munged.seed" ||
         die "munged failed to start (log: $MUNGE_DIR/munged.log)"
-    local i
-    for i in $(seq 50); do
+    for _ in $(seq 50); do
         [[ -S $MUNGE_SOCKET ]] && break
         sleep 0.1
     done
@@ -234,6 +241,11 @@ start_munge() {
 link_etc_conf() {
     mkdir -p /etc/slurm
     if [[ -L $ETC_CONF ]]; then
+        local other
+        other=$(dirname "$(readlink "$ETC_CONF")")
+        if [[ $other != "$STATE" ]] && pid_alive "$other/run/slurmctld.pid"; then
+            die "another cluster.sh cluster is running (state in $other): stop it first (FLOEDEM_SLURM_DIR=$other $0 stop)"
+        fi
         ln -sfn "$CONF" "$ETC_CONF"
     elif [[ -e $ETC_CONF ]]; then
         die "$ETC_CONF exists and is not a link made by this script: refusing to replace a real SLURM configuration"
@@ -267,8 +279,12 @@ cmd_start() {
     if ! pid_alive "$STATE/run/slurmd.pid"; then
         sl slurmd -f "$CONF" || { dump_logs; die "slurmd failed to start"; }
     fi
-    local deadline=$((SECONDS + START_TIMEOUT)) st=""
+    local t_daemons=$SECONDS deadline=$((SECONDS + START_TIMEOUT)) st=""
     while ((SECONDS < deadline)); do
+        if ((SECONDS - t_daemons >= 2)); then
+            pid_alive "$STATE/run/slurmctld.pid" || { dump_logs; die "slurmctld exited"; }
+            pid_alive "$STATE/run/slurmd.pid" || { dump_logs; die "slurmd exited"; }
+        fi
         st=$(node_state || true)
         case "$st" in
         idle | mixed | allocated) break ;;
@@ -289,12 +305,12 @@ cmd_start() {
 }
 
 stop_pidfile() { # name pidfile
-    local name=$1 pidfile=$2 pid i
+    local name=$1 pidfile=$2 pid
     [[ -s $pidfile ]] || return 0
     pid=$(cat "$pidfile")
     if kill -0 "$pid" 2>/dev/null; then
         kill -TERM "$pid" 2>/dev/null || true
-        for i in $(seq 100); do
+        for _ in $(seq 100); do
             kill -0 "$pid" 2>/dev/null || break
             sleep 0.1
         done
@@ -312,9 +328,9 @@ cmd_stop() {
     if [[ -e $CONF ]] && pid_alive "$STATE/run/slurmctld.pid" && pid_alive "$STATE/run/slurmd.pid"; then
         # Cancel what is left, and give the job steps a moment to end: slurmstepd
         # processes outlive slurmd, so stopping the daemons first would orphan them.
-        local left i
+        local left
         sl scancel --quiet --partition="$PARTITION" 2>/dev/null || true
-        for i in $(seq 40); do
+        for _ in $(seq 40); do
             left=$(sl squeue --noheader --states=RUNNING,COMPLETING,PENDING,CONFIGURING,SUSPENDED 2>/dev/null | wc -l) || left=0
             ((left == 0)) && break
             sleep 0.5
