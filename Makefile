@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.floedem-installed
 KERNEL_FILES := $(wildcard kernel/cpp/* kernel/src/floedem/*.py) kernel/pyproject.toml kernel/CMakeLists.txt
 
-.PHONY: install reproduce quick test benchmarks calibrate report clean-venv
+.PHONY: install reproduce quick test test-slurm benchmarks calibrate report clean-venv
 
 $(STAMP): requirements.lock $(KERNEL_FILES)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -26,6 +26,10 @@ quick: install
 
 test: install
 	$(BIN)/python -m pytest -q tests
+
+# The workflow through a real single-node SLURM (root: installs and starts the daemons).
+test-slurm: install
+	$(BIN)/python -m pytest -q -m slurm tests/test_slurm.py
 
 benchmarks: install
 	$(BIN)/snakemake -j2 benchmarks

@@ -39,10 +39,11 @@ experiments:
   e_v: [0.02, 0.01, 0.005, 0.0, -0.01, -0.02]   # variable principal strain rates
   orientations: [x, y]        # e_c on x, then on y
   margin: 0.1                 # (choice) neighbour-list skin over the mean diameter
-  # per kv: duration and averaging interval (SPEC 7), time-step safety factor (choice)
+  # per kv: duration and averaging interval (SPEC 7), time-step safety factor (choice: the
+  # fastest with stress error < 1% and a failing fraction within 1%, results/tables/runtime_vs_error.csv)
   timing:
-    - {kv: 25, duration: 0.1, interval: 0.02, safety_factor: 0.5}
-    - {kv: 100, duration: 0.1, interval: 0.02, safety_factor: 0.5}
+    - {kv: 25, duration: 0.1, interval: 0.02, safety_factor: 0.3}
+    - {kv: 100, duration: 0.1, interval: 0.02, safety_factor: 0.2}
     - {kv: 2000, duration: 0.03, interval: 0.002, safety_factor: 0.3}
 
 sets:
@@ -74,3 +75,33 @@ calibration:                  # `snakemake -j2 calibrate` (SPEC 8: the one publi
     compaction_mu: [0.0]      # what it would take: frictionless compaction
   overlap_limit: 0.05         # physically sensible: mean overlap below 5% of a diameter
   result: results/calibration/calibration.csv
+
+convergence:                  # run time against error, stability: `snakemake -j2 benchmarks`
+  mu: 0.5
+  seed: 1
+  n_disks: [1000, 2000, 4000] # the first runs the full sweep, the others the size grid
+  kv: [25, 100, 2000]
+  ratios: [1.0, 0.0, -1.0]    # e_v / e_c: isotropic, uniaxial convergence, pure shear
+  timing:                     # per kv: duration and averaging interval (SPEC 7)
+    - {kv: 25, duration: 0.1, interval: 0.02}
+    - {kv: 100, duration: 0.1, interval: 0.02}
+    - {kv: 2000, duration: 0.03, interval: 0.002}
+  safety_factors: [0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.7, 1.0, 1.5, 2.0]  # smallest: reference
+  bisection_steps: 4          # accuracy limit: bisections inside the first step past tolerance
+  tolerance: 0.01             # the error the defaults must stay under
+  margin: 0.1                 # the sweep's neighbour margin (over <d>)
+  margins: [0.02, 0.3, 1.0]   # cost only, at margin_safety_factor: stresses agree to round-off
+  margin_safety_factor: 0.3
+  perturbations: [1.0e-12, 1.0e-6]  # chaos and sensitivity floors: positions x (1 + p)
+  perturbation_safety_factor: 0.2
+  size_ratios: [-1.0]         # the other N: these ratios, this grid, against their finest run
+  size_safety_factors: [0.1, 0.2, 0.3, 0.4, 0.5, 1.0]
+  blowup:                     # elastic phase with kn = ks, cn = kv (the oscillator of eq. 10)
+    scan: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.5, 2.0]
+    bisection_steps: 6
+    steps: 2000               # trial length in steps of the oscillator limit (same time for all)
+    energy_factor: 100.0      # blow-up: kinetic energy above this times the reference run's
+    reference_safety_factor: 0.1
+    vp_safety_factors: [2.0, 5.0, 10.0]   # viscous-plastic far past its limit: must complete
+    large_n: 20000            # short runs of a large jittered lattice at the configured factors
+    large_n_steps: 1000

@@ -11,8 +11,8 @@ experiments:
   orientations: [x, y]
   margin: 0.1
   timing:
-    - {kv: 25, duration: 0.04, interval: 0.01, safety_factor: 0.5}
-    - {kv: 100, duration: 0.04, interval: 0.01, safety_factor: 0.5}
+    - {kv: 25, duration: 0.04, interval: 0.01, safety_factor: 0.3}
+    - {kv: 100, duration: 0.04, interval: 0.01, safety_factor: 0.2}
     - {kv: 2000, duration: 0.006, interval: 0.002, safety_factor: 0.3}
 sets:
   friction: {kv: [100], mu: [0.1, 0.5, 1.0]}
@@ -39,3 +39,32 @@ calibration:
     kn: [1.0e+6]
   overlap_limit: 0.05
   result: results/calibration/calibration.csv
+convergence:
+  mu: 0.5
+  seed: 1
+  n_disks: [200, 400]
+  kv: [25, 100, 2000]
+  ratios: [-1.0]
+  timing:
+    - {kv: 25, duration: 0.01, interval: 0.005}
+    - {kv: 100, duration: 0.01, interval: 0.005}
+    - {kv: 2000, duration: 0.002, interval: 0.001}
+  safety_factors: [0.1, 0.5, 2.0]
+  bisection_steps: 1
+  tolerance: 0.01
+  margin: 0.1
+  margins: [0.3]
+  margin_safety_factor: 0.5
+  perturbations: [1.0e-12, 1.0e-6]
+  perturbation_safety_factor: 0.5
+  size_ratios: [-1.0]
+  size_safety_factors: [0.2, 0.5]
+  blowup:
+    scan: [0.2, 0.5, 1.0, 2.0]
+    bisection_steps: 2
+    steps: 200
+    energy_factor: 100.0
+    reference_safety_factor: 0.2
+    vp_safety_factors: [5.0]
+    large_n: 2000
+    large_n_steps: 100

@@ -5,8 +5,8 @@ from floedem.workflow_support import code_hash
 # Code versions as params: a job reruns when the kernel or the modules it runs change.
 KERNEL = code_hash("kernel")
 SAMPLES_CODE = code_hash("kernel", "io", "samples")
-EXPERIMENT_CODE = code_hash("kernel", "io", "experiment")
-CALIBRATION_CODE = code_hash("kernel", "io", "samples", "experiment", "calibration")
+EXPERIMENT_CODE = code_hash("kernel", "io", "experiment", "convergence")
+CALIBRATION_CODE = code_hash("kernel", "io", "samples", "experiment", "convergence", "calibration")
 ANALYSIS_CODE = code_hash("analysis", "plots", "experiment")
 
 wildcard_constraints:

@@ -4,7 +4,7 @@ type: object
 definitions:
   positive: {type: number, exclusiveMinimum: 0}
   rate: {type: number}
-required: [constants, preparation, samples, experiments, sets, figure1, calibration]
+required: [constants, preparation, samples, experiments, sets, figure1, calibration, convergence]
 properties:
   constants:
     type: object
@@ -125,3 +125,57 @@ properties:
         additionalProperties: {type: array, minItems: 1, items: {type: number, minimum: 0}}
       overlap_limit: {$ref: "#/definitions/positive"}
       result: {type: string}
+  convergence:
+    type: object
+    additionalProperties: false
+    required: [mu, seed, n_disks, kv, ratios, timing, safety_factors, bisection_steps, tolerance,
+               margin, margins, margin_safety_factor, perturbations, perturbation_safety_factor,
+               size_ratios, size_safety_factors, blowup]
+    properties:
+      mu: {type: number, minimum: 0}
+      seed: {type: integer, minimum: 0}
+      n_disks: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 16}}
+      kv: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/positive"}}
+      ratios: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/rate"}}
+      timing:
+        type: array
+        minItems: 1
+        items:
+          type: object
+          additionalProperties: false
+          required: [kv, duration, interval]
+          properties:
+            kv: {$ref: "#/definitions/positive"}
+            duration: {$ref: "#/definitions/positive"}
+            interval: {$ref: "#/definitions/positive"}
+      safety_factors: &factors
+        type: array
+        minItems: 2
+        uniqueItems: true
+        items: {$ref: "#/definitions/positive"}
+      bisection_steps: {type: integer, minimum: 0}
+      tolerance: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      margin: {$ref: "#/definitions/positive"}
+      margins: {type: array, uniqueItems: true, items: {$ref: "#/definitions/positive"}}
+      margin_safety_factor: {$ref: "#/definitions/positive"}
+      perturbations:
+        type: array
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0, maximum: 1.0e-3}
+      perturbation_safety_factor: {$ref: "#/definitions/positive"}
+      size_ratios: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/rate"}}
+      size_safety_factors: *factors
+      blowup:
+        type: object
+        additionalProperties: false
+        required: [scan, bisection_steps, steps, energy_factor, reference_safety_factor,
+                   vp_safety_factors, large_n, large_n_steps]
+        properties:
+          scan: *factors
+          bisection_steps: {type: integer, minimum: 0}
+          steps: {type: integer, minimum: 1}
+          energy_factor: {type: number, exclusiveMinimum: 1}
+          reference_safety_factor: {$ref: "#/definitions/positive"}
+          vp_safety_factors: {type: array, items: {$ref: "#/definitions/positive"}}
+          large_n: {type: integer, minimum: 16}
+          large_n_steps: {type: integer, minimum: 1}

@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time as _time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional
@@ -15,6 +16,7 @@ import numpy as np
 import xarray as xr
 
 from . import io
+from .convergence import ChatterWarning, chatter_message, check_chatter
 from .kernel import Phase, run_phase
 
 ORIENTATIONS = ("x", "y")
@@ -31,7 +33,7 @@ class Experiment:
     orientation: str = "x"   # "x": e_c on the x axis; "y": e_c on y
     duration: float = 0.1
     interval: float = 0.02
-    safety_factor: float = 0.5
+    safety_factor: float = 0.2  # the measured default for kv = 100 (config experiments.timing)
     margin: float = 0.1      # neighbour-list skin over the mean diameter
     ks: float = 2.5e5
     pstar: float = 0.00625
@@ -119,6 +121,9 @@ def run_experiment(sample: xr.Dataset, exp: Experiment,
     )
     ds.attrs.update(a)
     ds.attrs.update(io.provenance())
+    ds.attrs["chatter_flagged"] = int(check_chatter(ds))
+    if ds.attrs["chatter_flagged"]:  # SPEC 6: past the accuracy limit the scheme fails silently
+        warnings.warn(chatter_message(ds), ChatterWarning, stacklevel=2)
     for k, snap in enumerate(res.snapshots):
         ds = ds.merge(_snapshot_vars(snap, k))
     if res.snapshots:

@@ -168,8 +168,27 @@ class PhaseResult:
         return self.safety_factor > 1.0
 
 
+# Most steps one phase may take, and most neighbour-grid bins: far beyond any real run, they
+# keep the step counter inside int64 and the grid inside memory.
+MAX_STEPS = 2**62
+MAX_BINS = 10**7
+
+
+def _is_real(value) -> bool:
+    """A real scalar: Python or NumPy int or float, but not bool (nor a string)."""
+    return (isinstance(value, (int, float, np.integer, np.floating))
+            and not isinstance(value, (bool, np.bool_)))
+
+
+def _finite(value) -> bool:
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an int too large for a float
+        return False
+
+
 def _check_finite_positive(name, value, allow_zero=False):
-    ok = isinstance(value, (int, float, np.floating, np.integer)) and math.isfinite(value)
+    ok = _is_real(value) and _finite(value)
     ok = ok and (value >= 0 if allow_zero else value > 0)
     if not ok:
         need = "non-negative" if allow_zero else "positive"
@@ -181,9 +200,20 @@ def _check_array(name, a, shape, dtype=float):
         raise ValueError(f"{name} must be a NumPy array, got {type(a).__name__}")
     if a.shape != shape:
         raise ValueError(f"{name} must have shape {shape}, got {a.shape}")
-    if np.issubdtype(dtype, np.floating) and not np.all(np.isfinite(a)):
-        bad = np.argwhere(~np.isfinite(a))[0]
-        raise ValueError(f"{name} must be finite, got {a[tuple(bad)]!r} at index {tuple(bad)}")
+    if np.issubdtype(dtype, np.floating):
+        if not (np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)):
+            raise ValueError(f"{name} must hold real numbers, got dtype {a.dtype}")
+        if not np.all(np.isfinite(a)):
+            bad = np.argwhere(~np.isfinite(a))[0]
+            raise ValueError(f"{name} must be finite, got {a[tuple(bad)]!r} at index {tuple(bad)}")
+    else:
+        if not np.issubdtype(a.dtype, np.integer):
+            raise ValueError(f"{name} must hold integers, got dtype {a.dtype}")
+        info = np.iinfo(dtype)
+        if a.size and (a.min() < info.min or a.max() > info.max):
+            bad = np.argwhere((a < info.min) | (a > info.max))[0]
+            raise ValueError(f"{name} must fit {np.dtype(dtype).name}, got {a[tuple(bad)]!r} "
+                             f"at index {tuple(bad)}")
 
 
 def interaction_range(state: State, phase: Phase) -> float:
@@ -196,6 +226,10 @@ def margin_length(state: State, phase: Phase) -> float:
 
 
 def validate_state(state: State) -> None:
+    if not isinstance(state, State):
+        raise ValueError(f"state must be a floedem.State, got {type(state).__name__}")
+    if not isinstance(state.radius, np.ndarray):
+        raise ValueError(f"radius must be a NumPy array, got {type(state.radius).__name__}")
     n = state.n
     if state.radius.ndim != 1 or n == 0:
         raise ValueError(f"N (number of disks) must be positive, got radius shape {state.radius.shape}")
@@ -208,6 +242,10 @@ def validate_state(state: State) -> None:
         if np.any(a <= 0):
             i = int(np.argmin(a))
             raise ValueError(f"{name} must be positive, got {a[i]!r} for disk {i}")
+        if np.any(a < np.finfo(float).tiny):  # subnormal: eq. (10) would give no time step
+            i = int(np.argmin(a))
+            raise ValueError(f"{name} must not be subnormal (below {np.finfo(float).tiny:.3g}), "
+                             f"got {a[i]!r} for disk {i}")
     _check_array("x", state.x, (n, 2))
     _check_array("v", state.v, (n, 2))
     _check_array("omega", state.omega, (n,))
@@ -215,8 +253,9 @@ def validate_state(state: State) -> None:
     if np.any(state.cell <= 0):
         raise ValueError(f"cell side lengths must be positive, got {state.cell.tolist()}")
     for name in ("time", "pressure_prev"):
-        if not math.isfinite(getattr(state, name)):
-            raise ValueError(f"{name} must be finite, got {getattr(state, name)!r}")
+        v = getattr(state, name)
+        if not (_is_real(v) and _finite(v)):
+            raise ValueError(f"{name} must be a finite number, got {v!r}")
     # A fresh sample lies in the cell; a continued one may have drifted out since its last
     # neighbour refresh (positions are wrapped at refreshes only), never by a whole cell.
     lo, hi = (0.0, 1.0) if state.pairs is None else (-1.0, 2.0)
@@ -237,20 +276,28 @@ def validate_state(state: State) -> None:
         _check_array("fstate", state.fstate, (p,), np.int8)
         _check_array("disp", state.disp, (n, 2))
         _check_array("growth", state.growth, (2,))
+        if np.any((state.fstate < 0) | (state.fstate > 2)):
+            k = int(np.argwhere((state.fstate < 0) | (state.fstate > 2))[0][0])
+            raise ValueError(f"fstate must be 0, 1 or 2, got {state.fstate[k]!r} for pair {k}")
 
 
 def validate_phase(phase: Phase) -> None:
-    if phase.law not in LAWS:
+    if not isinstance(phase, Phase):
+        raise ValueError(f"phase must be a floedem.Phase, got {type(phase).__name__}")
+    if not isinstance(phase.law, str) or phase.law not in LAWS:
         raise ValueError(f"law must be one of {LAWS}, got {phase.law!r}")
-    try:
-        ex, ey = (float(r) for r in phase.strain_rate)
-    except (TypeError, ValueError):
-        raise ValueError(f"strain_rate must be two numbers (ex, ey), got {phase.strain_rate!r}")
-    if not (math.isfinite(ex) and math.isfinite(ey)):
+    rate = phase.strain_rate
+    if (not isinstance(rate, (tuple, list, np.ndarray)) or len(rate) != 2
+            or not all(_is_real(r) for r in rate)):
+        raise ValueError(f"strain_rate must be two numbers (ex, ey), got {rate!r}")
+    if not all(_finite(r) for r in rate):
         raise ValueError(f"strain_rate must be finite, got {phase.strain_rate!r}")
     _check_finite_positive("duration", phase.duration)
     _check_finite_positive("interval", phase.interval)
     n_int = phase.duration / phase.interval
+    if not math.isfinite(n_int) or n_int > MAX_STEPS:
+        raise ValueError(f"duration {phase.duration!r} over interval {phase.interval!r} gives "
+                         f"more than {MAX_STEPS} intervals")
     if abs(n_int - round(n_int)) > 1e-9 * max(1.0, n_int) or round(n_int) < 1:
         raise ValueError(
             f"interval {phase.interval!r} must divide duration {phase.duration!r} a whole number of times"
@@ -267,13 +314,18 @@ def validate_phase(phase: Phase) -> None:
     _check_finite_positive("safety_factor", phase.safety_factor)
     _check_finite_positive("margin", phase.margin)
     _check_finite_positive("max_move_fraction", phase.max_move_fraction)
+    if not isinstance(phase.snapshot_times, (tuple, list)):
+        raise ValueError(f"snapshot_times must be a tuple of times, got {phase.snapshot_times!r}")
     for t in phase.snapshot_times:
-        if not (isinstance(t, (int, float)) and 0 <= t <= phase.duration):
+        if not (_is_real(t) and _finite(t) and 0 <= t <= phase.duration):
             raise ValueError(f"snapshot time {t!r} must lie in [0, duration = {phase.duration}]")
     if phase.stop is not None:
+        if not isinstance(phase.stop, Stop):
+            raise ValueError(f"stop must be a floedem.Stop or None, got {phase.stop!r}")
         for f in dataclasses.fields(phase.stop):
             v = getattr(phase.stop, f.name)
-            if not isinstance(v, (int, float)) or math.isnan(v):
+            infinite = isinstance(v, (float, np.floating)) and math.isinf(v)  # no bound
+            if not (_is_real(v) and (_finite(v) or infinite)):
                 raise ValueError(f"stop.{f.name} must be a number, got {v!r}")
 
 
@@ -292,9 +344,18 @@ def time_step(state: State, phase: Phase) -> tuple[float, float, int, int]:
         k, c = (max(phase.kn, phase.ks) if phase.mu > 0 else phase.kn), phase.cn
     dt_limit = _kernel.oscillator_dt(k, c, m)
     target = phase.safety_factor * dt_limit
-    interval_steps = max(1, math.ceil(phase.interval / target * (1 - 1e-12)))
-    dt = phase.interval / interval_steps
+    if not (math.isfinite(target) and target > 0):
+        raise ValueError(f"the time step of eq. (10) is {dt_limit!r} s for the lightest disk "
+                         f"(mass {m!r} kg, k = {k!r} N/m, c = {c!r} N s/m), times safety_factor "
+                         f"{phase.safety_factor!r}: no usable time step")
+    per_interval = phase.interval / target * (1 - 1e-12)
     n_intervals = int(round(phase.duration / phase.interval))
+    if not per_interval * n_intervals < MAX_STEPS:
+        raise ValueError(f"duration {phase.duration!r} s at time step {target:.3g} s (safety_factor "
+                         f"{phase.safety_factor!r}) needs about {per_interval * n_intervals:.3g} "
+                         f"steps, more than {MAX_STEPS}")
+    interval_steps = max(1, math.ceil(per_interval))
+    dt = phase.interval / interval_steps
     return dt, dt_limit, interval_steps, n_intervals
 
 
@@ -315,6 +376,11 @@ def run_phase(
             f"cell {state.cell.tolist()} m is smaller than twice the interaction range "
             f"{rng:.6g} m (2 r_max + margin): the minimum image would break"
         )
+    bins = float(state.cell[0] / rng) * float(state.cell[1] / rng)
+    if bins > MAX_BINS:
+        raise ValueError(
+            f"cell {state.cell.tolist()} m holds {bins:.3g} neighbour-grid bins of the interaction "
+            f"range {rng:.6g} m, more than {MAX_BINS:.0e}: the system is too dilute for the grid")
     dt, dt_limit, interval_steps, n_intervals = time_step(state, phase)
     snapshot_steps = sorted({min(int(round(t / dt)), n_intervals * interval_steps - 1)
                              for t in phase.snapshot_times})

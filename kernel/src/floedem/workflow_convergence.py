@@ -1,0 +1,82 @@
+"""The jobs of the run-time-against-error study and the stability runs, from the workflow's
+config (``convergence:``); used by workflow/rules/benchmarks.smk, where each function taking
+``wildcards`` is bound to the config with functools.partial."""
+
+from __future__ import annotations
+
+from .samples import sample_name
+
+
+def _fmt(value) -> str:
+    return f"{float(value):g}"
+
+
+def cases(config: dict) -> list:
+    """(kv, ratio, N): every ratio at the sweep's N (the first), the size ratios at the rest."""
+    c = config["convergence"]
+    main, *others = c["n_disks"]
+    out = [(kv, r, main) for kv in c["kv"] for r in c["ratios"]]
+    out += [(kv, r, n) for n in others for kv in c["kv"] for r in c["size_ratios"]]
+    return out
+
+
+def case_files(config: dict) -> list:
+    return [f"results/benchmarks/convergence/kv{_fmt(kv)}_ratio{_fmt(r)}_N{n}.nc"
+            for kv, r, n in cases(config)]
+
+
+def sample_file(config: dict, n) -> str:
+    c = config["convergence"]
+    return f"results/samples/relax/{sample_name(float(c['mu']), int(n), int(c['seed']))}"
+
+
+def case_sample(config: dict, wildcards) -> str:
+    return sample_file(config, wildcards.n)
+
+
+def _timing(config: dict, kv) -> dict:
+    for row in config["convergence"]["timing"]:
+        if float(row["kv"]) == float(kv):
+            return row
+    raise ValueError(f"convergence.timing has no entry for kv = {kv}")
+
+
+def case_base(config: dict, wildcards) -> dict:
+    """The experiment of one case (floedem.experiment.Experiment fields), before its safety
+    factor and margin are varied."""
+    c, e_c = config["convergence"], float(config["experiments"]["e_c"])
+    t = _timing(config, wildcards.kv)
+    return dict(mu=float(c["mu"]), kv=float(wildcards.kv), e_c=e_c,
+                e_v=float(wildcards.ratio) * e_c, orientation="x",
+                duration=float(t["duration"]), interval=float(t["interval"]),
+                margin=float(c["margin"]), ks=float(config["constants"]["ks"]),
+                pstar=float(config["constants"]["pstar"]))
+
+
+def case_settings(config: dict, wildcards) -> dict:
+    """floedem.convergence.CaseSettings of one case: the full sweep at the first N, the size
+    grid against its own finest run at the others."""
+    c = config["convergence"]
+    if int(wildcards.n) == int(c["n_disks"][0]):
+        return dict(safety_factors=tuple(c["safety_factors"]), margins=tuple(c["margins"]),
+                    margin_safety_factor=float(c["margin_safety_factor"]),
+                    perturbations=tuple(float(x) for x in c["perturbations"]),
+                    perturbation_safety_factor=float(c["perturbation_safety_factor"]),
+                    bisection_steps=int(c["bisection_steps"]), tolerance=float(c["tolerance"]))
+    return dict(safety_factors=tuple(c["size_safety_factors"]), tolerance=float(c["tolerance"]))
+
+
+def configured_safety_factors(config: dict) -> dict:
+    """kv -> the experiments' safety factor in config (experiments.timing)."""
+    return {float(row["kv"]): float(row["safety_factor"])
+            for row in config["experiments"]["timing"]}
+
+
+def blowup_parameters(config: dict) -> dict:
+    """Everything the stability runs need: the elastic oscillator of eq. (10) has kn = ks."""
+    c = config["convergence"]
+    ks = float(config["constants"]["ks"])
+    e_c = float(config["experiments"]["e_c"])
+    return dict(c["blowup"], kv=[float(kv) for kv in c["kv"]], mu=float(c["mu"]), kn=ks, ks=ks,
+                pstar=float(config["constants"]["pstar"]), strain_rate=(e_c, -e_c),
+                default_safety_factors=configured_safety_factors(config))

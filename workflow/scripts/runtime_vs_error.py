@@ -1,0 +1,11 @@
+"""Every case of the study in one file and its table (rule runtime_vs_error)."""
+from floedem import convergence, io
+from floedem.workflow_support import job_log
+
+with job_log(snakemake.log[0]) as log:
+    cases = [io.open_dataset(path) for path in snakemake.input]
+    ds = convergence.combine(cases, snakemake.params.main_n)
+    io.write_atomic(ds, snakemake.output.nc)
+    table = convergence.table(ds)
+    table.to_csv(snakemake.output.table, index=False, float_format="%.6g")
+    log(f"{len(cases)} cases, {len(table)} settings")

@@ -1,0 +1,8 @@
+"""Wall time per experiment against error (rule runtime_vs_error_figure)."""
+from floedem import io
+from floedem.plots_convergence import plot_runtime_vs_error
+from floedem.workflow_support import job_log
+
+with job_log(snakemake.log[0]) as log:
+    plot_runtime_vs_error(io.open_dataset(snakemake.input[0]), snakemake.output[0])
+    log(f"wrote {snakemake.output[0]}")
