@@ -98,3 +98,19 @@ def test_atomic_write_leaves_nothing_on_failure(tmp_path, pure_shear, monkeypatc
     with pytest.raises(OSError):
         io.write_atomic(pure_shear, target)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_runs_of_different_samples_assemble_into_one_curve(small_prep, small_stages):
+    from floedem import analysis, samples
+
+    quiet = lambda m: None  # noqa: E731
+    other = samples.prepare_stage("fill", small_prep, 0.5, 2, log=quiet)
+    for stage in ("compact", "relax"):
+        other = samples.prepare_stage(stage, small_prep, 0.5, 2, other, log=quiet)
+    runs = [run_experiment(s, Experiment(e_v=ev, **SHORT))
+            for s in (small_stages["relax"], other) for ev in (0.02, -0.02)]
+    # the nominal <d> is shared; each sample's own mean diameter differs
+    assert runs[0].attrs["mean_diameter"] == runs[2].attrs["mean_diameter"]
+    assert runs[0].attrs["sample_mean_diameter"] != runs[2].attrs["sample_mean_diameter"]
+    yc = analysis.assemble(runs, "friction", "mu")
+    assert yc["n_runs"].values.tolist() == [[2, 2]]

@@ -80,13 +80,27 @@ def experiment(argv=None) -> int:
     return 0
 
 
-COMMANDS = {"prepare": prepare, "experiment": experiment}
+def overhead(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="floedem overhead", description=(
+        "Per-job overhead of a finished workflow run: job wall times (benchmarks/) against "
+        "the kernel time recorded in the results (results/)."))
+    ap.add_argument("root", nargs="?", default=".", help="the workflow's working directory")
+    a = ap.parse_args(argv)
+    from .workflow_support import overhead as measure
+
+    for kind, v in measure(a.root).items():
+        print(f"{kind:12s} {v['jobs']:4d} jobs  job time {v['job_s']:9.1f} s  kernel time "
+              f"{v['kernel_s']:9.1f} s  overhead {100 * v['overhead']:6.1f}%")
+    return 0
+
+
+COMMANDS = {"prepare": prepare, "experiment": experiment, "overhead": overhead}
 
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if not argv or argv[0] not in COMMANDS:
-        print("usage: floedem {prepare,experiment} ... (see floedem COMMAND --help)",
+        print("usage: floedem {prepare,experiment,overhead} ... (see floedem COMMAND --help)",
               file=sys.stderr)
         return 2
     try:

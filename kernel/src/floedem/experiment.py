@@ -112,11 +112,12 @@ def run_experiment(sample: xr.Dataset, exp: Experiment,
         ratio=exp.e_v / exp.e_c, strain_rate_x=exp.strain_rate[0], strain_rate_y=exp.strain_rate[1],
         seed=int(sample.attrs["seed"]), n_disks=int(sample.attrs["n_disks"]),
         sample_mu=float(sample.attrs["mu"]), sample_file=str(sample_file),
-        mean_diameter=float(2 * np.mean(sample["radius"].values)),
+        mean_diameter=float(sample.attrs["prep_mean_diameter"]),  # <d>, SPEC 7
+        sample_mean_diameter=float(2 * np.mean(sample["radius"].values)),
         sample_area_fraction=float(sample.attrs["area_fraction"]),
         dt=res.dt, dt_limit=res.dt_limit, steps=res.steps, interval_steps=res.interval_steps,
         neighbour_refreshes=res.refreshes, above_stable_limit=int(res.above_stable_limit),
-        K=float(2 * np.mean(sample["radius"].values)) * exp.e_c * exp.kv / exp.pstar,
+        K=float(sample.attrs["prep_mean_diameter"]) * exp.e_c * exp.kv / exp.pstar,
         wall_time_s=wall,
     )
     ds.attrs.update(a)

@@ -43,3 +43,35 @@ def code_hash(*modules: str) -> str:
         h.update(name.encode())
         h.update(Path(mod.__file__).read_bytes())
     return h.hexdigest()[:16]
+
+
+def overhead(root=".") -> dict:
+    """Per-job overhead of a finished run: the jobs' wall times (Snakemake's benchmark files
+    under ``benchmarks/``) against the kernel time recorded in the files they wrote
+    (``wall_time_s`` of every sample stage and experiment under ``results/``)."""
+    import csv
+
+    import xarray as xr
+
+    root = Path(root)
+    jobs = {}
+    for tsv in (root / "benchmarks").rglob("*.tsv"):
+        kind = tsv.relative_to(root / "benchmarks").parts[0]
+        with open(tsv) as f:
+            rows = list(csv.DictReader(f, delimiter="\t"))
+        jobs.setdefault(kind, []).append(float(rows[-1]["s"]))
+    kernel = {}
+    for kind in ("samples", "experiments"):
+        for nc in (root / "results" / kind).rglob("*.nc"):
+            with xr.open_dataset(nc) as ds:
+                kernel.setdefault(kind, []).append(float(ds.attrs["wall_time_s"]))
+    out = {}
+    for kind in ("samples", "experiments"):
+        job_s, kernel_s = sum(jobs.get(kind, [])), sum(kernel.get(kind, []))
+        out[kind] = dict(jobs=len(jobs.get(kind, [])), job_s=job_s, kernel_s=kernel_s,
+                         overhead=(job_s - kernel_s) / kernel_s if kernel_s else float("nan"))
+    job_s = sum(v["job_s"] for v in out.values())
+    kernel_s = sum(v["kernel_s"] for v in out.values())
+    out["total"] = dict(jobs=sum(v["jobs"] for v in out.values()), job_s=job_s,
+                        kernel_s=kernel_s, overhead=(job_s - kernel_s) / kernel_s)
+    return out
