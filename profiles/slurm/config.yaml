@@ -42,37 +42,25 @@ group-components:
   experiments: 8
 # cores: 32
 
-# Per-rule resources. PLACEHOLDERS: to be derived from the measured
-# benchmark files (benchmarks/**.tsv: s = wall seconds, max_rss = MB), e.g.
-# runtime = 2-3x the largest s, mem_mb = 1.5x the largest max_rss.
-# Names: the workflow's rules now are prepare_fill, prepare_compact,
-# prepare_relax, calibration_variant, calibrate, run_sweep, run_divergence
-# (both group "experiments"), run_snapshot, aggregate, fig1,
-# yield_curve_figure, tables; "run_experiments" and "figures" below stand for
-# the experiment and figure rules. Entries for rules that do not exist are
-# ignored.
+# Per-rule resources, from the measured benchmark files of the full programme on one core of
+# a 2-core development machine (benchmarks/**.tsv: s = wall seconds, max_rss = MB; largest
+# job of each rule): runtime is at least 3x the largest s, rounded up to 5 min; mem_mb is at
+# least 4x the largest max_rss (all near 107 MB). Scale runtime with N and the durations if
+# you change them (the kernel's cost is linear in N x steps).
+#   prepare_fill 0.7 s, prepare_compact 4.7 s, prepare_relax 3.5 s, run_sweep 67 s (12
+#   experiments), run_divergence 53 s (10), run_snapshot 2.4 s, calibration_variant 63 s,
+#   convergence_case 139 s, aggregate / figures / tables a few s.
 set-resources:
-  prepare_fill:
-    runtime: 30
-    mem_mb: 2000
-    cpus_per_task: 1
-  prepare_compact:
-    runtime: 60
-    mem_mb: 2000
-    cpus_per_task: 1
-  prepare_relax:
-    runtime: 60
-    mem_mb: 2000
-    cpus_per_task: 1
-  run_experiments:
-    runtime: 30
-    mem_mb: 2000
-    cpus_per_task: 1
-  aggregate:
-    runtime: 15
-    mem_mb: 4000
-    cpus_per_task: 1
-  figures:
-    runtime: 15
-    mem_mb: 4000
-    cpus_per_task: 1
+  prepare_fill: {runtime: 5, mem_mb: 500, cpus_per_task: 1}
+  prepare_compact: {runtime: 5, mem_mb: 500, cpus_per_task: 1}
+  prepare_relax: {runtime: 5, mem_mb: 500, cpus_per_task: 1}
+  run_sweep: {runtime: 5, mem_mb: 500, cpus_per_task: 1}
+  run_divergence: {runtime: 5, mem_mb: 500, cpus_per_task: 1}
+  run_snapshot: {runtime: 5, mem_mb: 500, cpus_per_task: 1}
+  aggregate: {runtime: 5, mem_mb: 1000, cpus_per_task: 1}
+  fig1: {runtime: 5, mem_mb: 1000, cpus_per_task: 1}
+  yield_curve_figure: {runtime: 5, mem_mb: 1000, cpus_per_task: 1}
+  tables: {runtime: 5, mem_mb: 1000, cpus_per_task: 1}
+  calibration_variant: {runtime: 10, mem_mb: 500, cpus_per_task: 1}
+  calibrate: {runtime: 5, mem_mb: 1000, cpus_per_task: 1}
+  convergence_case: {runtime: 10, mem_mb: 1000, cpus_per_task: 1}
