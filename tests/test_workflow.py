@@ -182,3 +182,9 @@ def test_a_killed_job_leaves_nothing_complete_and_a_rerun_recovers(quick_run, tm
         with xr.open_dataset(p) as ref, xr.open_dataset(cwd / run_dir / p.name) as new:
             for name in ref.data_vars:
                 assert np.array_equal(ref[name].values, new[name].values), (p.name, name)
+
+
+def test_report_is_built(quick_run):
+    r = snakemake(quick_run, "--report", "results/report.html", *QUICK)
+    assert "ERROR" not in r.stderr + r.stdout
+    assert (quick_run / "results/report.html").stat().st_size > 100_000

@@ -19,7 +19,7 @@ rule yield_curve_figure:
     input:
         unpack(figure_inputs),
     output:
-        png=report("results/figures/{figure}.png", caption="../report/{figure}.rst",
+        png=report("results/figures/{figure}.png", caption="../report/yield_curve_figure.rst",
                    category="Figures"),
         pdf="results/figures/{figure}.pdf",
     wildcard_constraints:
