@@ -27,12 +27,25 @@ list(APPEND CMAKE_PREFIX_PATH ${CMEEL_PREFIXES})
 find_package(Eigen3 3.3 CONFIG REQUIRED NO_MODULE)
 
 set(FLOEDEM_SOURCES
-  cpp/Integrator.cc cpp/Neighbours.cc cpp/module.cc)
+  cpp/Integrator.cc cpp/Neighbours.cc cpp/Paths.cc cpp/Simd_avx2.cc cpp/Simd_avx512.cc
+  cpp/module.cc)
 set(FLOEDEM_HEADERS
-  cpp/Contacts.h cpp/Integrator.h cpp/Neighbours.h cpp/Params.h cpp/State.h)
+  cpp/Contacts.h cpp/Integrator.h cpp/Neighbours.h cpp/Params.h cpp/Paths.h cpp/State.h)
+
+# The SIMD paths: one translation unit per instruction set, picked at run time (Paths.cc), so
+# the rest of the build stays generic. No -mfma: every path does the same IEEE operations.
+set(FLOEDEM_AVX2_FLAGS "")
+set(FLOEDEM_AVX512_FLAGS "")
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  set(FLOEDEM_AVX2_FLAGS -mavx2)
+  set(FLOEDEM_AVX512_FLAGS -mavx512f)
+  set_source_files_properties(cpp/Simd_avx2.cc PROPERTIES COMPILE_OPTIONS "${FLOEDEM_AVX2_FLAGS}")
+  set_source_files_properties(cpp/Simd_avx512.cc PROPERTIES COMPILE_OPTIONS "${FLOEDEM_AVX512_FLAGS}")
+endif()
 
 # Kernel hash: the C++ sources and the flags that compiled them.
 set(_hash_input "${FLOEDEM_FLAGS};${CMAKE_CXX_COMPILER_ID};Eigen ${Eigen3_VERSION}")
+string(APPEND _hash_input ";avx2 ${FLOEDEM_AVX2_FLAGS};avx512 ${FLOEDEM_AVX512_FLAGS}")
 foreach(f IN LISTS FLOEDEM_HEADERS FLOEDEM_SOURCES)
   file(SHA256 "${CMAKE_CURRENT_SOURCE_DIR}/${f}" _h)
   string(APPEND _hash_input ";${f}:${_h}")

@@ -1,4 +1,6 @@
-// Contact forces (eq. 3-7) and the Cundall stress sums (eq. 8) over the pair list.
+// Contact forces (eq. 3-7) and the Cundall stress sums (eq. 8) over the pair list: the scalar
+// reference of the pair loop. Simd_avx2.cc and Simd_avx512.cc repeat it operation for
+// operation (see Paths.h for the summation orders every path shares).
 #pragma once
 
 #include <cmath>
@@ -6,6 +8,7 @@
 #include <vector>
 
 #include "Params.h"
+#include "Paths.h"
 #include "State.h"
 
 namespace floedem {
@@ -26,39 +29,59 @@ struct ContactRecord {
     double fn, ft;  // normal force (compressive positive) and tangential force on j along t
 };
 
-// Forces on every disk from every listed pair. Returns false on coincident centres.
+inline PairArgs pair_args(State& s, const Params& p, double ex, double ey,
+                          double* f4) {
+    PairArgs a;
+    a.x = s.x.data(); a.y = s.y.data(); a.vx = s.vx.data(); a.vy = s.vy.data();
+    a.w = s.omega.data(); a.r = s.radius.data();
+    a.pi = s.pair_i.data(); a.pj = s.pair_j.data();
+    a.shx = s.shift_x.data(); a.shy = s.shift_y.data();
+    a.ft = s.ft.data(); a.fstate = s.fstate.data();
+    a.f4 = f4;
+    a.n_pairs = static_cast<std::int64_t>(s.n_pairs());
+    a.lx = s.lx; a.ly = s.ly; a.ex = ex; a.ey = ey;
+    a.kv = p.kv; a.pstar = p.pstar; a.kn = p.kn; a.cn = p.cn; a.mu = p.mu;
+    a.ks_dt = p.ks * p.dt;
+    return a;
+}
+
+inline double sum8(const double* a) {
+    return ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]));
+}
+
+inline StepSums reduce(const PairSums& t) {
+    StepSums s;
+    s.sn_xx = sum8(t.sn_xx); s.sn_xy = sum8(t.sn_xy); s.sn_yy = sum8(t.sn_yy);
+    s.st_xx = sum8(t.st_xx); s.st_xy = sum8(t.st_xy);
+    s.st_yx = sum8(t.st_yx); s.st_yy = sum8(t.st_yy);
+    s.contacts = t.contacts; s.failing = t.failing; s.chatter = t.chatter;
+    return s;
+}
+
+// Forces on every disk from the listed pairs begin, begin + 1, ...: adds to the forces and
+// torques (f4, see Paths.h) and to the partial sums. Returns false on coincident centres.
 // Friction = false skips the tangential spring and the torques (mu = 0).
 template <ForceLaw Law, bool Friction, bool Record>
-inline bool contact_forces(State& s, const Params& p, double ex, double ey,
-                           std::vector<double>& fx, std::vector<double>& fy,
-                           std::vector<double>& torque, StepSums& sums,
+inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums,
                            std::vector<ContactRecord>* record) {
-    const std::size_t np = s.n_pairs();
-    const double* __restrict x = s.x.data();
-    const double* __restrict y = s.y.data();
-    const double* __restrict vx = s.vx.data();
-    const double* __restrict vy = s.vy.data();
-    const double* __restrict w = s.omega.data();
-    const double* __restrict r = s.radius.data();
-    const std::int32_t* __restrict pi = s.pair_i.data();
-    const std::int32_t* __restrict pj = s.pair_j.data();
-    const std::int32_t* __restrict shx = s.shift_x.data();
-    const std::int32_t* __restrict shy = s.shift_y.data();
-    double* __restrict ftang = s.ft.data();
-    std::int8_t* __restrict fstate = s.fstate.data();
-    double* __restrict fxp = fx.data();
-    double* __restrict fyp = fy.data();
-    double* __restrict tq = torque.data();
-    const double lx = s.lx, ly = s.ly;
-    const double ks_dt = p.ks * p.dt;
+    const double* __restrict x = a.x;
+    const double* __restrict y = a.y;
+    const double* __restrict vx = a.vx;
+    const double* __restrict vy = a.vy;
+    const double* __restrict w = a.w;
+    const double* __restrict r = a.r;
+    double* __restrict ftang = a.ft;
+    std::int8_t* __restrict fstate = a.fstate;
+    double* __restrict f4 = a.f4;
+    const double lx = a.lx, ly = a.ly, ex = a.ex, ey = a.ey;
+    const double kv = a.kv, pstar = a.pstar, kn = a.kn, cn = a.cn, mu = a.mu;
+    const double ks_dt = a.ks_dt;
 
-    double sn_xx = 0, sn_xy = 0, sn_yy = 0, st_xx = 0, st_xy = 0, st_yx = 0, st_yy = 0;
-    std::int64_t contacts = 0, failing = 0, chatter = 0;
-
-    for (std::size_t k = 0; k < np; ++k) {
-        const std::int32_t i = pi[k], j = pj[k];
-        const double dx = x[j] - x[i] + shx[k] * lx;
-        const double dy = y[j] - y[i] + shy[k] * ly;
+    for (std::int64_t k = begin; k < a.n_pairs; ++k) {
+        const int lane = static_cast<int>(k & 7);
+        const std::int32_t i = a.pi[k], j = a.pj[k];
+        const double dx = (x[j] - x[i]) + a.shx[k] * lx;
+        const double dy = (y[j] - y[i]) + a.shy[k] * ly;
         const double reach = r[i] + r[j];
         const double d2 = dx * dx + dy * dy;
         if (d2 >= reach * reach) {  // open: the contact history is dropped
@@ -68,28 +91,29 @@ inline bool contact_forces(State& s, const Params& p, double ex, double ey,
         }
         if (d2 == 0.0) return false;
         const double d = std::sqrt(d2);
-        const double nx = dx / d, ny = dy / d;
+        const double inv_d = 1.0 / d;
+        const double nx = dx * inv_d, ny = dy * inv_d;
         const double tx = -ny, ty = nx;
         // eq. (3): relative velocity of j with respect to i, with the deformation of space
         // eps_s = diag(-ex, -ey); rotation enters the tangential part only
-        const double ux = vx[j] - vx[i] - ex * dx;
-        const double uy = vy[j] - vy[i] - ey * dy;
+        const double ux = (vx[j] - vx[i]) - ex * dx;
+        const double uy = (vy[j] - vy[i]) - ey * dy;
         const double un = ux * nx + uy * ny;  // separating speed (> 0 opens)
         double fn;
         std::int8_t state;
         if constexpr (Law == ForceLaw::ViscousPlastic) {
-            fn = -p.kv * un;  // eq. (4): viscous, compressive only
+            fn = -kv * un;  // eq. (4): viscous, compressive only
             if (fn <= 0.0) {
                 fn = 0.0;
                 state = 0;
-            } else if (fn >= p.pstar) {  // eq. (5): plastic limit
-                fn = p.pstar;
+            } else if (fn >= pstar) {  // eq. (5): plastic limit
+                fn = pstar;
                 state = 2;
             } else {
                 state = 1;
             }
         } else {
-            fn = p.kn * (reach - d) - p.cn * un;
+            fn = kn * (reach - d) - cn * un;
             if (fn <= 0.0) {
                 fn = 0.0;
                 state = 0;
@@ -97,52 +121,47 @@ inline bool contact_forces(State& s, const Params& p, double ex, double ey,
                 state = 1;
             }
         }
-        ++contacts;
-        failing += (state == 2);
-        chatter += ((state ^ fstate[k]) == 2);  // 0 <-> 2 since the last step
+        ++sums.contacts;
+        sums.failing += (state == 2);
+        sums.chatter += ((state ^ fstate[k]) == 2);  // 0 <-> 2 since the last step
         fstate[k] = state;
 
         double f = 0.0;
         if constexpr (Friction) {
             // eq. (6): incremental spring on the tangential relative velocity at the contact
-            const double ut = ux * tx + uy * ty - w[i] * r[i] - w[j] * r[j];
+            const double ut = ((ux * tx + uy * ty) - w[i] * r[i]) - w[j] * r[j];
             f = ftang[k] - ks_dt * ut;
-            const double cap = p.mu * fn;  // eq. (7): Coulomb
-            if (f > cap) f = cap;
-            if (f < -cap) f = -cap;
+            const double cap = mu * fn;  // eq. (7): Coulomb
+            if (cap < f) f = cap;
+            if (-cap > f) f = -cap;
             ftang[k] = f;
-            tq[i] -= r[i] * f;
-            tq[j] -= r[j] * f;
+            f4[4 * i + 2] -= r[i] * f;
+            f4[4 * j + 2] -= r[j] * f;
         }
         const double fxk = fn * nx + f * tx;
         const double fyk = fn * ny + f * ty;
-        fxp[j] += fxk;
-        fyp[j] += fyk;
-        fxp[i] -= fxk;
-        fyp[i] -= fyk;
+        f4[4 * j] += fxk;
+        f4[4 * j + 1] += fyk;
+        f4[4 * i] -= fxk;
+        f4[4 * i + 1] -= fyk;
 
         // eq. (8): both disks together contribute (r_i + r_j) n_a F_b, F the force on j
         const double rfn = reach * fn;
-        sn_xx += rfn * nx * nx;
-        sn_xy += rfn * nx * ny;
-        sn_yy += rfn * ny * ny;
+        sums.sn_xx[lane] += rfn * nx * nx;
+        sums.sn_xy[lane] += rfn * nx * ny;
+        sums.sn_yy[lane] += rfn * ny * ny;
         if constexpr (Friction) {
             const double rft = reach * f;
-            st_xx += rft * nx * tx;
-            st_xy += rft * nx * ty;
-            st_yx += rft * ny * tx;
-            st_yy += rft * ny * ty;
+            sums.st_xx[lane] += rft * nx * tx;
+            sums.st_xy[lane] += rft * nx * ty;
+            sums.st_yx[lane] += rft * ny * tx;
+            sums.st_yy[lane] += rft * ny * ty;
         }
         if constexpr (Record) {
-            const double a = r[i] - 0.5 * (reach - d);
-            record->push_back({i, j, x[i] + a * nx, y[i] + a * ny, nx, ny, fn, f});
+            const double q = r[i] - 0.5 * (reach - d);
+            record->push_back({i, j, x[i] + q * nx, y[i] + q * ny, nx, ny, fn, f});
         }
     }
-    sums.sn_xx = sn_xx; sums.sn_xy = sn_xy; sums.sn_yy = sn_yy;
-    sums.st_xx = st_xx; sums.st_xy = st_xy; sums.st_yx = st_yx; sums.st_yy = st_yy;
-    sums.contacts = contacts;
-    sums.failing = failing;
-    sums.chatter = chatter;
     return true;
 }
 

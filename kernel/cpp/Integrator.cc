@@ -25,19 +25,92 @@ struct IntervalSums {
 
 constexpr double kPi = 3.14159265358979323846;
 
+std::int64_t simd_pairs(Path path, const PairArgs& a, ForceLaw law, bool friction, PairSums& s) {
+    switch (path) {
+        case Path::Avx512: return pairs_avx512(a, static_cast<int>(law), friction, s);
+        case Path::Avx2: return pairs_avx2(a, static_cast<int>(law), friction, s);
+        default: return 0;
+    }
+}
+
+std::int64_t simd_disks(Path path, const DiskArgs& a, bool friction, bool drag, DiskSums& s) {
+    switch (path) {
+        case Path::Avx512: return disks_avx512(a, friction, drag, s);
+        case Path::Avx2: return disks_avx2(a, friction, drag, s);
+        default: return 0;
+    }
+}
+
+template <class T>
+T* align64(std::vector<T>& v) {  // v holds 64 bytes more than needed
+    const std::uintptr_t p = reinterpret_cast<std::uintptr_t>(v.data());
+    return reinterpret_cast<T*>((p + 63) & ~std::uintptr_t(63));
+}
+
+// eq. (2) then eq. (1) for disks begin, begin + 1, ...: velocities to n + 1/2, positions to
+// n + 1, and the forces zeroed for the next step: the scalar reference of the disk update
+// (Simd_avx2.cc and Simd_avx512.cc repeat it operation for operation). Returns the first disk
+// that moved more than the allowed fraction of its radius (or turned more than 1 rad), or -1.
+template <bool Friction>
+std::int64_t advance_disks(const DiskArgs& a, std::int64_t begin, DiskSums& out,
+                           bool& finite) {
+    double disp2 = out.disp2, speed2 = out.speed2;
+    for (std::int64_t i = begin; i < a.n; ++i) {
+        double* fi = a.f4 + 4 * i;
+        double vxi = a.vx[i] + fi[0] * a.dt_m[i];
+        double vyi = a.vy[i] + fi[1] * a.dt_m[i];
+        double wi = a.w[i];
+        if constexpr (Friction) wi += fi[2] * a.dt_i[i];
+        if (a.drag_dt > 0.0) {  // preparation only: background drag
+            vxi -= a.drag_dt * a.vx[i];
+            vyi -= a.drag_dt * a.vy[i];
+            wi -= a.drag_dt * a.w[i];
+        }
+        const double mx = a.dt * vxi, my = a.dt * vyi;
+        const double move2 = mx * mx + my * my;
+        if (!(move2 <= a.lim2[i]) || !(std::abs(wi) * a.dt <= 1.0)) {
+            finite = std::isfinite(move2) && std::isfinite(wi);
+            return i;
+        }
+        a.vx[i] = vxi;
+        a.vy[i] = vyi;
+        a.w[i] = wi;
+        a.x[i] = (a.x[i] + mx) - a.dex * a.x[i];
+        a.y[i] = (a.y[i] + my) - a.dey * a.y[i];
+        const double dxi = a.ax * a.disp_x[i] + mx;
+        const double dyi = a.ay * a.disp_y[i] + my;
+        a.disp_x[i] = dxi;
+        a.disp_y[i] = dyi;
+        disp2 = std::max(disp2, dxi * dxi + dyi * dyi);
+        const double v2 = vxi * vxi + vyi * vyi;
+        speed2 = std::max(speed2, v2);
+        out.ke[i & 7] += a.half_m[i] * v2 + a.half_i[i] * wi * wi;
+        fi[0] = 0.0;
+        fi[1] = 0.0;
+        fi[2] = 0.0;
+    }
+    out.disp2 = disp2;
+    out.speed2 = speed2;
+    return -1;
+}
+
 template <ForceLaw Law, bool Friction>
-void time_loop(State& s, const Params& p, const Hooks& hooks, PhaseResult& out) {
+void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseResult& out) {
     const std::size_t n = s.n();
     const double dt = p.dt;
     const double r_max = max_radius(s);
     NeighbourList list;
     if (!s.has_list || !list.covers(s, p.margin)) list.refresh(s, p.margin);
 
-    std::vector<double> fx(n), fy(n), tq(n), dt_m(n), dt_i(n), lim2(n);
+    // forces and torques, four doubles per disk (Paths.h), on 64-byte boundaries
+    std::vector<double> f4_store(4 * n + 8), dt_m(n), dt_i(n), lim2(n), half_m(n), half_i(n);
+    double* const f4 = align64(f4_store);
     double disk_area = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
         dt_m[i] = dt / s.mass[i];
         dt_i[i] = dt / s.inertia[i];
+        half_m[i] = 0.5 * s.mass[i];
+        half_i[i] = 0.5 * s.inertia[i];
         const double l = p.max_move_fraction * s.radius[i];
         lim2[i] = l * l;
         disk_area += kPi * s.radius[i] * s.radius[i];
@@ -67,23 +140,22 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, PhaseResult& out) 
             ex = p.ex * g;
             ey = p.ey * g;
         }
-        std::fill(fx.begin(), fx.end(), 0.0);
-        std::fill(fy.begin(), fy.end(), 0.0);
-        if constexpr (Friction) std::fill(tq.begin(), tq.end(), 0.0);
-
-        StepSums sums;
+        // f4 is zero here: so allocated, then zeroed by each disk update
+        const PairArgs pa = pair_args(s, p, ex, ey, f4);
+        PairSums ps{};
         const bool snap = next_snapshot < p.snapshot_steps.size() &&
                           p.snapshot_steps[next_snapshot] == step;
         bool ok;
         if (snap) {
             out.snapshots.push_back({step, s.time, s.lx, s.ly, {}, s.x, s.y});
-            ok = contact_forces<Law, Friction, true>(s, p, ex, ey, fx, fy, tq, sums,
-                                                     &out.snapshots.back().contacts);
+            ok = contact_forces<Law, Friction, true>(pa, 0, ps, &out.snapshots.back().contacts);
             ++next_snapshot;
         } else {
-            ok = contact_forces<Law, Friction, false>(s, p, ex, ey, fx, fy, tq, sums, nullptr);
+            const std::int64_t done = simd_pairs(path, pa, Law, Friction, ps);
+            ok = done >= 0 && contact_forces<Law, Friction, false>(pa, done, ps, nullptr);
         }
         if (!ok) return fail(step, -1, "two disks with coincident centres");
+        const StepSums sums = reduce(ps);
 
         const double area = s.lx * s.ly;
         const double sn[4] = {sums.sn_xx, sums.sn_xy, sums.sn_xy, sums.sn_yy};
@@ -100,40 +172,20 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, PhaseResult& out) 
         // eq. (2) then eq. (1): velocities to n + 1/2, positions to n + 1
         const double dex = dt * ex, dey = dt * ey;
         const double ax = 1.0 - dex, ay = 1.0 - dey;
-        double ke = 0.0, disp2 = 0.0, speed2 = 0.0;
-        for (std::size_t i = 0; i < n; ++i) {
-            double vxi = s.vx[i] + fx[i] * dt_m[i];
-            double vyi = s.vy[i] + fy[i] * dt_m[i];
-            double wi = s.omega[i];
-            if constexpr (Friction) wi += tq[i] * dt_i[i];
-            if (drag_dt > 0.0) {  // preparation only: background drag
-                vxi -= drag_dt * s.vx[i];
-                vyi -= drag_dt * s.vy[i];
-                wi -= drag_dt * s.omega[i];
-            }
-            s.vx[i] = vxi;
-            s.vy[i] = vyi;
-            s.omega[i] = wi;
-            const double mx = dt * vxi, my = dt * vyi;
-            const double move2 = mx * mx + my * my;
-            if (!(move2 <= lim2[i]) || !(std::abs(wi) * dt <= 1.0)) {
-                const bool finite = std::isfinite(move2) && std::isfinite(wi);
-                return fail(step, static_cast<std::int64_t>(i),
-                            finite ? "a disk moved more than the allowed fraction of its "
-                                     "radius (or turned more than 1 rad) in one step"
-                                   : "non-finite velocity");
-            }
-            s.x[i] = s.x[i] + mx - dex * s.x[i];
-            s.y[i] = s.y[i] + my - dey * s.y[i];
-            const double dxi = ax * s.disp_x[i] + mx;
-            const double dyi = ay * s.disp_y[i] + my;
-            s.disp_x[i] = dxi;
-            s.disp_y[i] = dyi;
-            disp2 = std::max(disp2, dxi * dxi + dyi * dyi);
-            const double v2 = vxi * vxi + vyi * vyi;
-            speed2 = std::max(speed2, v2);
-            ke += 0.5 * s.mass[i] * v2 + 0.5 * s.inertia[i] * wi * wi;
-        }
+        const DiskArgs da{s.x.data(), s.y.data(), s.vx.data(), s.vy.data(), s.omega.data(),
+                          s.disp_x.data(), s.disp_y.data(), f4,
+                          dt_m.data(), dt_i.data(), lim2.data(), half_m.data(), half_i.data(),
+                          static_cast<std::int64_t>(n), dt, dex, dey, ax, ay, drag_dt};
+        DiskSums ds{};
+        bool finite = true;
+        const std::int64_t bad = advance_disks<Friction>(
+            da, simd_disks(path, da, Friction, drag_dt > 0.0, ds), ds, finite);
+        if (bad >= 0)
+            return fail(step, bad,
+                        finite ? "a disk moved more than the allowed fraction of its "
+                                 "radius (or turned more than 1 rad) in one step"
+                               : "non-finite velocity");
+        const double ke = sum8(ds.ke), disp2 = ds.disp2, speed2 = ds.speed2;
         s.lx = s.lx - dex * s.lx;
         s.ly = s.ly - dey * s.ly;
         s.growth_x *= ax;
@@ -207,12 +259,13 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, PhaseResult& out) 
 PhaseResult run_phase(State& s, const Params& p, const Hooks& hooks) {
     PhaseResult out;
     const bool friction = p.mu > 0.0;
+    const Path path = selected_path();
     if (p.law == ForceLaw::ViscousPlastic) {
-        if (friction) time_loop<ForceLaw::ViscousPlastic, true>(s, p, hooks, out);
-        else time_loop<ForceLaw::ViscousPlastic, false>(s, p, hooks, out);
+        if (friction) time_loop<ForceLaw::ViscousPlastic, true>(s, p, hooks, path, out);
+        else time_loop<ForceLaw::ViscousPlastic, false>(s, p, hooks, path, out);
     } else {
-        if (friction) time_loop<ForceLaw::Elastic, true>(s, p, hooks, out);
-        else time_loop<ForceLaw::Elastic, false>(s, p, hooks, out);
+        if (friction) time_loop<ForceLaw::Elastic, true>(s, p, hooks, path, out);
+        else time_loop<ForceLaw::Elastic, false>(s, p, hooks, path, out);
     }
     return out;
 }

@@ -10,6 +10,7 @@
 
 #include "Integrator.h"
 #include "Neighbours.h"
+#include "Paths.h"
 #include "kernel_hash.h"
 
 namespace py = pybind11;
@@ -266,6 +267,19 @@ PYBIND11_MODULE(_kernel, m) {
     m.def("run_phase", &run_phase_py, py::arg("state"), py::arg("params"),
           py::arg("progress") = py::none(),
           "Run one phase (validated inputs) and return (state, result) as dicts of arrays.");
+    m.def(
+        "simd_path", []() { return std::string(path_name(selected_path())); },
+        "The instruction-set path a phase runs on now: FLOEDEM_SIMD (auto, scalar, avx2, "
+        "avx512) or the widest the CPU has. Every path gives bitwise the same results.");
+    m.def(
+        "simd_paths",
+        []() {
+            std::vector<std::string> names;
+            for (Path p : {Path::Scalar, Path::Avx2, Path::Avx512})
+                if (path_available(p)) names.emplace_back(path_name(p));
+            return names;
+        },
+        "The instruction-set paths this CPU can run.");
     m.def("oscillator_dt", &oscillator_dt, py::arg("k"), py::arg("c"), py::arg("m"),
           "eq. (10): stable step of the explicit damped oscillator.");
     m.def(

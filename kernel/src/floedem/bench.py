@@ -14,8 +14,16 @@ Definitions (per disk, averaged over the timed steps):
 - ``contact_updates_per_s``: contacts (overlapping pairs, summed over the steps) / wall time;
 - ``pair_updates_per_s``: listed pairs evaluated (summed over the steps) / wall time.
 
-Each size repeats its run (from the same state, so with the same bits) until it has run about
-``min_particle_steps``; the rates come from the fastest repeat, ``*_median`` from the median.
+Each size repeats its run (from the same state, so with the same bits) at least ``MIN_REPEATS``
+times and until it has run about ``min_particle_steps``; the rates come from the fastest
+repeat, ``*_median`` from the median. The kernel picks its widest instruction-set path (see
+``floedem._kernel.simd_paths()``; FLOEDEM_SIMD forces one); ``by_path`` times N = 4000 on every
+path this CPU has, and checks that they give bitwise the same state.
+
+Disk numbers: samples are numbered in space by ``floedem.samples.fill``
+(:func:`floedem.samples.spatial_order`), so neighbours sit close in memory; the kernel keeps
+the numbering it is given (its sums run in an order defined by the numbers, which is what
+makes every path and every machine give the same bits).
 """
 
 from __future__ import annotations
@@ -40,6 +48,8 @@ STRAIN_RATE = (0.02, -0.01)  # convergence along x, extension along y (1/s)
 KV, MU = 100.0, 0.5
 STEPS = 4000
 MIN_PARTICLE_STEPS = 3.2e7
+MIN_REPEATS = 3
+PATH_SIZE = 4000  # the size timed on every instruction-set path
 SAFETY_FACTOR = 0.5
 SEED = 1
 
@@ -76,7 +86,7 @@ def time_size(state: State, steps: int, min_particle_steps: float,
               log: Callable[[str], None] = print) -> dict:
     n = state.n
     phase = bench_phase(state, steps)
-    repeats = max(1, int(round(min_particle_steps / (n * steps))))
+    repeats = max(MIN_REPEATS, int(round(min_particle_steps / (n * steps))))
     walls, first = [], None
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -103,12 +113,43 @@ def time_size(state: State, steps: int, min_particle_steps: float,
         neighbour_refreshes=int(res.refreshes),
         failing_fraction=float(np.mean(res.intervals["failing_fraction"])),
     )
+    row["final_state"] = out
     log(f"N = {n}: {steps} steps x {repeats}, best {best:.3f} s, median {median:.3f} s: "
         f"{row['particle_steps_per_s']:.3e} particle-steps/s, "
         f"{row['contact_updates_per_s']:.3e} contact updates/s, "
         f"{row['contacts_per_disk']:.3f} contacts and {row['neighbour_entries_per_disk']:.3f} "
         f"list entries per disk, {row['neighbour_refreshes']} refreshes")
     return row
+
+
+def time_paths(state: State, steps: int, row: dict, default_path: str,
+               log: Callable[[str], None] = print) -> dict:
+    """particle-steps/s of one size on every instruction-set path, each checked bitwise
+    against the default path's result."""
+    out = {default_path: row["particle_steps_per_s"]}
+    for path in _simd_paths():
+        if path == default_path:
+            continue
+        os.environ["FLOEDEM_SIMD"] = path
+        try:
+            r = time_size(state, steps, 0.0, log=lambda m: log(f"[{path}] {m}"))
+        finally:
+            del os.environ["FLOEDEM_SIMD"]
+        other = r.pop("final_state")
+        ref = row["final_state"]
+        for name in ("x", "v", "omega", "ft", "fstate", "disp", "pairs"):
+            if getattr(other, name).tobytes() != getattr(ref, name).tobytes():
+                raise RuntimeError(f"the {path} path gives other bits than {default_path} ({name})")
+        out[path] = r["particle_steps_per_s"]
+    return out
+
+
+def _simd_path() -> str:  # (a kernel from before the SIMD paths has only the scalar one)
+    return _kernel.simd_path() if hasattr(_kernel, "simd_path") else "scalar"
+
+
+def _simd_paths() -> list:
+    return list(_kernel.simd_paths()) if hasattr(_kernel, "simd_paths") else ["scalar"]
 
 
 def _cpu_model() -> str:
@@ -126,10 +167,15 @@ def run(log: Callable[[str], None] = print, sizes: Sequence[int] = SIZES, steps:
         min_particle_steps: float = MIN_PARTICLE_STEPS, seed: int = SEED) -> dict:
     """Run the benchmark and return its numbers (also logged, one line per size)."""
     t_start = time.perf_counter()
-    rows = {}
+    rows, by_path = {}, {}
+    default_path = _simd_path()
     for n in sizes:
         state = make_sample(n, seed, log)
         rows[str(n)] = time_size(state, steps, min_particle_steps, log)
+        if n == PATH_SIZE and "FLOEDEM_SIMD" not in os.environ:
+            by_path = time_paths(state, steps, rows[str(n)], default_path, log)
+    for r in rows.values():
+        r.pop("final_state")
     keys = ("particle_steps_per_s", "particle_steps_per_s_median", "contact_updates_per_s",
             "pair_updates_per_s", "contacts_per_disk", "neighbour_entries_per_disk",
             "neighbour_refreshes", "wall_s", "steps", "repeats")
@@ -142,7 +188,9 @@ def run(log: Callable[[str], None] = print, sizes: Sequence[int] = SIZES, steps:
         peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         kernel_hash=KERNEL_HASH,
         build_flags=BUILD_FLAGS,
-        simd_path=getattr(_kernel, "simd_path", lambda: "scalar")(),
+        simd_path=default_path,
+        simd_paths=_simd_paths(),
+        particle_steps_per_s_by_path=by_path,
         strain_rate=list(STRAIN_RATE), kv=KV, mu=MU, safety_factor=SAFETY_FACTOR, seed=seed,
         threads=1, cpu=_cpu_model(), python=sys.version.split()[0],
         total_wall_s=time.perf_counter() - t_start,

@@ -101,7 +101,8 @@ def draw_diameters(n: int, mean_diameter: float, rng: np.random.Generator) -> np
 
 def fill(prep: Preparation, mu: float, seed: int) -> State:
     """Loose random sample: random sequential addition without overlaps (largest disks first),
-    random velocities of zero total momentum, all drawn from ``seed``."""
+    numbered in space (:func:`spatial_order`), random velocities of zero total momentum, all
+    drawn from ``seed``."""
     rng = np.random.default_rng([seed, prep.n_disks])
     d = np.sort(draw_diameters(prep.n_disks, prep.mean_diameter, rng))[::-1]
     r = 0.5 * d
@@ -109,12 +110,24 @@ def fill(prep: Preparation, mu: float, seed: int) -> State:
     lx = math.sqrt(area / prep.aspect_ratio)
     cell = np.array([lx, prep.aspect_ratio * lx])
     x = _place_without_overlaps(r, cell, rng)
-    # restore the drawing order, so that disk k is the k-th diameter drawn
-    state = State.from_disks(x, r, cell, rho=prep.rho)
+    order = spatial_order(x, cell, 2.0 * prep.mean_diameter)
+    state = State.from_disks(x[order], r[order], cell, rho=prep.rho)
     v = rng.normal(0.0, prep.fill_speed, size=(prep.n_disks, 2))
     v -= np.sum(state.mass[:, None] * v, axis=0) / np.sum(state.mass)
     state.v = v
     return state
+
+
+def spatial_order(x: np.ndarray, cell: np.ndarray, size: float) -> np.ndarray:
+    """Disk numbering along rows of square bins of side ``size``, alternating direction
+    (boustrophedon): neighbours in space get nearby numbers, so the kernel's per-disk arrays
+    are read from cache (measured with ``python -m floedem.bench --spatial-order``). Only
+    the labels change, not the sample."""
+    nb = np.maximum((cell // size).astype(int), 1)
+    bx = np.minimum((x[:, 0] / cell[0] * nb[0]).astype(int), nb[0] - 1)
+    by = np.minimum((x[:, 1] / cell[1] * nb[1]).astype(int), nb[1] - 1)
+    bx = np.where(by % 2 == 1, nb[0] - 1 - bx, bx)
+    return np.lexsort((x[:, 0], bx, by))
 
 
 def _place_without_overlaps(r, cell, rng, max_tries=100000):

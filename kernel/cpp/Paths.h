@@ -1,0 +1,77 @@
+// Instruction-set paths of the two hot loops: the pair loop (Contacts.h, eq. 3-8) and the disk
+// update (Integrator.cc, eq. 1-2). The scalar path is the reference; the AVX2 and AVX-512 paths
+// (Simd_avx2.cc, Simd_avx512.cc, compiled with -mavx2 / -mavx512f and picked at run time) do
+// the same IEEE operations in the same order on every value (no fused multiply-add, no
+// reassociation), so every path gives bitwise the same results.
+//
+// Fixed summation orders, the same on every path:
+// - the force and torque on a disk: its pairs' contributions in list order (pairs sorted by
+//   (i, j)), each pair adding its force to j and the negated force to i;
+// - the stress sums of eq. (8): eight partial sums, pair k into partial k mod 8, combined as
+//   ((p0 + p1) + (p2 + p3)) + ((p4 + p5) + (p6 + p7));
+// - the kinetic energy: likewise over disks, disk i into partial i mod 8.
+//
+// This header is shared by the generic and the SIMD translation units, so it holds plain data
+// only: an inline function compiled with -mavx512f could otherwise be picked by the linker for
+// every caller.
+#pragma once
+
+#include <cstdint>
+
+namespace floedem {
+
+enum class Path : int { Scalar = 0, Avx2 = 1, Avx512 = 2 };
+
+const char* path_name(Path p);
+bool path_available(Path p);  // the CPU (and the OS) support it
+// The path a phase runs on: the environment variable FLOEDEM_SIMD (scalar, avx2, avx512) if
+// set and not "auto", else the widest available. std::invalid_argument for an unknown or
+// unavailable name.
+Path selected_path();
+
+// The pair loop's inputs and outputs (raw pointers into the State and the force array).
+// Forces and torques are interleaved, four doubles per disk: f4[4 i ..] = fx, fy, torque, 0,
+// so that one pair adds to each of its disks with one 256-bit add.
+struct PairArgs {
+    const double *x, *y, *vx, *vy, *w, *r;
+    const std::int32_t *pi, *pj, *shx, *shy;
+    double* ft;
+    std::int8_t* fstate;
+    double* f4;
+    std::int64_t n_pairs;
+    double lx, ly, ex, ey;
+    double kv, pstar, kn, cn, mu, ks_dt;
+};
+
+// eq. (8) before division by the area: eight partial sums per component (see above).
+struct PairSums {
+    double sn_xx[8], sn_xy[8], sn_yy[8];
+    double st_xx[8], st_xy[8], st_yx[8], st_yy[8];
+    std::int64_t contacts, failing, chatter;
+};
+
+// The disk update's inputs and outputs.
+struct DiskArgs {
+    double *x, *y, *vx, *vy, *w, *disp_x, *disp_y;
+    double* f4;  // forces and torques as in PairArgs: read, then zeroed for the next step
+    const double *dt_m, *dt_i, *lim2, *half_m, *half_i;
+    std::int64_t n;
+    double dt, dex, dey, ax, ay, drag_dt;
+};
+
+struct DiskSums {
+    double ke[8];         // partial sums of the kinetic energy (see above)
+    double disp2, speed2;  // largest squared displacement since the refresh, squared speed
+};
+
+// Each SIMD entry point handles the leading multiple of 8 pairs (disks) and returns how many
+// it did; the scalar code of the generic translation unit finishes the rest. The pair loop
+// returns -1 on coincident centres; the disk update stops before the first block with a disk
+// that moved too far (the scalar code then finds it).
+// law: 0 viscous-plastic, 1 elastic (ForceLaw).
+std::int64_t pairs_avx2(const PairArgs& a, int law, bool friction, PairSums& s);
+std::int64_t pairs_avx512(const PairArgs& a, int law, bool friction, PairSums& s);
+std::int64_t disks_avx2(const DiskArgs& a, bool friction, bool drag, DiskSums& s);
+std::int64_t disks_avx512(const DiskArgs& a, bool friction, bool drag, DiskSums& s);
+
+}  // namespace floedem
