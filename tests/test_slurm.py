@@ -4,7 +4,6 @@ starts slurmctld, slurmd and munged); run by .ci/run with `make test-slurm`. If 
 cannot start, the test fails: it never skips."""
 
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest

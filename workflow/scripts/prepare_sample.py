@@ -1,5 +1,4 @@
 """One stage of a sample (rules prepare_fill, prepare_compact, prepare_relax)."""
-import logging
 
 from floedem import io, samples
 from floedem.workflow_support import job_log

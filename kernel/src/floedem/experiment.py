@@ -9,7 +9,6 @@ import math
 import time as _time
 import warnings
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Callable, Optional
 
 import numpy as np
