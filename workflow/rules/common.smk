@@ -30,16 +30,15 @@ def n_disks(size="normal"):
     return 2 * n if size == "doubled" else n
 
 
+def preparation_config(**changes):
+    """The preparation section with the SPEC constants it shares (mean diameter, rho, ks, P*)."""
+    return {**config["preparation"], **config["constants"], **changes}
+
+
 def preparation(stage, n):
     """The preparation parameters of one stage (and only those, so that a changed parameter
     reruns only the stages that use it)."""
-    cfg = dict(config["preparation"], n_disks=int(n))
-    cfg.update({k: config["constants"][k] for k in ("mean_diameter", "rho") if stage == "fill"})
-    if stage != "fill":
-        cfg.update(ks=config["constants"]["ks"])
-    if stage == "relax":
-        cfg.update(pstar=config["constants"]["pstar"])
-    prep = Preparation.from_config({k: v for k, v in cfg.items() if k in Preparation.__dataclass_fields__})
+    prep = Preparation.from_config(preparation_config(n_disks=int(n)))
     return {k: getattr(prep, k) for k in STAGE_KEYS[stage]}
 
 
@@ -66,12 +65,10 @@ def timing(kv):
     raise ValueError(f"experiments.timing has no entry for kv = {kv}")
 
 
-def sweep_rates():
-    return [fmt(e) for e in config["experiments"]["e_v"]]
-
-
-def divergence_rates():
-    return [fmt(e) for e in config["sets"]["divergence"]["e_v"]]
+def rates(kind):
+    """The variable rates of a kind of run, as they appear in file names."""
+    e_v = config["experiments"]["e_v"] if kind == "sweep" else config["sets"]["divergence"]["e_v"]
+    return [fmt(e) for e in e_v]
 
 
 def run_dir(kind, mu, kv, n, seed):
@@ -79,24 +76,25 @@ def run_dir(kind, mu, kv, n, seed):
 
 
 def run_files(kind, mu, kv, n, seed):
-    rates = sweep_rates() if kind == "sweep" else divergence_rates()
     d = run_dir(kind, mu, kv, n, seed)
-    return [f"{d}/ev{ev}_{o}.nc" for ev in rates for o in config["experiments"]["orientations"]]
+    return [f"{d}/ev{ev}_{o}.nc" for ev in rates(kind) for o in config["experiments"]["orientations"]]
+
+
+def experiment_parameters(mu, kv, e_v, orientation, **extra):
+    """The parameters of one experiment (floedem.experiment.Experiment), timed by its kv."""
+    t = timing(kv)
+    return dict(mu=float(mu), kv=float(kv), e_c=float(config["experiments"]["e_c"]),
+                e_v=float(e_v), orientation=orientation, duration=float(t["duration"]),
+                interval=float(t["interval"]), safety_factor=float(t["safety_factor"]),
+                margin=float(config["experiments"]["margin"]), ks=float(config["constants"]["ks"]),
+                pstar=float(config["constants"]["pstar"]), **extra)
 
 
 def experiment_runs(kind, wildcards):
     """One job runs every rate and orientation of one sample and kv (per-job overhead)."""
-    rates = sweep_rates() if kind == "sweep" else divergence_rates()
-    t = timing(wildcards.kv)
-    return [
-        dict(mu=float(wildcards.mu), kv=float(wildcards.kv), e_c=float(config["experiments"]["e_c"]),
-             e_v=float(ev), orientation=o, duration=float(t["duration"]),
-             interval=float(t["interval"]), safety_factor=float(t["safety_factor"]),
-             margin=float(config["experiments"]["margin"]), ks=float(config["constants"]["ks"]),
-             pstar=float(config["constants"]["pstar"]),
-             size="doubled" if int(wildcards.n) == n_disks("doubled") else "normal")
-        for ev in rates for o in config["experiments"]["orientations"]
-    ]
+    size = "doubled" if int(wildcards.n) == n_disks("doubled") else "normal"
+    return [experiment_parameters(wildcards.mu, wildcards.kv, ev, o, size=size)
+            for ev in rates(kind) for o in config["experiments"]["orientations"]]
 
 
 def sweep_runs(wildcards):
@@ -147,12 +145,8 @@ def figure1_sample():
 
 def figure1_run():
     f = config["figure1"]
-    t = timing(f["kv"])
-    return dict(mu=float(f["mu"]), kv=float(f["kv"]), e_c=float(config["experiments"]["e_c"]),
-                e_v=float(f["e_v"]), orientation=f["orientation"], duration=float(t["duration"]),
-                interval=float(t["interval"]), safety_factor=float(t["safety_factor"]),
-                margin=float(config["experiments"]["margin"]), ks=float(config["constants"]["ks"]),
-                pstar=float(config["constants"]["pstar"]), snapshot_times=(float(f["time"]),))
+    return experiment_parameters(f["mu"], f["kv"], f["e_v"], f["orientation"],
+                                 snapshot_times=(float(f["time"]),))
 
 
 def calibration_variants():
@@ -165,23 +159,16 @@ def calibration_variants():
 def calibration_variant(wildcards):
     """The preparation of one calibration variant: the defaults with one parameter changed."""
     key, _, value = wildcards.variant.partition("=")
-    cfg = dict(config["preparation"])
     if key not in Preparation.__dataclass_fields__:
         raise ValueError(f"calibration: unknown preparation parameter {key!r}")
-    cfg[key] = float(value)
-    cfg.update(mean_diameter=config["constants"]["mean_diameter"], rho=config["constants"]["rho"],
-               ks=config["constants"]["ks"], pstar=config["constants"]["pstar"])
-    return dict(prep=cfg, mu=float(config["calibration"]["mu"]), seeds=config["samples"]["seeds"])
+    return dict(prep=preparation_config(**{key: float(value)}),
+                mu=float(config["calibration"]["mu"]), seeds=config["samples"]["seeds"])
 
 
 def calibration_experiment(wildcards):
+    """Pure shear at the calibration's mu and kv (run_variant runs both orientations)."""
     c = config["calibration"]
-    t = timing(c["kv"])
-    return dict(mu=float(c["mu"]), kv=float(c["kv"]), e_c=float(config["experiments"]["e_c"]),
-                e_v=-float(config["experiments"]["e_c"]), duration=float(t["duration"]),
-                interval=float(t["interval"]), safety_factor=float(t["safety_factor"]),
-                margin=float(config["experiments"]["margin"]), ks=float(config["constants"]["ks"]),
-                pstar=float(config["constants"]["pstar"]))
+    return experiment_parameters(c["mu"], c["kv"], -float(config["experiments"]["e_c"]), "x")
 
 
 FIGURE_SETS = {
@@ -197,7 +184,7 @@ FIGURE_SETS = {
 def figure_inputs(wildcards):
     """The yield-curve files a figure reads (and, for the time series, a few experiments)."""
     sets = FIGURE_SETS[wildcards.figure]
-    inputs = {s: f"results/yield_curves/{s}.nc" for s in sets}
+    inputs = curves(*sets)
     if wildcards.figure == "failing_fraction":
         seed = config["samples"]["seeds"][0]
         for kv in config["sets"]["damping"]["kv"]:

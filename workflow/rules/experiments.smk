@@ -7,7 +7,7 @@ rule run_sweep:
         sample="results/samples/relax/mu{mu}_N{n}_seed{seed}.nc",
     output:
         [f"results/experiments/sweep/mu{{mu}}_kv{{kv}}_N{{n}}_seed{{seed}}/ev{ev}_{o}.nc"
-         for ev in sweep_rates() for o in config["experiments"]["orientations"]],
+         for ev in rates("sweep") for o in config["experiments"]["orientations"]],
     params:
         runs=sweep_runs,
         code=EXPERIMENT_CODE,
@@ -26,7 +26,7 @@ rule run_divergence:
         sample="results/samples/relax/mu{mu}_N{n}_seed{seed}.nc",
     output:
         [f"results/experiments/divergence/mu{{mu}}_kv{{kv}}_N{{n}}_seed{{seed}}/ev{ev}_{o}.nc"
-         for ev in divergence_rates() for o in config["experiments"]["orientations"]],
+         for ev in rates("divergence") for o in config["experiments"]["orientations"]],
     params:
         runs=divergence_runs,
         code=EXPERIMENT_CODE,
