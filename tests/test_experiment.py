@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from floedem import io
-from floedem.experiment import Experiment, run_experiment, yield_point
+from floedem.analysis import yield_point
+from floedem.experiment import Experiment, run_experiment
 
 SHORT = dict(duration=0.006, interval=0.002)
 
@@ -36,17 +37,18 @@ def test_parts_add_up_and_shear_is_deviatoric(pure_shear):
     total = ds["stress"].values
     assert np.allclose(ds["stress_normal"].values + ds["stress_tangential"].values, total,
                        rtol=1e-12, atol=0)
-    s = yield_point(ds)
+    p = yield_point(ds)
     # pure shear (convergence on x, divergence on y): sigma_xx is the larger principal stress
-    assert s[0, 0] > s[1, 1] > 0
+    assert p["sigma_c"] > p["sigma_v"] > 0 and abs(p["angle"]) < 10
 
 
 def test_orientations_exchange_the_axes(small_stages, pure_shear):
     y = run_experiment(small_stages["relax"], Experiment(e_v=-0.02, orientation="y", **SHORT))
-    sx, sy = yield_point(pure_shear), yield_point(y)
+    sx, sy = pure_shear["stress"].values[1:].mean(axis=0), y["stress"].values[1:].mean(axis=0)
     # a different sample orientation, not a mirror image: the roles swap within the spread
     assert sy[1, 1] > sy[0, 0]
     assert sy[1, 1] == pytest.approx(sx[0, 0], rel=0.5)
+    assert yield_point(y)["sigma_c"] == pytest.approx(yield_point(pure_shear)["sigma_c"], rel=0.5)
 
 
 def test_cli_writes_the_same_file_as_the_function(tmp_path, small_stages, pure_shear):

@@ -18,7 +18,8 @@ import pandas as pd
 import xarray as xr
 
 from . import io, samples
-from .experiment import Experiment, run_experiment, yield_point
+from .analysis import yield_point
+from .experiment import Experiment, run_experiment
 
 
 def run_variant(prep: samples.Preparation, mu: float, seeds, exp: Experiment,
@@ -29,17 +30,15 @@ def run_variant(prep: samples.Preparation, mu: float, seeds, exp: Experiment,
         ds = samples.prepare_stage("fill", prep, mu, seed, log=lambda m: None)
         ds = samples.prepare_stage("compact", prep, mu, seed, ds, log=lambda m: None)
         ds = samples.prepare_stage("relax", prep, mu, seed, ds, log=lambda m: None)
-        dev = []
-        for o in ("x", "y"):
-            run = run_experiment(ds, dataclasses.replace(exp, e_v=-exp.e_c, orientation=o))
-            s = yield_point(run)
-            c, v = (0, 1) if o == "x" else (1, 0)
-            dev.append(0.5 * (s[c, c] - s[v, v]) / exp.pstar)
+        # the deviatoric principal stress, measured as Table 1 measures it
+        dev = [yield_point(run_experiment(ds, dataclasses.replace(exp, e_v=-exp.e_c,
+                                                                  orientation=o)))["sigma_dev"]
+               / exp.pstar for o in ("x", "y")]
         iso = yield_point(run_experiment(ds, dataclasses.replace(exp, e_v=exp.e_c)))
         a = ds.attrs
         rows.append(dict(
             seed=seed, dev_pure_shear=float(np.mean(dev)),
-            pressure_isotropic=float(0.5 * (iso[0, 0] + iso[1, 1]) / exp.pstar),
+            pressure_isotropic=float(0.5 * (iso["sigma_c"] + iso["sigma_v"]) / exp.pstar),
             area_fraction=a["area_fraction"], coordination=float(a["coordination"]),
             coordination_no_rattlers=float(a["coordination_no_rattlers"]),
             n_rattlers=int(a["n_rattlers"]), overlap_mean=a["overlap_mean"],

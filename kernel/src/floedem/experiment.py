@@ -155,13 +155,6 @@ def _snapshot_vars(snap: dict, k: int) -> xr.Dataset:
     }, coords={"pair_end": ["i", "j"]})
 
 
-def yield_point(ds: xr.Dataset) -> np.ndarray:
-    """Default yield-curve point of one experiment (SPEC 8 choice): the mean of the interval
-    averages after the first interval. Returns the 2x2 tensor."""
-    s = ds["stress"].values
-    return s[1:].mean(axis=0) if s.shape[0] > 1 else s[0]
-
-
 def snapshot(ds: xr.Dataset, k: int = 0) -> xr.Dataset:
     """The k-th contact-network snapshot of an experiment as one dataset: x(disk, axis),
     radius(disk), cell(axis) and per contact pairs, point, normal, fn, ft (Figure 1)."""
