@@ -64,7 +64,7 @@ def make_sample(n: int, seed: int = SEED, log: Callable[[str], None] = print) ->
     state.v = np.zeros_like(state.v)
     state.omega = np.zeros_like(state.omega)
     s = samples.contact_summary(state)
-    log(f"N = {n}: sample in {time.perf_counter() - t0:.1f} s ({info['steps']} compaction steps), "
+    log(f"N = {n}: sample in {time.perf_counter() - t0:.1f} s ({info['compact_steps']} compaction steps), "
         f"area fraction {s['area_fraction']:.4f}, coordination {s['coordination']:.3f}, "
         f"mean overlap {s['overlap_mean']:.4f} d, {2 * state.pairs.shape[0] / n:.3f} list "
         f"entries per disk")

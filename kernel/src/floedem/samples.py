@@ -218,7 +218,8 @@ def compact(state: State, prep: Preparation, mu: float,
         area_fraction=iv["area_fraction"], coordination=iv["coordination"],
         kinetic_energy=iv["kinetic_energy_end"],
     )
-    return out, dict(history=history, dt=res.dt, steps=res.steps, cn=phase.cn)
+    return out, dict(compact_dt=res.dt, compact_steps=res.steps, prep_cn=phase.cn,
+                     history=history)
 
 
 def relax(state: State, prep: Preparation, mu: float,
@@ -238,9 +239,8 @@ def relax(state: State, prep: Preparation, mu: float,
             f"the sample did not come to rest within relax_max_time = {prep.relax_max_time} s "
             f"(peak speed {res.intervals['speed_max_end'][-1]:.3g} m/s, rest_speed "
             f"{prep.rest_speed}): raise relax_max_time")
-    return out, dict(dt=res.dt, steps=res.steps,
-                     kinetic_energy=float(res.intervals["kinetic_energy_end"][-1]),
-                     speed_max=float(res.intervals["speed_max_end"][-1]))
+    return out, dict(relax_dt=res.dt, relax_steps=res.steps,
+                     relax_speed_max=float(res.intervals["speed_max_end"][-1]))
 
 
 STAGES = ("fill", "compact", "relax")
@@ -336,12 +336,6 @@ def prepare_stage(stage: str, prep: Preparation, mu: float, seed: int, source=No
             state, extra = relax(state, prep, mu, report)
             extra["history"] = {k[len("compaction_"):]: source[k].values
                                 for k in source.data_vars if k.startswith("compaction_")}
-    if stage == "compact":
-        extra = {"compact_dt": extra["dt"], "compact_steps": extra["steps"], "prep_cn": extra["cn"],
-                 "history": extra["history"]}
-    elif stage == "relax":
-        extra = {"relax_dt": extra["dt"], "relax_steps": extra["steps"],
-                 "relax_speed_max": extra["speed_max"], "history": extra["history"]}
     inherited = {} if source is None else {
         k: v for k, v in source.attrs.items()
         if k.startswith(("prep_", "compact_", "wall_time_"))}
