@@ -55,6 +55,8 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from .io import write_csv_atomic
+
 # --------------------------------------------------------------------------------------
 # principal stresses
 # --------------------------------------------------------------------------------------
@@ -992,12 +994,12 @@ def point_vs_last(yc: xr.Dataset) -> pd.DataFrame:
 
 def write_point_vs_last(yc: xr.Dataset, path) -> Path:
     """CSV of :func:`point_vs_last`."""
-    return _write_csv(point_vs_last(yc), path)
+    return write_csv_atomic(point_vs_last(yc), path)
 
 
 def write_divergence_intercepts(yc: xr.Dataset, path) -> Path:
     """CSV of :func:`divergence_intercepts`."""
-    return _write_csv(divergence_intercepts(yc), path)
+    return write_csv_atomic(divergence_intercepts(yc), path)
 
 
 # --------------------------------------------------------------------------------------
@@ -1091,15 +1093,6 @@ YIELD_FITS_COLUMNS = ("set", "curve", "ellipse_P", "ellipse_aspect_ratio",
                       "max_normality_deviation_deg", "mean_normality_deviation_deg")
 
 
-def _write_csv(df: pd.DataFrame, path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.part")
-    df.to_csv(tmp, index=False, float_format="%.6g")
-    tmp.replace(path)
-    return path
-
-
 def table1(yc: xr.Dataset, e_c: float = 0.02, e_v: float = -0.02,
            kv: float = 100.0) -> pd.DataFrame:
     """Table 1 (SPEC 9): the deviatoric principal stress in pure shear (e_c, e_v) at ``kv``,
@@ -1131,7 +1124,7 @@ def table1(yc: xr.Dataset, e_c: float = 0.02, e_v: float = -0.02,
 
 def write_table1(yc: xr.Dataset, path, **kw) -> Path:
     """Write :func:`table1` as CSV with exactly :data:`TABLE1_COLUMNS`."""
-    return _write_csv(table1(yc, **kw), path)
+    return write_csv_atomic(table1(yc, **kw), path)
 
 
 def yield_fits(yield_curves: Sequence[xr.Dataset], n_boot: int = 200, seed: int = 0,
@@ -1158,7 +1151,7 @@ def yield_fits(yield_curves: Sequence[xr.Dataset], n_boot: int = 200, seed: int 
 
 def write_yield_fits(yield_curves: Sequence[xr.Dataset], path, **kw) -> Path:
     """Write :func:`yield_fits` as CSV with exactly :data:`YIELD_FITS_COLUMNS`."""
-    return _write_csv(yield_fits(yield_curves, **kw), path)
+    return write_csv_atomic(yield_fits(yield_curves, **kw), path)
 
 
 def _per_sample(raw: np.ndarray, seeds: np.ndarray) -> np.ndarray:
@@ -1210,7 +1203,7 @@ SIZE_CHECK_COLUMNS = ("ratio", "e_c", "e_v",
 
 def write_size_check(yc: xr.Dataset, path, **kw) -> Path:
     """Write :func:`size_check` as CSV with :data:`SIZE_CHECK_COLUMNS`."""
-    return _write_csv(size_check(yc, **kw).reindex(columns=list(SIZE_CHECK_COLUMNS)), path)
+    return write_csv_atomic(size_check(yc, **kw).reindex(columns=list(SIZE_CHECK_COLUMNS)), path)
 
 
 def size_check_verdict(table: pd.DataFrame) -> str:
