@@ -21,7 +21,7 @@ def prepare(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="floedem prepare", description=(
         "Make one stage of a sample: fill (loose), compact (elastic, to the densest state) or "
         "relax (viscous-plastic, to rest). Preparation parameters come from the 'preparation' "
-        "section of a config file, overridden by --set key=value."))
+        "and 'constants' sections of a config file, overridden by --set key=value."))
     ap.add_argument("stage", choices=samples.STAGES)
     ap.add_argument("--mu", type=float, required=True, help="friction coefficient of the sample")
     ap.add_argument("--seed", type=int, required=True)
@@ -34,7 +34,9 @@ def prepare(argv=None) -> int:
     cfg = {}
     if a.config:
         with open(a.config) as f:
-            cfg = dict(yaml.safe_load(f).get("preparation", {}))
+            doc = yaml.safe_load(f)
+        # as the workflow does: the preparation section with the SPEC constants it shares
+        cfg = {**doc.get("preparation", {}), **doc.get("constants", {})}
     for kv in a.set:
         key, _, value = kv.partition("=")
         cfg[key] = yaml.safe_load(value)
