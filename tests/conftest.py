@@ -15,7 +15,8 @@ def small_prep():
 
 @pytest.fixture(scope="session")
 def small_stages(small_prep):
-    """fill, compact and relax datasets of one small sample (mu = 0.5, seed 1)."""
+    """fill, compact and relax stages (floedem.io.Sample) of one small sample (mu = 0.5,
+    seed 1)."""
     quiet = lambda msg: None  # noqa: E731
     fill = samples.prepare_stage("fill", small_prep, 0.5, 1, log=quiet)
     compact = samples.prepare_stage("compact", small_prep, 0.5, 1, fill, log=quiet)

@@ -52,7 +52,7 @@ def test_orientations_exchange_the_axes(small_stages, pure_shear):
 
 
 def test_cli_writes_the_same_file_as_the_function(tmp_path, small_stages, pure_shear):
-    sample = io.write_atomic(small_stages["relax"], tmp_path / "sample.nc")
+    sample = io.write_sample(small_stages["relax"], tmp_path / "sample.nc")
     out = tmp_path / "run.nc"
     subprocess.run([sys.executable, "-m", "floedem", "experiment", "--sample", str(sample),
                     "--output", str(out), "--e-v", "-0.02", "--duration", "0.006",
@@ -63,7 +63,7 @@ def test_cli_writes_the_same_file_as_the_function(tmp_path, small_stages, pure_s
 
 
 def test_cli_reports_bad_input_clearly(tmp_path, small_stages):
-    sample = io.write_atomic(small_stages["relax"], tmp_path / "sample.nc")
+    sample = io.write_sample(small_stages["relax"], tmp_path / "sample.nc")
     r = subprocess.run([sys.executable, "-m", "floedem", "experiment", "--sample", str(sample),
                         "--output", str(tmp_path / "x.nc"), "--duration", "0.005",
                         "--interval", "0.002"], capture_output=True, text=True)

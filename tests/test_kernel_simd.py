@@ -117,9 +117,7 @@ def test_every_path_gives_the_scalar_bits(path, size, law, monkeypatch):
 @pytest.mark.parametrize("path", SIMD)
 def test_a_prepared_sample_gives_the_scalar_bits(path, small_stages, monkeypatch):
     """A relaxed, jammed sample under the paper's pure shear (kv = 100, mu = 0.5)."""
-    from floedem import io
-
-    state = io.state_from_dataset(small_stages["relax"])
+    state = small_stages["relax"].state.copy()
     phase = Phase(duration=0.01, interval=0.002, strain_rate=(0.02, -0.02), kv=100.0, mu=0.5)
     ref = run_on("scalar", monkeypatch, state, phase)
     assert_same_run(ref, run_on(path, monkeypatch, state, phase))

@@ -1,16 +1,23 @@
-"""Sample preparation: determinism, the sample's own criteria, exact continuation, errors."""
+"""Sample preparation: determinism, the sample's own criteria, exact continuation, the sample
+files (netCDF4 alone), errors."""
 
 import numpy as np
 import pytest
+import xarray as xr
 
 from floedem import io, run_phase, samples
 from floedem.experiment import Experiment
 
-ARRAYS = ("x", "v", "omega", "radius", "mass", "pairs", "shifts", "ft", "fstate")
 
-
-def arrays_equal(a, b):
-    return all(np.array_equal(a[k].values, b[k].values) for k in a.data_vars)
+def arrays_equal(a: io.Sample, b: io.Sample) -> bool:
+    """Every array of two samples, bit for bit (state and compaction history)."""
+    def arrays(s):
+        out = {k: getattr(s.state, k) for k in io.STATE_VARS if getattr(s.state, k) is not None}
+        out.update({f"compaction_{k}": v for k, v in s.history.items()})
+        return out
+    a, b = arrays(a), arrays(b)
+    return a.keys() == b.keys() and all(
+        a[k].dtype == b[k].dtype and a[k].tobytes() == b[k].tobytes() for k in a)
 
 
 def test_diameters_follow_eq9():
@@ -23,69 +30,107 @@ def test_diameters_follow_eq9():
 @pytest.mark.parametrize("stage", samples.STAGES)
 def test_same_seed_same_sample(small_prep, small_stages, stage):
     quiet = lambda m: None  # noqa: E731
-    ds = samples.prepare_stage("fill", small_prep, 0.5, 1, log=quiet)
+    sample = samples.prepare_stage("fill", small_prep, 0.5, 1, log=quiet)
     for s in samples.STAGES[1: samples.STAGES.index(stage) + 1]:
-        ds = samples.prepare_stage(s, small_prep, 0.5, 1, ds, log=quiet)
-    assert arrays_equal(ds, small_stages[stage])
+        sample = samples.prepare_stage(s, small_prep, 0.5, 1, sample, log=quiet)
+    assert arrays_equal(sample, small_stages[stage])
     runtime = set(io.RUNTIME_ATTRS)
-    assert {k: v for k, v in ds.attrs.items() if k not in runtime} == \
+    assert {k: v for k, v in sample.attrs.items() if k not in runtime} == \
         {k: v for k, v in small_stages[stage].attrs.items() if k not in runtime}
 
 
 def test_different_seeds_differ(small_prep, small_stages):
     other = samples.prepare_stage("fill", small_prep, 0.5, 2, log=lambda m: None)
-    assert not np.array_equal(other["x"].values, small_stages["fill"]["x"].values)
-    assert not np.array_equal(other["radius"].values, small_stages["fill"]["radius"].values)
+    assert not np.array_equal(other.state.x, small_stages["fill"].state.x)
+    assert not np.array_equal(other.state.radius, small_stages["fill"].state.radius)
 
 
 def test_fill_is_loose_without_overlaps(small_prep, small_stages):
-    ds = small_stages["fill"]
-    assert ds.attrs["area_fraction"] == pytest.approx(small_prep.fill_area_fraction, rel=1e-12)
-    x, r, cell = ds["x"].values, ds["radius"].values, ds["cell"].values
+    sample = small_stages["fill"]
+    assert sample.attrs["area_fraction"] == pytest.approx(small_prep.fill_area_fraction, rel=1e-12)
+    x, r, cell = sample.state.x, sample.state.radius, sample.state.cell
     s = x[None, :, :] - x[:, None, :]
     s -= cell * np.round(s / cell)
     dist = np.hypot(s[..., 0], s[..., 1]) + np.eye(len(r)) * 1e9
     assert np.all(dist >= r[None, :] + r[:, None])
-    momentum = (ds["mass"].values[:, None] * ds["v"].values).sum(axis=0)
+    momentum = (sample.state.mass[:, None] * sample.state.v).sum(axis=0)
     assert np.allclose(momentum, 0.0, atol=1e-15)
 
 
 def test_compacted_sample_meets_its_criteria(small_prep, small_stages):
-    ds = small_stages["compact"]
+    sample = small_stages["compact"]
     target = small_prep.stop_pressure * small_prep.kn
-    p_last = float(ds["compaction_pressure"].values[-1])
+    p_last = float(sample.history["pressure"][-1])
     assert abs(p_last / target - 1) <= small_prep.stop_tolerance
-    assert ds.attrs["coordination"] >= small_prep.stop_coordination - 0.1
+    assert sample.attrs["coordination"] >= small_prep.stop_coordination - 0.1
     # p ~ z kn delta phi / (pi d): the mean overlap follows from the target pressure
-    z, phi = ds.attrs["coordination"], ds.attrs["area_fraction"]
+    z, phi = sample.attrs["coordination"], sample.attrs["area_fraction"]
     predicted = np.pi * small_prep.stop_pressure / (z * phi)
-    assert ds.attrs["overlap_mean"] == pytest.approx(predicted, rel=0.25)
-    assert ds.attrs["overlap_mean"] < 0.05  # the physically sensible bound of the calibration
+    assert sample.attrs["overlap_mean"] == pytest.approx(predicted, rel=0.25)
+    assert sample.attrs["overlap_mean"] < 0.05  # the physically sensible bound of the calibration
     # the pressure rose steeply at the end: the densest state, not a loose one
-    assert 0.8 < ds.attrs["area_fraction"] < 0.95
+    assert 0.8 < sample.attrs["area_fraction"] < 0.95
 
 
 def test_relaxed_sample_is_at_rest(small_prep, small_stages):
-    ds = small_stages["relax"]
-    speed = np.hypot(*ds["v"].values.T)
+    sample = small_stages["relax"]
+    speed = np.hypot(*sample.state.v.T)
     assert speed.max() <= small_prep.rest_speed
     # relaxation keeps the geometry: same area fraction as the compacted sample
-    assert ds.attrs["area_fraction"] == pytest.approx(small_stages["compact"].attrs["area_fraction"])
-    for name in ("compaction_pressure", "compaction_area_fraction"):
-        assert name in ds and ds[name].attrs["units"]
+    assert sample.attrs["area_fraction"] == pytest.approx(small_stages["compact"].attrs["area_fraction"])
+    assert set(sample.history) == set(io.SAMPLE_HISTORY)
 
 
-def test_every_variable_has_units_and_long_name(small_stages):
-    for ds in small_stages.values():
-        for name, var in ds.data_vars.items():
-            assert var.attrs.get("units") and var.attrs.get("long_name"), name
-        assert ds.attrs["kernel_hash"]
+@pytest.mark.parametrize("stage", samples.STAGES)
+def test_a_sample_file_reads_back_bitwise(tmp_path, small_stages, stage):
+    path = io.write_sample(small_stages[stage], tmp_path / "s.nc")
+    loaded = io.read_sample(path)
+    assert arrays_equal(loaded, small_stages[stage])
+    assert loaded.attrs == small_stages[stage].attrs
+    assert (loaded.state.time, loaded.state.pressure_prev) == \
+        (small_stages[stage].state.time, small_stages[stage].state.pressure_prev)
+    assert [p.name for p in tmp_path.iterdir()] == ["s.nc"]  # no temporary left behind
+
+
+def test_sample_files_open_with_xarray_with_units(tmp_path, small_stages):
+    """The netCDF4-only writer gives the documented layout (results/README.md)."""
+    for stage, sample in small_stages.items():
+        with xr.open_dataset(io.write_sample(sample, tmp_path / f"{stage}.nc")) as ds:
+            assert list(ds["axis"].values) == ["x", "y"]
+            assert ds["x"].dims == ("disk", "axis") and ds.sizes["disk"] == sample.state.n
+            for name, var in ds.data_vars.items():
+                assert var.attrs.get("units") and var.attrs.get("long_name"), name
+            assert ds.attrs["stage"] == stage and ds.attrs["kernel_hash"]
+            assert ds.attrs["time"] == sample.state.time
+            assert np.array_equal(ds["x"].values, sample.state.x)
+            if sample.state.pairs is not None:
+                assert ds["pairs"].dims == ("pair", "pair_end")
+                assert list(ds["pair_end"].values) == ["i", "j"]
+                assert np.array_equal(ds["pairs"].values, sample.state.pairs)
+            for name, a in sample.history.items():
+                assert np.array_equal(ds[f"compaction_{name}"].values, a)
+        if stage == "relax":
+            assert ds.sizes["compaction_interval"] == len(sample.history["time"])
+
+
+def test_a_non_finite_sample_is_never_written(tmp_path, small_stages):
+    bad = small_stages["relax"].state.copy()
+    bad.v[3, 1] = np.nan
+    with pytest.raises(ValueError, match="non-finite.*'v'"):
+        io.write_sample(io.Sample(bad, dict(small_stages["relax"].attrs)), tmp_path / "s.nc")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_file_that_is_not_a_sample_is_refused(tmp_path):
+    path = tmp_path / "other.nc"
+    io.write_atomic(xr.Dataset({"y": ("t", np.zeros(3))}), path)
+    with pytest.raises(ValueError, match="not a floedem sample"):
+        io.read_sample(path)
 
 
 def test_sample_continues_bitwise_after_a_round_trip(tmp_path, small_stages):
-    path = io.write_atomic(small_stages["relax"], tmp_path / "s.nc")
-    loaded = io.state_from_dataset(io.open_dataset(path))
-    direct = io.state_from_dataset(small_stages["relax"])
+    loaded = io.read_sample(io.write_sample(small_stages["relax"], tmp_path / "s.nc")).state
+    direct = small_stages["relax"].state.copy()
     phase = Experiment(e_v=-0.02, duration=0.004, interval=0.002).phase()
     a, ra = run_phase(direct, phase)
     b, rb = run_phase(loaded, phase)
@@ -129,9 +174,9 @@ def test_wrong_stage_is_an_error(small_prep, small_stages):
 def test_doubled_sample_has_twice_n_and_area(small_prep, small_stages):
     doubled = samples.prepare_stage("fill", small_prep.doubled(), 0.5, 1, log=lambda m: None)
     assert doubled.attrs["n_disks"] == 2 * small_stages["fill"].attrs["n_disks"]
-    area = lambda ds: float(np.prod(ds["cell"].values))  # noqa: E731
+    area = lambda s: float(np.prod(s.state.cell))  # noqa: E731
     ratio = area(doubled) / area(small_stages["fill"])
     # same fill area fraction: the area ratio is the ratio of total disk areas, about 2
-    disk_area = lambda ds: float(np.sum(ds["radius"].values ** 2))  # noqa: E731
+    disk_area = lambda s: float(np.sum(s.state.radius ** 2))  # noqa: E731
     assert ratio == pytest.approx(disk_area(doubled) / disk_area(small_stages["fill"]), rel=1e-12)
     assert ratio == pytest.approx(2.0, rel=0.15)

@@ -165,9 +165,7 @@ def test_extreme_parameters_complete_or_raise(system, law, extreme):
 def test_long_run_stays_bounded_in_the_cell_and_smooth(small_stages, kv, paper_duration,
                                                        interval, sf):
     """Ten times the paper's duration in pure shear on the small prepared sample."""
-    from floedem import io
-
-    state = io.state_from_dataset(small_stages["relax"])
+    state = small_stages["relax"].state.copy()
     cell0 = state.cell.copy()
     phase = Phase(duration=10 * paper_duration, interval=interval, kv=kv, mu=0.5,
                   strain_rate=(0.02, -0.02), safety_factor=sf)

@@ -5,7 +5,7 @@ from floedem.convergence import CaseSettings, run_case
 from floedem.workflow_support import job_log
 
 with job_log(snakemake.log[0]) as log:
-    sample = io.open_dataset(snakemake.input.sample)
+    sample = io.read_sample(snakemake.input.sample)
     ds = run_case(sample, dict(snakemake.params.base), CaseSettings(**snakemake.params.settings), log=log)
     ds.attrs["sample_file"] = str(snakemake.input.sample)
     ds.attrs.update(io.provenance())

@@ -6,7 +6,7 @@ from floedem.workflow_support import job_log
 with job_log(snakemake.log[0]) as log:
     w = snakemake.wildcards
     prep = samples.Preparation(**snakemake.params.prep)
-    source = io.open_dataset(snakemake.input[0]) if snakemake.input else None
-    ds = samples.prepare_stage(snakemake.params.stage, prep, float(w.mu), int(w.seed), source,
-                               log=log)
-    io.write_atomic(ds, snakemake.output[0])
+    source = io.read_sample(snakemake.input[0]) if snakemake.input else None
+    sample = samples.prepare_stage(snakemake.params.stage, prep, float(w.mu), int(w.seed),
+                                   source, log=log)
+    io.write_sample(sample, snakemake.output[0])

@@ -5,7 +5,7 @@ from floedem.experiment import Experiment, run_experiment
 from floedem.workflow_support import job_log
 
 with job_log(snakemake.log[0]) as log:
-    sample = io.open_dataset(snakemake.input.sample)
+    sample = io.read_sample(snakemake.input.sample)
     for run, path in zip(snakemake.params.runs, snakemake.output):
         exp = Experiment(**run)
         log(f"{path}: mu {exp.mu:g}, kv {exp.kv:g}, e_c {exp.e_c:g}, e_v {exp.e_v:g}, "

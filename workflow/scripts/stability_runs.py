@@ -5,7 +5,7 @@ from floedem.workflow_support import job_log
 
 with job_log(snakemake.log[0]) as log:
     p = dict(snakemake.params.blowup)
-    state = io.state_from_dataset(io.open_dataset(snakemake.input.sample))
+    state = io.read_sample(snakemake.input.sample).state
     common = dict(ks=p["ks"], mu=p["mu"], strain_rate=p["strain_rate"])
     limits, vp, large = [], {}, []
     for kv in p["kv"]:

@@ -27,15 +27,15 @@ def run_variant(prep: samples.Preparation, mu: float, seeds, exp: Experiment,
     rows = []
     for seed in seeds:
         t0 = _time.perf_counter()
-        ds = samples.prepare_stage("fill", prep, mu, seed, log=lambda m: None)
-        ds = samples.prepare_stage("compact", prep, mu, seed, ds, log=lambda m: None)
-        ds = samples.prepare_stage("relax", prep, mu, seed, ds, log=lambda m: None)
+        sample = None
+        for stage in samples.STAGES:
+            sample = samples.prepare_stage(stage, prep, mu, seed, sample, log=lambda m: None)
         # the deviatoric principal stress, measured as Table 1 measures it
-        dev = [yield_point(run_experiment(ds, dataclasses.replace(exp, e_v=-exp.e_c,
-                                                                  orientation=o)))["sigma_dev"]
+        dev = [yield_point(run_experiment(sample, dataclasses.replace(exp, e_v=-exp.e_c,
+                                                                      orientation=o)))["sigma_dev"]
                / exp.pstar for o in ("x", "y")]
-        iso = yield_point(run_experiment(ds, dataclasses.replace(exp, e_v=exp.e_c)))
-        a = ds.attrs
+        iso = yield_point(run_experiment(sample, dataclasses.replace(exp, e_v=exp.e_c)))
+        a = sample.attrs
         rows.append(dict(
             seed=seed, dev_pure_shear=float(np.mean(dev)),
             pressure_isotropic=float(0.5 * (iso["sigma_c"] + iso["sigma_v"]) / exp.pstar),

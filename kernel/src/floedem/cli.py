@@ -10,7 +10,6 @@ import time
 import yaml
 
 from . import io, samples
-from .experiment import Experiment, run_experiment
 
 
 def _log(msg: str) -> None:
@@ -41,14 +40,16 @@ def prepare(argv=None) -> int:
         key, _, value = kv.partition("=")
         cfg[key] = yaml.safe_load(value)
     prep = samples.Preparation.from_config(cfg)
-    source = io.open_dataset(a.input) if a.input else None
-    ds = samples.prepare_stage(a.stage, prep, a.mu, a.seed, source, log=_log)
-    io.write_atomic(ds, a.output)
+    source = io.read_sample(a.input) if a.input else None
+    sample = samples.prepare_stage(a.stage, prep, a.mu, a.seed, source, log=_log)
+    io.write_sample(sample, a.output)
     _log(f"wrote {a.output}")
     return 0
 
 
 def experiment(argv=None) -> int:
+    from .experiment import Experiment, run_experiment  # (xarray: not needed by prepare)
+
     d = Experiment()
     ap = argparse.ArgumentParser(prog="floedem experiment", description=(
         "Run one experiment from a relaxed sample: constant rate e_c on one axis, e_v on the "
@@ -69,7 +70,7 @@ def experiment(argv=None) -> int:
     ap.add_argument("--snapshot", type=float, action="append", default=[],
                     help="record the contact network at this time (s; repeatable)")
     a = ap.parse_args(argv)
-    sample = io.open_dataset(a.sample)
+    sample = io.read_sample(a.sample)
     exp = Experiment(
         mu=float(sample.attrs["mu"]) if a.mu is None else a.mu, kv=a.kv, e_c=a.e_c, e_v=a.e_v,
         orientation=a.orientation, duration=a.duration, interval=a.interval,

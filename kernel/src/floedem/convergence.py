@@ -44,6 +44,7 @@ the study; ``steps`` is the machine-independent cost.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time as _time
 import warnings
@@ -240,13 +241,13 @@ _RUN_VARS = {
 }
 
 
-def _perturbed(sample: xr.Dataset, rel: float) -> xr.Dataset:
-    s = sample.copy(deep=True)
-    s["x"].values[...] = s["x"].values * (1.0 + rel)
-    return s
+def _perturbed(sample: io.Sample, rel: float) -> io.Sample:
+    state = sample.state.copy()
+    state.x = state.x * (1.0 + rel)
+    return dataclasses.replace(sample, state=state)
 
 
-def run_one(sample: xr.Dataset, base: dict, safety_factor: float, margin: float,
+def run_one(sample: io.Sample, base: dict, safety_factor: float, margin: float,
             kind: str, perturbation: float = 0.0) -> dict:
     """One experiment of a case, its numbers as a dict (and its interval stresses)."""
     from .analysis import yield_point
@@ -277,7 +278,7 @@ def _deviation(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
 
 
-def run_case(sample: xr.Dataset, base: dict, settings: CaseSettings,
+def run_case(sample: io.Sample, base: dict, settings: CaseSettings,
              log: Callable[[str], None] = print) -> xr.Dataset:
     """Every run of one case; returns the case dataset (dim ``run``, case numbers as attrs)."""
     settings.validate()

@@ -1,6 +1,6 @@
 """One experiment (SPEC 8, steps 2-4): a relaxed sample deformed at constant principal strain
 rates, e_c on one axis and e_v on the other, with the viscous-plastic force on. Writes one
-netCDF file of per-interval averages (layout: docs/data.md)."""
+netCDF file of per-interval averages (layout: results/README.md)."""
 
 from __future__ import annotations
 
@@ -81,14 +81,15 @@ _INTERVAL_VARS = {
 }
 
 
-def run_experiment(sample: xr.Dataset, exp: Experiment,
+def run_experiment(sample: io.Sample, exp: Experiment,
                    progress: Optional[Callable[[str], None]] = None,
                    sample_file: str = "") -> xr.Dataset:
-    """Run ``exp`` from the relaxed ``sample`` and return the experiment's dataset."""
+    """Run ``exp`` from the relaxed ``sample`` (:func:`floedem.io.read_sample`) and return the
+    experiment's dataset."""
     exp.validate()
     if sample.attrs.get("stage") != "relax":
         raise ValueError(f"experiments start from a relaxed sample, got stage {sample.attrs.get('stage')!r}")
-    state = io.state_from_dataset(sample)
+    state = sample.state.copy()
     state.time = 0.0  # the experiment clock starts at the relaxed sample
     phase = exp.phase()
     t0 = _time.perf_counter()
@@ -112,7 +113,7 @@ def run_experiment(sample: xr.Dataset, exp: Experiment,
         seed=int(sample.attrs["seed"]), n_disks=int(sample.attrs["n_disks"]),
         sample_mu=float(sample.attrs["mu"]), sample_file=str(sample_file),
         mean_diameter=float(sample.attrs["prep_mean_diameter"]),  # <d>, SPEC 7
-        sample_mean_diameter=float(2 * np.mean(sample["radius"].values)),
+        sample_mean_diameter=float(2 * np.mean(sample.state.radius)),
         sample_area_fraction=float(sample.attrs["area_fraction"]),
         dt=res.dt, dt_limit=res.dt_limit, steps=res.steps, interval_steps=res.interval_steps,
         neighbour_refreshes=res.refreshes, above_stable_limit=int(res.above_stable_limit),

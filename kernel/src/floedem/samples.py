@@ -23,7 +23,6 @@ from dataclasses import dataclass
 from typing import Callable, Optional
 
 import numpy as np
-import xarray as xr
 
 from . import io
 from .kernel import Phase, State, Stop, run_phase
@@ -272,9 +271,8 @@ def sample_name(mu: float, n_disks: int, seed: int) -> str:
     return f"mu{mu:g}_N{n_disks}_seed{seed}.nc"
 
 
-def sample_dataset(state: State, prep: Preparation, mu: float, seed: int, stage: str,
-                   extra: Optional[dict] = None, inherited: Optional[dict] = None) -> xr.Dataset:
-    ds = io.state_to_dataset(state)
+def make_sample(state: State, prep: Preparation, mu: float, seed: int, stage: str,
+                extra: Optional[dict] = None, inherited: Optional[dict] = None) -> io.Sample:
     attrs = dict(stage=stage, n_disks=state.n, seed=int(seed), mu=float(mu))
     attrs.update(inherited or {})
     attrs.update({f"prep_{k}": attr_value(v) for k, v in stage_parameters(prep, stage).items()})
@@ -283,32 +281,18 @@ def sample_dataset(state: State, prep: Preparation, mu: float, seed: int, stage:
         attrs.update(contact_summary(state))
     attrs["kinetic_energy"] = float(
         0.5 * np.sum(state.mass * np.sum(state.v**2, axis=1)) + 0.5 * np.sum(state.inertia * state.omega**2))
-    for k, v in (extra or {}).items():
-        if k == "history":
-            for name, a in v.items():
-                units, long_name = _HISTORY[name]
-                ds[f"compaction_{name}"] = xr.Variable(
-                    ("compaction_interval",), a, {"units": units, "long_name": long_name})
-        else:
-            attrs[k] = v
-    ds.attrs.update(attrs)
-    ds.attrs.update(io.provenance())
-    return ds
+    extra = dict(extra or {})
+    history = extra.pop("history", {})
+    attrs.update(extra)
+    attrs.update(io.provenance())
+    return io.Sample(state, attrs, history)
 
 
-_HISTORY = {
-    "time": ("s", "end of compaction interval"),
-    "pressure": ("N m-1", "interval mean pressure (sigma_xx + sigma_yy) / 2 during compaction"),
-    "area_fraction": ("1", "area fraction at the interval end during compaction"),
-    "coordination": ("1", "interval mean coordination number during compaction"),
-    "kinetic_energy": ("J", "kinetic energy at the interval end during compaction"),
-}
-
-
-def prepare_stage(stage: str, prep: Preparation, mu: float, seed: int, source=None,
-                  log: Callable[[str], None] = print) -> xr.Dataset:
+def prepare_stage(stage: str, prep: Preparation, mu: float, seed: int,
+                  source: Optional[io.Sample] = None,
+                  log: Callable[[str], None] = print) -> io.Sample:
     """Run one stage (``fill`` from nothing; ``compact`` and ``relax`` from the previous
-    stage's dataset) and return its dataset, ready to write."""
+    stage's sample) and return its sample, ready to write with :func:`floedem.io.write_sample`."""
     if stage not in STAGES:
         raise ValueError(f"stage must be one of {STAGES}, got {stage!r}")
     t0 = _time.perf_counter()
@@ -329,30 +313,28 @@ def prepare_stage(stage: str, prep: Preparation, mu: float, seed: int, source=No
         if source is None:
             raise ValueError(f"stage {stage!r} needs the previous stage's sample")
         _check_source(source, mu, seed, STAGES[STAGES.index(stage) - 1])
-        state = io.state_from_dataset(source)
+        state = source.state.copy()
         if stage == "compact":
             state, extra = compact(state, prep, mu, report)
         else:
             state, extra = relax(state, prep, mu, report)
-            extra["history"] = {k[len("compaction_"):]: source[k].values
-                                for k in source.data_vars if k.startswith("compaction_")}
+            extra["history"] = source.history
     inherited = {} if source is None else {
         k: v for k, v in source.attrs.items()
         if k.startswith(("prep_", "compact_", "wall_time_"))}
     if source is not None:
         inherited[f"wall_time_{STAGES[STAGES.index(stage) - 1]}_s"] = source.attrs["wall_time_s"]
     extra["wall_time_s"] = _time.perf_counter() - t0
-    ds = sample_dataset(state, prep, mu, seed, stage, extra, inherited)
-    a = ds.attrs
+    sample = make_sample(state, prep, mu, seed, stage, extra, inherited)
+    a = sample.attrs
     log(f"[{stage}] done in {a['wall_time_s']:.2f} s: N = {a['n_disks']}, area fraction "
         f"{a['area_fraction']:.4f}" + (f", coordination {a['coordination']:.3f}, rattlers "
         f"{a['n_rattlers']}, mean overlap {a['overlap_mean']:.4f} d" if "coordination" in a else ""))
-    io.assert_finite(ds)
-    return ds
+    return sample
 
 
-def _check_source(ds: xr.Dataset, mu: float, seed: int, stage: str) -> None:
-    a = ds.attrs
+def _check_source(source: io.Sample, mu: float, seed: int, stage: str) -> None:
+    a = source.attrs
     if a.get("stage") != stage:
         raise ValueError(f"expected a {stage!r} sample, got stage {a.get('stage')!r}")
     if int(a["seed"]) != seed or float(a["mu"]) != mu:
