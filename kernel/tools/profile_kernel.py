@@ -6,7 +6,9 @@ instruction-set path that valgrind can run (scalar and AVX2; valgrind has no AVX
 Builds the kernel once more with debug information (same flags, not stripped) into a
 temporary folder, makes the benchmark's jammed sample of ``--n`` disks (floedem.bench), and
 runs ``--steps`` benchmark steps under ``valgrind --tool=callgrind --cache-sim=yes``,
-collecting inside ``floedem::run_phase`` only. Callgrind counts instructions, not seconds, so
+collecting inside ``floedem::run_phase`` only. ``--shuffle`` numbers the disks at random
+(as the fill order did before ``floedem.samples.spatial_order``), dropping the neighbour list
+for the kernel to rebuild. Callgrind counts instructions, not seconds, so
 the numbers repeat whatever else the machine is doing. Prints one JSON line.
 """
 
@@ -46,7 +48,7 @@ def _child(site: str, state_file: str, steps: int) -> None:
     d = np.load(state_file)
     state = State(**{k: (d[k].item() if d[k].ndim == 0 else d[k]) for k in d.files})
     out, res = run_phase(state, bench.bench_phase(state, steps))
-    print(json.dumps(dict(steps=res.steps, n=state.n, pairs=int(state.pairs.shape[0]),
+    print(json.dumps(dict(steps=res.steps, n=state.n, pairs=int(out.pairs.shape[0]),
                           contacts=float(np.mean(res.intervals["contacts"])),
                           refreshes=int(res.refreshes))))
 
@@ -67,6 +69,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--n", type=int, default=4000)
     ap.add_argument("--steps", type=int, default=400)
+    ap.add_argument("--shuffle", action="store_true", help="number the disks at random")
     ap.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.child:
@@ -87,9 +90,15 @@ def main(argv=None) -> int:
                         "-C", "cmake.build-type=RelWithDebInfo",
                         "-C", f"build-dir={os.path.join(tmp, 'build')}", str(KERNEL)], check=True)
         state = bench.make_sample(a.n, log=lambda m: print(m, file=sys.stderr))
+        if a.shuffle:
+            order = np.random.default_rng(0).permutation(state.n)
+            state = state.without_history()
+            for name in ("x", "v", "omega", "radius", "mass", "inertia"):
+                setattr(state, name, np.ascontiguousarray(getattr(state, name)[order]))
         state_file = os.path.join(tmp, "state.npz")
-        np.savez(state_file, **{f.name: getattr(state, f.name) for f in dataclasses.fields(state)})
-        result = dict(n=a.n, steps=a.steps, paths={})
+        np.savez(state_file, **{f.name: getattr(state, f.name) for f in dataclasses.fields(state)
+                                if getattr(state, f.name) is not None})
+        result = dict(n=a.n, steps=a.steps, shuffled=a.shuffle, paths={})
         for path in PATHS:
             if path not in _kernel.simd_paths():
                 continue
