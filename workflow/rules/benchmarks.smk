@@ -7,6 +7,7 @@ from floedem import workflow_convergence as study
 
 CONVERGENCE_CODE = code_hash("kernel", "io", "experiment", "analysis", "convergence")
 PLOT_CONVERGENCE_CODE = code_hash("convergence", "plots_convergence")
+LIGGGHTS_BENCHMARK_CODE = code_hash("kernel", "samples", "bench", "bench_liggghts")
 
 
 rule kernel_benchmark:
@@ -21,6 +22,22 @@ rule kernel_benchmark:
     threads: 1
     script:
         "../scripts/kernel_benchmark.py"
+
+
+rule liggghts_benchmark:
+    output:
+        json="results/benchmarks/liggghts.json",
+        cases=directory("results/benchmarks/liggghts"),
+    params:
+        kernel=KERNEL,
+        code=LIGGGHTS_BENCHMARK_CODE,
+    log:
+        "logs/benchmarks/liggghts.log",
+    benchmark:
+        "benchmarks/benchmarks/liggghts.tsv"
+    threads: 1
+    script:
+        "../scripts/liggghts_benchmark.py"
 
 
 rule convergence_case:
@@ -112,6 +129,7 @@ rule stability:
 rule benchmarks:
     input:
         "results/benchmarks/kernel.json",
+        "results/benchmarks/liggghts.json",
         "results/benchmarks/runtime_vs_error.nc",
         "results/tables/runtime_vs_error.csv",
         "results/figures/runtime_vs_error.png",

@@ -97,18 +97,17 @@ def write_sample(sample: Sample, path) -> Path:
     _check_finite({name: getattr(sample.state, name) for name in STATE_VARS}, "variable")
     _check_finite(sample.history, "compaction history")
     state = sample.state
-    sizes = dict(disk=state.n, axis=2, pair_end=2)
+    sizes = dict(disk=state.n, axis=2)
     if state.pairs is not None:
-        sizes["pair"] = state.pairs.shape[0]
+        sizes.update(pair=state.pairs.shape[0], pair_end=2)
     if sample.history:
         sizes["compaction_interval"] = len(next(iter(sample.history.values())))
     with _atomic(path) as tmp, netCDF4.Dataset(tmp, "w", format="NETCDF4") as nc:
         for dim, size in sizes.items():
             nc.createDimension(dim, size)
         for dim, labels in (("axis", ["x", "y"]), ("pair_end", ["i", "j"])):
-            if dim == "pair_end" and "pair" not in sizes:
-                continue
-            nc.createVariable(dim, str, (dim,))[:] = np.array(labels, dtype=object)
+            if dim in sizes:
+                nc.createVariable(dim, str, (dim,))[:] = np.array(labels, dtype=object)
         variables = [(name, getattr(state, name), dims, units, long_name)
                      for name, (dims, units, long_name) in STATE_VARS.items()]
         variables += [(f"compaction_{name}", a, ("compaction_interval",)) + SAMPLE_HISTORY[name]
@@ -155,13 +154,6 @@ SAMPLE_HISTORY = {
 }
 
 _STATE_DTYPES = {"pairs": np.int32, "shifts": np.int32, "fstate": np.int8}
-
-
-def state_from_dataset(ds: "xr.Dataset") -> State:
-    """The state stored in an experiment snapshot or any dataset with the sample layout."""
-    kw = {name: np.ascontiguousarray(ds[name].values, dtype=_STATE_DTYPES.get(name, np.float64))
-          for name in STATE_VARS if name in ds}
-    return State(time=float(ds.attrs["time"]), pressure_prev=float(ds.attrs["pressure_prev"]), **kw)
 
 
 def write_atomic(ds: "xr.Dataset", path) -> Path:
