@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.floedem-installed
 KERNEL_FILES := $(wildcard kernel/cpp/* kernel/src/floedem/*.py) kernel/pyproject.toml kernel/CMakeLists.txt
 
-.PHONY: install reproduce quick test test-slurm benchmarks calibrate report clean-venv
+.PHONY: install reproduce quick test test-slurm benchmarks liggghts calibrate report clean-venv
 
 $(STAMP): requirements.lock $(KERNEL_FILES)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -31,8 +31,13 @@ test: install
 test-slurm: install
 	$(BIN)/python -m pytest -q -m slurm tests/test_slurm.py
 
-benchmarks: install
+benchmarks: install liggghts
 	$(BIN)/snakemake -j2 benchmarks
+
+# LIGGGHTS, for the side-by-side benchmark (Debian package; as root, if missing)
+liggghts:
+	command -v liggghts >/dev/null || apt-get install -y --no-install-recommends liggghts \
+	    || { apt-get update && apt-get install -y --no-install-recommends liggghts; }
 
 calibrate: install
 	$(BIN)/snakemake -j2 calibrate

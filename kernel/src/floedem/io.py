@@ -191,3 +191,13 @@ def write_csv_atomic(table, path) -> Path:
     with _atomic(path) as tmp:
         table.to_csv(tmp, index=False, float_format="%.6g")
     return Path(path)
+
+
+def write_json_atomic(obj, path) -> Path:
+    """Write ``obj`` as indented JSON via a temporary file in the same folder."""
+    import json
+
+    with _atomic(path) as tmp, open(tmp, "w") as f:
+        json.dump(obj, f, indent=2)
+        f.write("\n")
+    return Path(path)

@@ -1,0 +1,7 @@
+"""floedem side by side with LIGGGHTS (python -m floedem.bench_liggghts), stored as JSON with
+the LIGGGHTS cases (input scripts, data files, logs) beside it (rule liggghts_benchmark)."""
+from floedem import bench_liggghts
+from floedem.workflow_support import job_log
+
+with job_log(snakemake.log[0]) as log:
+    bench_liggghts.store(snakemake.output.json, log=log, workdir=snakemake.output.cases)
