@@ -7,7 +7,8 @@ from floedem import workflow_convergence as study
 
 CONVERGENCE_CODE = code_hash("kernel", "io", "experiment", "analysis", "convergence")
 PLOT_CONVERGENCE_CODE = code_hash("convergence", "plots_convergence")
-LIGGGHTS_BENCHMARK_CODE = code_hash("kernel", "samples", "bench", "bench_liggghts")
+KERNEL_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench")
+LIGGGHTS_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench", "bench_liggghts")
 
 
 rule kernel_benchmark:
@@ -15,6 +16,7 @@ rule kernel_benchmark:
         "results/benchmarks/kernel.json",
     params:
         kernel=KERNEL,
+        code=KERNEL_BENCHMARK_CODE,
     log:
         "logs/benchmarks/kernel.log",
     benchmark:
