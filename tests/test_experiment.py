@@ -72,6 +72,22 @@ def test_cli_reports_bad_input_clearly(tmp_path, small_stages):
     assert not (tmp_path / "x.nc").exists()
 
 
+@pytest.mark.parametrize("content, message", [
+    (None, "No such file"), (b"not netCDF", "Unknown file format"),
+])
+def test_cli_reports_a_missing_or_unreadable_sample_clearly(tmp_path, content, message):
+    sample = tmp_path / "sample.nc"
+    if content is not None:
+        sample.write_bytes(content)
+    for command in (["experiment", "--sample", str(sample)],
+                    ["prepare", "relax", "--mu", "0.5", "--seed", "1", "--input", str(sample)]):
+        r = subprocess.run([sys.executable, "-m", "floedem", *command, "--output",
+                            str(tmp_path / "x.nc")], capture_output=True, text=True)
+        assert r.returncode == 1, command
+        assert message in r.stderr and "sample.nc" in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "x.nc").exists()
+
+
 def test_experiments_need_a_relaxed_sample(small_stages):
     with pytest.raises(ValueError, match="relaxed"):
         run_experiment(small_stages["compact"], Experiment(**SHORT))

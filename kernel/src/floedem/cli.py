@@ -108,7 +108,7 @@ def main(argv=None) -> int:
         return 2
     try:
         return COMMANDS[argv[0]](argv[1:])
-    except (ValueError, RuntimeError) as e:
+    except (ValueError, RuntimeError, OSError) as e:  # bad input, a failed run, a bad file
         print(f"floedem {argv[0]}: error: {e}", file=sys.stderr)
         return 1
 
