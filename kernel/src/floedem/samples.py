@@ -271,8 +271,11 @@ def sample_name(mu: float, n_disks: int, seed: int) -> str:
     return f"mu{mu:g}_N{n_disks}_seed{seed}.nc"
 
 
-def make_sample(state: State, prep: Preparation, mu: float, seed: int, stage: str,
-                extra: Optional[dict] = None, inherited: Optional[dict] = None) -> io.Sample:
+def stage_sample(state: State, prep: Preparation, mu: float, seed: int, stage: str,
+                 extra: Optional[dict] = None, inherited: Optional[dict] = None) -> io.Sample:
+    """The stored form of one stage: ``state`` with its attributes (the stage's parameters,
+    the contact summary, ``extra``, ``inherited`` from earlier stages, provenance) and the
+    compaction history (``extra["history"]``)."""
     attrs = dict(stage=stage, n_disks=state.n, seed=int(seed), mu=float(mu))
     attrs.update(inherited or {})
     attrs.update({f"prep_{k}": attr_value(v) for k, v in stage_parameters(prep, stage).items()})
@@ -325,7 +328,7 @@ def prepare_stage(stage: str, prep: Preparation, mu: float, seed: int,
     if source is not None:
         inherited[f"wall_time_{STAGES[STAGES.index(stage) - 1]}_s"] = source.attrs["wall_time_s"]
     extra["wall_time_s"] = _time.perf_counter() - t0
-    sample = make_sample(state, prep, mu, seed, stage, extra, inherited)
+    sample = stage_sample(state, prep, mu, seed, stage, extra, inherited)
     a = sample.attrs
     log(f"[{stage}] done in {a['wall_time_s']:.2f} s: N = {a['n_disks']}, area fraction "
         f"{a['area_fraction']:.4f}" + (f", coordination {a['coordination']:.3f}, rattlers "
