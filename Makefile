@@ -35,6 +35,7 @@ benchmarks: install liggghts
 	$(BIN)/snakemake -j2 benchmarks
 
 # LIGGGHTS, for the side-by-side benchmark (Debian package; as root, if missing)
+liggghts: export DEBIAN_FRONTEND := noninteractive
 liggghts:
 	command -v liggghts >/dev/null || apt-get install -y --no-install-recommends liggghts \
 	    || { apt-get update && apt-get install -y --no-install-recommends liggghts; }
