@@ -82,11 +82,9 @@ def bench_phase(state: State, steps: int) -> Phase:
                  mu=MU, safety_factor=SAFETY_FACTOR)
 
 
-def time_size(state: State, steps: int, min_particle_steps: float,
-              log: Callable[[str], None] = print) -> dict:
-    n = state.n
-    phase = bench_phase(state, steps)
-    repeats = max(MIN_REPEATS, int(round(min_particle_steps / (n * steps))))
+def time_repeats(state: State, phase: Phase, repeats: int) -> tuple:
+    """``run_phase(state, phase)`` ``repeats`` times, each checked to give the first run's
+    bits: (final state, result, fastest wall time, median wall time) in s."""
     walls, first = [], None
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -96,12 +94,18 @@ def time_size(state: State, steps: int, min_particle_steps: float,
             first = (out, res)
         elif not np.array_equal(out.x, first[0].x):
             raise RuntimeError("repeated benchmark runs differ: the kernel is not deterministic")
-    out, res = first
+    return (*first, min(walls), statistics.median(walls))
+
+
+def time_size(state: State, steps: int, min_particle_steps: float,
+              log: Callable[[str], None] = print) -> dict:
+    n = state.n
+    repeats = max(MIN_REPEATS, int(round(min_particle_steps / (n * steps))))
+    out, res, best, median = time_repeats(state, bench_phase(state, steps), repeats)
     if res.steps != steps:
         raise RuntimeError(f"the benchmark ran {res.steps} steps, expected {steps}")
     contacts = float(np.mean(res.intervals["contacts"]))  # mean over every step
     pairs = 0.5 * (state.pairs.shape[0] + out.pairs.shape[0])
-    best, median = min(walls), statistics.median(walls)
     row = dict(
         steps=steps, repeats=repeats, dt=res.dt, wall_s=best, wall_s_median=median,
         particle_steps_per_s=n * steps / best,

@@ -68,7 +68,7 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from . import bench, io, samples
-from .kernel import KERNEL_HASH, Phase, State, margin_length, run_phase, time_step
+from .kernel import KERNEL_HASH, Phase, State, margin_length, time_step
 
 SIZES = (4000, 16000)
 STEPS = bench.STEPS
@@ -96,7 +96,7 @@ class Contacts:
 def contact_law(state: State, prep: samples.Preparation, mu: float = bench.MU) -> Contacts:
     """The sample's elastic compaction law: kn, the normal damping cn = 2 zeta sqrt(kn <m> / 2)
     of ``floedem.samples``, kt = ks; the skin is floedem's margin in the benchmark phase."""
-    cn = 2.0 * prep.damping_ratio * math.sqrt(prep.kn * float(np.mean(state.mass)) / 2.0)
+    cn = samples.normal_damping(prep, state)
     phase = bench.bench_phase(state, 4)
     return Contacts(kn=prep.kn, kt=prep.ks, cn=cn, mu=mu, skin=margin_length(state, phase))
 
@@ -369,16 +369,11 @@ def time_same_law(state: State, law: Contacts, dt: float, steps: int, repeats: i
                   log: Callable[[str], None] = print) -> dict:
     """floedem on LIGGGHTS's contact law and start: the elastic law, no tangential history
     (a data file cannot carry LIGGGHTS's), fastest of ``repeats`` runs."""
-    start, phase = state.without_history(), elastic_phase(state, law, dt, steps)
-    walls = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out, res = run_phase(start, phase)
-        walls.append(time.perf_counter() - t0)
+    out, res, best, median = bench.time_repeats(
+        state.without_history(), elastic_phase(state, law, dt, steps), repeats)
     if res.steps != steps or not math.isclose(res.dt, dt, rel_tol=1e-12):
         raise RuntimeError(f"the elastic run took {res.steps} steps of {res.dt} s, expected "
                            f"{steps} of {dt} s")
-    best, median = min(walls), statistics.median(walls)
     row = dict(
         steps=steps, repeats=repeats, dt=res.dt, wall_s=best, wall_s_median=median,
         particle_steps_per_s=state.n * steps / best,

@@ -180,7 +180,8 @@ def contact_summary(state: State) -> dict:
     )
 
 
-def _normal_damping(prep: Preparation, state: State) -> float:
+def normal_damping(prep: Preparation, state: State) -> float:
+    """The compaction's normal dashpot cn = 2 zeta sqrt(kn <m> / 2) (N s/m)."""
     return 2.0 * prep.damping_ratio * math.sqrt(prep.kn * float(np.mean(state.mass)) / 2.0)
 
 
@@ -196,7 +197,7 @@ def compact(state: State, prep: Preparation, mu: float,
         law="elastic", duration=n_int * prep.compaction_interval,
         interval=prep.compaction_interval,
         strain_rate=(prep.compaction_rate, prep.compaction_rate), mu=mu, ks=prep.ks,
-        kn=prep.kn, cn=_normal_damping(prep, state), safety_factor=prep.safety_factor,
+        kn=prep.kn, cn=normal_damping(prep, state), safety_factor=prep.safety_factor,
         margin=prep.margin, servo_pressure=p_target, drag=prep.drag,
         stop=Stop(pressure_min=(1 - prep.stop_tolerance) * p_target,
                   pressure_max=(1 + prep.stop_tolerance) * p_target,
