@@ -28,5 +28,5 @@ def test_a_missing_name_costs_nothing():
 
 
 def test_every_profiled_path_names_its_two_parts():
-    assert set(profile_kernel.PARTS) == set(profile_kernel.PATHS)
+    assert list(profile_kernel.PARTS) == ["scalar", "avx2"]  # valgrind has no AVX-512
     assert all(set(p) == {"pairs", "disks"} for p in profile_kernel.PARTS.values())

@@ -26,8 +26,8 @@ import tempfile
 from pathlib import Path
 
 KERNEL = Path(__file__).resolve().parents[1]
-PATHS = ("scalar", "avx2")
-# inclusive cost of: the pair loop, the disk update (names as callgrind_annotate prints them)
+# per path valgrind can run, the inclusive cost of: the pair loop, the disk update (names as
+# callgrind_annotate prints them)
 PARTS = {
     "scalar": {"pairs": r"Contacts\.h:void floedem::\(anonymous namespace\)::time_loop<",
                "disks": r"advance_disks<"},
@@ -99,7 +99,7 @@ def main(argv=None) -> int:
         np.savez(state_file, **{f.name: getattr(state, f.name) for f in dataclasses.fields(state)
                                 if getattr(state, f.name) is not None})
         result = dict(n=a.n, steps=a.steps, shuffled=a.shuffle, paths={})
-        for path in PATHS:
+        for path in PARTS:
             if path not in _kernel.simd_paths():
                 continue
             out_file = os.path.join(tmp, f"callgrind.{path}")
