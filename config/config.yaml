@@ -1,15 +1,15 @@
-# The paper's programme: Hopkins & Hibler (1991), SPEC sections 7-8.
-# Every value the paper leaves open is marked (choice).
+# The paper's programme: Hopkins & Hibler (1991), docs/model.md sections 7-9.
+# Every value the paper leaves open is marked (choice) and listed in docs/choices.md.
 
-constants:                    # SPEC 7
+constants:                    # docs/model.md section 7
   mean_diameter: 0.05         # m
   pstar: 0.00625              # N, plastic limit
   ks: 2.5e+5                  # N/m, tangential spring
   rho: 1.0                    # kg/m^2 (unit thickness)
 
-# Sample preparation (SPEC 8 step 1); keys of floedem.samples.Preparation.
+# Sample preparation (docs/model.md section 8); keys of floedem.samples.Preparation.
 preparation:
-  n_disks: 1000               # (choice) N, SPEC 2
+  n_disks: 1000               # (choice) N, docs/model.md section 2
   fill_area_fraction: 0.4     # (choice) loose random fill
   aspect_ratio: 1.0           # (choice) Ly / Lx
   fill_speed: 0.01            # (choice) m/s, rms random velocity per component
@@ -32,15 +32,16 @@ preparation:
   margin: 0.1                 # neighbour-list skin over the mean diameter
 
 samples:
-  seeds: [1, 2, 3]            # SPEC 7: three samples per friction value (and per set)
+  seeds: [1, 2, 3]            # docs/model.md section 7: three samples per friction value (and per set)
 
 experiments:
   e_c: 0.02                   # 1/s, constant principal strain rate
   e_v: [0.02, 0.01, 0.005, 0.0, -0.01, -0.02]   # variable principal strain rates
   orientations: [x, y]        # e_c on x, then on y
   margin: 0.1                 # (choice) neighbour-list skin over the mean diameter
-  # per kv: duration and averaging interval (SPEC 7), time-step safety factor (choice: the
-  # fastest with stress error < 1% and a failing fraction within 1%, results/tables/runtime_vs_error.csv)
+  # per kv: duration and averaging interval (docs/model.md section 7), time-step safety factor
+  # (choice, docs/choices.md: the fastest with stress error < 1% and chatter under a tenth of
+  # the flag threshold, results/tables/runtime_vs_error.csv, results/tables/stability.csv)
   timing:
     - {kv: 25, duration: 0.1, interval: 0.02, safety_factor: 0.3}
     - {kv: 100, duration: 0.1, interval: 0.02, safety_factor: 0.2}
@@ -64,7 +65,7 @@ figure1:                      # the snapshot drawn in Figure 1
   seed: 1
   time: 0.05
 
-calibration:                  # `snakemake -j2 calibrate` (SPEC 8: the one published value)
+calibration:                  # `snakemake -j2 calibrate` (docs/model.md section 8: the one published value)
   target: 6.9                 # P*/m^2: deviatoric principal stress, mu 0.5, kv 100, pure shear
   mu: 0.5
   kv: 100
@@ -82,7 +83,7 @@ convergence:                  # run time against error, stability: `snakemake -j
   n_disks: [1000, 2000, 4000] # the first runs the full sweep, the others the size grid
   kv: [25, 100, 2000]
   ratios: [1.0, 0.0, -1.0]    # e_v / e_c: isotropic, uniaxial convergence, pure shear
-  timing:                     # per kv: duration and averaging interval (SPEC 7)
+  timing:                     # per kv: duration and averaging interval (docs/model.md section 7)
     - {kv: 25, duration: 0.1, interval: 0.02}
     - {kv: 100, duration: 0.1, interval: 0.02}
     - {kv: 2000, duration: 0.03, interval: 0.002}
