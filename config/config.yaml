@@ -17,7 +17,10 @@ preparation:
   damping_ratio: 0.3          # (choice) normal contact damping while compacting
   drag: 20.0                  # (choice) 1/s, background drag while preparing
   compaction_rate: 1.0        # (choice) 1/s, isotropic, slowed by the pressure servo
-  compaction_mu: null         # (choice) friction while compacting; null: the sample's own mu
+  compaction_mu: 0            # friction while compacting: 0 is the paper's elastic normal force
+                              #   alone, so the compaction depends on the seed only and every mu
+                              #   relaxes from the same sample; null (the sample's own mu) or a
+                              #   positive value departs from the paper
   stop_pressure: 0.06         # (choice) densest state: target pressure in units of kn,
                               #   calibrated: results/calibration/calibration.csv
   stop_tolerance: 0.02        # (choice) relative band around the target pressure

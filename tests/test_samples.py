@@ -1,6 +1,10 @@
 """Sample preparation: determinism, the sample's own criteria, exact continuation, the sample
 files (netCDF4 alone), errors."""
 
+import dataclasses
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -180,3 +184,93 @@ def test_doubled_sample_has_twice_n_and_area(small_prep, small_stages):
     disk_area = lambda s: float(np.sum(s.state.radius ** 2))  # noqa: E731
     assert ratio == pytest.approx(disk_area(doubled) / disk_area(small_stages["fill"]), rel=1e-12)
     assert ratio == pytest.approx(2.0, rel=0.15)
+
+
+def test_sample_file_names():
+    assert samples.sample_name(None, 1000, 3) == "N1000_seed3.nc"   # the fill: no friction
+    assert samples.sample_name(0.0, 1000, 3) == "mu0_N1000_seed3.nc"
+    assert samples.sample_name(0.5, 2000, 1) == "mu0.5_N2000_seed1.nc"
+
+
+def test_the_default_compaction_is_frictionless():
+    assert samples.Preparation().compaction_mu == 0.0
+
+
+def test_frictionless_compaction_builds_no_tangential_force(small_stages):
+    """Friction 0 caps the tangential spring at mu |Fn| = 0: no tangential force, so no torque
+    and no spin, on a network with many contacts."""
+    compact = small_stages["compact"]
+    assert compact.attrs["contacts"] > compact.attrs["n_disks"]
+    assert compact.state.ft.size > 0 and np.all(compact.state.ft == 0.0)
+    assert np.all(compact.state.omega == 0.0)
+    assert compact.attrs["prep_compaction_mu"] == 0.0 and "mu" not in compact.attrs
+
+
+@pytest.mark.parametrize("mu", [None, 0.1, 1.0])
+def test_the_compaction_is_the_same_whatever_the_sample_mu(small_prep, small_stages, mu):
+    again = samples.prepare_stage("compact", small_prep, mu, 1, small_stages["fill"],
+                                  log=lambda m: None)
+    assert arrays_equal(again, small_stages["compact"])
+    runtime = set(io.RUNTIME_ATTRS)
+    assert {k: v for k, v in again.attrs.items() if k not in runtime} == \
+        {k: v for k, v in small_stages["compact"].attrs.items() if k not in runtime}
+
+
+def test_every_mu_relaxes_from_the_same_compaction(small_prep, small_stages):
+    quiet = lambda m: None  # noqa: E731
+    relaxed = {mu: samples.prepare_stage("relax", small_prep, mu, 1, small_stages["compact"], log=quiet)
+               for mu in (0.1, 1.0)}
+    for mu, s in relaxed.items():
+        assert s.attrs["mu"] == mu and s.attrs["prep_compaction_mu"] == 0.0
+        # the relaxation's tangential force obeys its own Coulomb cap mu |Fn| <= mu P* (eq. 7)
+        assert np.abs(s.state.ft).max() <= mu * small_prep.pstar
+        assert np.array_equal(s.state.cell, small_stages["compact"].state.cell)
+    # friction enters with the relaxation: the same compacted sample comes to rest differently
+    assert not np.array_equal(relaxed[0.1].state.x, relaxed[1.0].state.x)
+
+
+def test_compacting_with_the_sample_friction_is_a_departure_kept_as_an_option(small_prep, small_stages):
+    quiet = lambda m: None  # noqa: E731
+    own = dataclasses.replace(small_prep, compaction_mu=None)
+    with pytest.raises(ValueError, match="compaction_mu is null"):
+        samples.prepare_stage("compact", own, None, 1, small_stages["fill"], log=quiet)
+    frictional = samples.prepare_stage("compact", own, 0.5, 1, small_stages["fill"], log=quiet)
+    assert frictional.attrs["prep_compaction_mu"] == 0.5
+    assert np.any(frictional.state.ft != 0.0)
+    # the sample's own friction of 0 is the paper's compaction, bit for bit
+    assert arrays_equal(samples.prepare_stage("compact", own, 0.0, 1, small_stages["fill"], log=quiet),
+                        small_stages["compact"])
+    # a relaxation of another friction cannot start from it
+    samples.check_source(frictional, own, 0.5, 1, "compact")
+    with pytest.raises(ValueError, match="compaction_mu = 0.5 in the sample, 0.1 requested"):
+        samples.prepare_stage("relax", own, 0.1, 1, frictional, log=quiet)
+    with pytest.raises(ValueError, match="compaction_mu = 0.5 in the sample, 0 requested"):
+        samples.prepare_stage("relax", small_prep, 0.5, 1, frictional, log=quiet)
+
+
+def test_a_source_of_another_preparation_or_seed_is_refused(small_prep, small_stages):
+    other = dataclasses.replace(small_prep, stop_pressure=0.05)
+    with pytest.raises(ValueError, match="stop_pressure = 0.03 in the sample, 0.05 requested"):
+        samples.prepare_stage("relax", other, 0.5, 1, small_stages["compact"])
+    with pytest.raises(ValueError, match="fill_speed = 0.01 in the sample, 0.02 requested"):
+        samples.prepare_stage("compact", dataclasses.replace(small_prep, fill_speed=0.02), None, 1,
+                              small_stages["fill"])
+    with pytest.raises(ValueError, match="seed 1, the requested seed is 2"):
+        samples.prepare_stage("relax", small_prep, 0.5, 2, small_stages["compact"])
+    with pytest.raises(ValueError, match="needs the sample's friction"):
+        samples.prepare_stage("relax", small_prep, None, 1, small_stages["compact"])
+
+
+def test_cli_prepares_without_mu_until_the_relaxation(tmp_path, small_stages):
+    def prepare(*args):
+        return subprocess.run([sys.executable, "-m", "floedem", "prepare", *args, "--seed", "1",
+                               "--set", "n_disks=100"], capture_output=True, text=True, cwd=tmp_path)
+
+    assert prepare("fill", "--output", "fill.nc").returncode == 0
+    assert prepare("compact", "--input", "fill.nc", "--output", "compact.nc").returncode == 0
+    assert arrays_equal(io.read_sample(tmp_path / "compact.nc"), small_stages["compact"])
+    r = prepare("relax", "--input", "compact.nc", "--output", "relax.nc")
+    assert r.returncode == 1 and "friction mu" in r.stderr and "Traceback" not in r.stderr
+    # today's commands, with --mu at every stage, still work
+    assert prepare("compact", "--mu", "0.5", "--input", "fill.nc", "--output", "c2.nc").returncode == 0
+    assert arrays_equal(io.read_sample(tmp_path / "c2.nc"), small_stages["compact"])

@@ -1,5 +1,5 @@
 # Helpers: the programme as file lists, and the parameters each job needs, all from config.
-from floedem.samples import Preparation, STAGE_KEYS, sample_name
+from floedem.samples import Preparation, compaction_friction, sample_name, source_keys
 from floedem.workflow_support import code_hash
 
 # Code versions as params: a job reruns when the kernel or the modules it runs change.
@@ -11,6 +11,7 @@ ANALYSIS_CODE = code_hash("analysis", "plots", "experiment")
 
 wildcard_constraints:
     mu=r"[0-9.]+",
+    cmu=r"[0-9.]+",
     kv=r"[0-9.]+",
     n=r"\d+",
     seed=r"\d+",
@@ -36,10 +37,11 @@ def preparation_config(**changes):
 
 
 def preparation(stage, n):
-    """The preparation parameters of one stage (and only those, so that a changed parameter
-    reruns only the stages that use it)."""
+    """The preparation parameters of one stage and the stages before it (which the identity
+    check compares with its source; a changed parameter reruns only the stages from the first
+    that uses it)."""
     prep = Preparation.from_config(preparation_config(n_disks=int(n)))
-    return {k: getattr(prep, k) for k in STAGE_KEYS[stage]}
+    return {k: getattr(prep, k) for k in source_keys(stage)}
 
 
 def fill_parameters(wildcards):
@@ -55,7 +57,15 @@ def relax_parameters(wildcards):
 
 
 def sample_path(stage, mu, n, seed):
-    return f"results/samples/{stage}/{sample_name(float(mu), int(n), int(seed))}"
+    """A stage's file for the sample of friction mu: the fill carries no mu, the compaction
+    its own friction (compaction_friction), the relaxation the sample's mu."""
+    key = dict(fill=None, relax=float(mu),
+               compact=compaction_friction(Preparation.from_config(preparation_config()), float(mu)))
+    return f"results/samples/{stage}/{sample_name(key[stage], int(n), int(seed))}"
+
+
+def compacted_sample(wildcards):
+    return sample_path("compact", wildcards.mu, wildcards.n, wildcards.seed)
 
 
 def timing(kv):

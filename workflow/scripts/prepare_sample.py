@@ -5,8 +5,17 @@ from floedem.workflow_support import job_log
 
 with job_log(snakemake.log[0]) as log:
     w = snakemake.wildcards
+    stage = snakemake.params.stage
     prep = samples.Preparation(**snakemake.params.prep)
+    if stage == "compact":
+        # the file name's mu is the compaction's friction (the sample's own where compaction_mu
+        # is null): it must be the one this preparation compacts with
+        mu = float(w.cmu)
+        if samples.compaction_friction(prep, mu) != mu:
+            raise ValueError(f"{snakemake.output[0]}: a compaction with friction {mu:g} was "
+                             f"asked for, but preparation.compaction_mu is {prep.compaction_mu:g}")
+    else:
+        mu = float(w.mu) if stage == "relax" else None
     source = io.read_sample(snakemake.input[0]) if snakemake.input else None
-    sample = samples.prepare_stage(snakemake.params.stage, prep, float(w.mu), int(w.seed),
-                                   source, log=log)
+    sample = samples.prepare_stage(stage, prep, mu, int(w.seed), source, log=log)
     io.write_sample(sample, snakemake.output[0])

@@ -56,11 +56,13 @@ SEED = 1
 
 def make_sample(n: int, seed: int = SEED, log: Callable[[str], None] = print) -> State:
     """A jammed random sample of n disks: fill, frictional elastic servo compaction to the
-    densest state (coordination about 4), velocities and spins set to zero."""
-    prep = samples.Preparation(n_disks=n)
+    densest state (coordination about 4), velocities and spins set to zero. The compaction
+    keeps the friction mu = 0.5 (not the programme's frictionless one), so that the benchmark
+    times the same sample as before."""
+    prep = samples.Preparation(n_disks=n, compaction_mu=MU)
     t0 = time.perf_counter()
-    state = samples.fill(prep, MU, seed)
-    state, info = samples.compact(state, prep, MU)
+    state = samples.fill(prep, seed)
+    state, info = samples.compact(state, prep)
     state.v = np.zeros_like(state.v)
     state.omega = np.zeros_like(state.omega)
     s = samples.contact_summary(state)

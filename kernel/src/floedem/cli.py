@@ -22,7 +22,10 @@ def prepare(argv=None) -> int:
         "relax (viscous-plastic, to rest). Preparation parameters come from the 'preparation' "
         "and 'constants' sections of a config file, overridden by --set key=value."))
     ap.add_argument("stage", choices=samples.STAGES)
-    ap.add_argument("--mu", type=float, required=True, help="friction coefficient of the sample")
+    ap.add_argument("--mu", type=float, default=None, help=(
+        "friction coefficient of the sample: needed by relax, and by compact only when "
+        "compaction_mu is null (compacting with the sample's own friction); fill and the "
+        "default frictionless compaction do not use it"))
     ap.add_argument("--seed", type=int, required=True)
     ap.add_argument("--config", help="YAML file with a 'preparation' section")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",

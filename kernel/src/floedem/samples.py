@@ -2,6 +2,13 @@
 densest state, viscous-plastic relaxation to rest. Each stage is a pure function of its input
 state and parameters, and each is stored in its own netCDF file.
 
+Friction: the paper compacts with "a linear elastic normal contact force" alone, so by default
+(``compaction_mu = 0``) the compaction has no tangential force and depends on the seed only:
+every friction value relaxes from the same compacted sample, and the sample's own ``mu``
+enters with the viscous-plastic relaxation. ``compaction_mu = None`` (compacting with the
+sample's own friction) and any positive value are departures from the paper, kept to measure
+their effect.
+
 Densest state (the stop criterion): the cell converges isotropically under a pressure servo
 (the strain rate falls as the mean pressure nears its target, and reverses past it). The
 densest state is reached, and the compaction stops, at the end of the first interval whose
@@ -30,7 +37,12 @@ from .kernel import Phase, State, Stop, run_phase
 
 @dataclass(frozen=True)
 class Preparation:
-    """Every choice of the preparation (SPEC 8: the paper leaves them open)."""
+    """Every choice of the preparation (SPEC 8: the paper leaves them open).
+
+    ``compaction_mu``: the friction of the compaction. 0 (default) is the paper's elastic
+    normal force alone (no tangential force); ``None`` compacts each sample with its own
+    friction and a positive number with that friction, both departures from the paper.
+    """
 
     n_disks: int = 1000
     mean_diameter: float = 0.05      # m (SPEC 7)
@@ -44,7 +56,8 @@ class Preparation:
     kn: float = 2.5e5                # N/m, elastic normal stiffness (compaction only)
     damping_ratio: float = 0.3       # normal damping cn = 2 zeta sqrt(kn m_mean / 2)
     compaction_rate: float = 1.0     # 1/s, isotropic, before the servo slows it
-    compaction_mu: Optional[float] = None  # friction while compacting (None: the sample's mu)
+    compaction_mu: Optional[float] = 0.0   # friction while compacting: 0, the paper's normal
+    #                                        force alone; None: the sample's own mu (departure)
     drag: float = 20.0               # 1/s, background drag on peculiar motion (rattlers)
     stop_pressure: float = 0.03      # target pressure in units of kn (~ mean overlap / d)
     stop_tolerance: float = 0.02     # relative band around the target pressure
@@ -98,7 +111,7 @@ def draw_diameters(n: int, mean_diameter: float, rng: np.random.Generator) -> np
     return mean_diameter * np.sqrt(1.5 - rng.random(n))
 
 
-def fill(prep: Preparation, mu: float, seed: int) -> State:
+def fill(prep: Preparation, seed: int) -> State:
     """Loose random sample: random sequential addition without overlaps (largest disks first),
     numbered in space (:func:`spatial_order`), random velocities of zero total momentum, all
     drawn from ``seed``."""
@@ -185,12 +198,24 @@ def normal_damping(prep: Preparation, state: State) -> float:
     return 2.0 * prep.damping_ratio * math.sqrt(prep.kn * float(np.mean(state.mass)) / 2.0)
 
 
-def compact(state: State, prep: Preparation, mu: float,
+def compaction_friction(prep: Preparation, mu: Optional[float]) -> float:
+    """The friction the compaction uses: ``prep.compaction_mu``, or the sample's own ``mu``
+    where that is None."""
+    if prep.compaction_mu is not None:
+        return float(prep.compaction_mu)
+    if mu is None:
+        raise ValueError("preparation.compaction_mu is null (compact with the sample's own "
+                         "friction), so the compaction needs the sample's mu")
+    return float(mu)
+
+
+def compact(state: State, prep: Preparation, mu: Optional[float] = None,
             progress: Optional[Callable[[dict], None]] = None) -> tuple[State, dict]:
     """Elastic isotropic compaction under the pressure servo to the densest state, with the
-    sample's friction ``mu`` unless ``prep.compaction_mu`` is set."""
-    if prep.compaction_mu is not None:
-        mu = prep.compaction_mu
+    friction :func:`compaction_friction` (none by default: the sample's ``mu`` is used only
+    when ``prep.compaction_mu`` is None). With friction 0 the kernel skips the tangential
+    spring, so no tangential force or spin builds up."""
+    mu = compaction_friction(prep, mu)
     p_target = prep.stop_pressure * prep.kn
     n_int = max(1, round(prep.compaction_max_time / prep.compaction_interval))
     phase = Phase(
@@ -245,8 +270,9 @@ def relax(state: State, prep: Preparation, mu: float,
 
 STAGES = ("fill", "compact", "relax")
 
-# The preparation parameters each stage uses: the workflow passes each stage only its own, so
-# that changing a later stage's parameter never reruns an earlier stage.
+# The preparation parameters each stage uses. The workflow passes each stage these and those of
+# the stages before it (:func:`source_keys`: what the identity check compares), so that changing
+# a later stage's parameter never reruns an earlier stage.
 STAGE_KEYS = {
     "fill": ("n_disks", "mean_diameter", "rho", "fill_area_fraction", "aspect_ratio",
              "fill_speed"),
@@ -258,28 +284,44 @@ STAGE_KEYS = {
 }
 
 
+def source_keys(stage: str) -> tuple:
+    """The parameters of ``stage`` and of every stage before it (each once, in order)."""
+    keys = [k for s in STAGES[: STAGES.index(stage) + 1] for k in STAGE_KEYS[s]]
+    return tuple(dict.fromkeys(keys))
+
+
 def attr_value(v):
     """netCDF attributes cannot be None: an unset choice is stored as "none"."""
     return "none" if v is None else v
 
 
-def stage_parameters(prep: "Preparation", stage: str) -> dict:
-    return {k: getattr(prep, k) for k in STAGE_KEYS[stage]}
+def stage_parameters(prep: "Preparation", stage: str, mu: Optional[float] = None) -> dict:
+    """The parameters a stage used; the compaction's friction as the number it used."""
+    out = {k: getattr(prep, k) for k in STAGE_KEYS[stage]}
+    if "compaction_mu" in out:
+        out["compaction_mu"] = compaction_friction(prep, mu)
+    return out
 
 
-def sample_name(mu: float, n_disks: int, seed: int) -> str:
-    """File name of a sample: ``mu{mu}_N{n}_seed{seed}.nc`` (under results/samples/<stage>/)."""
-    return f"mu{mu:g}_N{n_disks}_seed{seed}.nc"
+def sample_name(mu: Optional[float], n_disks: int, seed: int) -> str:
+    """File name of a sample under results/samples/<stage>/: ``mu{mu}_N{n}_seed{seed}.nc``,
+    or ``N{n}_seed{seed}.nc`` for a stage that has no friction (``mu`` None: the fill).
+    ``mu`` is the sample's friction for a relaxed sample and the compaction's friction for a
+    compacted one."""
+    return (f"mu{mu:g}_" if mu is not None else "") + f"N{n_disks}_seed{seed}.nc"
 
 
-def stage_sample(state: State, prep: Preparation, mu: float, seed: int, stage: str,
+def stage_sample(state: State, prep: Preparation, mu: Optional[float], seed: int, stage: str,
                  extra: Optional[dict] = None, inherited: Optional[dict] = None) -> io.Sample:
     """The stored form of one stage: ``state`` with its attributes (the stage's parameters,
     the contact summary, ``extra``, ``inherited`` from earlier stages, provenance) and the
-    compaction history (``extra["history"]``)."""
-    attrs = dict(stage=stage, n_disks=state.n, seed=int(seed), mu=float(mu))
+    compaction history (``extra["history"]``). Only a relaxed sample has a friction ``mu``
+    (the fill has none; the compaction records the one it used as ``prep_compaction_mu``)."""
+    attrs = dict(stage=stage, n_disks=state.n, seed=int(seed))
+    if stage == "relax":
+        attrs["mu"] = float(mu)
     attrs.update(inherited or {})
-    attrs.update({f"prep_{k}": attr_value(v) for k, v in stage_parameters(prep, stage).items()})
+    attrs.update({f"prep_{k}": attr_value(v) for k, v in stage_parameters(prep, stage, mu).items()})
     attrs["area_fraction"] = state.area_fraction
     if state.pairs is not None:
         attrs.update(contact_summary(state))
@@ -292,13 +334,22 @@ def stage_sample(state: State, prep: Preparation, mu: float, seed: int, stage: s
     return io.Sample(state, attrs, history)
 
 
-def prepare_stage(stage: str, prep: Preparation, mu: float, seed: int,
+def prepare_stage(stage: str, prep: Preparation, mu: Optional[float], seed: int,
                   source: Optional[io.Sample] = None,
                   log: Callable[[str], None] = print) -> io.Sample:
     """Run one stage (``fill`` from nothing; ``compact`` and ``relax`` from the previous
-    stage's sample) and return its sample, ready to write with :func:`floedem.io.write_sample`."""
+    stage's sample) and return its sample, ready to write with :func:`floedem.io.write_sample`.
+
+    ``mu`` is the sample's friction: the relaxation needs it; the compaction only when
+    ``prep.compaction_mu`` is None; the fill never (None is accepted where it is not used).
+    The source must have the same seed and have been made with the same preparation
+    (:func:`check_source`)."""
     if stage not in STAGES:
         raise ValueError(f"stage must be one of {STAGES}, got {stage!r}")
+    if stage == "relax" and mu is None:
+        raise ValueError("the relaxation needs the sample's friction mu")
+    if stage == "compact":
+        compaction_friction(prep, mu)  # a missing mu is an error before any work
     t0 = _time.perf_counter()
 
     last = [t0]
@@ -312,11 +363,11 @@ def prepare_stage(stage: str, prep: Preparation, mu: float, seed: int,
             f"mean stress {info['pressure']:.4g} N/m  coordination {info['coordination']:.3f}")
 
     if stage == "fill":
-        state, extra = fill(prep, mu, seed), {}
+        state, extra = fill(prep, seed), {}
     else:
         if source is None:
             raise ValueError(f"stage {stage!r} needs the previous stage's sample")
-        _check_source(source, mu, seed, STAGES[STAGES.index(stage) - 1])
+        check_source(source, prep, mu, seed, STAGES[STAGES.index(stage) - 1])
         state = source.state.copy()
         if stage == "compact":
             state, extra = compact(state, prep, mu, report)
@@ -337,11 +388,39 @@ def prepare_stage(stage: str, prep: Preparation, mu: float, seed: int,
     return sample
 
 
-def _check_source(source: io.Sample, mu: float, seed: int, stage: str) -> None:
+def check_source(source: io.Sample, prep: Preparation, mu: Optional[float], seed: int,
+                 stage: str) -> None:
+    """The identity of a stage's source: the expected stage, the seed, and the preparation
+    it was made with (every ``prep_<name>`` it records against ``prep``; the compaction's
+    friction against :func:`compaction_friction`). The sample's own mu is not part of it:
+    every friction value relaxes from the same frictionless compaction."""
     a = source.attrs
     if a.get("stage") != stage:
         raise ValueError(f"expected a {stage!r} sample, got stage {a.get('stage')!r}")
-    if int(a["seed"]) != seed or float(a["mu"]) != mu:
-        raise ValueError(
-            f"sample (seed = {a['seed']}, mu = {a['mu']}) does not match the requested "
-            f"seed = {seed}, mu = {mu}")
+    if int(a["seed"]) != seed:
+        raise ValueError(f"the {stage} sample has seed {a['seed']}, the requested seed is {seed}")
+    if stage == "compact" and "prep_compaction_mu" not in a:
+        raise ValueError("the compact sample does not record its compaction friction "
+                         "(prep_compaction_mu): make it again with this version")
+    fields = {f.name for f in dataclasses.fields(Preparation)}
+    wrong = []
+    for key, made in a.items():
+        name = key[len("prep_"):]
+        if not key.startswith("prep_") or name not in fields:
+            continue  # (prep_cn: derived from kn and the masses)
+        wanted = compaction_friction(prep, mu) if name == "compaction_mu" else getattr(prep, name)
+        if not _same(made, wanted):
+            wrong.append(f"{name} = {_show(made)} in the sample, {_show(wanted)} requested")
+    if wrong:
+        raise ValueError(f"the {stage} sample was made with another preparation: "
+                         + "; ".join(wrong) + " (give every stage the same preparation)")
+
+
+def _show(v) -> str:
+    return repr(v) if isinstance(v, str) else f"{float(v):g}"
+
+
+def _same(made, wanted) -> bool:
+    if isinstance(made, str) or wanted is None:
+        return str(made) == str(attr_value(wanted))
+    return float(made) == float(wanted)
