@@ -71,11 +71,17 @@ calibration:                  # `snakemake -j2 calibrate` (SPEC 8: the one publi
   target: 6.9                 # P*/m^2: deviatoric principal stress, mu 0.5, kv 100, pure shear
   mu: 0.5
   kv: 100
-  stop_pressure: [0.03, 0.04, 0.05, 0.06, 0.08, 0.12]
+  stop_pressure: [0.025, 0.03, 0.035, 0.04, 0.045, 0.05, 0.06]   # the scan near the target
+  fit_degree: 2               # polynomial in stop_pressure through the scan; its root is chosen
+  significant_digits: 3       # the chosen value: the root to this many significant digits
+  tolerance: 0.02             # the confirmation at the chosen value: within 2% of the target, or
+                              #   its standard error (seeds x orientations) where that is larger
+  enforce: true               # fail when preparation.stop_pressure is not the chosen value or
+                              #   the confirmation misses the tolerance
   sensitivity:                # one parameter changed at a time from the defaults above
     kn: [1.0e+5, 1.0e+6]
     compaction_rate: [0.3, 3.0]
-    compaction_mu: [0.0]      # what it would take: frictionless compaction
+    compaction_mu: [own]      # the old choice: compaction with the sample's own friction
   overlap_limit: 0.05         # physically sensible: mean overlap below 5% of a diameter
   result: results/calibration/calibration.csv
 

@@ -30,13 +30,17 @@ figure1:
   orientation: x
   seed: 1
   time: 0.02
-calibration:
-  target: 6.9
+calibration:                  # N = 200 and one seed cannot calibrate the full programme: the
+  target: 6.9                 #   machinery runs and reports, the check is not enforced
   mu: 0.5
   kv: 100
-  stop_pressure: [0.03, 0.08]
+  stop_pressure: [0.02, 0.04, 0.06]
+  fit_degree: 1
+  significant_digits: 3
+  tolerance: 0.02
+  enforce: false
   sensitivity:
-    kn: [1.0e+6]
+    compaction_mu: [own]
   overlap_limit: 0.05
   result: results/calibration/calibration.csv
 convergence:

@@ -1,4 +1,7 @@
 # Helpers: the programme as file lists, and the parameters each job needs, all from config.
+import json
+
+from floedem.calibration import variant_name, variant_preparation
 from floedem.samples import Preparation, compaction_friction, sample_name, source_keys
 from floedem.workflow_support import code_hash
 
@@ -6,7 +9,9 @@ from floedem.workflow_support import code_hash
 KERNEL = code_hash("kernel")
 SAMPLES_CODE = code_hash("kernel", "io", "samples")
 EXPERIMENT_CODE = code_hash("kernel", "io", "experiment", "convergence")
-CALIBRATION_CODE = code_hash("kernel", "io", "samples", "experiment", "convergence", "calibration")
+CALIBRATION_CODE = code_hash("kernel", "io", "samples", "experiment", "convergence", "analysis",
+                             "calibration")
+CALIBRATION_TABLE_CODE = code_hash("calibration", "plots_calibration")
 ANALYSIS_CODE = code_hash("analysis", "plots", "experiment")
 
 wildcard_constraints:
@@ -159,20 +164,53 @@ def figure1_run():
                                  snapshot_times=(float(f["time"]),))
 
 
+def calibration_scan():
+    return [variant_name("stop_pressure", v) for v in config["calibration"]["stop_pressure"]]
+
+
+def calibration_defaults():
+    """The variant of the defaults themselves: the config's own stop_pressure."""
+    return variant_name("stop_pressure", config["preparation"]["stop_pressure"])
+
+
+def calibration_sensitivity():
+    return [variant_name(k, v) for k, values in config["calibration"]["sensitivity"].items()
+            for v in values]
+
+
 def calibration_variants():
-    c = config["calibration"]
-    names = [f"stop_pressure={fmt(v)}" for v in c["stop_pressure"]]
-    names += [f"{k}={fmt(v)}" for k, values in c.get("sensitivity", {}).items() for v in values]
-    return names
+    """Every variant the calibration runs before its fit (each once)."""
+    return list(dict.fromkeys([*calibration_scan(), calibration_defaults(),
+                               *calibration_sensitivity()]))
+
+
+def calibration_roles():
+    return dict(scan=calibration_scan(), defaults=[calibration_defaults()],
+                sensitivity=calibration_sensitivity())
 
 
 def calibration_variant(wildcards):
     """The preparation of one calibration variant: the defaults with one parameter changed."""
-    key, _, value = wildcards.variant.partition("=")
-    if key not in Preparation.__dataclass_fields__:
-        raise ValueError(f"calibration: unknown preparation parameter {key!r}")
-    return dict(prep=preparation_config(**{key: float(value)}),
+    return dict(prep=variant_preparation(preparation_config(), wildcards.variant),
                 mu=float(config["calibration"]["mu"]), seeds=config["samples"]["seeds"])
+
+
+def calibration_confirmation(wildcards):
+    """The variant at the chosen stop_pressure (known once the checkpoint calibration_fit ran)."""
+    with open(checkpoints.calibration_fit.get().output[0]) as f:
+        return variant_name("stop_pressure", json.load(f)["chosen"])
+
+
+def calibration_table_inputs(wildcards):
+    return dict(variants=[f"results/calibration/variants/{v}.nc" for v in calibration_variants()],
+                fit="results/calibration/fit.json",
+                confirmation=f"results/calibration/variants/{calibration_confirmation(wildcards)}.nc")
+
+
+def calibration_defaults_values():
+    """Each varied parameter's default (None: the sample's own friction), for the figure."""
+    prep = Preparation.from_config(preparation_config())
+    return {k: getattr(prep, k) for k in config["calibration"]["sensitivity"]}
 
 
 def calibration_experiment(wildcards):

@@ -114,15 +114,26 @@ properties:
   calibration:
     type: object
     additionalProperties: false
-    required: [target, mu, kv, stop_pressure, sensitivity, overlap_limit, result]
+    required: [target, mu, kv, stop_pressure, fit_degree, significant_digits, tolerance, enforce,
+               sensitivity, overlap_limit, result]
     properties:
       target: {$ref: "#/definitions/positive"}
       mu: {type: number, minimum: 0}
       kv: {$ref: "#/definitions/positive"}
-      stop_pressure: {type: array, minItems: 1, items: {$ref: "#/definitions/positive"}}
+      stop_pressure: {type: array, minItems: 2, uniqueItems: true, items: {$ref: "#/definitions/positive"}}
+      fit_degree: {type: integer, minimum: 1}
+      significant_digits: {type: integer, minimum: 1, maximum: 6}
+      tolerance: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      enforce: {type: boolean}
       sensitivity:
         type: object
-        additionalProperties: {type: array, minItems: 1, items: {type: number, minimum: 0}}
+        additionalProperties:
+          type: array
+          minItems: 1
+          items:
+            anyOf:
+              - {type: number, minimum: 0}
+              - {enum: [own, none, null]}   # compaction_mu: the sample's own friction
       overlap_limit: {$ref: "#/definitions/positive"}
       result: {type: string}
   convergence:

@@ -1,36 +1,64 @@
 """The preparation-sensitivity figure: pure-shear and isotropic stresses against each
-preparation parameter varied alone."""
+preparation parameter varied alone, with the defaults' run in every panel."""
 
 from __future__ import annotations
+
+import math
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 
-def plot_sensitivity(table: pd.DataFrame, target: float, overlap_limit: float, path) -> None:
+def plot_sensitivity(table: pd.DataFrame, target: float, overlap_limit: float, path,
+                     defaults: dict, baseline: str, mu: float, kv: float) -> None:
+    """``table``: floedem.calibration.summarize rows; ``defaults``: parameter -> its default
+    value (None: the sample's own friction); ``baseline``: the variant run with the defaults,
+    drawn in every panel at the parameter's default value. A panel whose values are not all
+    positive numbers (compaction_mu: 0 and "own") has categorical x."""
     params = list(dict.fromkeys(table.parameter))
+    base = table[table.variant == baseline]
     fig, axes = plt.subplots(1, len(params), figsize=(4.2 * len(params), 3.6), squeeze=False)
     for ax, param in zip(axes[0], params):
-        t = table[table.parameter == param].sort_values("value")
-        ax.errorbar(t.value, t.dev_pure_shear, yerr=t.dev_pure_shear_std, marker="o",
+        t = table[table.parameter == param]
+        if param != "stop_pressure":  # (the defaults' run is a stop_pressure variant)
+            t = pd.concat([t, base.assign(parameter=param, value=_number(defaults.get(param)))])
+        t = t.drop_duplicates("variant").sort_values("value", na_position="last")
+        numeric = bool(np.all(np.isfinite(t.value)) and np.all(t.value > 0))
+        x = t.value.to_numpy() if numeric else np.arange(len(t))
+        ax.errorbar(x, t.dev_pure_shear, yerr=t.dev_pure_shear_std, marker="o",
                     label="pure shear: $\\sigma_1'$")
-        ax.errorbar(t.value, t.pressure_isotropic, yerr=t.pressure_isotropic_std, marker="s",
+        ax.errorbar(x, t.pressure_isotropic, yerr=t.pressure_isotropic_std, marker="s",
                     label="isotropic: pressure")
         ax.axhline(target, color="k", ls=":", lw=1, label=f"paper: {target} (pure shear)")
-        for _, row in t[~t.sensible].iterrows():
-            ax.axvspan(row.value * 0.97, row.value * 1.03, color="r", alpha=0.15)
-        ax.set_xscale("log")
+        is_base = (t.variant == baseline).to_numpy()
+        ax.plot(x[is_base], t.dev_pure_shear[is_base], "k*", ms=10, label="defaults")
+        for xi, (_, row) in zip(x, t.iterrows()):
+            if not row.sensible:
+                ax.axvspan(xi * 0.97 if numeric else xi - 0.2, xi * 1.03 if numeric else xi + 0.2,
+                           color="r", alpha=0.15)
+            ax.annotate(f"$\\phi$={row.area_fraction:.3f}\noverlap {row.overlap_mean:.3f}",
+                        (xi, row.dev_pure_shear), fontsize=6, xytext=(3, -18),
+                        textcoords="offset points")
+        if numeric:
+            ax.set_xscale("log")
+            ax.set_xticks(x, [f"{v:g}" for v in x])
+            ax.minorticks_off()
+        else:
+            ax.set_xticks(x, [("own" if math.isnan(v) else f"{v:g}") for v in t.value])
+            ax.set_xlim(-0.5, len(t) - 0.5)
         ax.set_xlabel(param)
         ax.set_ylabel("stress (P*/m$^2$)")
-        for _, row in t.iterrows():
-            ax.annotate(f"$\\phi$={row.area_fraction:.3f}\noverlap {row.overlap_mean:.3f}",
-                        (row.value, row.dev_pure_shear), fontsize=6, xytext=(3, -18),
-                        textcoords="offset points")
     axes[0][0].legend(fontsize=7)
-    fig.suptitle(f"mu = 0.5, kv = 100; red: mean overlap above {overlap_limit} d", fontsize=9)
+    fig.suptitle(f"mu = {mu:g}, kv = {kv:g}; star: the defaults; red: mean overlap above "
+                 f"{overlap_limit} d", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=200)
     plt.close(fig)
+
+
+def _number(v) -> float:
+    return math.nan if v is None else float(v)

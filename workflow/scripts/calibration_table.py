@@ -1,0 +1,27 @@
+"""The calibration table, the sensitivity table and its figure (rule calibration_table)."""
+import json
+
+from floedem import io
+from floedem.calibration import calibration_table, summarize
+from floedem.plots_calibration import plot_sensitivity
+from floedem.workflow_support import job_log
+
+with job_log(snakemake.log[0]) as log:
+    p, inp, out = snakemake.params, snakemake.input, snakemake.output
+    with open(inp.fit) as f:
+        fit = json.load(f)
+    names = list(dict.fromkeys([*p.variants, p.confirmation]))
+    paths = dict(zip(p.variants, inp.variants), **{p.confirmation: inp.confirmation})
+    summary = summarize({n: io.open_dataset(paths[n]) for n in names}, p.target, p.overlap_limit)
+    roles = {n: [role for role, members in p.roles.items() if n in members] for n in names}
+    roles[p.confirmation].append("confirmation")
+    summary.insert(1, "role", summary.variant.map(lambda n: "+".join(roles[n])))
+    table = calibration_table(summary, p.roles["scan"], p.confirmation, fit, p.tolerance, p.configured)
+    io.write_csv_atomic(table, out.table)
+    io.write_csv_atomic(summary, out.sensitivity)
+    plot_sensitivity(summary, p.target, p.overlap_limit, out.figure, p.defaults, p.baseline,
+                     p.mu, p.kv)
+    c = table[table.role == "confirmation"].iloc[0]
+    log(f"root {fit['root']:.6g}, chosen {fit['chosen']:g}: confirmation {c.dev_pure_shear:.3f} "
+        f"+- {c.dev_pure_shear_se:.3f} P*/m^2 (std {c.dev_pure_shear_std:.3f}), misfit "
+        f"{100 * c.misfit:+.2f}%, meets the tolerance: {bool(c.meets_tolerance)}")
