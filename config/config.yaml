@@ -21,7 +21,7 @@ preparation:
                               #   alone, so the compaction depends on the seed only and every mu
                               #   relaxes from the same sample; null (the sample's own mu) or a
                               #   positive value departs from the paper
-  stop_pressure: 0.06         # (choice) densest state: target pressure in units of kn,
+  stop_pressure: 0.0399       # (choice) densest state: target pressure in units of kn,
                               #   calibrated: results/calibration/calibration.csv
   stop_tolerance: 0.02        # (choice) relative band around the target pressure
   stop_coordination: 3.0      # (choice) connected network at the densest state

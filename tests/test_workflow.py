@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import xarray as xr
 import yaml
@@ -27,6 +28,13 @@ def copy_workflow(dest: Path) -> Path:
         src = ROOT / name
         (shutil.copytree if src.is_dir() else shutil.copy)(src, dest / name)
     return dest
+
+
+def edited_config(cwd, name, edit):
+    cfg = yaml.safe_load((cwd / "config/quick.yaml").read_text())
+    edit(cfg)
+    (cwd / "config" / name).write_text(yaml.safe_dump(cfg))
+    return ["--configfile", f"config/{name}"]
 
 
 def snakemake(cwd, *args, check=True):
@@ -50,17 +58,55 @@ def planned_jobs(cwd, *args) -> dict:
 
 
 # Derivation of the plans (config/config.yaml): samples needed are mu 0.1, 0.5, 1.0 at N = 1000
-# and mu 0.5 at N = 2000 (size check), 3 seeds each: 12 samples x 3 stages. Sweep jobs, one per
+# and mu 0.5 at N = 2000 (size check), 3 seeds each: 12 relaxed samples, from one frictionless
+# compaction (and one fill) per N and seed, so 6 of each. Sweep jobs, one per
 # (mu, kv, N, seed): (0.1, 100), (0.5, 100), (1.0, 100), (0.5, 25), (0.5, 2000) at N = 1000 and
 # (0.5, 100) at N = 2000, times 3 seeds = 18; divergence: 1 per seed = 3; the Figure 1
 # snapshot 1; 4 sets; fig1 + 6 yield-curve figures; 1 tables job; all.
-FULL_PLAN = dict(prepare_fill=12, prepare_compact=12, prepare_relax=12, run_sweep=18,
+FULL_PLAN = dict(prepare_fill=6, prepare_compact=6, prepare_relax=12, run_sweep=18,
                  run_divergence=3, run_snapshot=1, aggregate=4, fig1=1, yield_curve_figure=6,
                  tables=1, all=1)
 # config/quick.yaml: the same with one seed.
-QUICK_PLAN = dict(prepare_fill=4, prepare_compact=4, prepare_relax=4, run_sweep=6,
+QUICK_PLAN = dict(prepare_fill=2, prepare_compact=2, prepare_relax=4, run_sweep=6,
                   run_divergence=1, run_snapshot=1, aggregate=4, fig1=1, yield_curve_figure=6,
                   tables=1, all=1)
+
+
+def planned_files(cwd, *args) -> dict:
+    """Rule -> [(inputs, outputs)] of every job of a dry run."""
+    jobs, rule = {}, None
+    for line in snakemake(cwd, "-n", *args).stdout.splitlines():
+        if m := re.match(r"^(?:local)?(?:rule|checkpoint) (\w+):$", line):
+            rule = m.group(1)
+            jobs.setdefault(rule, []).append(([], []))
+        elif rule and (m := re.match(r"^\s+(input|output): (.*)$", line)):
+            jobs[rule][-1][m.group(1) == "output"].extend(m.group(2).split(", "))
+        elif not line.strip():
+            rule = None
+    return jobs
+
+
+def test_every_mu_of_a_seed_relaxes_from_one_frictionless_compaction(tmp_path):
+    copy_workflow(tmp_path)
+    jobs = planned_files(tmp_path)
+    relax = {out[0]: inp for inp, out in jobs["prepare_relax"]}
+    for seed in (1, 2, 3):
+        for mu in ("0.1", "0.5", "1"):
+            assert relax[f"results/samples/relax/mu{mu}_N1000_seed{seed}.nc"] == \
+                [f"results/samples/compact/mu0_N1000_seed{seed}.nc"]
+    compact = {out[0]: inp for inp, out in jobs["prepare_compact"]}
+    assert compact == {f"results/samples/compact/mu0_N{n}_seed{s}.nc": [f"results/samples/fill/N{n}_seed{s}.nc"]
+                       for n in (1000, 2000) for s in (1, 2, 3)}
+
+
+def test_compacting_with_the_sample_friction_makes_one_compaction_per_mu(tmp_path):
+    copy_workflow(tmp_path)
+    args = edited_config(tmp_path, "own.yaml", lambda c: c["preparation"].update(compaction_mu=None))
+    jobs = planned_files(tmp_path, *args)
+    assert len(jobs["prepare_fill"]) == 2 and len(jobs["prepare_compact"]) == 4
+    relax = {out[0]: inp for inp, out in jobs["prepare_relax"]}
+    assert relax["results/samples/relax/mu0.1_N200_seed1.nc"] == ["results/samples/compact/mu0.1_N200_seed1.nc"]
+    assert relax["results/samples/relax/mu1_N200_seed1.nc"] == ["results/samples/compact/mu1_N200_seed1.nc"]
 
 
 @pytest.mark.parametrize("args, plan", [((), FULL_PLAN), (QUICK, QUICK_PLAN)])
@@ -110,9 +156,9 @@ def test_quick_programme_makes_every_product(quick_run):
 
 def test_quick_netcdf_files_open_and_carry_units(quick_run):
     files = sorted((quick_run / "results").rglob("*.nc"))
-    # 4 samples x 3 stages; 6 sweep jobs x 3 rates x 2 orientations; 2 divergent rates x 2;
-    # the snapshot; 4 yield curves
-    assert len(files) == 12 + 36 + 4 + 1 + 4
+    # 2 fills, 2 compactions, 4 relaxed samples; 6 sweep jobs x 3 rates x 2 orientations;
+    # 2 divergent rates x 2; the snapshot; 4 yield curves
+    assert len(files) == 8 + 36 + 4 + 1 + 4
     for path in files:
         with xr.open_dataset(path) as ds:
             for name, var in ds.data_vars.items():
@@ -131,13 +177,6 @@ def test_nothing_to_do_after_a_complete_run(quick_run):
     assert "Nothing to be done" in snakemake(quick_run, "-n", *QUICK).stdout
 
 
-def edited_config(cwd, name, edit):
-    cfg = yaml.safe_load((cwd / "config/quick.yaml").read_text())
-    edit(cfg)
-    (cwd / "config" / name).write_text(yaml.safe_dump(cfg))
-    return ["--configfile", f"config/{name}"]
-
-
 def test_a_changed_parameter_reruns_only_what_it_touches(quick_run):
     args = edited_config(quick_run, "edit1.yaml", lambda c: c["figure1"].update(time=0.03))
     assert planned_jobs(quick_run, *args) == dict(run_snapshot=1, fig1=1, all=1, total=3)
@@ -147,6 +186,12 @@ def test_a_changed_parameter_reruns_only_what_it_touches(quick_run):
     counts = planned_jobs(quick_run, *args)
     assert "prepare_fill" not in counts and "prepare_compact" not in counts
     assert counts["prepare_relax"] == 4
+
+    args = edited_config(quick_run, "edit4.yaml",
+                         lambda c: c["preparation"].update(stop_pressure=0.05))
+    counts = planned_jobs(quick_run, *args)
+    assert "prepare_fill" not in counts
+    assert counts["prepare_compact"] == 2 and counts["prepare_relax"] == 4
 
     def slower_kv25(c):
         c["experiments"]["timing"][0]["safety_factor"] = 0.25
@@ -188,3 +233,40 @@ def test_report_is_built(quick_run):
     r = snakemake(quick_run, "--report", "results/report.html", *QUICK)
     assert "ERROR" not in r.stderr + r.stdout
     assert (quick_run / "results/report.html").stat().st_size > 100_000
+
+
+def test_quick_calibration_runs_and_its_check_is_enforced_on_request(tmp_path):
+    """The quick programme's calibration end to end (N = 200, one seed: reported, not
+    enforced); then the same with calibration.enforce true fails naming both numbers, and
+    reruns only the check."""
+    cwd = copy_workflow(tmp_path)
+    r = snakemake(cwd, "-j2", "calibrate", *QUICK)
+    table = pd.read_csv(cwd / "results/calibration/calibration.csv")
+    quick = yaml.safe_load((cwd / "config/quick.yaml").read_text())["calibration"]
+    assert list(table.role) == ["scan"] * len(quick["stop_pressure"]) + ["root", "confirmation"]
+    c = table[table.role == "confirmation"].iloc[0]
+    root = table[table.role == "root"].stop_pressure.iloc[0]
+    assert c.stop_pressure == float(f"{root:.{quick['significant_digits']}g}")
+    # the confirmation ran at the chosen value, the defaults at the config's
+    assert (cwd / f"results/calibration/variants/stop_pressure={c.stop_pressure:g}.nc").exists()
+    configured = yaml.safe_load((cwd / "config/config.yaml").read_text())["preparation"]["stop_pressure"]
+    assert c.config_stop_pressure == configured
+    sensitivity = pd.read_csv(cwd / "results/tables/preparation_sensitivity.csv").set_index("variant")
+    assert sensitivity.loc["compaction_mu=own", "role"] == "sensitivity"
+    assert "defaults" in sensitivity.loc[f"stop_pressure={configured:g}", "role"]
+    assert (cwd / "results/figures/preparation_sensitivity.png").stat().st_size > 10_000
+    log = (cwd / "logs/calibration/calibrate.log").read_text()
+    assert "done: wall time" in log.splitlines()[-1]
+    if c.stop_pressure != configured:
+        assert "not enforced" in log and f"{c.stop_pressure:g}" in log
+
+    # with calibration.enforce true only the check reruns, and fails on what it logged
+    args = edited_config(cwd, "enforced.yaml", lambda cfg: cfg["calibration"].update(enforce=True))
+    assert planned_jobs(cwd, "calibrate", *args) == dict(calibrate=1, total=1)
+    r = snakemake(cwd, "-j1", "calibrate", *args, check=False)
+    expected = [m.split("(calibration.enforce is false): ")[1] for m in log.splitlines() if "not enforced" in m]
+    assert (r.returncode != 0) == bool(expected)
+    for message in expected:
+        assert message in (cwd / "logs/calibration/calibrate.log").read_text()
+    if c.stop_pressure != configured:
+        assert f"stop_pressure = {configured:g}, but the calibration chose {c.stop_pressure:g}" in r.stdout + r.stderr

@@ -62,5 +62,7 @@ set-resources:
   yield_curve_figure: {runtime: 5, mem_mb: 1000, cpus_per_task: 1}
   tables: {runtime: 5, mem_mb: 1000, cpus_per_task: 1}
   calibration_variant: {runtime: 10, mem_mb: 500, cpus_per_task: 1}
+  calibration_fit: {runtime: 5, mem_mb: 1000, cpus_per_task: 1}
+  calibration_table: {runtime: 5, mem_mb: 1000, cpus_per_task: 1}
   calibrate: {runtime: 5, mem_mb: 1000, cpus_per_task: 1}
   convergence_case: {runtime: 10, mem_mb: 1000, cpus_per_task: 1}

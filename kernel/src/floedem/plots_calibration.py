@@ -38,16 +38,16 @@ def plot_sensitivity(table: pd.DataFrame, target: float, overlap_limit: float, p
         ax.plot(x[is_base], t.dev_pure_shear[is_base], "k*", ms=10, label="defaults")
         for xi, (_, row) in zip(x, t.iterrows()):
             if not row.sensible:
-                ax.axvspan(xi * 0.97 if numeric else xi - 0.2, xi * 1.03 if numeric else xi + 0.2,
+                ax.axvspan(xi * 0.985 if numeric else xi - 0.2, xi * 1.015 if numeric else xi + 0.2,
                            color="r", alpha=0.15)
             ax.annotate(f"$\\phi$={row.area_fraction:.3f}\noverlap {row.overlap_mean:.3f}",
                         (xi, row.dev_pure_shear), fontsize=6, xytext=(3, -18),
                         textcoords="offset points")
-        if numeric:
+        if numeric and x.max() / x.min() > 5:  # (a scan near one value stays linear)
             ax.set_xscale("log")
             ax.set_xticks(x, [f"{v:g}" for v in x])
             ax.minorticks_off()
-        else:
+        elif not numeric:
             ax.set_xticks(x, [("own" if math.isnan(v) else f"{v:g}") for v in t.value])
             ax.set_xlim(-0.5, len(t) - 0.5)
         ax.set_xlabel(param)
