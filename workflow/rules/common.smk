@@ -1,16 +1,22 @@
 # Helpers: the programme as file lists, and the parameters each job needs, all from config.
-from floedem.samples import Preparation, STAGE_KEYS, sample_name
+import json
+
+from floedem.calibration import variant_name, variant_preparation
+from floedem.samples import Preparation, compaction_friction, sample_name, source_keys
 from floedem.workflow_support import code_hash
 
 # Code versions as params: a job reruns when the kernel or the modules it runs change.
 KERNEL = code_hash("kernel")
 SAMPLES_CODE = code_hash("kernel", "io", "samples")
 EXPERIMENT_CODE = code_hash("kernel", "io", "experiment", "convergence")
-CALIBRATION_CODE = code_hash("kernel", "io", "samples", "experiment", "convergence", "calibration")
+CALIBRATION_CODE = code_hash("kernel", "io", "samples", "experiment", "convergence", "analysis",
+                             "calibration")
+CALIBRATION_TABLE_CODE = code_hash("calibration", "plots_calibration")
 ANALYSIS_CODE = code_hash("analysis", "plots", "experiment")
 
 wildcard_constraints:
     mu=r"[0-9.]+",
+    cmu=r"[0-9.]+",
     kv=r"[0-9.]+",
     n=r"\d+",
     seed=r"\d+",
@@ -36,10 +42,11 @@ def preparation_config(**changes):
 
 
 def preparation(stage, n):
-    """The preparation parameters of one stage (and only those, so that a changed parameter
-    reruns only the stages that use it)."""
+    """The preparation parameters of one stage and the stages before it (which the identity
+    check compares with its source; a changed parameter reruns only the stages from the first
+    that uses it)."""
     prep = Preparation.from_config(preparation_config(n_disks=int(n)))
-    return {k: getattr(prep, k) for k in STAGE_KEYS[stage]}
+    return {k: getattr(prep, k) for k in source_keys(stage)}
 
 
 def fill_parameters(wildcards):
@@ -55,7 +62,15 @@ def relax_parameters(wildcards):
 
 
 def sample_path(stage, mu, n, seed):
-    return f"results/samples/{stage}/{sample_name(float(mu), int(n), int(seed))}"
+    """A stage's file for the sample of friction mu: the fill carries no mu, the compaction
+    its own friction (compaction_friction), the relaxation the sample's mu."""
+    key = dict(fill=None, relax=float(mu),
+               compact=compaction_friction(Preparation.from_config(preparation_config()), float(mu)))
+    return f"results/samples/{stage}/{sample_name(key[stage], int(n), int(seed))}"
+
+
+def compacted_sample(wildcards):
+    return sample_path("compact", wildcards.mu, wildcards.n, wildcards.seed)
 
 
 def timing(kv):
@@ -149,20 +164,53 @@ def figure1_run():
                                  snapshot_times=(float(f["time"]),))
 
 
+def calibration_scan():
+    return [variant_name("stop_pressure", v) for v in config["calibration"]["stop_pressure"]]
+
+
+def calibration_defaults():
+    """The variant of the defaults themselves: the config's own stop_pressure."""
+    return variant_name("stop_pressure", config["preparation"]["stop_pressure"])
+
+
+def calibration_sensitivity():
+    return [variant_name(k, v) for k, values in config["calibration"]["sensitivity"].items()
+            for v in values]
+
+
 def calibration_variants():
-    c = config["calibration"]
-    names = [f"stop_pressure={fmt(v)}" for v in c["stop_pressure"]]
-    names += [f"{k}={fmt(v)}" for k, values in c.get("sensitivity", {}).items() for v in values]
-    return names
+    """Every variant the calibration runs before its fit (each once)."""
+    return list(dict.fromkeys([*calibration_scan(), calibration_defaults(),
+                               *calibration_sensitivity()]))
+
+
+def calibration_roles():
+    return dict(scan=calibration_scan(), defaults=[calibration_defaults()],
+                sensitivity=calibration_sensitivity())
 
 
 def calibration_variant(wildcards):
     """The preparation of one calibration variant: the defaults with one parameter changed."""
-    key, _, value = wildcards.variant.partition("=")
-    if key not in Preparation.__dataclass_fields__:
-        raise ValueError(f"calibration: unknown preparation parameter {key!r}")
-    return dict(prep=preparation_config(**{key: float(value)}),
+    return dict(prep=variant_preparation(preparation_config(), wildcards.variant),
                 mu=float(config["calibration"]["mu"]), seeds=config["samples"]["seeds"])
+
+
+def calibration_confirmation(wildcards):
+    """The variant at the chosen stop_pressure (known once the checkpoint calibration_fit ran)."""
+    with open(checkpoints.calibration_fit.get().output[0]) as f:
+        return variant_name("stop_pressure", json.load(f)["chosen"])
+
+
+def calibration_table_inputs(wildcards):
+    return dict(variants=[f"results/calibration/variants/{v}.nc" for v in calibration_variants()],
+                fit="results/calibration/fit.json",
+                confirmation=f"results/calibration/variants/{calibration_confirmation(wildcards)}.nc")
+
+
+def calibration_defaults_values():
+    """Each varied parameter's default (None: the sample's own friction), for the figure."""
+    prep = Preparation.from_config(preparation_config())
+    return {k: getattr(prep, k) for k in config["calibration"]["sensitivity"]}
 
 
 def calibration_experiment(wildcards):
