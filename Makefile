@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.floedem-installed
 KERNEL_FILES := $(wildcard kernel/cpp/* kernel/src/floedem/*.py) kernel/pyproject.toml kernel/CMakeLists.txt
 
-.PHONY: install reproduce quick test test-slurm benchmarks liggghts calibrate report clean-venv
+.PHONY: install reproduce quick test test-slurm benchmarks liggghts calibrate sensitivity report clean-venv
 
 $(STAMP): requirements.lock $(KERNEL_FILES)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -43,8 +43,13 @@ liggghts:
 calibrate: install
 	$(BIN)/snakemake -j2 calibrate
 
+# the model-sensitivity study (not part of `all`: results/tables/model_sensitivity.csv)
+sensitivity: install
+	$(BIN)/snakemake -j2 sensitivity
+
+# the report covers `all`, and the sensitivity study once it has been run
 report: install
-	$(BIN)/snakemake --report results/report.html
+	$(BIN)/snakemake all $(if $(wildcard results/tables/model_sensitivity.csv),sensitivity) --report results/report.html
 
 clean-venv:
 	rm -rf $(VENV)

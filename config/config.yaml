@@ -76,6 +76,17 @@ calibration:                  # `snakemake -j2 calibrate` (SPEC 8: the one publi
   overlap_limit: 0.05         # physically sensible: mean overlap below 5% of a diameter
   result: results/calibration/calibration.csv
 
+sensitivity:                  # `snakemake -j2 sensitivity`: the pure-shear sigma1' parts against
+                              # each choice left open, one change at a time from the defaults
+                              # (results/tables/model_sensitivity.csv; floedem.sensitivity)
+  mu: 0.5
+  kv: 100                     # timing: experiments.timing of this kv
+  snapshots_per_interval: 4   # stress arm: contact-network snapshots per interval after the first
+  inertia_factor: [0.5, 2.0]  # I = factor m r^2 / 2 (2: a ring, m r^2)
+  window: [all, last, second_half]   # yield point over these intervals (default: after the first)
+  stop_pressure_factor: [0.8, 1.2]   # times preparation.stop_pressure, samples prepared anew
+  n_disks: [500, 2000]        # other N, the same preparation otherwise
+
 convergence:                  # run time against error, stability: `snakemake -j2 benchmarks`
   mu: 0.5
   seed: 1

@@ -39,6 +39,14 @@ calibration:
     kn: [1.0e+6]
   overlap_limit: 0.05
   result: results/calibration/calibration.csv
+sensitivity:
+  mu: 0.5
+  kv: 100
+  snapshots_per_interval: 2
+  inertia_factor: [2.0]
+  window: [last]
+  stop_pressure_factor: [1.2]
+  n_disks: [400]
 convergence:
   mu: 0.5
   seed: 1

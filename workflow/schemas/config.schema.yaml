@@ -4,7 +4,8 @@ type: object
 definitions:
   positive: {type: number, exclusiveMinimum: 0}
   rate: {type: number}
-required: [constants, preparation, samples, experiments, sets, figure1, calibration, convergence]
+required: [constants, preparation, samples, experiments, sets, figure1, calibration, sensitivity,
+           convergence]
 properties:
   constants:
     type: object
@@ -125,6 +126,21 @@ properties:
         additionalProperties: {type: array, minItems: 1, items: {type: number, minimum: 0}}
       overlap_limit: {$ref: "#/definitions/positive"}
       result: {type: string}
+  sensitivity:
+    type: object
+    additionalProperties: false
+    required: [mu, kv, snapshots_per_interval, inertia_factor, window, stop_pressure_factor, n_disks]
+    properties:
+      mu: {type: number, minimum: 0}
+      kv: {$ref: "#/definitions/positive"}
+      snapshots_per_interval: {type: integer, minimum: 1}
+      inertia_factor: {type: array, uniqueItems: true, items: {$ref: "#/definitions/positive"}}
+      window:
+        type: array
+        uniqueItems: true
+        items: {enum: [all, last, second_half]}
+      stop_pressure_factor: {type: array, uniqueItems: true, items: {$ref: "#/definitions/positive"}}
+      n_disks: {type: array, uniqueItems: true, items: {type: integer, minimum: 2}}
   convergence:
     type: object
     additionalProperties: false

@@ -1,0 +1,17 @@
+"""The model-sensitivity table, its per-run values and its figure (rule model_sensitivity)."""
+from floedem import io, sensitivity
+from floedem.plots_sensitivity import plot_model_sensitivity
+from floedem.workflow_support import job_log
+
+with job_log(snakemake.log[0]) as log:
+    variants = {name: io.open_dataset(path)
+                for name, path in zip(snakemake.params.variants, snakemake.input)}
+    table, per_run = sensitivity.summarize(variants, windows=snakemake.params.windows)
+    sensitivity.write(table, per_run, snakemake.output.table, snakemake.output.nc)
+    plot_model_sensitivity(table, snakemake.output.figure)
+    for row in table.itertuples():
+        log(f"{row.variant}: normal {row.sigma1_dev_normal:.4f} ({row.delta_normal:+.4f} "
+            f"+- {row.delta_normal_se:.4f}), tangential {row.sigma1_dev_tangential:.4f} "
+            f"({row.delta_tangential:+.4f} +- {row.delta_tangential_se:.4f}) P*/m^2")
+    log("stress arm, radius-arm snapshots against the kernel: " + ", ".join(
+        f"{k} {v:.4g}" for k, v in per_run.attrs.items() if k.startswith(("snapshot_", "arm_ratio"))))

@@ -1,0 +1,21 @@
+"""Run one variant of the model-sensitivity study (rule sensitivity_variant): from the
+workflow's relaxed samples, or from samples prepared in memory with the variant's preparation."""
+from floedem import io, sensitivity
+from floedem.experiment import Experiment
+from floedem.samples import Preparation
+from floedem.workflow_support import job_log
+
+with job_log(snakemake.log[0]) as log:
+    v = snakemake.params.variant
+    log(f"variant {snakemake.wildcards.variant}: mu {v['mu']}, seeds {v['seeds']}")
+    if v["prep"] is None:
+        by_seed = {s: io.read_sample(snakemake.input[f"seed{s}"]) for s in v["seeds"]}
+    else:
+        prep = Preparation.from_config(v["prep"])
+        by_seed = {s: sensitivity.prepare(prep, v["mu"], s, log) for s in v["seeds"]}
+    ds = sensitivity.run_variant(by_seed, Experiment(**snakemake.params.experiment),
+                                 orientations=v["orientations"],
+                                 inertia_factor=v["inertia_factor"],
+                                 snapshots_per_interval=v["snapshots_per_interval"], log=log)
+    ds.attrs["variant"] = snakemake.wildcards.variant
+    io.write_atomic(ds, snakemake.output[0])
