@@ -325,6 +325,9 @@ def test_table_columns_and_values():
     assert row.loc["n_disks=2000", "n_disks"] == 2000
     assert (row["n_runs"] == 6).all() and (row["n_seeds"] == 3).all()
     assert row.loc["stress_arm=branch", "method"].startswith("snapshot estimate")
+    assert row.loc["window=last", "setting"] == "last (0.04-0.06 s)"
+    assert row.loc["default", "setting"].startswith("radius arm, I = m r^2/2, intervals after "
+                                                    "the first (0.02-0.06 s)")
     for name in ("sigma_dev_normal", "sigma_dev_tangential", "sigma_dev_total"):
         assert per_run[name].dims == ("variant", "seed", "orientation")
         assert per_run[name].attrs["units"] == "N m-1"

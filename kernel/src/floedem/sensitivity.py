@@ -442,10 +442,10 @@ def _describe(name: str, prep_stop: float, window_span: str) -> tuple[str, str, 
 
 
 def _span(ds: xr.Dataset, window: str) -> str:
-    t = ds["time"].values
-    sel = WINDOWS[window](t.size)
-    start = t[sel[0]] - float(ds.attrs["interval"])
-    return f"{start:.4g}-{t[sel[-1]]:.4g} s"
+    """The window's nominal time span, e.g. "0.02-0.1 s"."""
+    sel = WINDOWS[window](ds.sizes["interval"])
+    interval = float(ds.attrs["interval"])
+    return f"{sel[0] * interval:g}-{(sel[-1] + 1) * interval:g} s"
 
 
 def summarize(variants: Mapping[str, xr.Dataset],
