@@ -1,8 +1,7 @@
 """Run one variant of the model-sensitivity study (rule sensitivity_variant): from the
 workflow's relaxed samples, or from samples prepared in memory with the variant's preparation."""
-from floedem import io, sensitivity
+from floedem import io, samples, sensitivity
 from floedem.experiment import Experiment
-from floedem.samples import Preparation
 from floedem.workflow_support import job_log
 
 with job_log(snakemake.log[0]) as log:
@@ -11,8 +10,8 @@ with job_log(snakemake.log[0]) as log:
     if v["prep"] is None:
         by_seed = {s: io.read_sample(snakemake.input[f"seed{s}"]) for s in v["seeds"]}
     else:
-        prep = Preparation.from_config(v["prep"])
-        by_seed = {s: sensitivity.prepare(prep, v["mu"], s, log) for s in v["seeds"]}
+        prep = samples.Preparation.from_config(v["prep"])
+        by_seed = {s: samples.prepare(prep, v["mu"], s, log) for s in v["seeds"]}
     ds = sensitivity.run_variant(by_seed, Experiment(**snakemake.params.experiment),
                                  orientations=v["orientations"],
                                  inertia_factor=v["inertia_factor"],

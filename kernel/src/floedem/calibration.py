@@ -89,9 +89,7 @@ def run_variant(prep: samples.Preparation, mu: float, seeds, exp: Experiment,
     per_seed, dev = [], {k: [] for k in ("", "_normal", "_tangential")}
     for seed in seeds:
         t0 = _time.perf_counter()
-        sample = None
-        for stage in samples.STAGES:
-            sample = samples.prepare_stage(stage, prep, mu, seed, sample, log=lambda m: None)
+        sample = samples.prepare(prep, mu, seed, log=lambda m: None)
         points = [yield_point(run_experiment(sample, dataclasses.replace(exp, e_v=-exp.e_c, orientation=o)))
                   for o in ORIENTATIONS]
         for part in dev:

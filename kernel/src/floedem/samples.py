@@ -334,6 +334,15 @@ def stage_sample(state: State, prep: Preparation, mu: Optional[float], seed: int
     return io.Sample(state, attrs, history)
 
 
+def prepare(prep: Preparation, mu: float, seed: int,
+            log: Callable[[str], None] = print) -> io.Sample:
+    """Fill, compact and relax one sample in memory, as the workflow's three stages do."""
+    sample = None
+    for stage in STAGES:
+        sample = prepare_stage(stage, prep, mu, seed, sample, log=log)
+    return sample
+
+
 def prepare_stage(stage: str, prep: Preparation, mu: Optional[float], seed: int,
                   source: Optional[io.Sample] = None,
                   log: Callable[[str], None] = print) -> io.Sample:

@@ -167,15 +167,6 @@ def snapshot_times(exp: Experiment, per_interval: int) -> tuple:
                  for m in WINDOWS[DEFAULT_WINDOW](n) for q in range(per_interval))
 
 
-def prepare(prep: samples.Preparation, mu: float, seed: int,
-            log: Callable[[str], None] = print) -> io.Sample:
-    """Fill, compact and relax one sample in memory (as the workflow's three stages do)."""
-    sample = None
-    for stage in samples.STAGES:
-        sample = samples.prepare_stage(stage, prep, mu, seed, sample, log=log)
-    return sample
-
-
 def snapshot_stress(snap: xr.Dataset, arm: str = "radius") -> tuple[np.ndarray, np.ndarray]:
     """Eq. (8) of one contact-network snapshot (:func:`floedem.experiment.snapshot`):
     ``(normal, tangential)`` 2x2 tensors in N m-1, compression positive.
