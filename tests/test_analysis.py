@@ -387,6 +387,36 @@ def test_zhang_rothrock_curves():
     assert an.isotropic_strength(c, v, np.array(RATIOS)) == pytest.approx(P)
 
 
+@pytest.mark.parametrize("kind", ["teardrop", "lens"])
+def test_rothrock_size_fit_recovers_a_drawn_curve(kind):
+    """Points drawn exactly from a teardrop or lens of size P = 12.3, on both branches: the
+    fitted size is P, from below or above, and the other shape fits worse."""
+    P = 12.3
+    p = np.array([0.6, 2.0, 4.5, 6.0, 8.0, 10.0, 11.6, 12.2])
+    q = p * np.sqrt(1 - p / P) if kind == "teardrop" else p * (1 - p / P)
+    sign = np.where(np.arange(p.size) % 2 == 0, 1.0, -1.0)
+    s_c, s_v = p + sign * q, p - sign * q
+    for P0 in (None, 2 * P, 0.5 * P):
+        f = an.fit_zr_size(s_c, s_v, kind, P0=P0)
+        assert f.converged and f.n_params == 1 and f.n_points == p.size
+        assert f.P == pytest.approx(P, rel=1e-5)
+        assert f.rms < 1e-5 * P
+    other = an.fit_zr_size(s_c, s_v, "lens" if kind == "teardrop" else "teardrop")
+    assert other.rms > 0.05
+    # inside the curve the distance is negative, outside positive
+    d = an.zr_signed_distance([6.0, 6.0], [6.0 - 0.0, 6.0 - 8.0], P, kind)
+    assert d[0] < 0 < d[1]
+    with pytest.raises(ValueError, match="ellipse"):
+        an.fit_zr_size(s_c, s_v, "ellipse")
+
+
+def test_aic_weighs_misfit_against_parameters():
+    # n ln(rms^2) + 2 (k + 1): halving the rms on 6 points is worth 6 ln 4 = 8.3 > 2 per parameter
+    assert an.aic(0.2, 6, 2) - an.aic(0.4, 6, 1) == pytest.approx(6 * math.log(0.25) + 2)
+    assert math.isfinite(an.aic(0.0, 6, 2))
+    assert math.isnan(an.aic(0.1, 0, 1))
+
+
 # --------------------------------------------------------------------------------------
 # the normal flow rule
 # --------------------------------------------------------------------------------------
@@ -454,6 +484,38 @@ def test_axis_intercepts():
     assert "before the axes" in x["verdict"]
 
 
+def test_axis_crossing_far_out_is_not_the_origin_even_if_the_curve_comes_back():
+    """sigma_v changes sign between ratios -1 and -2, at sigma_c = 7 + (2/4)(5 - 7) = 6, far
+    from the origin (tolerance 0.05 x 10); the last point lies at the origin."""
+    r = [1.0, 0.0, -1.0, -2.0, -5.0]
+    x = an.axis_intercepts([10.0, 9.0, 7.0, 5.0, 0.1], [10.0, 6.0, 2.0, -2.0, 0.05], r)
+    assert x["end_distance_to_origin"] < 0.5
+    assert x["sigma_c_at_sigma_v_zero"] == pytest.approx(6.0)
+    assert x["crosses_axes"] and not x["meets_origin"]
+    assert x["verdict"].startswith("meets the axes at 6 ")
+    # a crossing within the tolerance of the origin is the origin
+    x = an.axis_intercepts([10.0, 9.0, 7.0, 0.3, 0.1], [10.0, 6.0, 2.0, 0.1, -0.01], r)
+    assert not x["crosses_axes"] and x["meets_origin"]
+
+
+def test_uniaxial_arching_end_against_both_stresses_to_zero():
+    """A uniaxial (arching) state: sigma_v / sigma_c -> 0 with sigma_c finite ends on the
+    sigma_c axis, not at the origin; both stresses -> 0 is the origin."""
+    r = [1.0, 0.0, -1.0, -2.0, -5.0]
+    v = [10.0, 6.0, 2.0, 0.5, 0.01]
+    arch = an.axis_intercepts([10.0, 9.0, 7.0, 6.0, 5.5], v, r)
+    assert not arch["meets_origin"] and not arch["crosses_axes"]
+    assert arch["end_stress_ratio"] == pytest.approx(0.01 / 5.5)
+    assert arch["end_distance_to_origin"] == pytest.approx(math.hypot(5.5, 0.01))
+    assert arch["verdict"].startswith("ends on the sigma_c axis at 5.5 (uniaxial")
+    # continuing the last segment meets the axis far out, near 5.49
+    assert arch["extrapolated_sigma_c_at_sigma_v_zero"] == pytest.approx(
+        5.5 + (0.01 / 0.49) * (5.5 - 6.0))
+    origin = an.axis_intercepts([10.0, 9.0, 7.0, 2.0, 0.02], v, r)
+    assert origin["meets_origin"] and origin["verdict"] == "ends at the origin"
+    assert origin["end_stress_ratio"] == pytest.approx(0.5)
+
+
 def test_divergence_intercepts_table(tmp_path):
     drift = lambda c, v: (lambda t: (c * t / 0.03, v * t / 0.03))  # noqa: E731
     exps = [make_experiment(0, 0, ratio=r, orientation=o, seed=0, set_name="divergence",
@@ -509,13 +571,24 @@ def test_yield_fits_columns(tmp_path):
     assert tuple(df.columns) == an.YIELD_FITS_COLUMNS == (
         "set", "curve", "ellipse_P", "ellipse_aspect_ratio", "ellipse_aspect_ratio_std",
         "fit_rms", "teardrop_rms", "lens_rms", "max_normality_deviation_deg",
-        "mean_normality_deviation_deg")
+        "mean_normality_deviation_deg", "n_points", "fit_n_params", "teardrop_n_params",
+        "lens_n_params", "teardrop_fit_P", "teardrop_fit_rms", "teardrop_fit_n_params",
+        "lens_fit_P", "lens_fit_rms", "lens_fit_n_params", "ellipse_aic", "teardrop_fit_aic",
+        "lens_fit_aic")
     assert list(df["curve"]) == ["mu=0.1", "mu=0.5", "mu=1", "kv=25", "kv=2000"]
     assert list(df["set"]) == ["friction"] * 3 + ["damping"] * 2
     assert df["ellipse_aspect_ratio"].iloc[4] == pytest.approx(1.5, rel=1e-6)
     assert df["ellipse_P"].iloc[3] == pytest.approx(10.0, rel=1e-6)
     assert df["fit_rms"].iloc[3] < 1e-6 < df["teardrop_rms"].iloc[3]
     assert (df["max_normality_deviation_deg"] >= df["mean_normality_deviation_deg"]).all()
+    assert list(df["n_points"]) == [6] * 5
+    assert (df["fit_n_params"] == 2).all() and (df["teardrop_fit_n_params"] == 1).all()
+    assert (df["teardrop_n_params"] == 0).all() and (df["lens_n_params"] == 0).all()
+    # a fitted size can only do better than the isotropic point's
+    assert (df["teardrop_fit_rms"] <= df["teardrop_rms"] + 1e-9).all()
+    assert (df["lens_fit_rms"] <= df["lens_rms"] + 1e-9).all()
+    # points on an ellipse: the ellipse wins on equal terms
+    assert (df["ellipse_aic"].iloc[3:] < df[["teardrop_fit_aic", "lens_fit_aic"]].iloc[3:].min(axis=1)).all()
 
 
 def test_size_check_table(tmp_path):

@@ -30,8 +30,11 @@ Documented measurement choices
   (:func:`analyse_curve`); a linearised estimate from the residuals is also returned.
 - Rothrock-type curves (Zhang & Rothrock 2005) are compared by the rms **orthogonal
   distance** in the (sigma1, sigma2) plane from each measured point to the curve (both
-  branches, drawn densely), P taken from the measured isotropic point. This is the same
-  measure as the ellipse ``fit_rms``, so the three numbers compare directly.
+  branches, drawn densely), P taken from the measured isotropic point (no fitted
+  parameter) and, on equal terms with the ellipse, with P fitted by least squares on the
+  same distance (:func:`fit_zr_size`, one parameter). This is the same measure as the
+  ellipse ``fit_rms``; Akaike's criterion (:func:`aic`) weighs each misfit against its
+  number of fitted parameters.
 - Normal flow rule (:func:`normality_angles`): the outward normal of the measured curve is
   estimated from **neighbouring points**: the mirrored curve is ordered by strain-rate ratio,
   parametrised by chord length, and differentiated with the second-order three-point
@@ -839,6 +842,66 @@ def zr_misfit(s_c, s_v, P, kind: str, e: Optional[float] = None) -> float:
     return float(np.sqrt(np.mean(d ** 2))) if d.size else math.nan
 
 
+def zr_signed_distance(s_c, s_v, P, kind: str, e: Optional[float] = None) -> np.ndarray:
+    """Orthogonal distance from each point to a comparison curve (:func:`zr_misfit`'s
+    measure), negative inside the curve."""
+    s_c, s_v = np.atleast_1d(np.asarray(s_c, float)), np.atleast_1d(np.asarray(s_v, float))
+    c1, c2 = zr_curve(P, kind, e)
+    d = polyline_distance(s_c, s_v, c1, c2)
+    p, q = 0.5 * (s_c + s_v), 0.5 * np.abs(s_c - s_v)
+    inside = (p > 0) & (p < P) & (q < zr_q(p, P, kind, e))
+    return np.where(inside, -d, d)
+
+
+@dataclass(frozen=True)
+class ZRFit:
+    """A Rothrock-type curve with its size P fitted by least squares on the orthogonal
+    distance (:func:`fit_zr_size`); ``n_params`` = 1 (P), the shape being fixed."""
+
+    kind: str
+    P: float
+    rms: float
+    n_points: int
+    converged: bool
+    n_params: int = 1
+
+
+def fit_zr_size(s_c, s_v, kind: str, P0: Optional[float] = None) -> ZRFit:
+    """Fit the size P of the teardrop or the lens to points (compression positive): least
+    squares on the signed orthogonal distance of :func:`zr_signed_distance` over log P
+    (``scipy.optimize.least_squares``), started from ``P0`` (default the largest
+    (s_c + s_v)/2 of the points). Either branch may hold a point, so give the points once
+    (as for :func:`fit_hibler_ellipse`). NaN points are dropped; needs one point."""
+    from scipy.optimize import least_squares
+
+    if kind not in ("teardrop", "lens"):
+        raise ValueError(f"fit_zr_size fits the teardrop or the lens, got {kind!r}")
+    s_c, s_v = np.asarray(s_c, float).ravel(), np.asarray(s_v, float).ravel()
+    ok = np.isfinite(s_c) & np.isfinite(s_v)
+    s_c, s_v = s_c[ok], s_v[ok]
+    if s_c.size < 1:
+        raise ValueError("fit_zr_size needs at least 1 point, got 0")
+    if P0 is None:
+        P0 = float(np.max(0.5 * (s_c + s_v)))
+    if not P0 > 0:
+        raise ValueError(f"fit_zr_size: the starting size P0 must be positive, got {P0}")
+    sol = least_squares(lambda th: zr_signed_distance(s_c, s_v, math.exp(th[0]), kind),
+                        [math.log(P0)], xtol=1e-12, ftol=1e-12, gtol=1e-12)
+    r = sol.fun
+    return ZRFit(kind=kind, P=math.exp(float(sol.x[0])), rms=float(np.sqrt(np.mean(r ** 2))),
+                 n_points=int(s_c.size), converged=bool(sol.success))
+
+
+def aic(rms: float, n_points: int, n_params: int, floor: float = 1e-12) -> float:
+    """Akaike's information criterion of a least-squares curve fit with Gaussian residuals:
+    n ln(rms^2) + 2 (k + 1), k the fitted curve parameters and 1 for the residual variance
+    (the constant n (1 + ln 2 pi) dropped). ``rms`` is floored at ``floor`` so that an exact
+    fit stays finite. Only differences between models fitted to the same points matter."""
+    if n_points < 1 or not math.isfinite(rms):
+        return math.nan
+    return n_points * math.log(max(rms, floor) ** 2) + 2 * (n_params + 1)
+
+
 # --------------------------------------------------------------------------------------
 # the normal flow rule
 # --------------------------------------------------------------------------------------
@@ -907,10 +970,14 @@ def axis_intercepts(s_c, s_v, ratio, origin_tolerance: float = 0.05) -> dict:
     interpolation between neighbouring points; by the mirror symmetry the curve meets the
     sigma1 axis at (x, 0) and the sigma2 axis at (0, x)), with the ratio there;
     ``sigma_v_at_sigma_c_zero`` likewise. Without a crossing, ``extrapolated_*`` continues
-    the last segment to sigma_v = 0. The end point and its distance from the origin are
-    given, and ``meets_origin`` is true when the intercept, or the end point, lies within
-    ``origin_tolerance`` x P of the origin (P: :func:`isotropic_strength`). ``verdict``
-    says it in words.
+    the last segment to sigma_v = 0. The end point, its distance from the origin and its
+    stress ratio sigma_v / sigma_c are given. With ``tol`` = ``origin_tolerance`` x P
+    (P: :func:`isotropic_strength`), ``crosses_axes`` is true when the curve meets an axis
+    farther than ``tol`` from the origin, and ``meets_origin`` when its end point lies
+    within ``tol`` of the origin **and** it crosses no axis on the way (a curve that crosses
+    an axis far out and comes back to the origin does not end at the origin). A uniaxial
+    (arching) end, sigma_v / sigma_c -> 0 with sigma_c finite, ends on the sigma_c axis, not
+    at the origin. ``verdict`` says it in words.
     """
     s_c, s_v, ratio = (np.asarray(a, float) for a in (s_c, s_v, ratio))
     ok = np.isfinite(s_c) & np.isfinite(s_v)
@@ -941,19 +1008,26 @@ def axis_intercepts(s_c, s_v, ratio, origin_tolerance: float = 0.05) -> dict:
     if s_c.size:
         out.update(end_ratio=float(ratio[-1]), end_sigma_c=float(s_c[-1]),
                    end_sigma_v=float(s_v[-1]),
-                   end_distance_to_origin=float(np.hypot(s_c[-1], s_v[-1])))
+                   end_distance_to_origin=float(np.hypot(s_c[-1], s_v[-1])),
+                   end_stress_ratio=float(s_v[-1] / s_c[-1]) if s_c[-1] != 0 else math.nan)
     else:
         out.update(end_ratio=math.nan, end_sigma_c=math.nan, end_sigma_v=math.nan,
-                   end_distance_to_origin=math.nan)
+                   end_distance_to_origin=math.nan, end_stress_ratio=math.nan)
     x = out["sigma_c_at_sigma_v_zero"]
+    y = out["sigma_v_at_sigma_c_zero"]
     tol = origin_tolerance * abs(P)
-    meets_origin = (not math.isnan(x) and abs(x) <= tol) or out["end_distance_to_origin"] <= tol
+    far = [(v, out[f"ratio_at_{k}"]) for v, k in ((x, "sigma_v_zero"), (y, "sigma_c_zero"))
+           if not math.isnan(v) and abs(v) > tol]
+    out["crosses_axes"] = bool(far)
+    meets_origin = not far and out["end_distance_to_origin"] <= tol
     out["meets_origin"] = bool(meets_origin)
     if meets_origin:
         verdict = "ends at the origin"
-    elif not math.isnan(x):
-        verdict = (f"meets the axes at {x:.3g} (ratio {out['ratio_at_sigma_v_zero']:.3g}), "
-                   "not the origin")
+    elif far:
+        verdict = f"meets the axes at {far[0][0]:.3g} (ratio {far[0][1]:.3g}), not the origin"
+    elif abs(out["end_sigma_v"]) <= tol:
+        verdict = (f"ends on the sigma_c axis at {out['end_sigma_c']:.3g} (uniaxial: "
+                   f"sigma_v/sigma_c = {out['end_stress_ratio']:.3g}), not the origin")
     else:
         verdict = (f"ends before the axes at ({out['end_sigma_c']:.3g}, {out['end_sigma_v']:.3g})"
                    + (f", extrapolated crossing at {ext:.3g}" if not math.isnan(ext) else ""))
@@ -1019,6 +1093,7 @@ class CurveAnalysis:
     e_boot: np.ndarray
     P_measured: float            # isotropic strength of the measured curve
     zr_rms: dict                 # kind -> rms orthogonal distance
+    zr_fit: dict                 # kind -> ZRFit, the teardrop and the lens with fitted size
     normality: np.ndarray        # signed angles per point, degrees (order of points)
     normality_floor: np.ndarray  # the neighbour estimate on an exactly normal ellipse
 
@@ -1053,6 +1128,15 @@ def bootstrap_aspect_ratio(raw_c: np.ndarray, raw_v: np.ndarray, ratio: np.ndarr
     return np.array(es)
 
 
+def normality_floor(fit: EllipseFit, ratio) -> np.ndarray:
+    """The neighbour estimate of :func:`normality_angles` on the fitted ellipse, drawn where
+    the flow rule holds exactly at the measured ratios: what the estimate reports for a
+    normal curve (degrees, per ratio)."""
+    ratio = np.asarray(ratio, float)
+    fc, fv = hibler_ellipse_point(fit.P, fit.e, ratio)
+    return normality_angles(fc, fv, np.ones_like(fc), ratio, ratio)
+
+
 def analyse_curve(yc: xr.Dataset, curve: str, n_boot: int = 200, seed: int = 0,
                   method: str = "neighbours") -> CurveAnalysis:
     """Hibler-ellipse fit (with the bootstrap of e), Rothrock-type misfits and normal flow
@@ -1066,6 +1150,8 @@ def analyse_curve(yc: xr.Dataset, curve: str, n_boot: int = 200, seed: int = 0,
     P = isotropic_strength(cp.sigma_c, cp.sigma_v, cp.ratio)
     zr = {k: zr_misfit(cp.sigma_c, cp.sigma_v, P, k) for k in ("teardrop", "lens")}
     zr["ellipse"] = zr_misfit(cp.sigma_c, cp.sigma_v, P, "ellipse", fit.e) if fit else math.nan
+    zr_fit = {k: fit_zr_size(cp.sigma_c, cp.sigma_v, k, P0=P) for k in ("teardrop", "lens")} \
+        if cp.ratio.size else {}
     if method == "ellipse" and fit is None:
         angles = np.full(cp.ratio.shape, np.nan)
     else:
@@ -1073,13 +1159,10 @@ def analyse_curve(yc: xr.Dataset, curve: str, n_boot: int = 200, seed: int = 0,
                                   method=method, fit=fit)
     floor = np.full(cp.ratio.shape, np.nan)
     if fit is not None and method == "neighbours":
-        # the same estimate on the fitted ellipse, drawn where the flow rule holds exactly
-        # at the measured ratios: what the neighbour estimate reports for a normal curve
-        fc, fv = hibler_ellipse_point(fit.P, fit.e, cp.ratio)
-        floor = normality_angles(fc, fv, np.ones_like(fc), cp.ratio, cp.ratio)
+        floor = normality_floor(fit, cp.ratio)
     return CurveAnalysis(set=str(yc.attrs["set"]), curve=curve, points=cp, fit=fit,
-                         e_std=e_std, e_boot=boot, P_measured=P, zr_rms=zr, normality=angles,
-                         normality_floor=floor)
+                         e_std=e_std, e_boot=boot, P_measured=P, zr_rms=zr, zr_fit=zr_fit,
+                         normality=angles, normality_floor=floor)
 
 
 # --------------------------------------------------------------------------------------
@@ -1090,7 +1173,11 @@ TABLE1_COLUMNS = ("mu", "sigma1_dev_normal", "sigma1_dev_tangential", "sigma1_de
                   "sigma1_dev_total_std", "n_runs")
 YIELD_FITS_COLUMNS = ("set", "curve", "ellipse_P", "ellipse_aspect_ratio",
                       "ellipse_aspect_ratio_std", "fit_rms", "teardrop_rms", "lens_rms",
-                      "max_normality_deviation_deg", "mean_normality_deviation_deg")
+                      "max_normality_deviation_deg", "mean_normality_deviation_deg",
+                      "n_points", "fit_n_params", "teardrop_n_params", "lens_n_params",
+                      "teardrop_fit_P", "teardrop_fit_rms", "teardrop_fit_n_params",
+                      "lens_fit_P", "lens_fit_rms", "lens_fit_n_params",
+                      "ellipse_aic", "teardrop_fit_aic", "lens_fit_aic")
 
 
 def table1(yc: xr.Dataset, e_c: float = 0.02, e_v: float = -0.02,
@@ -1132,8 +1219,10 @@ def yield_fits(yield_curves: Sequence[xr.Dataset], n_boot: int = 200, seed: int 
     """One row per curve of every set given (SPEC 9), stresses in P*/m^2:
     ``ellipse_P``, ``ellipse_aspect_ratio`` (fit), ``ellipse_aspect_ratio_std`` (bootstrap
     over runs), ``fit_rms`` (rms orthogonal distance to the fitted ellipse),
-    ``teardrop_rms``, ``lens_rms`` (same measure, P from the measured isotropic point), and
-    the absolute deviation from the normal flow rule, max and mean over the points."""
+    ``teardrop_rms``, ``lens_rms`` (same measure, P from the measured isotropic point), the
+    absolute deviation from the normal flow rule, max and mean over the points, and the
+    comparison on equal terms of :func:`fit_comparison` (fitted teardrop and lens sizes,
+    parameter counts, Akaike's criterion)."""
     rows = []
     for yc in yield_curves:
         for curve in yc["curve"].values:
@@ -1145,8 +1234,27 @@ def yield_fits(yield_curves: Sequence[xr.Dataset], n_boot: int = 200, seed: int 
                          "fit_rms": a.fit.rms if a.fit else math.nan,
                          "teardrop_rms": a.zr_rms["teardrop"], "lens_rms": a.zr_rms["lens"],
                          "max_normality_deviation_deg": a.max_normality,
-                         "mean_normality_deviation_deg": a.mean_normality})
+                         "mean_normality_deviation_deg": a.mean_normality,
+                         **fit_comparison(a)})
     return pd.DataFrame(rows, columns=list(YIELD_FITS_COLUMNS))
+
+
+def fit_comparison(a: CurveAnalysis) -> dict:
+    """The misfits of one curve on equal terms: the number of points, the fitted parameters
+    beside each misfit (ellipse P and e: 2; teardrop and lens with P from the isotropic
+    point: 0; with fitted P: 1) and Akaike's criterion (:func:`aic`) of the three fitted
+    curves. Stresses in P*/m^2."""
+    n = int(a.points.ratio.size)
+    out = {"n_points": n, "fit_n_params": 2, "teardrop_n_params": 0, "lens_n_params": 0}
+    for k in ("teardrop", "lens"):
+        f = a.zr_fit.get(k)
+        out.update({f"{k}_fit_P": f.P if f else math.nan, f"{k}_fit_rms": f.rms if f else math.nan,
+                    f"{k}_fit_n_params": 1})
+    floor = 1e-9 * max(abs(a.P_measured), 1.0)
+    out["ellipse_aic"] = aic(a.fit.rms, n, 2, floor) if a.fit else math.nan
+    for k in ("teardrop", "lens"):
+        out[f"{k}_fit_aic"] = aic(out[f"{k}_fit_rms"], n, 1, floor)
+    return out
 
 
 def write_yield_fits(yield_curves: Sequence[xr.Dataset], path, **kw) -> Path:
@@ -1154,7 +1262,7 @@ def write_yield_fits(yield_curves: Sequence[xr.Dataset], path, **kw) -> Path:
     return write_csv_atomic(yield_fits(yield_curves, **kw), path)
 
 
-def _per_sample(raw: np.ndarray, seeds: np.ndarray) -> np.ndarray:
+def per_sample(raw: np.ndarray, seeds: np.ndarray) -> np.ndarray:
     """(ratio, run) -> (ratio, sample): the mean over the orientations of each seed."""
     u = np.unique(seeds[seeds >= 0])
     return np.stack([_nanstat(raw[:, seeds == s], "mean") for s in u], axis=1) \
@@ -1178,7 +1286,7 @@ def size_check(yc: xr.Dataset, normal: str = "size=normal",
         row = {"ratio": float(yc["ratio"][r]), "e_c": float(n["e_c"][r]), "e_v": float(n["e_v"][r])}
         within = True
         for s in ("sigma_c", "sigma_v"):
-            per = _per_sample(n[f"{s}_raw"].values[r:r + 1], seeds)[0] / ps
+            per = per_sample(n[f"{s}_raw"].values[r:r + 1], seeds)[0] / ps
             per = per[np.isfinite(per)]
             dbl = float(d[s][r]) / ps
             lo, hi = float(per.min()), float(per.max())
