@@ -15,6 +15,7 @@ include: "workflow/rules/samples.smk"
 include: "workflow/rules/experiments.smk"
 include: "workflow/rules/aggregation.smk"
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/tables.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/benchmarks.smk"
 

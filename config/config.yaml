@@ -76,6 +76,13 @@ calibration:                  # `snakemake -j2 calibrate` (SPEC 8: the one publi
   overlap_limit: 0.05         # physically sensible: mean overlap below 5% of a diameter
   result: results/calibration/calibration.csv
 
+claims:                       # tolerances of the "nearly constant" / "close to" claims (docs/claims.md)
+  major_stress: 0.05          # relative change of sigma_c at uniaxial convergence, kv 25 -> 2000
+  coordination: 0.05          # relative change of the coordination over a sweep run
+  origin: 0.05                # divergent curve end / axis crossing, distance over the isotropic point
+  size: 0.05                  # relative size effect of the doubled cell
+  aspect_ratio: 0.2           # |e - 2| of the fitted Hibler ellipse
+
 convergence:                  # run time against error, stability: `snakemake -j2 benchmarks`
   mu: 0.5
   seed: 1

@@ -39,6 +39,12 @@ calibration:
     kn: [1.0e+6]
   overlap_limit: 0.05
   result: results/calibration/calibration.csv
+claims:
+  major_stress: 0.05
+  coordination: 0.05
+  origin: 0.05
+  size: 0.05
+  aspect_ratio: 0.2
 convergence:
   mu: 0.5
   seed: 1

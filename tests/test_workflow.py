@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import xarray as xr
 import yaml
@@ -53,14 +54,14 @@ def planned_jobs(cwd, *args) -> dict:
 # and mu 0.5 at N = 2000 (size check), 3 seeds each: 12 samples x 3 stages. Sweep jobs, one per
 # (mu, kv, N, seed): (0.1, 100), (0.5, 100), (1.0, 100), (0.5, 25), (0.5, 2000) at N = 1000 and
 # (0.5, 100) at N = 2000, times 3 seeds = 18; divergence: 1 per seed = 3; the Figure 1
-# snapshot 1; 4 sets; fig1 + 6 yield-curve figures; 1 tables job; all.
+# snapshot 1; 4 sets; fig1 + 6 yield-curve figures; 1 tables job; 1 claims job; all.
 FULL_PLAN = dict(prepare_fill=12, prepare_compact=12, prepare_relax=12, run_sweep=18,
                  run_divergence=3, run_snapshot=1, aggregate=4, fig1=1, yield_curve_figure=6,
-                 tables=1, all=1)
+                 tables=1, claims=1, all=1)
 # config/quick.yaml: the same with one seed.
 QUICK_PLAN = dict(prepare_fill=4, prepare_compact=4, prepare_relax=4, run_sweep=6,
                   run_divergence=1, run_snapshot=1, aggregate=4, fig1=1, yield_curve_figure=6,
-                  tables=1, all=1)
+                  tables=1, claims=1, all=1)
 
 
 @pytest.mark.parametrize("args, plan", [((), FULL_PLAN), (QUICK, QUICK_PLAN)])
@@ -103,9 +104,18 @@ def test_quick_programme_makes_every_product(quick_run):
     header = (quick_run / "results/tables/table1.csv").read_text().splitlines()[0]
     assert header == "mu,sigma1_dev_normal,sigma1_dev_tangential,sigma1_dev_total,sigma1_dev_total_std,n_runs"
     header = (quick_run / "results/tables/yield_fits.csv").read_text().splitlines()[0]
-    assert header == ("set,curve,ellipse_P,ellipse_aspect_ratio,ellipse_aspect_ratio_std,fit_rms,"
-                      "teardrop_rms,lens_rms,max_normality_deviation_deg,mean_normality_deviation_deg")
+    assert header.startswith("set,curve,ellipse_P,ellipse_aspect_ratio,ellipse_aspect_ratio_std,"
+                             "fit_rms,teardrop_rms,lens_rms,max_normality_deviation_deg,"
+                             "mean_normality_deviation_deg,n_points,fit_n_params,")
     assert (quick_run / "results/tables/size_check.csv").exists()
+    claims = pd.read_csv(quick_run / "results/tables/claims.csv")
+    assert list(claims.columns[:6]) == ["claim", "paper_says", "quantity", "value", "uncertainty",
+                                        "verdict"]
+    assert sorted(claims["number"].unique()) == list(range(1, 15))
+    # one seed: no spread, so nothing is resolved, and nothing failed to build
+    assert claims["uncertainty"].isna().all() and (claims["verdict"] == "not resolved").all()
+    drift = pd.read_csv(quick_run / "results/tables/kv2000_drift.csv")
+    assert set(drift["ratio"]) == {1.0, 0.0, -1.0} and (drift["n_runs"] == 2).all()
 
 
 def test_quick_netcdf_files_open_and_carry_units(quick_run):

@@ -8,6 +8,7 @@ SAMPLES_CODE = code_hash("kernel", "io", "samples")
 EXPERIMENT_CODE = code_hash("kernel", "io", "experiment", "convergence")
 CALIBRATION_CODE = code_hash("kernel", "io", "samples", "experiment", "convergence", "calibration")
 ANALYSIS_CODE = code_hash("analysis", "plots", "experiment")
+CLAIMS_CODE = code_hash("analysis", "claims", "experiment")
 
 wildcard_constraints:
     mu=r"[0-9.]+",
@@ -129,12 +130,13 @@ def set_experiments(set_name):
 SETS = ("friction", "damping", "divergence", "size_check")
 FIGURES = ("fig1", "fig2", "fig3", "fig4", "normality", "failing_fraction", "size_check")
 TABLES = ("table1", "yield_fits", "size_check", "point_vs_last", "divergence_intercepts")
+CLAIMS_TABLES = ("claims", "kv2000_drift")
 
 
 def final_products():
     out = [f"results/yield_curves/{s}.nc" for s in SETS]
     out += [f"results/figures/{f}.{ext}" for f in FIGURES for ext in ("png", "pdf")]
-    out += [f"results/tables/{t}.csv" for t in TABLES]
+    out += [f"results/tables/{t}.csv" for t in TABLES + CLAIMS_TABLES]
     return out
 
 
@@ -210,3 +212,22 @@ def aggregate_curve_key(wildcards):
 
 def curves(*sets):
     return {s: f"results/yield_curves/{s}.nc" for s in sets}
+
+
+def claims_inputs(wildcards):
+    """The yield curves of every set, the sweeps of the friction and damping sets (the
+    contact network over a run, the kv = 2000 drift) and the divergence runs (their
+    mechanism)."""
+    d = config["sets"]["divergence"]
+    inputs = curves(*SETS)
+    inputs["sweeps"] = sorted(set(set_experiments("friction") + set_experiments("damping")))
+    inputs["divergence_runs"] = [f for seed in config["samples"]["seeds"]
+                                 for f in run_files("divergence", d["mu"], d["kv"], n_disks(), seed)]
+    return inputs
+
+
+def drift_runs():
+    """The kv and mu of the runs whose drift over their intervals is reported (the
+    divergence set's, kv = 2000)."""
+    d = config["sets"]["divergence"]
+    return {"kv": float(d["kv"]), "mu": float(d["mu"])}

@@ -1,4 +1,4 @@
-# Every figure and table of the paper (SPEC 9), and the analysis beyond it, from stored results.
+# Every figure of the paper (SPEC 9), and the analysis beyond it, from stored results.
 
 
 rule fig1:
@@ -30,26 +30,3 @@ rule yield_curve_figure:
         "logs/figures/{figure}.log",
     script:
         "../scripts/figure.py"
-
-
-rule tables:
-    input:
-        **curves(*SETS),
-    output:
-        table1=report("results/tables/table1.csv", caption="../report/table1.rst",
-                      category="Tables"),
-        yield_fits=report("results/tables/yield_fits.csv", caption="../report/yield_fits.rst",
-                          category="Tables"),
-        size_check=report("results/tables/size_check.csv", caption="../report/size_check_table.rst",
-                          category="Tables"),
-        point_vs_last=report("results/tables/point_vs_last.csv",
-                             caption="../report/point_vs_last.rst", category="Tables"),
-        divergence_intercepts=report("results/tables/divergence_intercepts.csv",
-                                     caption="../report/divergence_intercepts.rst",
-                                     category="Tables"),
-    params:
-        code=ANALYSIS_CODE,
-    log:
-        "logs/figures/tables.log",
-    script:
-        "../scripts/tables.py"

@@ -4,7 +4,8 @@ type: object
 definitions:
   positive: {type: number, exclusiveMinimum: 0}
   rate: {type: number}
-required: [constants, preparation, samples, experiments, sets, figure1, calibration, convergence]
+required: [constants, preparation, samples, experiments, sets, figure1, calibration, claims,
+           convergence]
 properties:
   constants:
     type: object
@@ -125,6 +126,16 @@ properties:
         additionalProperties: {type: array, minItems: 1, items: {type: number, minimum: 0}}
       overlap_limit: {$ref: "#/definitions/positive"}
       result: {type: string}
+  claims:
+    type: object
+    additionalProperties: false
+    required: [major_stress, coordination, origin, size, aspect_ratio]
+    properties:
+      major_stress: {$ref: "#/definitions/positive"}
+      coordination: {$ref: "#/definitions/positive"}
+      origin: {$ref: "#/definitions/positive"}
+      size: {$ref: "#/definitions/positive"}
+      aspect_ratio: {$ref: "#/definitions/positive"}
   convergence:
     type: object
     additionalProperties: false

@@ -1,0 +1,42 @@
+# The tables of the paper and of its claims, from stored results.
+
+
+rule tables:
+    input:
+        **curves(*SETS),
+    output:
+        table1=report("results/tables/table1.csv", caption="../report/table1.rst",
+                      category="Tables"),
+        yield_fits=report("results/tables/yield_fits.csv", caption="../report/yield_fits.rst",
+                          category="Tables"),
+        size_check=report("results/tables/size_check.csv", caption="../report/size_check_table.rst",
+                          category="Tables"),
+        point_vs_last=report("results/tables/point_vs_last.csv",
+                             caption="../report/point_vs_last.rst", category="Tables"),
+        divergence_intercepts=report("results/tables/divergence_intercepts.csv",
+                                     caption="../report/divergence_intercepts.rst",
+                                     category="Tables"),
+    params:
+        code=ANALYSIS_CODE,
+    log:
+        "logs/figures/tables.log",
+    script:
+        "../scripts/tables.py"
+
+
+rule claims:
+    input:
+        unpack(claims_inputs),
+    output:
+        claims=report("results/tables/claims.csv", caption="../report/claims.rst",
+                      category="Tables"),
+        kv2000_drift=report("results/tables/kv2000_drift.csv",
+                            caption="../report/kv2000_drift.rst", category="Tables"),
+    params:
+        tolerances=config["claims"],
+        drift=drift_runs(),
+        code=CLAIMS_CODE,
+    log:
+        "logs/tables/claims.log",
+    script:
+        "../scripts/claims.py"
