@@ -378,17 +378,13 @@ def positions(yc: xr.Dataset, curve: str) -> pd.DataFrame:
     return out
 
 
-def _kv_curves(dm: Optional[xr.Dataset]) -> dict:
-    return _curves_by_value(dm)
-
-
 def kv_moves_toward_convergence(dm: Optional[xr.Dataset]) -> list:
     """Claim 5, per kv pair and ratio (isotropic convergence, the angle's origin, left out):
     the per-seed change of the position angle, claimed negative."""
     says = "increasing kv moves the points of a strain-rate ratio along the curve toward convergence"
     quantity = ("per-seed change of the position angle about (P/2, P/2) "
                 "(0 at the isotropic point, 180 at the origin) between two kv values")
-    kv = _kv_curves(dm)
+    kv = _curves_by_value(dm)
     if len(kv) < 2:
         return [_missing("kv_moves_toward_convergence", 5, says, quantity,
                          "fewer than two kv values", direction="decrease", unit="degree",
@@ -415,7 +411,7 @@ def largest_shift_at_uniaxial(dm: Optional[xr.Dataset]) -> list:
     says = "the largest kv shift is at uniaxial convergence"
     quantity = ("per-seed shift toward convergence (minus the change of the position angle), "
                 "smallest to largest kv, at ratio 0 minus at another ratio")
-    kv = _kv_curves(dm)
+    kv = _curves_by_value(dm)
     if len(kv) < 2:
         return [_missing("largest_kv_shift_at_uniaxial", 6, says, quantity,
                          "fewer than two kv values", unit="degree", uncertainty_from=PAIRED)]
@@ -426,15 +422,23 @@ def largest_shift_at_uniaxial(dm: Optional[xr.Dataset]) -> list:
         return [_missing("largest_kv_shift_at_uniaxial", 6, says, quantity,
                          "no uniaxial-convergence point (ratio 0)", unit="degree",
                          uncertainty_from=PAIRED)]
+    others = [r for r in shift.index if not (np.isclose(r, UNIAXIAL) or np.isclose(r, 1.0))]
+    return _against(shift, UNIAXIAL, others, f"largest_kv_shift_at_uniaxial_kv{_fmt(lo)}_{_fmt(hi)}",
+                    6, says, quantity, "shift", unit="degree")
+
+
+def _against(per: pd.DataFrame, ref: float, others: Iterable[float], cid: str, number: int,
+             says: str, quantity: str, label: str, unit: str) -> list:
+    """Rows ``<cid>_vs_ratio<r>``: the per-seed value at ratio ``ref`` minus that at each
+    ratio of ``others`` (paired seeds), claimed positive."""
+    at_ref = _at(per, ref)
     rows = []
-    for r in shift.index:
-        if np.isclose(r, UNIAXIAL) or np.isclose(r, 1.0):
-            continue
-        other = _at(shift, r)
+    for r in others:
+        other = _at(per, r)
         rows.append(_stat_row(
-            f"largest_kv_shift_at_uniaxial_kv{_fmt(lo)}_{_fmt(hi)}_vs_ratio{_fmt(r)}", 6, says,
-            quantity, paired(other, at0), unit="degree", uncertainty_from=PAIRED,
-            detail=f"mean shift ratio 0: {at0.mean():.4g}, ratio {_fmt(r)}: {other.mean():.4g}"))
+            f"{cid}_vs_ratio{_fmt(r)}", number, says, quantity, paired(other, at_ref), unit=unit,
+            uncertainty_from=PAIRED, detail=(f"mean {label} ratio {_fmt(ref)}: {at_ref.mean():.4g}, "
+                                             f"ratio {_fmt(r)}: {other.mean():.4g} ({unit})")))
     return rows
 
 
@@ -444,7 +448,7 @@ def uniaxial_stresses(dm: Optional[xr.Dataset], tol: Tolerances) -> list:
     and sigma_v changes more than sigma_c (change of sigma_v minus |change of sigma_c|)."""
     says = ("at uniaxial convergence the kv shift comes from the minor principal stress "
             "rising while the major stays nearly constant")
-    kv = _kv_curves(dm)
+    kv = _curves_by_value(dm)
     specs = (("minor_stress_rises", "per-seed change of sigma_v at ratio 0, smallest to "
               "largest kv", dict(unit="P*/m^2")),
              ("major_stress_nearly_constant", "per-seed relative change of sigma_c at ratio 0, "
@@ -487,7 +491,7 @@ def near_infinite_viscosity(dm: Optional[xr.Dataset]) -> list:
             "100 -> 2000 change is small against 25 -> 100; a direct test needs a kv = infinity run)")
     quantity = ("per-seed rms distance between points of equal ratio over the first kv step "
                 "minus that over the last")
-    kv = _kv_curves(dm)
+    kv = _curves_by_value(dm)
     if len(kv) < 3:
         return [_missing("kv2000_near_infinite_viscosity_limit", 8, says, quantity,
                          "fewer than three kv values", unit="P*/m^2", uncertainty_from=PAIRED)]
@@ -507,7 +511,7 @@ def failing_fraction_with_K(dm: Optional[xr.Dataset]) -> list:
     says = "the failing fraction increases with K = <d> e kv / P*"
     quantity = ("per-seed change of the failing fraction (mean over the ratios) between two "
                 "kv values")
-    kv = _kv_curves(dm)
+    kv = _curves_by_value(dm)
     if len(kv) < 2:
         return [_missing("failing_fraction_increases_with_K", 9, says, quantity,
                          "fewer than two kv values", uncertainty_from=PAIRED)]
@@ -725,15 +729,9 @@ def divergent_stress_fall(dv: Optional[xr.Dataset]) -> list:
                               detail=f"mean |sigma| t = {_fmt(t0)} s: {a.mean():.4g}, "
                                      f"t = {_fmt(t1)} s: {b.mean():.4g} (P*/m^2)"))
     most = min(ratios)
-    for r in sorted(ratios, reverse=True):
-        if r == most:
-            continue
-        ka, kb = _at(rate, r), _at(rate, most)
-        rows.append(_stat_row(
-            f"stress_fall_fastest_at_ratio{_fmt(most)}_vs_ratio{_fmt(r)}", 11, says_fast,
-            q_fast, paired(ka, kb), unit="s-1", uncertainty_from=PAIRED,
-            detail=f"mean rate ratio {_fmt(most)}: {kb.mean():.4g}, ratio {_fmt(r)}: {ka.mean():.4g} s-1"))
-    return rows
+    others = [r for r in sorted(ratios, reverse=True) if r != most]
+    return rows + _against(rate, most, others, f"stress_fall_fastest_at_ratio{_fmt(most)}", 11,
+                           says_fast, q_fast, "rate", unit="s-1")
 
 
 # --------------------------------------------------------------------------------------
