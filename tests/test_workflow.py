@@ -152,6 +152,9 @@ def test_a_changed_parameter_reruns_only_what_it_touches(quick_run):
     args = edited_config(quick_run, "edit1.yaml", lambda c: c["figure1"].update(time=0.03))
     assert planned_jobs(quick_run, *args) == dict(run_snapshot=1, fig1=1, all=1, total=3)
 
+    args = edited_config(quick_run, "edit4.yaml", lambda c: c["claims"].update(size=0.1))
+    assert planned_jobs(quick_run, *args) == dict(claims=1, all=1, total=2)
+
     args = edited_config(quick_run, "edit2.yaml",
                          lambda c: c["preparation"].update(rest_speed=2e-5))
     counts = planned_jobs(quick_run, *args)

@@ -231,3 +231,8 @@ def drift_runs():
     divergence set's, kv = 2000)."""
     d = config["sets"]["divergence"]
     return {"kv": float(d["kv"]), "mu": float(d["mu"])}
+
+
+def claims_tolerances():
+    """The claims tolerances in a fixed order (a param compares by its text)."""
+    return dict(sorted(config["claims"].items()))

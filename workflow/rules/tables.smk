@@ -33,7 +33,7 @@ rule claims:
         kv2000_drift=report("results/tables/kv2000_drift.csv",
                             caption="../report/kv2000_drift.rst", category="Tables"),
     params:
-        tolerances=config["claims"],
+        tolerances=claims_tolerances(),
         drift=drift_runs(),
         code=CLAIMS_CODE,
     log:

@@ -1008,17 +1008,17 @@ def axis_intercepts(s_c, s_v, ratio, origin_tolerance: float = 0.05) -> dict:
     if s_c.size:
         out.update(end_ratio=float(ratio[-1]), end_sigma_c=float(s_c[-1]),
                    end_sigma_v=float(s_v[-1]),
-                   end_distance_to_origin=float(np.hypot(s_c[-1], s_v[-1])),
-                   end_stress_ratio=float(s_v[-1] / s_c[-1]) if s_c[-1] != 0 else math.nan)
+                   end_distance_to_origin=float(np.hypot(s_c[-1], s_v[-1])))
     else:
         out.update(end_ratio=math.nan, end_sigma_c=math.nan, end_sigma_v=math.nan,
-                   end_distance_to_origin=math.nan, end_stress_ratio=math.nan)
+                   end_distance_to_origin=math.nan)
+    end_stress_ratio = (out["end_sigma_v"] / out["end_sigma_c"]
+                        if s_c.size and s_c[-1] != 0 else math.nan)
     x = out["sigma_c_at_sigma_v_zero"]
     y = out["sigma_v_at_sigma_c_zero"]
     tol = origin_tolerance * abs(P)
     far = [(v, out[f"ratio_at_{k}"]) for v, k in ((x, "sigma_v_zero"), (y, "sigma_c_zero"))
            if not math.isnan(v) and abs(v) > tol]
-    out["crosses_axes"] = bool(far)
     meets_origin = not far and out["end_distance_to_origin"] <= tol
     out["meets_origin"] = bool(meets_origin)
     if meets_origin:
@@ -1027,11 +1027,13 @@ def axis_intercepts(s_c, s_v, ratio, origin_tolerance: float = 0.05) -> dict:
         verdict = f"meets the axes at {far[0][0]:.3g} (ratio {far[0][1]:.3g}), not the origin"
     elif abs(out["end_sigma_v"]) <= tol:
         verdict = (f"ends on the sigma_c axis at {out['end_sigma_c']:.3g} (uniaxial: "
-                   f"sigma_v/sigma_c = {out['end_stress_ratio']:.3g}), not the origin")
+                   f"sigma_v/sigma_c = {end_stress_ratio:.3g}), not the origin")
     else:
         verdict = (f"ends before the axes at ({out['end_sigma_c']:.3g}, {out['end_sigma_v']:.3g})"
                    + (f", extrapolated crossing at {ext:.3g}" if not math.isnan(ext) else ""))
     out["verdict"] = verdict
+    out["crosses_axes"] = bool(far)
+    out["end_stress_ratio"] = end_stress_ratio
     return out
 
 
