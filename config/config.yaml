@@ -97,6 +97,13 @@ sensitivity:                  # `snakemake -j2 sensitivity`: the pure-shear sigm
   stop_pressure_factor: [0.8, 1.2]   # times preparation.stop_pressure, samples prepared anew
   n_disks: [500, 2000]        # other N, the same preparation otherwise
 
+claims:                       # tolerances of the "nearly constant" / "close to" claims (docs/claims.md)
+  major_stress: 0.05          # relative change of sigma_c at uniaxial convergence, kv 25 -> 2000
+  coordination: 0.05          # relative change of the coordination over a sweep run
+  origin: 0.05                # divergent curve end / axis crossing, distance over the isotropic point
+  size: 0.05                  # relative size effect of the doubled cell
+  aspect_ratio: 0.2           # |e - 2| of the fitted Hibler ellipse
+
 convergence:                  # run time against error, stability: `snakemake -j2 benchmarks`
   mu: 0.5
   seed: 1

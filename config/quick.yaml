@@ -51,6 +51,12 @@ sensitivity:
   window: [last]
   stop_pressure_factor: [1.2]
   n_disks: [400]
+claims:
+  major_stress: 0.05
+  coordination: 0.05
+  origin: 0.05
+  size: 0.05
+  aspect_ratio: 0.2
 convergence:
   mu: 0.5
   seed: 1

@@ -4,7 +4,7 @@ type: object
 definitions:
   positive: {type: number, exclusiveMinimum: 0}
   rate: {type: number}
-required: [constants, preparation, samples, experiments, sets, figure1, calibration, sensitivity,
+required: [constants, preparation, samples, experiments, sets, figure1, calibration, sensitivity, claims,
            convergence]
 properties:
   constants:
@@ -152,6 +152,16 @@ properties:
         items: {enum: [all, last, second_half]}
       stop_pressure_factor: {type: array, uniqueItems: true, items: {$ref: "#/definitions/positive"}}
       n_disks: {type: array, uniqueItems: true, items: {type: integer, minimum: 2}}
+  claims:
+    type: object
+    additionalProperties: false
+    required: [major_stress, coordination, origin, size, aspect_ratio]
+    properties:
+      major_stress: {$ref: "#/definitions/positive"}
+      coordination: {$ref: "#/definitions/positive"}
+      origin: {$ref: "#/definitions/positive"}
+      size: {$ref: "#/definitions/positive"}
+      aspect_ratio: {$ref: "#/definitions/positive"}
   convergence:
     type: object
     additionalProperties: false
