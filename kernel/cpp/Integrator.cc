@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "Neighbours.h"
+#include "Overlaps.h"
 
 namespace floedem {
 
@@ -39,6 +40,33 @@ std::int64_t simd_disks(Path path, const DiskArgs& a, bool friction, bool drag, 
         case Path::Avx2: return disks_avx2(a, friction, drag, s);
         default: return 0;
     }
+}
+
+// The strain rate of space for a step: the phase's rate, scaled by the compaction's pressure
+// servo (from the previous step's pressure) when that is on.
+void space_rate(const Params& p, double pressure_prev, double& ex, double& ey) {
+    ex = p.ex;
+    ey = p.ey;
+    if (p.servo_pressure > 0.0) {
+        double g = 1.0 - pressure_prev / p.servo_pressure;
+        g = std::min(1.0, std::max(-1.0, g));
+        ex = p.ex * g;
+        ey = p.ey * g;
+    }
+}
+
+// The census of the state at an interval end, under the rate the next step would use. The
+// list may lack a pair that the last step brought into contact (it is refreshed after the
+// interval is recorded): then the census is taken on a refreshed copy.
+OverlapCensus census_at_end(const State& s, const Params& p, double disp2, double r_max) {
+    double ex, ey;
+    space_rate(p, s.pressure_prev, ex, ey);
+    if (!NeighbourList::needs_refresh(s, disp2, p.margin, r_max))
+        return overlap_census(s, p, ex, ey);
+    State copy = s;
+    NeighbourList list;
+    list.refresh(copy, p.margin);
+    return overlap_census(copy, p, ex, ey);
 }
 
 template <class T>
@@ -105,7 +133,7 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
     // forces and torques, four doubles per disk (Paths.h), on 64-byte boundaries
     std::vector<double> f4_store(4 * n + 8), dt_m(n), dt_i(n), lim2(n), half_m(n), half_i(n);
     double* const f4 = align64(f4_store);
-    double disk_area = 0.0;
+    double disk_area = 0.0, diameter_sum = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
         dt_m[i] = dt / s.mass[i];
         dt_i[i] = dt / s.inertia[i];
@@ -114,7 +142,9 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
         const double l = p.max_move_fraction * s.radius[i];
         lim2[i] = l * l;
         disk_area += kPi * s.radius[i] * s.radius[i];
+        diameter_sum += 2.0 * s.radius[i];
     }
+    const double mean_diameter = diameter_sum / static_cast<double>(n);
     const double t0 = s.time;
     const double drag_dt = p.drag * dt;
     const std::int64_t n_steps = p.n_intervals * p.interval_steps;
@@ -133,13 +163,8 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
     };
 
     for (std::int64_t step = 0; step < n_steps; ++step) {
-        double ex = p.ex, ey = p.ey;
-        if (p.servo_pressure > 0.0) {
-            double g = 1.0 - s.pressure_prev / p.servo_pressure;
-            g = std::min(1.0, std::max(-1.0, g));
-            ex = p.ex * g;
-            ey = p.ey * g;
-        }
+        double ex, ey;
+        space_rate(p, s.pressure_prev, ex, ey);
         // f4 is zero here: so allocated, then zeroed by each disk update
         const PairArgs pa = pair_args(s, p, ex, ey, f4);
         PairSums ps{};
@@ -218,6 +243,17 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
             iv.lx.push_back(s.lx);
             iv.ly.push_back(s.ly);
             iv.area_fraction.push_back(disk_area / (s.lx * s.ly));
+            const OverlapCensus oc = census_at_end(s, p, disp2, r_max);
+            iv.overlaps.push_back(oc.overlaps);
+            iv.unloaded_overlaps.push_back(oc.unloaded);
+            iv.overlap_mean.push_back(
+                oc.overlaps > 0 ? oc.overlap_sum / static_cast<double>(oc.overlaps) / mean_diameter
+                                : 0.0);
+            // inclusion-exclusion to the pairs: exact while no point lies in three disks
+            const double cell_area = s.lx * s.ly;
+            const double open = (cell_area - disk_area) + oc.lens_sum;
+            iv.open_area.push_back(open);
+            iv.open_area_fraction.push_back(open / cell_area);
             acc.reset();
             if (hooks.on_interval && !hooks.on_interval(iv, step + 1)) {
                 out.status = Status::Interrupted;

@@ -25,6 +25,11 @@ struct Intervals {
     std::vector<double> contacts, coordination, failing_fraction, chatter, chatter_fraction;
     std::vector<double> kinetic_energy, kinetic_energy_end, speed_max_end;
     std::vector<double> lx, ly, area_fraction;
+    // the overlapping pairs at the interval end (Overlaps.h): their number, those the law
+    // gives no normal force, their mean overlap over the mean diameter, and the void area
+    // (cell minus disks plus lenses, m2) with its fraction of the cell
+    std::vector<std::int64_t> overlaps, unloaded_overlaps;
+    std::vector<double> overlap_mean, open_area, open_area_fraction;
     std::size_t size() const { return time.size(); }
 };
 

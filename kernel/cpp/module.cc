@@ -180,6 +180,11 @@ py::dict result_to_dict(const PhaseResult& r) {
     v["speed_max_end"] = vec(iv.speed_max_end);
     v["cell"] = stack(iv.lx, iv.ly);
     v["area_fraction"] = vec(iv.area_fraction);
+    v["overlaps"] = vec(iv.overlaps);
+    v["unloaded_overlaps"] = vec(iv.unloaded_overlaps);
+    v["overlap_mean"] = vec(iv.overlap_mean);
+    v["open_area"] = vec(iv.open_area);
+    v["open_area_fraction"] = vec(iv.open_area_fraction);
     d["intervals"] = v;
     py::list snaps;
     for (const Snapshot& s : r.snapshots) {

@@ -78,6 +78,19 @@ _INTERVAL_VARS = {
     "kinetic_energy": (("interval",), "J", "mean kinetic energy (peculiar and rotational)"),
     "area_fraction": (("interval",), "1", "area fraction at the interval end"),
     "cell": (("interval", "axis"), "m", "cell side lengths at the interval end"),
+    # the contact network at the interval end (results/README.md)
+    "overlaps": (("interval",), "1",
+                 "overlapping pairs (centre distance below r_i + r_j) at the interval end"),
+    "unloaded_overlaps": (("interval",), "1",
+                          "overlapping pairs at the interval end with no normal force: "
+                          "separating, so eq. (4) gives none at the end state"),
+    "overlap_mean": (("interval",), "1",
+                     "mean overlap r_i + r_j - distance of the overlapping pairs at the "
+                     "interval end, over the sample's mean diameter (0 if none)"),
+    "open_area": (("interval",), "m2",
+                  "void area at the interval end: cell area minus disk areas plus the "
+                  "pairwise lens areas"),
+    "open_area_fraction": (("interval",), "1", "open_area over the cell area"),
 }
 
 

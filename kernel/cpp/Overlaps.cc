@@ -1,0 +1,59 @@
+#include "Overlaps.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace floedem {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+// Area of the segment cut from a disk of radius a by a chord at half-angle alpha seen from
+// its centre: a^2 (alpha - sin alpha cos alpha).
+double segment(double a, double alpha) { return 0.5 * a * a * (2.0 * alpha - std::sin(2.0 * alpha)); }
+}  // namespace
+
+double lens_area(double a, double b, double d) {
+    const double h = (a + b) - d;  // the overlap
+    if (h <= 0.0) return 0.0;
+    if (d <= std::abs(a - b)) {
+        const double r = std::min(a, b);
+        return kPi * r * r;
+    }
+    // 1 - cos(alpha_a) = h (b - a + d) / (2 a d), written with the overlap factored out so that
+    // shallow overlaps lose no digits; alpha = 2 asin(sqrt((1 - cos alpha) / 2))
+    const double sa = std::min(1.0, std::sqrt(h * ((b - a) + d) / (4.0 * a * d)));
+    const double sb = std::min(1.0, std::sqrt(h * ((a - b) + d) / (4.0 * b * d)));
+    return segment(a, 2.0 * std::asin(sa)) + segment(b, 2.0 * std::asin(sb));
+}
+
+OverlapCensus overlap_census(const State& s, const Params& p, double ex, double ey) {
+    OverlapCensus c;
+    const std::size_t np = s.n_pairs();
+    for (std::size_t k = 0; k < np; ++k) {
+        const std::int32_t i = s.pair_i[k], j = s.pair_j[k];
+        // separation, normal and relative velocity exactly as in the pair loop (Contacts.h,
+        // eq. 3), so that the force is the one the next step computes
+        const double dx = (s.x[j] - s.x[i]) + s.shift_x[k] * s.lx;
+        const double dy = (s.y[j] - s.y[i]) + s.shift_y[k] * s.ly;
+        const double reach = s.radius[i] + s.radius[j];
+        const double d2 = dx * dx + dy * dy;
+        if (d2 >= reach * reach) continue;
+        const double d = std::sqrt(d2);
+        ++c.overlaps;
+        c.overlap_sum += reach - d;
+        c.lens_sum += lens_area(s.radius[i], s.radius[j], d);
+        if (d2 == 0.0) continue;  // coincident centres: no normal; the next step fails anyway
+        const double inv_d = 1.0 / d;
+        const double nx = dx * inv_d, ny = dy * inv_d;
+        const double ux = (s.vx[j] - s.vx[i]) - ex * dx;
+        const double uy = (s.vy[j] - s.vy[i]) - ey * dy;
+        const double un = ux * nx + uy * ny;  // separating speed (> 0 opens)
+        const double fn = (p.law == ForceLaw::ViscousPlastic) ? -p.kv * un
+                                                               : p.kn * (reach - d) - p.cn * un;
+        c.unloaded += (fn <= 0.0);
+    }
+    return c;
+}
+
+}  // namespace floedem
