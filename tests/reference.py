@@ -12,6 +12,10 @@ Conventions (SPEC 3-5):
   w_i r_i t, disk j's with -w_j r_j t); Ft = clamp(Ft_old - ks dt Ut, -mu Fn, mu Fn).
 - force on j: Fn n + Ft t, on i the opposite; torque on each disk p: -r_p Ft.
 - a contact is a pair whose centres are closer than r_i + r_j; when it opens its Ft is dropped.
+- the census at an interval end (``census``): the overlapping pairs of the state then, those
+  whose normal force under the law (before the no-tension cut) is not positive at that state
+  with the next step's rate of space, their mean overlap over the mean diameter, and the void
+  area cell - sum pi r^2 + sum of the pairwise lens areas (textbook formula, ``lens_area``).
 """
 
 from __future__ import annotations
@@ -120,13 +124,18 @@ class Reference:
         return dict(k=k, i=i, j=j, n=n, t=t, fn=fn, ft=ft, state=state, dist=dist,
                     reach=reach, chatter=chatter, xi=self.x[i], cell=self.cell.copy())
 
-    def step(self, law: Law) -> dict:
-        """One step: forces at x^n from v^{n-1/2}, then eq. (2) and eq. (1). Returns the
-        instantaneous stress (normal and tangential parts) and the contact counts."""
+    def rate(self, law: Law) -> tuple[float, float]:
+        """The strain rate of space for the next step (the servo scales it while preparing)."""
         ex, ey = law.ex, law.ey
         if law.servo_pressure > 0.0:
             g = min(1.0, max(-1.0, 1.0 - self.pressure_prev / law.servo_pressure))
             ex, ey = ex * g, ey * g
+        return ex, ey
+
+    def step(self, law: Law) -> dict:
+        """One step: forces at x^n from v^{n-1/2}, then eq. (2) and eq. (1). Returns the
+        instantaneous stress (normal and tangential parts) and the contact counts."""
+        ex, ey = self.rate(law)
         c = self.contacts(law, ex, ey)
         i, j, n, t, fn, ft = c["i"], c["j"], c["n"], c["t"], c["fn"], c["ft"]
 
@@ -180,6 +189,28 @@ class Reference:
     def area_fraction(self) -> float:
         return float(np.pi * np.sum(self.r**2) / (self.cell[0] * self.cell[1]))
 
+    def census(self, law: Law) -> dict:
+        """The overlapping pairs of the current state (see the module docstring)."""
+        ex, ey = self.rate(law)
+        i, j, r = self.i, self.j, self.r
+        sep = self.x[j] - self.x[i]
+        sep -= self.cell * np.round(sep / self.cell)
+        dist = np.sqrt(np.sum(sep**2, axis=1))
+        reach = r[i] + r[j]
+        k = np.flatnonzero(dist < reach)
+        i, j, sep, dist, reach = i[k], j[k], sep[k], dist[k], reach[k]
+        un = np.sum((self.v[j] - self.v[i] + np.array([-ex, -ey]) * sep) * sep, axis=1) / dist
+        if law.law == "viscous_plastic":
+            fn = -law.kv * un
+        else:
+            fn = law.kn * (reach - dist) - law.cn * un
+        area = self.cell[0] * self.cell[1]
+        open_area = area - np.pi * np.sum(r**2) + np.sum(lens_area(r[i], r[j], dist))
+        return dict(
+            overlaps=len(k), unloaded_overlaps=int(np.sum(fn <= 0.0)),
+            overlap_mean=float(np.mean(reach - dist) / (2.0 * np.mean(r))) if len(k) else 0.0,
+            open_area=float(open_area), open_area_fraction=float(open_area / area))
+
     def wrapped_x(self) -> np.ndarray:
         return self.x - self.cell * np.floor(self.x / self.cell)
 
@@ -189,6 +220,9 @@ class Reference:
         keys = ("stress", "stress_normal", "stress_tangential", "contacts", "coordination",
                 "failing_fraction", "chatter", "chatter_fraction", "kinetic_energy",
                 "kinetic_energy_end", "speed_max_end", "cell", "area_fraction", "time")
+        census_keys = ("overlaps", "unloaded_overlaps", "overlap_mean", "open_area",
+                       "open_area_fraction")
+        keys += census_keys
         out = {k: [] for k in keys}
         steps = []
         for _ in range(n_intervals):
@@ -220,6 +254,26 @@ class Reference:
             out["cell"].append(self.cell.copy())
             out["area_fraction"].append(self.area_fraction)
             out["time"].append(self.time)
+            census = self.census(law)
+            for k in census_keys:
+                out[k].append(census[k])
         result = {k: np.array(v) for k, v in out.items()}
         result["steps"] = steps
         return result
+
+
+def lens_area(a, b, d):
+    """Area where disks of radii a and b with centres d apart overlap (arrays): the textbook
+    a^2 acos(ca) + b^2 acos(cb) - sqrt((-d+a+b)(d+a-b)(d-a+b)(d+a+b)) / 2, 0 apart, the smaller
+    disk when one holds the other."""
+    a, b, d = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (a, b, d)))
+    out = np.zeros(a.shape)
+    inside = d <= np.abs(a - b)
+    out[inside] = np.pi * np.minimum(a, b)[inside] ** 2
+    m = (d < a + b) & ~inside
+    a, b, d = a[m], b[m], d[m]
+    ca = np.clip((d**2 + a**2 - b**2) / (2.0 * d * a), -1.0, 1.0)
+    cb = np.clip((d**2 + b**2 - a**2) / (2.0 * d * b), -1.0, 1.0)
+    k = np.maximum(0.0, (-d + a + b) * (d + a - b) * (d - a + b) * (d + a + b))
+    out[m] = a**2 * np.arccos(ca) + b**2 * np.arccos(cb) - 0.5 * np.sqrt(k)
+    return out

@@ -77,6 +77,12 @@ def compare(state, phase, expect_steps):
     assert_close("cell", got["cell"], want["cell"], lmax)
     assert_close("area_fraction", got["area_fraction"], want["area_fraction"], 1.0)
     assert_close("time", got["time"], want["time"], want["time"][-1])
+    # the census at each interval end
+    np.testing.assert_array_equal(got["overlaps"], want["overlaps"])
+    np.testing.assert_array_equal(got["unloaded_overlaps"], want["unloaded_overlaps"])
+    assert_close("overlap_mean", got["overlap_mean"], want["overlap_mean"], 1.0)
+    assert_close("open_area", got["open_area"], want["open_area"], np.max(want["cell"]) ** 2)
+    assert_close("open_area_fraction", got["open_area_fraction"], want["open_area_fraction"], 1.0)
 
     # the final state: positions modulo the cell, velocities, spins, contact history
     d = out.x - ref.x

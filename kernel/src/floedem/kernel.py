@@ -150,7 +150,13 @@ class Phase:
 
 @dataclass
 class PhaseResult:
-    """Per-interval series (``intervals``, arrays of length n_done) and the run's numbers."""
+    """Per-interval series (``intervals``, arrays of length n_done) and the run's numbers.
+
+    ``intervals`` holds the means over each interval's steps and its end-of-interval values,
+    among them the census of the overlapping pairs at the interval end (``overlaps``,
+    ``unloaded_overlaps``: those to which the law gives no normal force at the end state,
+    ``overlap_mean`` over the mean diameter, ``open_area`` in m2, ``open_area_fraction``;
+    see results/README.md)."""
 
     intervals: dict
     status: str
