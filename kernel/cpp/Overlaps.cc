@@ -9,8 +9,12 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 // Area of the segment cut from a disk of radius a by a chord at half-angle alpha seen from
-// its centre: a^2 (alpha - sin alpha cos alpha).
-double segment(double a, double alpha) { return 0.5 * a * a * (2.0 * alpha - std::sin(2.0 * alpha)); }
+// its centre, a^2 (alpha - sin alpha cos alpha), from s = sin(alpha / 2): with
+// sin alpha = 2 s sqrt(1 - s^2) and cos alpha = 1 - 2 s^2 it needs one inverse sine only.
+double segment(double a, double s) {
+    const double sin_alpha = 2.0 * s * std::sqrt(1.0 - s * s);
+    return a * a * (2.0 * std::asin(s) - sin_alpha * (1.0 - 2.0 * s * s));
+}
 }  // namespace
 
 double lens_area(double a, double b, double d) {
@@ -20,11 +24,11 @@ double lens_area(double a, double b, double d) {
         const double r = std::min(a, b);
         return kPi * r * r;
     }
-    // 1 - cos(alpha_a) = h (b - a + d) / (2 a d), written with the overlap factored out so that
-    // shallow overlaps lose no digits; alpha = 2 asin(sqrt((1 - cos alpha) / 2))
+    // sin^2(alpha_a / 2) = (1 - cos alpha_a) / 2 = h (b - a + d) / (4 a d), with the overlap h
+    // factored out so that shallow overlaps lose no digits
     const double sa = std::min(1.0, std::sqrt(h * ((b - a) + d) / (4.0 * a * d)));
     const double sb = std::min(1.0, std::sqrt(h * ((a - b) + d) / (4.0 * b * d)));
-    return segment(a, 2.0 * std::asin(sa)) + segment(b, 2.0 * std::asin(sb));
+    return segment(a, sa) + segment(b, sb);
 }
 
 OverlapCensus overlap_census(const State& s, const Params& p, double ex, double ey) {
