@@ -13,7 +13,7 @@ import contextlib
 import datetime as _dt
 import os
 import platform
-import tempfile
+import secrets
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -80,14 +80,27 @@ def _atomic(path):
     removed if it does not."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    os.close(fd)
+    tmp = _new_file(path.parent, f".{path.name}.", ".part")
     try:
         yield tmp
         os.replace(tmp, path)
     finally:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+
+
+def _new_file(folder: Path, prefix: str, suffix: str) -> str:
+    """Create an empty file of a new random name in ``folder`` with the mode that
+    ``open(name, "w")`` gives (0666 less the umask): ``tempfile.mkstemp`` makes it 0600,
+    and the rename would carry that mode to the output."""
+    for _ in range(100):
+        name = folder / f"{prefix}{secrets.token_hex(6)}{suffix}"
+        try:
+            os.close(os.open(name, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+        except FileExistsError:
+            continue
+        return str(name)
+    raise FileExistsError(f"no free temporary name {prefix}*{suffix} in {folder}")
 
 
 def write_sample(sample: Sample, path) -> Path:
