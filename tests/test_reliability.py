@@ -47,3 +47,56 @@ def test_outputs_have_the_mode_the_umask_gives(tmp_path, small_stages, umask, wr
     expected = 0o666 & ~umask  # what open() asks for, less the umask
     assert stat.S_IMODE(plain.stat().st_mode) == expected
     assert stat.S_IMODE(os.stat(out).st_mode) == expected, oct(os.stat(out).st_mode)
+
+
+# --- an output that resolves to an input is refused before any work ------------------------
+
+def _run_cli(capsys, *argv):
+    from floedem import cli
+
+    rc = cli.main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def _alias(kind, target, folder):
+    """Another path of the file ``target``: the same name, a detour, a symlink, a hard link."""
+    if kind == "same":
+        return target
+    if kind == "detour":
+        (folder / "sub").mkdir(exist_ok=True)
+        return folder / "sub" / ".." / target.name
+    link = folder / f"{kind}.nc"
+    (os.symlink if kind == "symlink" else os.link)(target, link)
+    return link
+
+
+ALIASES = ("same", "detour", "symlink", "hardlink")
+
+
+@pytest.mark.parametrize("alias", ALIASES)
+def test_experiment_output_over_its_sample_is_refused(tmp_path, small_stages, capsys, alias):
+    sample = io.write_sample(small_stages["relax"], tmp_path / "s.nc")
+    before = sample.read_bytes()
+    rc, out, err = _run_cli(capsys, "experiment", "--sample", sample, "--output",
+                            _alias(alias, sample, tmp_path), "--duration", "0.002",
+                            "--interval", "0.002")
+    assert rc != 0 and "--output" in err and "--sample" in err
+    assert len(err.strip().splitlines()) == 1 and "interval 1" not in out  # before any work
+    assert sample.read_bytes() == before
+
+
+@pytest.mark.parametrize("alias", ALIASES)
+@pytest.mark.parametrize("option", ["--input", "--config"])
+def test_prepare_output_over_an_input_is_refused(tmp_path, small_stages, capsys, alias, option):
+    sample = io.write_sample(small_stages["fill"], tmp_path / "fill.nc")
+    config = tmp_path / "c.yaml"
+    config.write_text("preparation: {n_disks: 100}\n")
+    target = sample if option == "--input" else config
+    before = target.read_bytes()
+    rc, out, err = _run_cli(capsys, "prepare", "compact", "--mu", "0.5", "--seed", "1",
+                            "--input", sample, "--config", config,
+                            "--output", _alias(alias, target, tmp_path))
+    assert rc != 0 and "--output" in err and option in err
+    assert len(err.strip().splitlines()) == 1 and out == ""
+    assert target.read_bytes() == before

@@ -4,8 +4,10 @@ writing the same netCDF files as the workflow."""
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
+from pathlib import Path
 
 import yaml
 
@@ -14,6 +16,18 @@ from . import io, samples
 
 def _log(msg: str) -> None:
     print(f"{time.strftime('%H:%M:%S')} {msg}", flush=True)
+
+
+def _refuse_output_over_input(output, **inputs) -> None:
+    """An output that is one of the inputs (by another name, a symlink or a hard link too)
+    would replace it: refused before any work."""
+    for option, path in inputs.items():
+        if path is None:
+            continue
+        if Path(output).resolve() == Path(path).resolve() or (
+                os.path.exists(output) and os.path.exists(path) and os.path.samefile(output, path)):
+            raise ValueError(f"--output {output} is the input --{option} {path}: choose another "
+                             f"output path")
 
 
 def prepare(argv=None) -> int:
@@ -30,6 +44,7 @@ def prepare(argv=None) -> int:
     ap.add_argument("--input", help="the previous stage's sample (compact, relax)")
     ap.add_argument("--output", required=True)
     a = ap.parse_args(argv)
+    _refuse_output_over_input(a.output, input=a.input, config=a.config)
     cfg = {}
     if a.config:
         with open(a.config) as f:
@@ -70,6 +85,7 @@ def experiment(argv=None) -> int:
     ap.add_argument("--snapshot", type=float, action="append", default=[],
                     help="record the contact network at this time (s; repeatable)")
     a = ap.parse_args(argv)
+    _refuse_output_over_input(a.output, sample=a.sample)
     sample = io.read_sample(a.sample)
     exp = Experiment(
         mu=float(sample.attrs["mu"]) if a.mu is None else a.mu, kv=a.kv, e_c=a.e_c, e_v=a.e_v,
