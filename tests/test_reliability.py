@@ -4,12 +4,17 @@ errors instead of tracebacks. Each case either fails cleanly, naming what is wro
 the result bitwise as it was."""
 
 import os
+import shutil
 import stat
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr
+import yaml
 
 from floedem import io
 
@@ -100,3 +105,96 @@ def test_prepare_output_over_an_input_is_refused(tmp_path, small_stages, capsys,
     assert rc != 0 and "--output" in err and option in err
     assert len(err.strip().splitlines()) == 1 and out == ""
     assert target.read_bytes() == before
+
+
+# --- a misspelled config section is an error, at every level of the schema ---------------
+
+ROOT = Path(__file__).resolve().parents[1]
+SCHEMA = ROOT / "workflow/schemas/config.schema.yaml"
+
+
+def merged_config(override: dict, base="config/config.yaml") -> dict:
+    """The config Snakemake builds from the base and an override (--configfile)."""
+    from snakemake.utils import update_config
+
+    config = yaml.safe_load((ROOT / base).read_text())
+    update_config(config, override)
+    return config
+
+
+def validate(config: dict) -> None:
+    from snakemake.utils import validate as snakemake_validate
+
+    snakemake_validate(config, str(SCHEMA))
+
+
+@pytest.mark.parametrize("base", ["config/config.yaml", "config/quick.yaml"])
+def test_the_shipped_configs_are_valid(base):
+    config = merged_config(yaml.safe_load((ROOT / base).read_text()))
+    validate(config)
+
+
+MISSPELLED = {
+    "experiment": {"experiment": {"e_c": 0.01}},
+    "sample": {"sample": {"seeds": [7]}},
+    "nested": {"experiments": {"timings": []}},
+    "sensitivity": {"calibration": {"sensitivity": {"kn_": [1.0]}}},
+    "timing row": {"experiments": {"timing": [{"kv": 100, "duration": 0.1, "interval": 0.02,
+                                               "safety_factor": 0.2, "safety": 0.1}]}},
+}
+
+
+@pytest.mark.parametrize("case", MISSPELLED)
+def test_a_misspelled_key_fails_validation_naming_it(case):
+    override = MISSPELLED[case]
+    from snakemake.exceptions import WorkflowError
+
+    key = {"experiment": "experiment", "sample": "sample", "nested": "timings",
+           "sensitivity": "kn_", "timing row": "safety"}[case]
+    with pytest.raises(WorkflowError, match=f"'{key}'"):
+        validate(merged_config(override))
+
+
+def _object_schemas(node, where="config"):
+    if isinstance(node, dict):
+        if node.get("type") == "object" or "properties" in node:
+            yield where, node
+        for k, v in node.items():
+            yield from _object_schemas(v, f"{where}.{k}")
+    elif isinstance(node, list):
+        for k, v in enumerate(node):
+            yield from _object_schemas(v, f"{where}[{k}]")
+
+
+def test_every_object_in_the_schema_refuses_unknown_keys():
+    schema = yaml.safe_load(SCHEMA.read_text())
+    open_objects = [where for where, node in _object_schemas(schema)
+                    if node.get("additionalProperties") is not False
+                    and "propertyNames" not in node]
+    assert open_objects == []
+
+
+def test_the_sensitivity_keys_are_the_preparation_parameters():
+    import dataclasses
+
+    from floedem.samples import Preparation
+
+    schema = yaml.safe_load(SCHEMA.read_text())
+    names = schema["properties"]["calibration"]["properties"]["sensitivity"]["propertyNames"]
+    assert names["enum"] == [f.name for f in dataclasses.fields(Preparation)]
+
+
+def copy_workflow(dest: Path) -> Path:
+    for name in ("Snakefile", "workflow", "config"):
+        src = ROOT / name
+        (shutil.copytree if src.is_dir() else shutil.copy)(src, dest / name)
+    return dest
+
+
+def test_snakemake_refuses_a_misspelled_section(tmp_path):
+    copy_workflow(tmp_path)
+    (tmp_path / "bad.yaml").write_text("experiment:\n  e_c: 0.01\n")
+    r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--configfile",
+                        "config/quick.yaml", "bad.yaml"], cwd=tmp_path, capture_output=True,
+                       text=True)
+    assert r.returncode != 0 and "'experiment'" in r.stdout + r.stderr

@@ -1,6 +1,7 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
 description: floedem programme (config/config.yaml); every key is required.
 type: object
+additionalProperties: false
 definitions:
   positive: {type: number, exclusiveMinimum: 0}
   rate: {type: number}
@@ -120,8 +121,14 @@ properties:
       mu: {type: number, minimum: 0}
       kv: {$ref: "#/definitions/positive"}
       stop_pressure: {type: array, minItems: 1, items: {$ref: "#/definitions/positive"}}
-      sensitivity:
+      sensitivity:  # preparation parameter -> the values to try (floedem.samples.Preparation)
         type: object
+        propertyNames:
+          enum: [n_disks, mean_diameter, rho, ks, pstar, kv, fill_area_fraction, aspect_ratio,
+                 fill_speed, kn, damping_ratio, compaction_rate, compaction_mu, drag,
+                 stop_pressure, stop_tolerance, stop_coordination, stop_speed,
+                 compaction_interval, compaction_max_time, relax_interval, relax_max_time,
+                 rest_speed, safety_factor, margin]
         additionalProperties: {type: array, minItems: 1, items: {type: number, minimum: 0}}
       overlap_limit: {$ref: "#/definitions/positive"}
       result: {type: string}
