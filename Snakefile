@@ -1,5 +1,7 @@
 # floedem: reproduce Hopkins & Hibler (1991) and go beyond. `snakemake -j2` runs it all.
+from snakemake.exceptions import WorkflowError
 from snakemake.utils import min_version, validate
+from floedem.programme import check_programme
 
 min_version("9.0")
 
@@ -8,6 +10,10 @@ configfile: "config/config.yaml"
 
 
 validate(config, "workflow/schemas/config.schema.yaml")
+try:
+    check_programme(config)  # the values' meaning, before the first job
+except ValueError as e:
+    raise WorkflowError(f"config: {e}") from None
 
 
 include: "workflow/rules/common.smk"

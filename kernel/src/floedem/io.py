@@ -109,6 +109,8 @@ def write_sample(sample: Sample, path) -> Path:
 
     _check_finite({name: getattr(sample.state, name) for name in STATE_VARS}, "variable")
     _check_finite(sample.history, "compaction history")
+    _check_finite({k: np.asarray(v) for k, v in sample.attrs.items()
+                   if isinstance(v, (float, np.floating))}, "attribute")
     state = sample.state
     sizes = dict(disk=state.n, axis=2)
     if state.pairs is not None:

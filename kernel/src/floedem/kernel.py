@@ -174,6 +174,17 @@ MAX_STEPS = 2**62
 MAX_BINS = 10**7
 
 
+# Relative tolerance of "a whole number of intervals": 0.1 / 0.02 is 5.000000000000001.
+WHOLE_TOLERANCE = 1e-9
+
+
+def whole_multiple(total: float, part: float) -> bool:
+    """Whether ``total`` is a whole number (at least one) of ``part``, to within rounding."""
+    n = total / part
+    return (math.isfinite(n) and round(n) >= 1
+            and abs(n - round(n)) <= WHOLE_TOLERANCE * max(1.0, n))
+
+
 def _is_real(value) -> bool:
     """A real scalar: Python or NumPy int or float, but not bool (nor a string)."""
     return (isinstance(value, (int, float, np.integer, np.floating))
@@ -298,7 +309,7 @@ def validate_phase(phase: Phase) -> None:
     if not math.isfinite(n_int) or n_int > MAX_STEPS:
         raise ValueError(f"duration {phase.duration!r} over interval {phase.interval!r} gives "
                          f"more than {MAX_STEPS} intervals")
-    if abs(n_int - round(n_int)) > 1e-9 * max(1.0, n_int) or round(n_int) < 1:
+    if not whole_multiple(phase.duration, phase.interval):
         raise ValueError(
             f"interval {phase.interval!r} must divide duration {phase.duration!r} a whole number of times"
         )
