@@ -316,3 +316,333 @@ def test_a_non_finite_sample_attribute_is_never_written(tmp_path, small_stages):
     with pytest.raises(ValueError, match="'mu'"):
         io.write_sample(bad, tmp_path / "s.nc")
     assert list(tmp_path.iterdir()) == []
+
+
+# --- a corrupted or inconsistent sample is refused when it is read ------------------------
+
+def _state_arrays(sample):
+    s = sample.state
+    out = {k: getattr(s, k) for k in io.STATE_VARS if getattr(s, k) is not None}
+    out.update({f"compaction_{k}": v for k, v in sample.history.items()})
+    out.update(time=np.float64(s.time), pressure_prev=np.float64(s.pressure_prev))
+    return out
+
+
+def _same_sample(a, b) -> bool:
+    """Every array bit for bit (dtype included) and every attribute equal."""
+    a_arr, b_arr = _state_arrays(a), _state_arrays(b)
+    return (a_arr.keys() == b_arr.keys()
+            and all(a_arr[k].dtype == b_arr[k].dtype and a_arr[k].tobytes() == b_arr[k].tobytes()
+                    for k in a_arr)
+            and a.attrs.keys() == b.attrs.keys()
+            and all(np.array_equal(a.attrs[k], b.attrs[k]) for k in a.attrs))
+
+
+def _continued_states(small_stages):
+    """Real states the kernel wrote: compaction, relaxation, and runs that deform the cell
+    far (pure shear, isotropic convergence, divergence) with several neighbour refreshes."""
+    from floedem import run_phase
+    from floedem.experiment import Experiment
+
+    out = {"compact": small_stages["compact"].state, "relax": small_stages["relax"].state}
+    for name, e_v in (("shear", -0.02), ("convergence", 0.02), ("divergence", -0.1)):
+        phase = Experiment(e_v=e_v, duration=0.02, interval=0.01).phase()
+        out[name] = run_phase(small_stages["relax"].state.copy(), phase)[0]
+    return out
+
+
+@pytest.fixture(scope="module")
+def kernel_states(small_stages):
+    return _continued_states(small_stages)
+
+
+def test_the_kernel_writes_only_shifts_of_one_image(kernel_states):
+    """Derivation of the bound: at a neighbour refresh the kernel wraps every disk into the
+    cell and takes the minimum image, so each component of a pair's image shift is -1, 0 or 1,
+    and it is kept unchanged until the next refresh however far the disks drift. At the
+    refresh positions (x - disp) / growth, each listed pair lies within half a cell."""
+    for name, s in kernel_states.items():
+        assert set(np.unique(s.shifts)) <= {-1, 0, 1}, name
+        ref = (s.x - s.disp) / s.growth
+        i, j = s.pairs.T
+        sep = ref[j] - ref[i] + s.shifts * s.cell / s.growth
+        assert np.all(np.abs(sep) <= 0.5 * s.cell / s.growth), name
+        assert np.all(s.pairs[:, 0] < s.pairs[:, 1]), name
+    assert any(np.any(s.growth != 1) and np.any(s.disp != 0) for s in kernel_states.values())
+
+
+def test_every_real_state_passes_the_read_checks(tmp_path, small_stages, kernel_states):
+    for name, state in kernel_states.items():
+        sample = io.Sample(state, dict(small_stages["relax"].attrs), small_stages["relax"].history)
+        back = io.read_sample(io.write_sample(sample, tmp_path / f"{name}.nc"))
+        assert _same_sample(back, sample), name
+
+
+def test_sample_variables_carry_checksums_and_the_arrays_are_unchanged(tmp_path, small_stages):
+    import netCDF4
+
+    for stage, sample in small_stages.items():
+        path = io.write_sample(sample, tmp_path / f"{stage}.nc")
+        with netCDF4.Dataset(path) as nc:
+            unchecked = [k for k, v in nc.variables.items()
+                         if v.ndim and not v.filters()["fletcher32"]]
+        assert unchecked == [], stage
+        assert _same_sample(io.read_sample(path), sample), stage
+
+
+def _rewrite(path, name, values=None, dtype=None, drop=False, attrs=None):
+    """Copy the sample at ``path`` onto itself with one variable changed, retyped or dropped,
+    or with attributes changed (None deletes one): what a damaged or foreign file holds."""
+    import netCDF4
+
+    tmp = path.with_suffix(".tmp")
+    with netCDF4.Dataset(path) as src, netCDF4.Dataset(tmp, "w") as dst:
+        src.set_auto_mask(False)
+        for d, dim in src.dimensions.items():
+            dst.createDimension(d, len(dim))
+        for k, v in src.variables.items():
+            if k == name and drop:
+                continue
+            a = v[...] if k != name or values is None else values
+            t = dtype if k == name and dtype is not None else v.datatype
+            w = dst.createVariable(k, t, v.dimensions, fletcher32=bool(v.ndim))
+            w.setncatts({n: v.getncattr(n) for n in v.ncattrs()})
+            w[...] = a
+        new = {n: src.getncattr(n) for n in src.ncattrs()}
+        for k, value in (attrs or {}).items():
+            if value is None:
+                new.pop(k)
+            else:
+                new[k] = value
+        dst.setncatts(new)
+    os.replace(tmp, path)
+    return path
+
+
+def _edited(array, index, value):
+    a = np.array(array)
+    a[index] = value
+    return a
+
+
+def _swap_shift_image(sample):
+    """The 0 <-> -1 change of one shift that Fletcher-32 cannot see (0x0000 and 0xffff have the
+    same sum modulo 65535): a pair listed with the wrong periodic image."""
+    k = int(np.argmax(sample.state.shifts[:, 0] == 0))
+    return _edited(sample.state.shifts, (k, 0), -1)
+
+
+# name -> (stage, how the file is changed, what the error must name)
+INCONSISTENT = {
+    "shift -16777216": ("relax", lambda s: dict(name="shifts", values=_edited(
+        s.state.shifts, (5, 1), -16777216)), "shifts"),
+    "shift 2": ("relax", lambda s: dict(name="shifts", values=_edited(s.state.shifts, (0, 0), 2)),
+                "shifts"),
+    "shift -2": ("compact", lambda s: dict(name="shifts", values=_edited(
+        s.state.shifts, (-1, 1), -2)), "shifts"),
+    "shift of the wrong image": ("relax", lambda s: dict(name="shifts",
+                                                         values=_swap_shift_image(s)), "shifts"),
+    "shift wraps in int32": ("relax", lambda s: dict(name="shifts", dtype="i8", values=_edited(
+        s.state.shifts.astype(np.int64), (3, 0), 2**32)), "shifts"),
+    "shifts as floats": ("relax", lambda s: dict(name="shifts", dtype="f8",
+                                                 values=s.state.shifts.astype(float)), "shifts"),
+    "pair index N": ("relax", lambda s: dict(name="pairs", values=_edited(
+        s.state.pairs, (-1, 1), s.state.n)), "pairs"),
+    "pair index -1": ("relax", lambda s: dict(name="pairs", values=_edited(
+        s.state.pairs, (0, 0), -1)), "pairs"),
+    "pair i > j": ("relax", lambda s: dict(name="pairs", values=s.state.pairs[:, ::-1].copy()),
+                   "pairs"),
+    "pair i == j": ("relax", lambda s: dict(name="pairs", values=_edited(
+        s.state.pairs, (4, 1), s.state.pairs[4, 0])), "pairs"),
+    "pair repeated": ("relax", lambda s: dict(name="pairs", values=_edited(
+        s.state.pairs, 6, s.state.pairs[5])), "pairs"),
+    "pairs unsorted": ("relax", lambda s: dict(name="pairs", values=s.state.pairs[::-1].copy()),
+                       "pairs"),
+    "pair index wraps in int32": ("relax", lambda s: dict(name="pairs", dtype="i8", values=_edited(
+        s.state.pairs.astype(np.int64), (0, 1), 2**32 + int(s.state.pairs[0, 1]))), "pairs"),
+    "pairs as floats": ("relax", lambda s: dict(name="pairs", dtype="f8",
+                                                values=s.state.pairs.astype(float)), "pairs"),
+    "fstate 3": ("relax", lambda s: dict(name="fstate", values=_edited(s.state.fstate, 2, 3)),
+                 "fstate"),
+    "fstate -1": ("relax", lambda s: dict(name="fstate", values=_edited(s.state.fstate, 2, -1)),
+                  "fstate"),
+    "fstate wraps in int8": ("relax", lambda s: dict(name="fstate", dtype="i4", values=_edited(
+        s.state.fstate.astype(np.int32), 2, 258)), "fstate"),
+    "fstate as floats": ("relax", lambda s: dict(name="fstate", dtype="f8",
+                                                 values=s.state.fstate.astype(float)), "fstate"),
+    "growth 0": ("relax", lambda s: dict(name="growth", values=np.array([0.0, 1.0])), "growth"),
+    "growth negative": ("relax", lambda s: dict(name="growth", values=np.array([1.0, -1.0])),
+                        "growth"),
+    "ft NaN": ("relax", lambda s: dict(name="ft", values=_edited(s.state.ft, 0, np.nan)), "ft"),
+    "radius 0": ("relax", lambda s: dict(name="radius", values=_edited(s.state.radius, 1, 0.0)),
+                 "radius"),
+    "x NaN": ("fill", lambda s: dict(name="x", values=_edited(s.state.x, (3, 1), np.nan)), "x"),
+    "x as strings": ("fill", lambda s: dict(name="x", dtype=str, values=s.state.x.astype(
+        str).astype(object)), "x"),
+    "n_disks against the arrays": ("relax", lambda s: dict(name=None, attrs={"n_disks": 99}),
+                                   "n_disks"),
+    "n_disks not a number": ("relax", lambda s: dict(name=None, attrs={"n_disks": "100"}),
+                             "n_disks"),
+    "seed negative": ("relax", lambda s: dict(name=None, attrs={"seed": -1}), "seed"),
+    "seed fractional": ("relax", lambda s: dict(name=None, attrs={"seed": 1.5}), "seed"),
+    "mu NaN": ("relax", lambda s: dict(name=None, attrs={"mu": np.nan}), "mu"),
+    "mu negative": ("relax", lambda s: dict(name=None, attrs={"mu": -0.5}), "mu"),
+    "unknown stage": ("relax", lambda s: dict(name=None, attrs={"stage": "relaxed"}), "stage"),
+    "relaxed without contacts": ("relax", lambda s: dict(name="pairs", drop=True), "pairs"),
+    "fill with contacts": ("compact", lambda s: dict(name=None, attrs={"stage": "fill"}), "fill"),
+    "neighbour block incomplete": ("relax", lambda s: dict(name="disp", drop=True), "disp"),
+    "time NaN": ("relax", lambda s: dict(name=None, attrs={"time": np.nan}), "time"),
+}
+
+
+@pytest.mark.parametrize("case", INCONSISTENT)
+def test_an_inconsistent_sample_is_refused_naming_the_field(tmp_path, small_stages, case):
+    stage, change, field = INCONSISTENT[case]
+    sample = small_stages[stage]
+    path = io.write_sample(sample, tmp_path / "s.nc")
+    _rewrite(path, **change(sample))
+    with pytest.raises(ValueError) as e:
+        io.read_sample(path)
+    message = str(e.value)
+    assert str(path) in message and field in message and "\n" not in message, message
+
+
+def _flip(data: bytes, pos: int, pattern: str, width: int = 20) -> bytes:
+    b = bytearray(data)
+    for k in range(pos, min(pos + width, len(b))):
+        b[k] = {"xor ff": b[k] ^ 0xFF, "set ff": 0xFF, "xor 5a": b[k] ^ 0x5A}[pattern]
+    return bytes(b)
+
+
+def _flip_positions(data: bytes, arrays: dict, spread: int = 64) -> list:
+    """Evenly spread over the file, and the middle of every array's stored bytes (found by
+    their content, so that every variable is hit whatever the layout)."""
+    positions = set(range(0, len(data), max(1, len(data) // spread)))
+    for a in arrays.values():
+        raw = np.ascontiguousarray(a).tobytes()
+        if len(raw) >= 40 and data.find(raw) >= 0:
+            positions.add(data.find(raw) + len(raw) // 2 - 10)
+    return sorted(positions)
+
+
+FLIPS = ("xor ff", "set ff", "xor 5a")
+
+
+@pytest.mark.parametrize("pattern", FLIPS)
+def test_a_sample_with_flipped_bytes_is_refused_or_unchanged(tmp_path, small_stages, pattern):
+    sample = small_stages["relax"]
+    path = io.write_sample(sample, tmp_path / "s.nc")
+    data = path.read_bytes()
+    positions = _flip_positions(data, _state_arrays(sample))
+    outcomes = {"refused": 0, "unchanged": 0}
+    bad = tmp_path / "damaged.nc"
+    for pos in positions:
+        damaged = _flip(data, pos, pattern)
+        if damaged == data:
+            continue
+        bad.write_bytes(damaged)
+        try:
+            back = io.read_sample(bad)
+        except ValueError as e:
+            assert str(bad) in str(e) and "\n" not in str(e), (pos, str(e))
+            outcomes["refused"] += 1
+            continue
+        assert _same_sample(back, sample), f"{pattern} at byte {pos}: read, with other values"
+        outcomes["unchanged"] += 1
+    assert outcomes["refused"] >= 10 and sum(outcomes.values()) >= 50, outcomes
+
+
+@pytest.fixture(scope="module")
+def experiment_file(small_stages, tmp_path_factory):
+    from floedem.experiment import Experiment, run_experiment
+
+    ds = run_experiment(small_stages["relax"], Experiment(e_v=-0.02, duration=0.004,
+                                                          interval=0.002, snapshot_times=(0.002,)))
+    return ds, io.write_atomic(ds, tmp_path_factory.mktemp("exp") / "run.nc")
+
+
+def test_experiment_variables_carry_checksums_and_read_back_identical(experiment_file):
+    import netCDF4
+
+    ds, path = experiment_file
+    with netCDF4.Dataset(path) as nc:
+        unchecked = [k for k, v in nc.variables.items() if v.ndim and not v.filters()["fletcher32"]]
+    assert unchecked == []
+    back = io.open_dataset(path)
+    xr.testing.assert_identical(back, ds)
+    for name, var in ds.variables.items():
+        assert back[name].values.tobytes() == var.values.tobytes(), name
+
+
+def _same_dataset(a, b) -> bool:
+    return (a.variables.keys() == b.variables.keys() and a.attrs.keys() == b.attrs.keys()
+            and all(a[k].dtype == b[k].dtype and a[k].values.tobytes() == b[k].values.tobytes()
+                    for k in a.variables)
+            and all(np.array_equal(a.attrs[k], b.attrs[k]) for k in a.attrs))
+
+
+@pytest.mark.parametrize("pattern", FLIPS)
+def test_an_experiment_file_with_flipped_bytes_is_refused_or_unchanged(tmp_path, experiment_file,
+                                                                       pattern):
+    ds, path = experiment_file
+    data = path.read_bytes()
+    positions = _flip_positions(data, {k: v.values for k, v in ds.variables.items()
+                                       if v.dtype.kind in "fiu"})
+    outcomes = {"refused": 0, "unchanged": 0}
+    bad = tmp_path / "damaged.nc"
+    for pos in positions:
+        damaged = _flip(data, pos, pattern)
+        if damaged == data:
+            continue
+        bad.write_bytes(damaged)
+        try:
+            back = io.open_dataset(bad)
+        except ValueError as e:
+            assert str(bad) in str(e) and "\n" not in str(e), (pos, str(e))
+            outcomes["refused"] += 1
+            continue
+        assert _same_dataset(back, ds), f"{pattern} at byte {pos}: read, with other values"
+        outcomes["unchanged"] += 1
+    assert outcomes["refused"] >= 10 and sum(outcomes.values()) >= 50, outcomes
+
+
+def _without_checksums(path):
+    """The same file as an earlier floedem wrote it: no Fletcher-32 on any variable."""
+    import netCDF4
+
+    tmp = path.with_suffix(".old")
+    with netCDF4.Dataset(path) as src, netCDF4.Dataset(tmp, "w") as dst:
+        src.set_auto_mask(False)
+        for d, dim in src.dimensions.items():
+            dst.createDimension(d, len(dim))
+        for k, v in src.variables.items():
+            w = dst.createVariable(k, v.datatype, v.dimensions)
+            w.setncatts({n: v.getncattr(n) for n in v.ncattrs()})
+            w[...] = v[...]
+        dst.setncatts({n: src.getncattr(n) for n in src.ncattrs()})
+    return tmp
+
+
+def test_a_sample_without_checksums_is_read_with_a_warning(tmp_path, small_stages):
+    old = _without_checksums(io.write_sample(small_stages["relax"], tmp_path / "s.nc"))
+    with pytest.warns(io.UncheckedFileWarning, match=r"without checksums.*rebuild"):
+        back = io.read_sample(old)
+    assert _same_sample(back, small_stages["relax"])
+
+
+def test_an_experiment_without_checksums_is_read_with_a_warning(experiment_file):
+    ds, path = experiment_file
+    old = _without_checksums(path)
+    with pytest.warns(io.UncheckedFileWarning, match=str(old)):
+        back = io.open_dataset(old)
+    assert _same_dataset(back, ds)
+
+
+def test_the_cli_names_a_damaged_sample_in_one_line(tmp_path, small_stages, capsys):
+    path = io.write_sample(small_stages["relax"], tmp_path / "s.nc")
+    data = path.read_bytes()
+    x = small_stages["relax"].state.x.tobytes()
+    path.write_bytes(_flip(data, data.find(x) + len(x) // 2, "xor 5a"))
+    rc, out, err = _run_cli(capsys, "experiment", "--sample", path, "--output", tmp_path / "o.nc")
+    assert rc == 1 and str(path) in err and "damaged" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o.nc").exists()

@@ -14,6 +14,7 @@ import datetime as _dt
 import os
 import platform
 import secrets
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -21,7 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import __version__
-from .kernel import KERNEL_HASH, BUILD_FLAGS, State
+from .kernel import KERNEL_HASH, BUILD_FLAGS, State, validate_state
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -104,13 +105,18 @@ def _new_file(folder: Path, prefix: str, suffix: str) -> str:
 
 
 def write_sample(sample: Sample, path) -> Path:
-    """Write a sample stage as netCDF4, with netCDF4 alone, to ``path`` (atomically)."""
+    """Write a sample stage as netCDF4, with netCDF4 alone, to ``path`` (atomically), every
+    variable with its Fletcher-32 checksum (netCDF then refuses to read damaged data)."""
     import netCDF4
 
     _check_finite({name: getattr(sample.state, name) for name in STATE_VARS}, "variable")
     _check_finite(sample.history, "compaction history")
     _check_finite({k: np.asarray(v) for k, v in sample.attrs.items()
                    if isinstance(v, (float, np.floating))}, "attribute")
+    try:
+        validate_state(sample.state)
+    except ValueError as e:
+        raise ValueError(f"refusing to write {path}: {e}") from None
     state = sample.state
     sizes = dict(disk=state.n, axis=2)
     if state.pairs is not None:
@@ -122,7 +128,8 @@ def write_sample(sample: Sample, path) -> Path:
             nc.createDimension(dim, size)
         for dim, labels in (("axis", ["x", "y"]), ("pair_end", ["i", "j"])):
             if dim in sizes:
-                nc.createVariable(dim, str, (dim,))[:] = np.array(labels, dtype=object)
+                var = nc.createVariable(dim, str, (dim,), fletcher32=True)
+                var[:] = np.array(labels, dtype=object)
         variables = [(name, getattr(state, name), dims, units, long_name)
                      for name, (dims, units, long_name) in STATE_VARS.items()]
         variables += [(f"compaction_{name}", a, ("compaction_interval",)) + SAMPLE_HISTORY[name]
@@ -131,7 +138,7 @@ def write_sample(sample: Sample, path) -> Path:
             if a is None:
                 continue
             a = np.asarray(a)
-            var = nc.createVariable(name, a.dtype, dims)
+            var = nc.createVariable(name, a.dtype, dims, fletcher32=True)
             var.setncatts({"units": units, "long_name": long_name})
             var[...] = a
         nc.setncatts(dict(time=float(state.time), pressure_prev=float(state.pressure_prev),
@@ -140,23 +147,122 @@ def write_sample(sample: Sample, path) -> Path:
 
 
 def read_sample(path) -> Sample:
-    """Read a sample stage written by :func:`write_sample` (netCDF4 alone)."""
+    """Read a sample stage written by :func:`write_sample` (netCDF4 alone). A damaged or
+    inconsistent file is refused with one ``ValueError`` naming it: a failed checksum, a
+    missing variable or attribute, an integer field stored as floats or beyond its type, and
+    every field that reaches the kernel out of range (:func:`floedem.kernel.validate_state`)."""
     import netCDF4
 
-    with netCDF4.Dataset(path) as nc:
+    with _reading(path, "its header"), netCDF4.Dataset(path) as nc:
         nc.set_auto_mask(False)
         attrs = {k: nc.getncattr(k) for k in nc.ncattrs()}
         for name in ("x", "radius", "cell", "time", "pressure_prev"):
             if name not in nc.variables and name not in attrs:
                 raise ValueError(f"{path}: not a floedem sample (no {name!r})")
-        arrays = {name: nc[name][...] for name in nc.variables}
-    kw = {name: np.ascontiguousarray(arrays[name], dtype=_STATE_DTYPES.get(name, np.float64))
-          for name in STATE_VARS if name in arrays}
-    state = State(time=float(attrs.pop("time")), pressure_prev=float(attrs.pop("pressure_prev")),
-                  **kw)
+        arrays = {}
+        for name, var in nc.variables.items():
+            with _reading(path, f"variable {name!r}"):
+                arrays[name] = var[...]
+        unchecked = [name for name, var in nc.variables.items()
+                     if var.ndim and not var.filters()["fletcher32"]]
+    _warn_unchecked(path, unchecked)
+    kw = {name: _state_array(path, name, arrays[name]) for name in STATE_VARS if name in arrays}
+    _check_sample_fields(path, kw, attrs)
+    try:
+        state = State(time=float(attrs.pop("time")), pressure_prev=float(attrs.pop("pressure_prev")),
+                      **kw)
+        validate_state(state)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{path}: {e}") from None
     history = {name[len("compaction_"):]: np.asarray(a, dtype=np.float64)
                for name, a in arrays.items() if name.startswith("compaction_")}
     return Sample(state, attrs, history)
+
+
+class DamagedFileError(ValueError):
+    """netCDF cannot read a file back: a failed Fletcher-32 checksum or a broken HDF5 structure."""
+
+
+class UncheckedFileWarning(UserWarning):
+    """A file written without checksums (by an earlier floedem): damage to it would go unseen."""
+
+
+@contextlib.contextmanager
+def _reading(path, what: str):
+    """netCDF-C reports a failed checksum, like any damage to the HDF5 structure, as
+    "NetCDF: HDF error" (RuntimeError while reading data, OSError with a negative errno at
+    open): one line naming the file instead."""
+    try:
+        yield
+    except (RuntimeError, AttributeError) as e:  # AttributeError: an attribute's header
+        if not str(e).startswith("NetCDF:"):
+            raise
+        raise DamagedFileError(f"{path}: damaged file: {what} cannot be read ({e}: a failed "
+                               f"checksum or a broken HDF5 structure); rebuild it") from None
+    except OSError as e:
+        if e.errno is None or e.errno >= 0:  # not found, no permission: not damage
+            raise
+        raise DamagedFileError(f"{path}: damaged file: {what} cannot be read ({e.strerror}: a "
+                               f"broken HDF5 structure or not netCDF4); rebuild it") from None
+
+
+def _warn_unchecked(path, names) -> None:
+    if names:
+        warnings.warn(UncheckedFileWarning(
+            f"{path}: written without checksums (by a floedem before Fletcher-32 was added; "
+            f"{len(names)} variables, e.g. {names[0]!r}), so damage to it would go unseen: "
+            f"rebuild it (rerun the job or the floedem command that made it)"), stacklevel=3)
+
+
+def _state_array(path, name: str, a: np.ndarray) -> np.ndarray:
+    """The stored array as the state's type, refused if a cast would change its values."""
+    dtype = np.dtype(_STATE_DTYPES.get(name, np.float64))
+    if dtype.kind == "i":
+        if a.dtype.kind not in "iu":
+            raise ValueError(f"{path}: variable {name!r} must be stored as integers, got {a.dtype}")
+        info = np.iinfo(dtype)
+        bad = (a < info.min) | (a > info.max)
+        if np.any(bad):
+            k = tuple(np.argwhere(bad)[0])
+            raise ValueError(f"{path}: variable {name!r} holds {a[k]!r} at index {k}, beyond "
+                             f"the {dtype} it is read as")
+    elif a.dtype.kind not in "fiu":
+        raise ValueError(f"{path}: variable {name!r} must be stored as numbers, got {a.dtype}")
+    return np.ascontiguousarray(a, dtype=dtype)
+
+
+def _check_sample_fields(path, arrays: dict, attrs: dict) -> None:
+    """The variables and attributes every sample has, and the attributes against the data."""
+    from .samples import STAGES
+
+    for name in ("x", "v", "omega", "radius", "mass", "inertia", "cell"):
+        if name not in arrays:
+            raise ValueError(f"{path}: not a complete floedem sample: no variable {name!r}")
+    for name in ("stage", "n_disks", "seed", "mu"):
+        if name not in attrs:
+            raise ValueError(f"{path}: not a complete floedem sample: no attribute {name!r}")
+    stage, n, seed, mu = (attrs[k] for k in ("stage", "n_disks", "seed", "mu"))
+    if stage not in STAGES:
+        raise ValueError(f"{path}: attribute stage must be one of {STAGES}, got {stage!r}")
+    if not _is_integer(n) or n != arrays["radius"].shape[0]:
+        raise ValueError(f"{path}: attribute n_disks = {n!r} does not match the "
+                         f"{arrays['radius'].shape[0]} disks stored")
+    if not (_is_integer(seed) and seed >= 0):
+        raise ValueError(f"{path}: attribute seed must be a non-negative integer, got {seed!r}")
+    if not (isinstance(mu, (int, float, np.integer, np.floating)) and np.isfinite(mu) and mu >= 0):
+        raise ValueError(f"{path}: attribute mu must be a finite number >= 0, got {mu!r}")
+    block = [k for k in State.NEIGHBOUR_FIELDS if k in arrays]
+    if block and len(block) < len(State.NEIGHBOUR_FIELDS):
+        missing = [k for k in State.NEIGHBOUR_FIELDS if k not in arrays]
+        raise ValueError(f"{path}: neighbour block incomplete: no variable {missing}")
+    if bool(block) != (stage != "fill"):
+        raise ValueError(f"{path}: a {stage} sample must " + ("not " if stage == "fill" else "")
+                         + "hold the neighbour list and contact history (variables "
+                         f"{list(State.NEIGHBOUR_FIELDS)})")
+
+
+def _is_integer(v) -> bool:
+    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
 
 
 # the compaction history of a sample: name -> (units, long_name) of compaction_<name>
@@ -172,18 +278,30 @@ _STATE_DTYPES = {"pairs": np.int32, "shifts": np.int32, "fstate": np.int8}
 
 
 def write_atomic(ds: "xr.Dataset", path) -> Path:
-    """Write ``ds`` as netCDF4 to ``path`` via a temporary file in the same folder."""
+    """Write ``ds`` as netCDF4 to ``path`` via a temporary file in the same folder, every
+    variable but the scalars with its Fletcher-32 checksum (HDF5 has none for scalars)."""
+    ds = ds.copy(deep=False)
+    for var in ds.variables.values():
+        if var.ndim:
+            # a checksum is a filter, and filters need chunked storage
+            var.encoding = {k: v for k, v in var.encoding.items() if k != "contiguous"}
+            var.encoding["fletcher32"] = True
     with _atomic(path) as tmp:
         ds.to_netcdf(tmp, format="NETCDF4", engine="netcdf4")
     return Path(path)
 
 
 def open_dataset(path) -> "xr.Dataset":
-    """Load a floedem netCDF file fully into memory (the file is closed on return)."""
+    """Load a floedem netCDF file fully into memory (the file is closed on return); a damaged
+    one is a :class:`DamagedFileError` naming it."""
     import xarray as xr
 
-    with xr.open_dataset(path, engine="netcdf4") as ds:
-        return ds.load()
+    with _reading(path, "its header or data"), xr.open_dataset(path, engine="netcdf4") as ds:
+        ds = ds.load()
+    # (xarray keeps no encoding for index coordinates: judged by the other variables)
+    _warn_unchecked(path, [name for name, var in ds.variables.items()
+                           if var.ndim and var.encoding.get("fletcher32") is False])
+    return ds
 
 
 def assert_finite(ds: "xr.Dataset") -> None:

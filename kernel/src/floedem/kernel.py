@@ -290,6 +290,41 @@ def validate_state(state: State) -> None:
         if np.any((state.fstate < 0) | (state.fstate > 2)):
             k = int(np.argwhere((state.fstate < 0) | (state.fstate > 2))[0][0])
             raise ValueError(f"fstate must be 0, 1 or 2, got {state.fstate[k]!r} for pair {k}")
+        if np.any(state.growth <= 0):
+            raise ValueError(f"growth must be positive, got {state.growth.tolist()}")
+        _check_pairs(state)
+
+
+def _check_pairs(state: State) -> None:
+    """The neighbour list as the kernel keeps it (Neighbours.cc): pairs i < j, sorted, unique,
+    indices in [0, N); and the image shifts of its last refresh, when every disk was wrapped
+    into the cell and each pair took its minimum image: each component -1, 0 or 1, and at the
+    refresh positions (x - disp) / growth the pair within half a cell on each axis (a wrong
+    image puts it at least half a cell away). Disks drift between refreshes, the shifts do not."""
+    i, j = state.pairs[:, 0], state.pairs[:, 1]
+    bad = (i < 0) | (j <= i) | (j >= state.n)
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        raise ValueError(f"pairs must satisfy 0 <= i < j < N = {state.n}, got "
+                         f"{state.pairs[k].tolist()} for pair {k}")
+    key = i.astype(np.int64) * state.n + j
+    if np.any(np.diff(key) <= 0):
+        k = int(np.argmax(np.diff(key) <= 0)) + 1
+        raise ValueError(f"pairs must be sorted and unique, got {state.pairs[k].tolist()} after "
+                         f"{state.pairs[k - 1].tolist()} for pair {k}")
+    bad = np.abs(state.shifts) > 1
+    if np.any(bad):
+        k = int(np.argwhere(bad)[0][0])
+        raise ValueError(f"shifts must be -1, 0 or 1 (one periodic image), got "
+                         f"{state.shifts[k].tolist()} for pair {k}")
+    cell = state.cell / state.growth
+    ref = (state.x - state.disp) / state.growth
+    sep = ref[j] - ref[i] + state.shifts * cell
+    bad = np.abs(sep) > 0.5 * cell * (1 + WHOLE_TOLERANCE)
+    if np.any(bad):
+        k = int(np.argwhere(bad)[0][0])
+        raise ValueError(f"shifts {state.shifts[k].tolist()} of pair {k} {state.pairs[k].tolist()} "
+                         f"are not the minimum image at the last neighbour refresh")
 
 
 def validate_phase(phase: Phase) -> None:
