@@ -646,3 +646,178 @@ def test_the_cli_names_a_damaged_sample_in_one_line(tmp_path, small_stages, caps
     rc, out, err = _run_cli(capsys, "experiment", "--sample", path, "--output", tmp_path / "o.nc")
     assert rc == 1 and str(path) in err and "damaged" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "o.nc").exists()
+
+
+# --- one line where a traceback used to be --------------------------------------------------
+
+MISSING = {
+    "no mass": dict(name="mass", drop=True),
+    "no v": dict(name="v", drop=True),
+    "no omega": dict(name="omega", drop=True),
+    "no seed": dict(name=None, attrs={"seed": None}),
+    "no mu": dict(name=None, attrs={"mu": None}),
+    "no n_disks": dict(name=None, attrs={"n_disks": None}),
+    "no stage": dict(name=None, attrs={"stage": None}),
+}
+
+
+@pytest.mark.parametrize("case", MISSING)
+def test_a_sample_missing_a_field_is_one_line_naming_it(tmp_path, small_stages, capsys, case):
+    change = MISSING[case]
+    path = _rewrite(io.write_sample(small_stages["relax"], tmp_path / "s.nc"), **change)
+    rc, out, err = _run_cli(capsys, "experiment", "--sample", path, "--output", tmp_path / "o.nc")
+    field = case.split()[1]
+    assert rc == 1 and str(path) in err and f"'{field}'" in err, err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_ctrl_c_exits_130_with_one_line(tmp_path, small_stages):
+    import signal
+    import time
+
+    sample = io.write_sample(small_stages["relax"], tmp_path / "s.nc")
+    out = tmp_path / "run.nc"
+    p = subprocess.Popen([sys.executable, "-m", "floedem", "experiment", "--sample", str(sample),
+                          "--output", str(out), "--duration", "10", "--interval", "0.0005"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert "interval 1:" in p.stdout.readline()  # the kernel is running
+        p.send_signal(signal.SIGINT)
+        t0 = time.monotonic()
+        _, err = p.communicate(timeout=60)
+    finally:
+        p.kill()
+    assert p.returncode == 130 and time.monotonic() - t0 < 30
+    assert err.strip().splitlines() == ["floedem experiment: interrupted"], err
+    assert not out.exists() and [f.name for f in tmp_path.iterdir()] == ["s.nc"]
+
+
+_OOM = """
+import resource, sys
+sys.path.insert(0, {tests!r})
+from kernel_samples import dense
+from floedem import Phase, run_phase
+state = dense(1000, 1000, seed=1)
+vm = next(int(l.split()[1]) * 1024 for l in open("/proc/self/status") if l.startswith("VmSize"))
+resource.setrlimit(resource.RLIMIT_AS, (vm + 100 * 2**20, resource.RLIM_INFINITY))
+try:
+    run_phase(state, Phase(duration=1e-4, interval=1e-4, strain_rate=(0.02, -0.02)))
+except MemoryError as e:
+    print(e)
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="RLIMIT_AS and /proc: Linux")
+def test_out_of_memory_names_n_and_the_phase():
+    """A real std::bad_alloc: a million disks under an address-space limit 100 MiB above what
+    the process holds once the state is built."""
+    r = subprocess.run([sys.executable, "-c", _OOM.format(tests=str(ROOT / "tests"))],
+                       capture_output=True, text=True, timeout=300)
+    message = r.stdout.strip()
+    assert "N = 1000000" in message and "viscous_plastic" in message, (message, r.stderr)
+    assert "out of memory" in message and "\n" not in message
+
+
+def test_the_cli_reports_out_of_memory_in_one_line(tmp_path, small_stages, capsys, monkeypatch):
+    from floedem import _kernel
+
+    def bad_alloc(*args):
+        raise MemoryError("std::bad_alloc")
+
+    monkeypatch.setattr(_kernel, "run_phase", bad_alloc)
+    sample = io.write_sample(small_stages["relax"], tmp_path / "s.nc")
+    rc, out, err = _run_cli(capsys, "experiment", "--sample", sample, "--output", tmp_path / "o.nc")
+    assert rc == 1 and f"N = {small_stages['relax'].state.n}" in err and "out of memory" in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def _can_mount_tmpfs(where) -> bool:
+    if os.geteuid() != 0:
+        return False
+    where.mkdir()
+    return subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(where)],
+                          capture_output=True).returncode == 0
+
+
+@pytest.fixture
+def full_disk(tmp_path):
+    """A 64 KiB tmpfs (as root); skipped where it cannot be mounted."""
+    where = tmp_path / "tiny"
+    if not _can_mount_tmpfs(where):
+        pytest.skip("needs root to mount a tmpfs")
+    yield where
+    # lazily: netCDF-C keeps a file whose close failed open until the process ends
+    subprocess.run(["umount", "-l", str(where)], check=True)
+
+
+BIG_WRITERS = {
+    "sample": lambda stages, path: io.write_sample(stages["relax"], path),
+    "netcdf": lambda stages, path: io.write_atomic(xr.Dataset({"y": ("t", np.zeros(20000))}),
+                                                   path),
+    "csv": lambda stages, path: io.write_csv_atomic(pd.DataFrame({"a": np.arange(2e4)}), path),
+    "json": lambda stages, path: io.write_json_atomic({"a": list(range(20000))}, path),
+}
+
+
+@pytest.mark.parametrize("writer", BIG_WRITERS)
+def test_a_full_disk_says_no_space_left(full_disk, small_stages, writer):
+    path = full_disk / "out.nc"
+    with pytest.raises(OSError) as e:
+        BIG_WRITERS[writer](small_stages, path)
+    assert "no space left on device" in str(e.value) and str(path) in str(e.value), str(e.value)
+    assert not path.exists()
+
+
+@pytest.mark.parametrize("free, full", [(0, True), (10**9, False)])
+def test_an_hdf_error_is_called_a_full_disk_only_when_the_disk_is_full(tmp_path, small_stages,
+                                                                       monkeypatch, free, full):
+    import collections
+    import shutil as sh
+
+    import netCDF4
+
+    def failing_close(self):
+        raise RuntimeError("NetCDF: HDF error")
+
+    usage = collections.namedtuple("usage", "total used free")
+    monkeypatch.setattr(netCDF4.Dataset, "__exit__", lambda self, *a: failing_close(self))
+    monkeypatch.setattr(sh, "disk_usage", lambda p: usage(10**10, 10**10 - free, free))
+    with pytest.raises((OSError, RuntimeError)) as e:
+        io.write_sample(small_stages["fill"], tmp_path / "s.nc")
+    message = str(e.value)
+    assert ("no space left on device" in message) == full, message
+    assert str(tmp_path / "s.nc") in message and "HDF error" in message
+
+
+@pytest.mark.parametrize("setting, key, value", [
+    ("safety_factor=1e6", "safety_factor", 1e6),
+    ("kn=2.5E+5", "kn", 2.5e5),
+    ("fill_speed=2e-2", "fill_speed", 0.02),
+    ("n_disks=2e1", "n_disks", 20),
+    ("n_disks=30", "n_disks", 30),
+    ("compaction_mu=null", "compaction_mu", None),
+    ("compaction_mu=1e-1", "compaction_mu", 0.1),
+])
+def test_set_reads_numbers_as_numbers(setting, key, value):
+    from floedem import cli
+
+    k, parsed = cli.parse_setting(setting)
+    assert k == key and parsed == value and type(parsed) is type(value)
+
+
+@pytest.mark.parametrize("setting", ["n_disks=2.5", "fill_speed=fast", "kn=", "nonsense=1",
+                                     "kn"])
+def test_set_refuses_what_is_not_a_value_of_the_parameter(setting):
+    from floedem import cli
+
+    with pytest.raises(ValueError, match="--set"):
+        cli.parse_setting(setting)
+
+
+def test_set_with_an_exponent_reaches_the_sample(tmp_path, capsys):
+    rc, out, err = _run_cli(capsys, "prepare", "fill", "--mu", "0.5", "--seed", "1", "--set",
+                            "n_disks=2e1", "--set", "fill_speed=2e-2", "--output",
+                            tmp_path / "fill.nc")
+    assert rc == 0, err
+    sample = io.read_sample(tmp_path / "fill.nc")
+    assert sample.state.n == 20 and sample.attrs["prep_fill_speed"] == 0.02

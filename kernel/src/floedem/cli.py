@@ -8,6 +8,7 @@ import math
 import os
 import sys
 import time
+import typing
 from pathlib import Path
 
 import yaml
@@ -29,6 +30,28 @@ def _refuse_output_over_input(output, **inputs) -> None:
                 os.path.exists(output) and os.path.exists(path) and os.path.samefile(output, path)):
             raise ValueError(f"--output {output} is the input --{option} {path}: choose another "
                              f"output path")
+
+
+def parse_setting(setting: str) -> tuple:
+    """``KEY=VALUE`` of ``--set``, the value read as the type of the preparation parameter
+    (floedem.samples.Preparation): YAML would read 1e6 as a string (it wants 1.0e+6)."""
+    key, eq, text = setting.partition("=")
+    types = typing.get_type_hints(samples.Preparation)
+    if not eq or key not in types:
+        raise ValueError(f"--set {setting!r}: expected KEY=VALUE with KEY a preparation "
+                         f"parameter ({', '.join(types)})")
+    optional = type(None) in typing.get_args(types[key])
+    if optional and text.strip().lower() in ("null", "none", "~"):
+        return key, None
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError(f"--set {key}={text}: not a number") from None
+    if types[key] is int:
+        if not value.is_integer():
+            raise ValueError(f"--set {key}={text}: not an integer")
+        value = int(value)
+    return key, value
 
 
 def prepare(argv=None) -> int:
@@ -56,9 +79,9 @@ def prepare(argv=None) -> int:
             doc = yaml.safe_load(f)
         # as the workflow does: the preparation section with the SPEC constants it shares
         cfg = {**doc.get("preparation", {}), **doc.get("constants", {})}
-    for kv in a.set:
-        key, _, value = kv.partition("=")
-        cfg[key] = yaml.safe_load(value)
+    for setting in a.set:
+        key, value = parse_setting(setting)
+        cfg[key] = value
     prep = samples.Preparation.from_config(cfg)
     source = io.read_sample(a.input) if a.input else None
     sample = samples.prepare_stage(a.stage, prep, a.mu, a.seed, source, log=_log)
@@ -132,6 +155,13 @@ def main(argv=None) -> int:
     except (ValueError, RuntimeError, OSError) as e:  # bad input, a failed run, a bad file
         print(f"floedem {argv[0]}: error: {e}", file=sys.stderr)
         return 1
+    except MemoryError as e:
+        print(f"floedem {argv[0]}: error: {e if 'out of memory' in str(e) else f'out of memory: {e}'}",
+              file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:  # Ctrl-C: nothing was written (every output is atomic)
+        print(f"floedem {argv[0]}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

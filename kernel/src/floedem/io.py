@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
+import errno
 import os
 import platform
 import secrets
+import shutil
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -85,9 +87,33 @@ def _atomic(path):
     try:
         yield tmp
         os.replace(tmp, path)
+    except (OSError, RuntimeError) as e:
+        _explain_write_error(e, path)
+        raise
     finally:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+
+
+# Free space below which a write that failed is taken to have filled the disk.
+FULL_DISK_BYTES = 1 << 20
+
+
+def _explain_write_error(e: Exception, path: Path) -> None:
+    """Say "no space left on device" where it is so: netCDF-C reports a full disk as
+    "NetCDF: HDF error" (or as a permission error at creation), so after a failed write the
+    free space of the folder decides. Otherwise name the file in netCDF's bare message."""
+    if isinstance(e, OSError) and e.errno in (errno.ENOSPC, errno.EDQUOT):
+        raise OSError(errno.ENOSPC, f"no space left on device: {path} not written") from None
+    try:
+        free = shutil.disk_usage(path.parent).free
+    except OSError:
+        return
+    if free < FULL_DISK_BYTES:
+        raise OSError(errno.ENOSPC, f"no space left on device: {path} not written ({e}; "
+                      f"{free} bytes free)") from None
+    if "NetCDF:" in str(e) and str(path) not in str(e):
+        raise type(e)(f"{e} writing {path}") from e
 
 
 def _new_file(folder: Path, prefix: str, suffix: str) -> str:
