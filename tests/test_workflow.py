@@ -120,6 +120,24 @@ def test_quick_netcdf_files_open_and_carry_units(quick_run):
             assert ds.attrs.get("kernel_hash"), path.name
 
 
+def test_quick_outputs_carry_checksums_and_the_umask_mode(quick_run):
+    """Every netCDF variable but the scalars has its Fletcher-32 checksum, and every output
+    the mode open() gives under the umask of the run (issue 14)."""
+    import netCDF4
+
+    umask = os.umask(0)
+    os.umask(umask)
+    outputs = [p for p in (quick_run / "results").rglob("*") if p.is_file()]
+    assert len(outputs) > 50
+    for path in outputs:
+        assert os.stat(path).st_mode & 0o777 == 0o666 & ~umask, path
+        if path.suffix == ".nc":
+            with netCDF4.Dataset(path) as nc:
+                unchecked = [k for k, v in nc.variables.items()
+                             if v.ndim and not v.filters()["fletcher32"]]
+            assert unchecked == [], path
+
+
 def test_every_job_logs_its_wall_time(quick_run):
     logs = sorted((quick_run / "logs").rglob("*.log"))
     assert logs
