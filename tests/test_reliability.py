@@ -191,12 +191,17 @@ def copy_workflow(dest: Path) -> Path:
     return dest
 
 
+def dry_run(folder: Path, override: str) -> subprocess.CompletedProcess:
+    """``snakemake -n`` of a copy of the workflow, the quick programme with ``override``."""
+    copy_workflow(folder)
+    (folder / "bad.yaml").write_text(override)
+    return subprocess.run([sys.executable, "-m", "snakemake", "-n", "--configfile",
+                           "config/quick.yaml", "bad.yaml"], cwd=folder, capture_output=True,
+                          text=True)
+
+
 def test_snakemake_refuses_a_misspelled_section(tmp_path):
-    copy_workflow(tmp_path)
-    (tmp_path / "bad.yaml").write_text("experiment:\n  e_c: 0.01\n")
-    r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--configfile",
-                        "config/quick.yaml", "bad.yaml"], cwd=tmp_path, capture_output=True,
-                       text=True)
+    r = dry_run(tmp_path, "experiment:\n  e_c: 0.01\n")
     assert r.returncode != 0 and "'experiment'" in r.stdout + r.stderr
 
 
@@ -291,11 +296,7 @@ def test_an_interval_that_divides_only_in_binary_rounding_is_accepted():
 
 
 def test_snakemake_checks_the_programme_before_any_job(tmp_path):
-    copy_workflow(tmp_path)
-    (tmp_path / "bad.yaml").write_text("figure1:\n  time: 0.5\n")
-    r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--configfile",
-                        "config/quick.yaml", "bad.yaml"], cwd=tmp_path, capture_output=True,
-                       text=True)
+    r = dry_run(tmp_path, "figure1:\n  time: 0.5\n")
     assert r.returncode != 0 and "figure1.time" in r.stdout + r.stderr
 
 
@@ -390,9 +391,11 @@ def test_sample_variables_carry_checksums_and_the_arrays_are_unchanged(tmp_path,
         assert _same_sample(io.read_sample(path), sample), stage
 
 
-def _rewrite(path, name, values=None, dtype=None, drop=False, attrs=None):
-    """Copy the sample at ``path`` onto itself with one variable changed, retyped or dropped,
-    or with attributes changed (None deletes one): what a damaged or foreign file holds."""
+def _rewrite(path, name, values=None, dtype=None, drop=False, attrs=None, checksums=True,
+             out=None):
+    """Copy the file at ``path`` onto itself (or to ``out``) with one variable changed, retyped
+    or dropped, or with attributes changed (None deletes one): what a damaged or foreign file
+    holds."""
     import netCDF4
 
     tmp = path.with_suffix(".tmp")
@@ -405,7 +408,7 @@ def _rewrite(path, name, values=None, dtype=None, drop=False, attrs=None):
                 continue
             a = v[...] if k != name or values is None else values
             t = dtype if k == name and dtype is not None else v.datatype
-            w = dst.createVariable(k, t, v.dimensions, fletcher32=bool(v.ndim))
+            w = dst.createVariable(k, t, v.dimensions, fletcher32=checksums and bool(v.ndim))
             w.setncatts({n: v.getncattr(n) for n in v.ncattrs()})
             w[...] = a
         new = {n: src.getncattr(n) for n in src.ncattrs()}
@@ -415,8 +418,8 @@ def _rewrite(path, name, values=None, dtype=None, drop=False, attrs=None):
             else:
                 new[k] = value
         dst.setncatts(new)
-    os.replace(tmp, path)
-    return path
+    os.replace(tmp, out or path)
+    return out or path
 
 
 def _edited(array, index, value):
@@ -528,28 +531,34 @@ def _flip_positions(data: bytes, arrays: dict, spread: int = 64) -> list:
 FLIPS = ("xor ff", "set ff", "xor 5a")
 
 
-@pytest.mark.parametrize("pattern", FLIPS)
-def test_a_sample_with_flipped_bytes_is_refused_or_unchanged(tmp_path, small_stages, pattern):
-    sample = small_stages["relax"]
-    path = io.write_sample(sample, tmp_path / "s.nc")
+def _try_flips(path, arrays, pattern, read, same, scratch):
+    """Read every damaged copy of ``path``: each must be refused in one line naming the file,
+    or read back the same (``same(read(copy))``)."""
     data = path.read_bytes()
-    positions = _flip_positions(data, _state_arrays(sample))
     outcomes = {"refused": 0, "unchanged": 0}
-    bad = tmp_path / "damaged.nc"
-    for pos in positions:
+    bad = scratch / "damaged.nc"
+    for pos in _flip_positions(data, arrays):
         damaged = _flip(data, pos, pattern)
         if damaged == data:
             continue
         bad.write_bytes(damaged)
         try:
-            back = io.read_sample(bad)
+            back = read(bad)
         except ValueError as e:
             assert str(bad) in str(e) and "\n" not in str(e), (pos, str(e))
             outcomes["refused"] += 1
             continue
-        assert _same_sample(back, sample), f"{pattern} at byte {pos}: read, with other values"
+        assert same(back), f"{pattern} at byte {pos}: read, with other values"
         outcomes["unchanged"] += 1
     assert outcomes["refused"] >= 10 and sum(outcomes.values()) >= 50, outcomes
+
+
+@pytest.mark.parametrize("pattern", FLIPS)
+def test_a_sample_with_flipped_bytes_is_refused_or_unchanged(tmp_path, small_stages, pattern):
+    sample = small_stages["relax"]
+    path = io.write_sample(sample, tmp_path / "s.nc")
+    _try_flips(path, _state_arrays(sample), pattern, io.read_sample,
+               lambda back: _same_sample(back, sample), tmp_path)
 
 
 @pytest.fixture(scope="module")
@@ -585,42 +594,14 @@ def _same_dataset(a, b) -> bool:
 def test_an_experiment_file_with_flipped_bytes_is_refused_or_unchanged(tmp_path, experiment_file,
                                                                        pattern):
     ds, path = experiment_file
-    data = path.read_bytes()
-    positions = _flip_positions(data, {k: v.values for k, v in ds.variables.items()
-                                       if v.dtype.kind in "fiu"})
-    outcomes = {"refused": 0, "unchanged": 0}
-    bad = tmp_path / "damaged.nc"
-    for pos in positions:
-        damaged = _flip(data, pos, pattern)
-        if damaged == data:
-            continue
-        bad.write_bytes(damaged)
-        try:
-            back = io.open_dataset(bad)
-        except ValueError as e:
-            assert str(bad) in str(e) and "\n" not in str(e), (pos, str(e))
-            outcomes["refused"] += 1
-            continue
-        assert _same_dataset(back, ds), f"{pattern} at byte {pos}: read, with other values"
-        outcomes["unchanged"] += 1
-    assert outcomes["refused"] >= 10 and sum(outcomes.values()) >= 50, outcomes
+    arrays = {k: v.values for k, v in ds.variables.items() if v.dtype.kind in "fiu"}
+    _try_flips(path, arrays, pattern, io.open_dataset, lambda back: _same_dataset(back, ds),
+               tmp_path)
 
 
 def _without_checksums(path):
-    """The same file as an earlier floedem wrote it: no Fletcher-32 on any variable."""
-    import netCDF4
-
-    tmp = path.with_suffix(".old")
-    with netCDF4.Dataset(path) as src, netCDF4.Dataset(tmp, "w") as dst:
-        src.set_auto_mask(False)
-        for d, dim in src.dimensions.items():
-            dst.createDimension(d, len(dim))
-        for k, v in src.variables.items():
-            w = dst.createVariable(k, v.datatype, v.dimensions)
-            w.setncatts({n: v.getncattr(n) for n in v.ncattrs()})
-            w[...] = v[...]
-        dst.setncatts({n: src.getncattr(n) for n in src.ncattrs()})
-    return tmp
+    """A copy of the file as an earlier floedem wrote it: no Fletcher-32 on any variable."""
+    return _rewrite(path, None, checksums=False, out=path.with_suffix(".old"))
 
 
 def test_a_sample_without_checksums_is_read_with_a_warning(tmp_path, small_stages):
