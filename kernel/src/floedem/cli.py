@@ -155,9 +155,9 @@ def main(argv=None) -> int:
     except (ValueError, RuntimeError, OSError) as e:  # bad input, a failed run, a bad file
         print(f"floedem {argv[0]}: error: {e}", file=sys.stderr)
         return 1
-    except MemoryError as e:
-        print(f"floedem {argv[0]}: error: {e if 'out of memory' in str(e) else f'out of memory: {e}'}",
-              file=sys.stderr)
+    except MemoryError as e:  # run_phase names N and the phase; NumPy names the array
+        what = str(e) if "out of memory" in str(e) else f"out of memory: {e}"
+        print(f"floedem {argv[0]}: error: {what}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:  # Ctrl-C: nothing was written (every output is atomic)
         print(f"floedem {argv[0]}: interrupted", file=sys.stderr)

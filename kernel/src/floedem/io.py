@@ -77,6 +77,14 @@ class Sample:
     history: dict = field(default_factory=dict)
 
 
+class DamagedFileError(ValueError):
+    """netCDF cannot read a file back: a failed Fletcher-32 checksum or a broken HDF5 structure."""
+
+
+class UncheckedFileWarning(UserWarning):
+    """A file written without checksums (by an earlier floedem): damage to it would go unseen."""
+
+
 @contextlib.contextmanager
 def _atomic(path):
     """Yields a temporary name next to ``path``, renamed to ``path`` if the block succeeds and
@@ -203,14 +211,6 @@ def read_sample(path) -> Sample:
     history = {name[len("compaction_"):]: np.asarray(a, dtype=np.float64)
                for name, a in arrays.items() if name.startswith("compaction_")}
     return Sample(state, attrs, history)
-
-
-class DamagedFileError(ValueError):
-    """netCDF cannot read a file back: a failed Fletcher-32 checksum or a broken HDF5 structure."""
-
-
-class UncheckedFileWarning(UserWarning):
-    """A file written without checksums (by an earlier floedem): damage to it would go unseen."""
 
 
 @contextlib.contextmanager

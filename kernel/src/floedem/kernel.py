@@ -447,7 +447,7 @@ def run_phase(
         out_state, res = _kernel.run_phase(state.to_kernel(), params, progress)
     except MemoryError as e:  # std::bad_alloc from C++, which knows neither N nor the phase
         pairs = "" if state.pairs is None else f", {state.pairs.shape[0]} listed pairs"
-        raise MemoryError(f"out of memory ({e or 'std::bad_alloc'}) in a {phase.law} phase of "
+        raise MemoryError(f"out of memory ({str(e) or 'std::bad_alloc'}) in a {phase.law} phase of "
                           f"N = {state.n} disks{pairs}, {bins:.3g} neighbour-grid bins, "
                           f"{n_intervals * interval_steps} steps") from None
     if res["status"] == "unstable":
