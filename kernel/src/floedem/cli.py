@@ -4,8 +4,12 @@ writing the same netCDF files as the workflow."""
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import sys
 import time
+import typing
+from pathlib import Path
 
 import yaml
 
@@ -14,6 +18,40 @@ from . import io, samples
 
 def _log(msg: str) -> None:
     print(f"{time.strftime('%H:%M:%S')} {msg}", flush=True)
+
+
+def _refuse_output_over_input(output, **inputs) -> None:
+    """An output that is one of the inputs (by another name, a symlink or a hard link too)
+    would replace it: refused before any work."""
+    for option, path in inputs.items():
+        if path is None:
+            continue
+        if Path(output).resolve() == Path(path).resolve() or (
+                os.path.exists(output) and os.path.exists(path) and os.path.samefile(output, path)):
+            raise ValueError(f"--output {output} is the input --{option} {path}: choose another "
+                             f"output path")
+
+
+def parse_setting(setting: str) -> tuple:
+    """``KEY=VALUE`` of ``--set``, the value read as the type of the preparation parameter
+    (floedem.samples.Preparation): YAML would read 1e6 as a string (it wants 1.0e+6)."""
+    key, eq, text = setting.partition("=")
+    types = typing.get_type_hints(samples.Preparation)
+    if not eq or key not in types:
+        raise ValueError(f"--set {setting!r}: expected KEY=VALUE with KEY a preparation "
+                         f"parameter ({', '.join(types)})")
+    optional = type(None) in typing.get_args(types[key])
+    if optional and text.strip().lower() in ("null", "none", "~"):
+        return key, None
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError(f"--set {key}={text}: not a number") from None
+    if types[key] is int:
+        if not value.is_integer():
+            raise ValueError(f"--set {key}={text}: not an integer")
+        value = int(value)
+    return key, value
 
 
 def prepare(argv=None) -> int:
@@ -33,15 +71,20 @@ def prepare(argv=None) -> int:
     ap.add_argument("--input", help="the previous stage's sample (compact, relax)")
     ap.add_argument("--output", required=True)
     a = ap.parse_args(argv)
+    _refuse_output_over_input(a.output, input=a.input, config=a.config)
+    if not (math.isfinite(a.mu) and a.mu >= 0):
+        raise ValueError(f"--mu (friction) must be a finite number >= 0, got {a.mu!r}")
+    if a.seed < 0:
+        raise ValueError(f"--seed must be a non-negative integer, got {a.seed!r}")
     cfg = {}
     if a.config:
         with open(a.config) as f:
             doc = yaml.safe_load(f)
         # as the workflow does: the preparation section with the SPEC constants it shares
         cfg = {**doc.get("preparation", {}), **doc.get("constants", {})}
-    for kv in a.set:
-        key, _, value = kv.partition("=")
-        cfg[key] = yaml.safe_load(value)
+    for setting in a.set:
+        key, value = parse_setting(setting)
+        cfg[key] = value
     prep = samples.Preparation.from_config(cfg)
     source = io.read_sample(a.input) if a.input else None
     sample = samples.prepare_stage(a.stage, prep, a.mu, a.seed, source, log=_log)
@@ -73,6 +116,7 @@ def experiment(argv=None) -> int:
     ap.add_argument("--snapshot", type=float, action="append", default=[],
                     help="record the contact network at this time (s; repeatable)")
     a = ap.parse_args(argv)
+    _refuse_output_over_input(a.output, sample=a.sample)
     sample = io.read_sample(a.sample)
     exp = Experiment(
         mu=float(sample.attrs["mu"]) if a.mu is None else a.mu, kv=a.kv, e_c=a.e_c, e_v=a.e_v,
@@ -114,6 +158,13 @@ def main(argv=None) -> int:
     except (ValueError, RuntimeError, OSError) as e:  # bad input, a failed run, a bad file
         print(f"floedem {argv[0]}: error: {e}", file=sys.stderr)
         return 1
+    except MemoryError as e:  # run_phase names N and the phase; NumPy names the array
+        what = str(e) if "out of memory" in str(e) else f"out of memory: {e}"
+        print(f"floedem {argv[0]}: error: {what}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:  # Ctrl-C: nothing was written (every output is atomic)
+        print(f"floedem {argv[0]}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

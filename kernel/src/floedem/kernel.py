@@ -180,6 +180,17 @@ MAX_STEPS = 2**62
 MAX_BINS = 10**7
 
 
+# Relative tolerance of "a whole number of intervals": 0.1 / 0.02 is 5.000000000000001.
+WHOLE_TOLERANCE = 1e-9
+
+
+def whole_multiple(total: float, part: float) -> bool:
+    """Whether ``total`` is a whole number (at least one) of ``part``, to within rounding."""
+    n = total / part
+    return (math.isfinite(n) and round(n) >= 1
+            and abs(n - round(n)) <= WHOLE_TOLERANCE * max(1.0, n))
+
+
 def _is_real(value) -> bool:
     """A real scalar: Python or NumPy int or float, but not bool (nor a string)."""
     return (isinstance(value, (int, float, np.integer, np.floating))
@@ -285,6 +296,41 @@ def validate_state(state: State) -> None:
         if np.any((state.fstate < 0) | (state.fstate > 2)):
             k = int(np.argwhere((state.fstate < 0) | (state.fstate > 2))[0][0])
             raise ValueError(f"fstate must be 0, 1 or 2, got {state.fstate[k]!r} for pair {k}")
+        if np.any(state.growth <= 0):
+            raise ValueError(f"growth must be positive, got {state.growth.tolist()}")
+        _check_pairs(state)
+
+
+def _check_pairs(state: State) -> None:
+    """The neighbour list as the kernel keeps it (Neighbours.cc): pairs i < j, sorted, unique,
+    indices in [0, N); and the image shifts of its last refresh, when every disk was wrapped
+    into the cell and each pair took its minimum image: each component -1, 0 or 1, and at the
+    refresh positions (x - disp) / growth the pair within half a cell on each axis (a wrong
+    image puts it at least half a cell away). Disks drift between refreshes, the shifts do not."""
+    i, j = state.pairs[:, 0], state.pairs[:, 1]
+    bad = (i < 0) | (j <= i) | (j >= state.n)
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        raise ValueError(f"pairs must satisfy 0 <= i < j < N = {state.n}, got "
+                         f"{state.pairs[k].tolist()} for pair {k}")
+    key = i.astype(np.int64) * state.n + j
+    if np.any(np.diff(key) <= 0):
+        k = int(np.argmax(np.diff(key) <= 0)) + 1
+        raise ValueError(f"pairs must be sorted and unique, got {state.pairs[k].tolist()} after "
+                         f"{state.pairs[k - 1].tolist()} for pair {k}")
+    bad = np.abs(state.shifts) > 1
+    if np.any(bad):
+        k = int(np.argwhere(bad)[0][0])
+        raise ValueError(f"shifts must be -1, 0 or 1 (one periodic image), got "
+                         f"{state.shifts[k].tolist()} for pair {k}")
+    cell = state.cell / state.growth
+    ref = (state.x - state.disp) / state.growth
+    sep = ref[j] - ref[i] + state.shifts * cell
+    bad = np.abs(sep) > 0.5 * cell * (1 + WHOLE_TOLERANCE)
+    if np.any(bad):
+        k = int(np.argwhere(bad)[0][0])
+        raise ValueError(f"shifts {state.shifts[k].tolist()} of pair {k} {state.pairs[k].tolist()} "
+                         f"are not the minimum image at the last neighbour refresh")
 
 
 def validate_phase(phase: Phase) -> None:
@@ -304,7 +350,7 @@ def validate_phase(phase: Phase) -> None:
     if not math.isfinite(n_int) or n_int > MAX_STEPS:
         raise ValueError(f"duration {phase.duration!r} over interval {phase.interval!r} gives "
                          f"more than {MAX_STEPS} intervals")
-    if abs(n_int - round(n_int)) > 1e-9 * max(1.0, n_int) or round(n_int) < 1:
+    if not whole_multiple(phase.duration, phase.interval):
         raise ValueError(
             f"interval {phase.interval!r} must divide duration {phase.duration!r} a whole number of times"
         )
@@ -403,7 +449,13 @@ def run_phase(
         stop=None if phase.stop is None else dataclasses.asdict(phase.stop),
         snapshot_steps=snapshot_steps,
     )
-    out_state, res = _kernel.run_phase(state.to_kernel(), params, progress)
+    try:
+        out_state, res = _kernel.run_phase(state.to_kernel(), params, progress)
+    except MemoryError as e:  # std::bad_alloc from C++, which knows neither N nor the phase
+        pairs = "" if state.pairs is None else f", {state.pairs.shape[0]} listed pairs"
+        raise MemoryError(f"out of memory ({str(e) or 'std::bad_alloc'}) in a {phase.law} phase of "
+                          f"N = {state.n} disks{pairs}, {bins:.3g} neighbour-grid bins, "
+                          f"{n_intervals * interval_steps} steps") from None
     if res["status"] == "unstable":
         raise InstabilityError(res["what"], res["bad_step"], res["bad_time"], res["bad_disk"])
     if res["status"] == "interrupted":  # a callback asked to stop without raising
