@@ -72,7 +72,7 @@ def prepare(argv=None) -> int:
     ap.add_argument("--output", required=True)
     a = ap.parse_args(argv)
     _refuse_output_over_input(a.output, input=a.input, config=a.config)
-    if not (math.isfinite(a.mu) and a.mu >= 0):
+    if a.mu is not None and not (math.isfinite(a.mu) and a.mu >= 0):
         raise ValueError(f"--mu (friction) must be a finite number >= 0, got {a.mu!r}")
     if a.seed < 0:
         raise ValueError(f"--seed must be a non-negative integer, got {a.seed!r}")

@@ -264,12 +264,16 @@ def _check_sample_fields(path, arrays: dict, attrs: dict) -> None:
     for name in ("x", "v", "omega", "radius", "mass", "inertia", "cell"):
         if name not in arrays:
             raise ValueError(f"{path}: not a complete floedem sample: no variable {name!r}")
-    for name in ("stage", "n_disks", "seed", "mu"):
+    for name in ("stage", "n_disks", "seed"):
         if name not in attrs:
             raise ValueError(f"{path}: not a complete floedem sample: no attribute {name!r}")
-    stage, n, seed, mu = (attrs[k] for k in ("stage", "n_disks", "seed", "mu"))
+    stage, n, seed = (attrs[k] for k in ("stage", "n_disks", "seed"))
     if stage not in STAGES:
         raise ValueError(f"{path}: attribute stage must be one of {STAGES}, got {stage!r}")
+    # the sample's friction enters with the relaxation: only a relaxed sample must say it
+    if stage == "relax" and "mu" not in attrs:
+        raise ValueError(f"{path}: not a complete floedem sample: no attribute 'mu'")
+    mu = attrs.get("mu", 0.0)
     if not _is_integer(n) or n != arrays["radius"].shape[0]:
         raise ValueError(f"{path}: attribute n_disks = {n!r} does not match the "
                          f"{arrays['radius'].shape[0]} disks stored")
