@@ -23,6 +23,19 @@ def test_inclusive_costs_are_read_by_name():
     assert profile_kernel._inclusive(LISTING, "PROGRAM TOTALS") == (88121130, 1711618, 34520)
 
 
+def test_a_zero_count_has_no_share():
+    """callgrind_annotate prints a zero count as a bare "0" (no percentage) and no event as
+    "."; the line still counts."""
+    listing = (
+        "7,440,840 (16.68%) 160,140 (44.33%)      0           kernel/cpp/Integrator.cc:long "
+        "floedem::(anonymous namespace)::advance_disks<true>(floedem::DiskArgs const&, long, "
+        "floedem::DiskSums&, bool&) [clone .constprop.0] [/site/_kernel.so]\n"
+        "  400,000 ( 0.90%)       .               .           /usr/include/c++/12/bits/"
+        "stl_algobase.h:long floedem::(anonymous namespace)::advance_disks<true>(...)\n")
+    assert profile_kernel._inclusive(listing, r"advance_disks<") == (7440840, 160140, 0)
+    assert profile_kernel._inclusive(listing, r"stl_algobase") == (400000, 0, 0)
+
+
 def test_a_missing_name_costs_nothing():
     assert profile_kernel._inclusive(LISTING, r"advance_disks<") == (0, 0, 0)
 

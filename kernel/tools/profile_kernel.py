@@ -53,14 +53,19 @@ def _child(site: str, state_file: str, steps: int) -> None:
                           refreshes=int(res.refreshes))))
 
 
+# one column of callgrind_annotate: a count with its share ("7,440,840 (16.68%)"), a bare zero
+# ("0", no share), or "." (no event)
+_COLUMN = r"([\d,]+)(?: \(\s*[\d.]+%\))?|\."
+
+
 def _inclusive(annotated: str, pattern: str) -> tuple:
     """(instructions, L1 data read misses, L1 data write misses) of the costliest line of
     ``callgrind_annotate --inclusive=yes --show=Ir,D1mr,D1mw`` whose name matches."""
     best = (0, 0, 0)
     for line in annotated.splitlines():
-        m = re.match(r"\s*((?:[\d,]+ \(\s*[\d.]+%\)\s+){3})(.*)", line)
-        if m and re.search(pattern, m.group(2)):
-            counts = tuple(int(c.replace(",", "")) for c in re.findall(r"([\d,]+) \(", m.group(1)))
+        m = re.match(rf"\s*((?:(?:{_COLUMN})\s+){{3}})(.*)", line)
+        if m and re.search(pattern, m.group(3)):
+            counts = tuple(int(c.replace(",", "") or 0) for c in re.findall(_COLUMN, m.group(1)))
             best = max(best, counts)
     return best
 
