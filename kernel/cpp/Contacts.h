@@ -1,6 +1,6 @@
 // Contact forces (eq. 3-7) and the Cundall stress sums (eq. 8) over the pair list: the scalar
-// reference of the pair loop. Simd_avx2.cc and Simd_avx512.cc repeat it operation for
-// operation (see Paths.h for the summation orders every path shares).
+// reference of the pair loop. SimdKernels.h (the AVX2 and AVX-512 paths) repeats it operation
+// for operation (see Paths.h for the summation orders every path shares).
 #pragma once
 
 #include <cmath>

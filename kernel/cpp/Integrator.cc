@@ -49,7 +49,7 @@ T* align64(std::vector<T>& v) {  // v holds 64 bytes more than needed
 
 // eq. (2) then eq. (1) for disks begin, begin + 1, ...: velocities to n + 1/2, positions to
 // n + 1, and the forces zeroed for the next step: the scalar reference of the disk update
-// (Simd_avx2.cc and Simd_avx512.cc repeat it operation for operation). Returns the first disk
+// (SimdKernels.h repeats it operation for operation). Returns the first disk
 // that moved more than the allowed fraction of its radius (or turned more than 1 rad), or -1.
 template <bool Friction>
 std::int64_t advance_disks(const DiskArgs& a, std::int64_t begin, DiskSums& out,

@@ -1,8 +1,9 @@
 // Instruction-set paths of the two hot loops: the pair loop (Contacts.h, eq. 3-8) and the disk
 // update (Integrator.cc, eq. 1-2). The scalar path is the reference; the AVX2 and AVX-512 paths
-// (Simd_avx2.cc, Simd_avx512.cc, compiled with -mavx2 / -mavx512f and picked at run time) do
-// the same IEEE operations in the same order on every value (no fused multiply-add, no
-// reassociation), so every path gives bitwise the same results.
+// (SimdKernels.h, written once for any vector width and compiled twice: Simd_avx2.cc with
+// -mavx2, Simd_avx512.cc with -mavx512f; picked at run time) do the same IEEE operations in
+// the same order on every value (no fused multiply-add, no reassociation), so every path
+// gives bitwise the same results.
 //
 // Fixed summation orders, the same on every path:
 // - the force and torque on a disk: its pairs' contributions in list order (pairs sorted by
