@@ -27,16 +27,16 @@ constexpr double kPi = 3.14159265358979323846;
 
 std::int64_t simd_pairs(Path path, const PairArgs& a, ForceLaw law, bool friction, PairSums& s) {
     switch (path) {
-        case Path::Avx512: return pairs_avx512(a, static_cast<int>(law), friction, s);
-        case Path::Avx2: return pairs_avx2(a, static_cast<int>(law), friction, s);
+        case Path::Avx512: return avx512_loops.pairs(a, static_cast<int>(law), friction, s);
+        case Path::Avx2: return avx2_loops.pairs(a, static_cast<int>(law), friction, s);
         default: return 0;
     }
 }
 
 std::int64_t simd_disks(Path path, const DiskArgs& a, bool friction, bool drag, DiskSums& s) {
     switch (path) {
-        case Path::Avx512: return disks_avx512(a, friction, drag, s);
-        case Path::Avx2: return disks_avx2(a, friction, drag, s);
+        case Path::Avx512: return avx512_loops.disks(a, friction, drag, s);
+        case Path::Avx2: return avx2_loops.disks(a, friction, drag, s);
         default: return 0;
     }
 }

@@ -6,6 +6,12 @@
 
 namespace floedem {
 
+#if !defined(__x86_64__)
+// no SIMD translation units here (Simd_avx2.cc and Simd_avx512.cc compile to nothing): never
+// selected, as path_available says
+const SimdLoops avx2_loops{}, avx512_loops{};
+#endif
+
 const char* path_name(Path p) {
     switch (p) {
         case Path::Avx2: return "avx2";

@@ -65,14 +65,16 @@ struct DiskSums {
     double disp2, speed2;  // largest squared displacement since the refresh, squared speed
 };
 
-// Each SIMD entry point handles the leading multiple of 8 pairs (disks) and returns how many
-// it did; the scalar code of the generic translation unit finishes the rest. The pair loop
-// returns -1 on coincident centres; the disk update stops before the first block with a disk
-// that moved too far (the scalar code then finds it).
+// The entry points of a SIMD path. Each handles the leading multiple of 8 pairs (disks) and
+// returns how many it did; the scalar code of the generic translation unit finishes the rest.
+// The pair loop returns -1 on coincident centres; the disk update stops before the first
+// block with a disk that moved too far (the scalar code then finds it).
 // law: 0 viscous-plastic, 1 elastic (ForceLaw).
-std::int64_t pairs_avx2(const PairArgs& a, int law, bool friction, PairSums& s);
-std::int64_t pairs_avx512(const PairArgs& a, int law, bool friction, PairSums& s);
-std::int64_t disks_avx2(const DiskArgs& a, bool friction, bool drag, DiskSums& s);
-std::int64_t disks_avx512(const DiskArgs& a, bool friction, bool drag, DiskSums& s);
+struct SimdLoops {
+    std::int64_t (*pairs)(const PairArgs& a, int law, bool friction, PairSums& s);
+    std::int64_t (*disks)(const DiskArgs& a, bool friction, bool drag, DiskSums& s);
+};
+// defined by Simd_avx2.cc and Simd_avx512.cc on x86-64, elsewhere by Paths.cc (never called)
+extern const SimdLoops avx2_loops, avx512_loops;
 
 }  // namespace floedem

@@ -21,8 +21,13 @@
 #pragma once
 
 #if !defined(__AVX2__)
-#error "SimdKernels.h is for the SIMD translation units only (compiled with -mavx2 or wider)"
+#error "SimdKernels.h is for the SIMD translation units only (-mavx2 or wider: kernel/CMakeLists.txt)"
 #endif
+
+// GCC 12's gather intrinsics start from an uninitialised register on purpose (to the end of
+// the translation unit, which instantiates the templates below)
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
 #include <cstdint>
 #include <immintrin.h>
@@ -325,15 +330,15 @@ std::int64_t disks(const DiskArgs& args, DiskSums& s) {
     return i;
 }
 
-// The entry points' dispatch on the force law, friction and drag.
+// The entry points (SimdLoops, Paths.h): dispatch on the force law, friction and drag.
 template <class T>
-std::int64_t simd_pairs(const PairArgs& a, int law, bool friction, PairSums& s) {
+std::int64_t pair_loop(const PairArgs& a, int law, bool friction, PairSums& s) {
     if (law == 0) return friction ? pairs<T, 0, true>(a, s) : pairs<T, 0, false>(a, s);
     return friction ? pairs<T, 1, true>(a, s) : pairs<T, 1, false>(a, s);
 }
 
 template <class T>
-std::int64_t simd_disks(const DiskArgs& a, bool friction, bool drag, DiskSums& s) {
+std::int64_t disk_update(const DiskArgs& a, bool friction, bool drag, DiskSums& s) {
     if (friction) return drag ? disks<T, true, true>(a, s) : disks<T, true, false>(a, s);
     return drag ? disks<T, false, true>(a, s) : disks<T, false, false>(a, s);
 }

@@ -3,10 +3,7 @@
 // of eight pairs (disks), each with its own partial sums (lanes 0-3, 4-7).
 #include "Paths.h"
 
-#if defined(__x86_64__) && defined(__AVX2__)
-// GCC 12's gather intrinsics start from an uninitialised register on purpose
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#if defined(__x86_64__)  // elsewhere Paths.cc has the entry points
 #include "SimdKernels.h"
 
 namespace floedem {
@@ -108,21 +105,8 @@ struct SimdAvx2Traits {
 
 }  // namespace
 
-std::int64_t pairs_avx2(const PairArgs& a, int law, bool friction, PairSums& s) {
-    return simd_pairs<SimdAvx2Traits>(a, law, friction, s);
-}
-
-std::int64_t disks_avx2(const DiskArgs& a, bool friction, bool drag, DiskSums& s) {
-    return simd_disks<SimdAvx2Traits>(a, friction, drag, s);
-}
+const SimdLoops avx2_loops = {pair_loop<SimdAvx2Traits>, disk_update<SimdAvx2Traits>};
 
 }  // namespace floedem
 
-#else  // no AVX2 compiler support: never selected (path_available is false)
-
-namespace floedem {
-std::int64_t pairs_avx2(const PairArgs&, int, bool, PairSums&) { return 0; }
-std::int64_t disks_avx2(const DiskArgs&, bool, bool, DiskSums&) { return 0; }
-}  // namespace floedem
-
-#endif
+#endif  // x86-64

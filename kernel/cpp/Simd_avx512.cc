@@ -3,10 +3,10 @@
 // pairs (disks), with mask registers.
 #include "Paths.h"
 
-#if defined(__x86_64__) && defined(__AVX512F__)
-// GCC 12's gather intrinsics start from an uninitialised register on purpose
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#if defined(__x86_64__)  // elsewhere Paths.cc has the entry points
+#if !defined(__AVX512F__)
+#error "Simd_avx512.cc is compiled with -mavx512f (kernel/CMakeLists.txt)"
+#endif
 #include "SimdKernels.h"
 
 namespace floedem {
@@ -100,21 +100,8 @@ struct SimdAvx512Traits {
 
 }  // namespace
 
-std::int64_t pairs_avx512(const PairArgs& a, int law, bool friction, PairSums& s) {
-    return simd_pairs<SimdAvx512Traits>(a, law, friction, s);
-}
-
-std::int64_t disks_avx512(const DiskArgs& a, bool friction, bool drag, DiskSums& s) {
-    return simd_disks<SimdAvx512Traits>(a, friction, drag, s);
-}
+const SimdLoops avx512_loops = {pair_loop<SimdAvx512Traits>, disk_update<SimdAvx512Traits>};
 
 }  // namespace floedem
 
-#else  // no AVX-512 compiler support: never selected (path_available is false)
-
-namespace floedem {
-std::int64_t pairs_avx512(const PairArgs&, int, bool, PairSums&) { return 0; }
-std::int64_t disks_avx512(const DiskArgs&, bool, bool, DiskSums&) { return 0; }
-}  // namespace floedem
-
-#endif
+#endif  // x86-64

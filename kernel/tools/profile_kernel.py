@@ -31,7 +31,8 @@ KERNEL = Path(__file__).resolve().parents[1]
 PARTS = {
     "scalar": {"pairs": r"Contacts\.h:void floedem::\(anonymous namespace\)::time_loop<",
                "disks": r"advance_disks<"},
-    "avx2": {"pairs": r"floedem::pairs_avx2\(", "disks": r"floedem::disks_avx2\("},
+    "avx2": {"pairs": r"pair_loop<floedem::\(anonymous namespace\)::SimdAvx2Traits>\(",
+             "disks": r"disk_update<floedem::\(anonymous namespace\)::SimdAvx2Traits>\("},
 }
 
 
