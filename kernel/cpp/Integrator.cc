@@ -28,16 +28,16 @@ constexpr double kPi = 3.14159265358979323846;
 
 std::int64_t simd_pairs(Path path, const PairArgs& a, ForceLaw law, bool friction, PairSums& s) {
     switch (path) {
-        case Path::Avx512: return pairs_avx512(a, static_cast<int>(law), friction, s);
-        case Path::Avx2: return pairs_avx2(a, static_cast<int>(law), friction, s);
+        case Path::Avx512: return avx512_loops.pairs(a, static_cast<int>(law), friction, s);
+        case Path::Avx2: return avx2_loops.pairs(a, static_cast<int>(law), friction, s);
         default: return 0;
     }
 }
 
 std::int64_t simd_disks(Path path, const DiskArgs& a, bool friction, bool drag, DiskSums& s) {
     switch (path) {
-        case Path::Avx512: return disks_avx512(a, friction, drag, s);
-        case Path::Avx2: return disks_avx2(a, friction, drag, s);
+        case Path::Avx512: return avx512_loops.disks(a, friction, drag, s);
+        case Path::Avx2: return avx2_loops.disks(a, friction, drag, s);
         default: return 0;
     }
 }
@@ -77,7 +77,7 @@ T* align64(std::vector<T>& v) {  // v holds 64 bytes more than needed
 
 // eq. (2) then eq. (1) for disks begin, begin + 1, ...: velocities to n + 1/2, positions to
 // n + 1, and the forces zeroed for the next step: the scalar reference of the disk update
-// (Simd_avx2.cc and Simd_avx512.cc repeat it operation for operation). Returns the first disk
+// (SimdKernels.h repeats it operation for operation). Returns the first disk
 // that moved more than the allowed fraction of its radius (or turned more than 1 rad), or -1.
 template <bool Friction>
 std::int64_t advance_disks(const DiskArgs& a, std::int64_t begin, DiskSums& out,
