@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 
+#include "Implicit.h"
 #include "Neighbours.h"
 #include "Overlaps.h"
 
@@ -152,6 +154,8 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
     IntervalSums acc;
     Intervals& iv = out.intervals;
     auto last_poll = std::chrono::steady_clock::now();
+    const bool implicit = p.scheme == Scheme::Implicit;
+    ImplicitScheme scheme(p, implicit ? n : 0);
 
     auto fail = [&](std::int64_t step, std::int64_t disk, const std::string& what) {
         out.status = Status::Unstable;
@@ -173,13 +177,23 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
         bool ok;
         if (snap) {
             out.snapshots.push_back({step, s.time, s.lx, s.ly, {}, s.x, s.y});
-            ok = contact_forces<Law, Friction, true>(pa, 0, ps, &out.snapshots.back().contacts);
+            std::vector<ContactRecord>* rec = &out.snapshots.back().contacts;
+            ok = implicit ? scheme.forces(pa, s.fn.data(), dt_m.data(), ps, rec)
+                          : contact_forces<Law, Friction, true>(pa, 0, ps, rec);
             ++next_snapshot;
+        } else if (implicit) {
+            ok = scheme.forces(pa, s.fn.data(), dt_m.data(), ps, nullptr);
         } else {
             const std::int64_t done = simd_pairs(path, pa, Law, Friction, ps);
             ok = done >= 0 && contact_forces<Law, Friction, false>(pa, done, ps, nullptr);
         }
         if (!ok) return fail(step, -1, "two disks with coincident centres");
+        if (implicit && scheme.failed()) {
+            fail(step, -1, scheme.failure());
+            out.status = Status::SolverFailed;
+            scheme.totals(out);
+            return;
+        }
         const StepSums sums = reduce(ps);
 
         const double area = s.lx * s.ly;
@@ -254,6 +268,7 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
             const double open = (cell_area - disk_area) + oc.lens_sum;
             iv.open_area.push_back(open);
             iv.open_area_fraction.push_back(open / cell_area);
+            if (implicit) scheme.end_interval(iv, acc.contacts);
             acc.reset();
             if (hooks.on_interval && !hooks.on_interval(iv, step + 1)) {
                 out.status = Status::Interrupted;
@@ -288,6 +303,7 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
         }
     }
     out.refreshes = list.refreshes();
+    if (implicit) scheme.totals(out);
 }
 
 }  // namespace
@@ -296,6 +312,8 @@ PhaseResult run_phase(State& s, const Params& p, const Hooks& hooks) {
     PhaseResult out;
     const bool friction = p.mu > 0.0;
     const Path path = selected_path();
+    if (p.scheme == Scheme::Implicit && p.law != ForceLaw::ViscousPlastic)
+        throw std::invalid_argument("the implicit scheme is for the viscous-plastic law only");
     if (p.law == ForceLaw::ViscousPlastic) {
         if (friction) time_loop<ForceLaw::ViscousPlastic, true>(s, p, hooks, path, out);
         else time_loop<ForceLaw::ViscousPlastic, false>(s, p, hooks, path, out);

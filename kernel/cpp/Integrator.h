@@ -16,7 +16,10 @@ namespace floedem {
 // (2 / w) (sqrt(1 + z^2) - z), written as (2 / w) / (sqrt(1 + z^2) + z) to avoid cancellation.
 double oscillator_dt(double k, double c, double m);
 
-enum class Status : int { Completed = 0, Stopped = 1, Unstable = 2, Interrupted = 3 };
+enum class Status : int {
+    Completed = 0, Stopped = 1, Unstable = 2, Interrupted = 3,
+    SolverFailed = 4,  // the implicit scheme's contact solve ended far above its tolerance
+};
 
 // Per-interval averages (over every step of the interval) and end-of-interval values.
 struct Intervals {
@@ -30,6 +33,12 @@ struct Intervals {
     // (cell minus disks plus lenses, m2) with its fraction of the cell
     std::vector<std::int64_t> overlaps, unloaded_overlaps;
     std::vector<double> overlap_mean, open_area, open_area_fraction;
+    // the implicit scheme only (Implicit.h): sweeps per step (mean, most), the largest final
+    // residual (units of P*), and the tangential forces that jumped from one Coulomb cap to
+    // the other in one step (mean per step, and over the contacts)
+    std::vector<double> solver_sweeps;
+    std::vector<std::int64_t> solver_sweeps_max;
+    std::vector<double> solver_residual, slip_reversal, slip_reversal_fraction;
     std::size_t size() const { return time.size(); }
 };
 
@@ -50,6 +59,10 @@ struct PhaseResult {
     double bad_time = 0.0;
     std::int64_t bad_disk = -1;
     std::string what;
+    // the implicit scheme's solves: steps, sweeps (sum and most in one step), the largest
+    // final residual (units of P*)
+    std::int64_t solver_steps = 0, solver_sweeps = 0, solver_sweeps_max = 0;
+    double solver_residual_max = 0.0, solver_residual_last = 0.0;
     Intervals intervals;
     std::vector<Snapshot> snapshots;
 };

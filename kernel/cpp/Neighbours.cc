@@ -147,8 +147,9 @@ void NeighbourList::refresh(State& s, double margin) {
               [this](std::uint64_t a, std::uint64_t b) { return keys_[a] < keys_[b]; });
 
     std::vector<std::int32_t> pi(np), pj(np), sx(np), sy(np);
-    std::vector<double> ft(np, 0.0);
+    std::vector<double> ft(np, 0.0), fn(np, 0.0);
     std::vector<std::int8_t> fs(np, 0);
+    const bool has_fn = s.fn.size() == s.n_pairs();
     std::size_t old = 0;
     const std::size_t n_old = s.n_pairs();
     for (std::size_t k = 0; k < np; ++k) {
@@ -162,7 +163,12 @@ void NeighbourList::refresh(State& s, double margin) {
             const std::uint64_t ok = (static_cast<std::uint64_t>(s.pair_i[old]) << 32) |
                                      static_cast<std::uint32_t>(s.pair_j[old]);
             if (ok < key) { ++old; continue; }
-            if (ok == key) { ft[k] = s.ft[old]; fs[k] = s.fstate[old]; ++old; }
+            if (ok == key) {
+                ft[k] = s.ft[old];
+                fs[k] = s.fstate[old];
+                if (has_fn) fn[k] = s.fn[old];
+                ++old;
+            }
             break;
         }
     }
@@ -171,6 +177,7 @@ void NeighbourList::refresh(State& s, double margin) {
     s.shift_x.swap(sx);
     s.shift_y.swap(sy);
     s.ft.swap(ft);
+    s.fn.swap(fn);
     s.fstate.swap(fs);
     s.disp_x.assign(n, 0.0);
     s.disp_y.assign(n, 0.0);

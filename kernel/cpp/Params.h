@@ -13,6 +13,18 @@ enum class ForceLaw : int {
     Elastic = 1,         // preparation: kn * overlap (+ cn * closing speed), no tension
 };
 
+// The time scheme of the normal force: explicit (eq. 2 with the force of eq. 4 at the old
+// velocity) or implicit (the force at the velocity it produces; Implicit.h).
+enum class Scheme : int { Explicit = 0, Implicit = 1 };
+
+// Settings of the implicit scheme's contact solver (projected Gauss-Seidel, Implicit.h).
+struct SolverSettings {
+    double tolerance = 1e-4;       // residual that ends the sweeps, in units of P*
+    std::int64_t max_sweeps = 100; // most sweeps per step
+    double relaxation = 1.0;       // over-relaxation factor, in (0, 2)
+    double fail_factor = 100.0;    // fail where the residual ends above this many tolerances
+};
+
 // A phase stops early, at the end of an interval, once every enabled bound holds.
 struct StopCriteria {
     bool enabled = false;
@@ -42,6 +54,8 @@ struct Params {
     // with p the previous step's pressure. Disabled when servo_pressure <= 0.
     double servo_pressure = 0.0;
     StopCriteria stop;
+    Scheme scheme = Scheme::Explicit;
+    SolverSettings solver;
     std::vector<std::int64_t> snapshot_steps;  // step indices within the phase, sorted
 };
 

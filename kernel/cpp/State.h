@@ -22,6 +22,8 @@ struct State {
     std::vector<std::int32_t> pair_i, pair_j, shift_x, shift_y;
     std::vector<double> ft;              // tangential force history (on j along t), N
     std::vector<std::int8_t> fstate;     // 0: no normal force, 1: creeping, 2: failing
+    std::vector<double> fn;              // normal force of the last implicit step (N): the
+                                         // solver's warm start; explicit phases carry it
     // peculiar displacement since the last refresh, and the growth of space since then
     std::vector<double> disp_x, disp_y;
     double growth_x = 1.0, growth_y = 1.0;

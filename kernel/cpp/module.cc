@@ -75,6 +75,9 @@ State state_from_dict(const py::dict& d) {
         s.shift_y = column<std::int32_t>(d, "shifts", np, 2, 1);
         s.ft = column<double>(d, "ft", np, 1, 0);
         s.fstate = column<std::int8_t>(d, "fstate", np, 1, 0);
+        // the implicit scheme's warm start; a state without it starts from zero forces
+        s.fn = (d.contains("fn") && !d["fn"].is_none()) ? column<double>(d, "fn", np, 1, 0)
+                                                         : std::vector<double>(np, 0.0);
         s.disp_x = column<double>(d, "disp", n, 2, 0);
         s.disp_y = column<double>(d, "disp", n, 2, 1);
         auto g = column<double>(d, "growth", 2, 1, 0);
@@ -108,6 +111,7 @@ py::dict state_to_dict(const State& s) {
     d["shifts"] = stack(s.shift_x, s.shift_y);
     d["ft"] = vec(s.ft);
     d["fstate"] = vec(s.fstate);
+    d["fn"] = vec(s.fn);
     d["disp"] = stack(s.disp_x, s.disp_y);
     d["growth"] = vec(std::vector<double>{s.growth_x, s.growth_y});
     return d;
@@ -136,6 +140,16 @@ Params params_from_dict(const py::dict& d) {
     p.max_move_fraction = d["max_move_fraction"].cast<double>();
     p.servo_pressure = d["servo_pressure"].cast<double>();
     p.snapshot_steps = d["snapshot_steps"].cast<std::vector<std::int64_t>>();
+    if (d.contains("scheme")) {
+        const auto scheme = d["scheme"].cast<std::string>();
+        if (scheme == "explicit") p.scheme = Scheme::Explicit;
+        else if (scheme == "implicit") p.scheme = Scheme::Implicit;
+        else throw std::invalid_argument("scheme must be 'explicit' or 'implicit', got " + scheme);
+        p.solver.tolerance = d["solver_tolerance"].cast<double>();
+        p.solver.max_sweeps = d["solver_max_sweeps"].cast<std::int64_t>();
+        p.solver.relaxation = d["solver_relaxation"].cast<double>();
+        p.solver.fail_factor = d["solver_fail_factor"].cast<double>();
+    }
     if (d.contains("stop") && !d["stop"].is_none()) {
         py::dict c = d["stop"].cast<py::dict>();
         p.stop.enabled = true;
@@ -155,7 +169,8 @@ py::array_t<double> tensors(const std::vector<double>& flat) {
 }
 
 py::dict result_to_dict(const PhaseResult& r) {
-    static const char* names[] = {"completed", "stopped", "unstable", "interrupted"};
+    static const char* names[] = {"completed", "stopped", "unstable", "interrupted",
+                                  "solver_failed"};
     py::dict d;
     d["status"] = names[static_cast<int>(r.status)];
     d["steps"] = r.steps;
@@ -164,6 +179,11 @@ py::dict result_to_dict(const PhaseResult& r) {
     d["bad_time"] = r.bad_time;
     d["bad_disk"] = r.bad_disk;
     d["what"] = r.what;
+    d["solver_steps"] = r.solver_steps;
+    d["solver_sweeps"] = r.solver_sweeps;
+    d["solver_sweeps_max"] = r.solver_sweeps_max;
+    d["solver_residual_max"] = r.solver_residual_max;
+    d["solver_residual_last"] = r.solver_residual_last;
     const Intervals& iv = r.intervals;
     py::dict v;
     v["time"] = vec(iv.time);
@@ -185,6 +205,13 @@ py::dict result_to_dict(const PhaseResult& r) {
     v["overlap_mean"] = vec(iv.overlap_mean);
     v["open_area"] = vec(iv.open_area);
     v["open_area_fraction"] = vec(iv.open_area_fraction);
+    if (r.solver_steps > 0 || !iv.solver_sweeps.empty()) {  // the implicit scheme
+        v["solver_sweeps"] = vec(iv.solver_sweeps);
+        v["solver_sweeps_max"] = vec(iv.solver_sweeps_max);
+        v["solver_residual"] = vec(iv.solver_residual);
+        v["slip_reversal"] = vec(iv.slip_reversal);
+        v["slip_reversal_fraction"] = vec(iv.slip_reversal_fraction);
+    }
     d["intervals"] = v;
     py::list snaps;
     for (const Snapshot& s : r.snapshots) {

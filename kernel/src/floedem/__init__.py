@@ -7,8 +7,10 @@ from .kernel import (
     InstabilityError,
     Phase,
     PhaseResult,
+    SolverError,
     State,
     Stop,
+    implicit_time_step,
     run_phase,
     time_step,
 )
@@ -16,6 +18,6 @@ from .kernel import (
 __version__ = "0.1.0"
 
 __all__ = [
-    "BUILD_FLAGS", "KERNEL_HASH", "InstabilityError", "Phase", "PhaseResult", "State", "Stop",
-    "run_phase", "time_step", "__version__",
+    "BUILD_FLAGS", "KERNEL_HASH", "InstabilityError", "Phase", "PhaseResult", "SolverError", "State",
+    "Stop", "implicit_time_step", "run_phase", "time_step", "__version__",
 ]

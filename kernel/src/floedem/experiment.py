@@ -39,6 +39,12 @@ class Experiment:
     snapshot_times: tuple = ()
     set: str = ""
     size: str = "normal"
+    # the time scheme and the implicit solver's settings (floedem.Phase)
+    scheme: str = "explicit"
+    solver_tolerance: float = 1e-4
+    solver_max_sweeps: int = 100
+    solver_relaxation: float = 1.0
+    solver_fail_factor: float = 100.0
 
     def validate(self) -> None:
         if self.orientation not in ORIENTATIONS:
@@ -59,7 +65,9 @@ class Experiment:
             law="viscous_plastic", duration=self.duration, interval=self.interval,
             strain_rate=self.strain_rate, mu=self.mu, kv=self.kv, ks=self.ks, pstar=self.pstar,
             safety_factor=self.safety_factor, margin=self.margin,
-            snapshot_times=tuple(self.snapshot_times),
+            snapshot_times=tuple(self.snapshot_times), scheme=self.scheme,
+            solver_tolerance=self.solver_tolerance, solver_max_sweeps=self.solver_max_sweeps,
+            solver_relaxation=self.solver_relaxation, solver_fail_factor=self.solver_fail_factor,
         )
 
 
@@ -93,6 +101,19 @@ _INTERVAL_VARS = {
     "open_area_fraction": (("interval",), "1", "open_area over the cell area"),
 }
 
+# the implicit scheme's solver, per interval (floedem.kernel.Phase.scheme = "implicit")
+_IMPLICIT_VARS = {
+    "solver_sweeps": (("interval",), "1", "mean number of solver sweeps per step"),
+    "solver_sweeps_max": (("interval",), "1", "most solver sweeps in one step"),
+    "solver_residual": (("interval",), "1",
+                        "largest final solver residual of a step, in units of P*"),
+    "slip_reversal": (("interval",), "1",
+                      "mean number per step of contacts whose tangential force jumped from "
+                      "one Coulomb cap to the opposite one"),
+    "slip_reversal_fraction": (("interval",), "1",
+                               "slip_reversal over the mean number of contacts"),
+}
+
 
 def run_experiment(sample: io.Sample, exp: Experiment,
                    progress: Optional[Callable[[str], None]] = None,
@@ -116,8 +137,9 @@ def run_experiment(sample: io.Sample, exp: Experiment,
     out, res = run_phase(state, phase, report)
     wall = _time.perf_counter() - t0
     iv = res.intervals
+    names = {**_INTERVAL_VARS, **(_IMPLICIT_VARS if exp.scheme == "implicit" else {})}
     data = {name: xr.Variable(dims, iv[name], {"units": u, "long_name": ln})
-            for name, (dims, u, ln) in _INTERVAL_VARS.items()}
+            for name, (dims, u, ln) in names.items()}
     ds = xr.Dataset(data, coords={"i": ["x", "y"], "j": ["x", "y"], "axis": ["x", "y"]})
     a = dataclasses.asdict(exp)
     a.pop("snapshot_times")
@@ -132,6 +154,8 @@ def run_experiment(sample: io.Sample, exp: Experiment,
         neighbour_refreshes=res.refreshes, above_stable_limit=int(res.above_stable_limit),
         K=float(sample.attrs["prep_mean_diameter"]) * exp.e_c * exp.kv / exp.pstar,
         wall_time_s=wall,
+        solver_sweeps_mean=res.solver_sweeps_mean, solver_sweeps_max=res.solver_sweeps_max,
+        solver_residual_max=res.solver_residual_max,
     )
     ds.attrs.update(a)
     ds.attrs.update(io.provenance())

@@ -41,6 +41,7 @@ STATE_VARS = {
     "fstate": (("pair",), "1", "normal force state: 0 none, 1 creeping, 2 failing"),
     "disp": (("disk", "axis"), "m", "peculiar displacement since the last neighbour refresh"),
     "growth": (("axis",), "1", "growth of space since the last neighbour refresh"),
+    "fn": (("pair",), "N", "normal contact force of the last implicit step (solver warm start)"),
 }
 
 

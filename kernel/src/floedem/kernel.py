@@ -21,6 +21,7 @@ KERNEL_HASH: str = _kernel.KERNEL_HASH
 BUILD_FLAGS: str = _kernel.BUILD_FLAGS
 
 LAWS = ("viscous_plastic", "elastic")
+SCHEMES = ("explicit", "implicit")
 
 
 class InstabilityError(RuntimeError):
@@ -32,6 +33,16 @@ class InstabilityError(RuntimeError):
         super().__init__(f"unstable at step {step} (t = {time:.6g} s{where}): {what}")
 
 
+class SolverError(RuntimeError):
+    """The implicit scheme's contact solve ended far above its tolerance (more than
+    ``solver_fail_factor`` times ``solver_tolerance``) at its sweep limit."""
+
+    def __init__(self, what: str, step: int, time: float, residual: float, tolerance: float):
+        self.what, self.step, self.time = what, step, time
+        self.residual, self.tolerance = residual, tolerance
+        super().__init__(f"implicit solve failed at step {step} (t = {time:.6g} s): {what}")
+
+
 @dataclass
 class State:
     """Disks, cell and contact history; arrays are float64 unless noted.
@@ -40,7 +51,9 @@ class State:
     ``omega`` (N,) rad/s, ``radius``, ``mass``, ``inertia`` (N,), ``cell`` (2,) side lengths
     in m. The neighbour block (``pairs`` ... ``growth``) is None for a fresh sample and is
     filled by the kernel; it carries the tangential-force history and what the neighbour
-    list needs to continue a run bitwise.
+    list needs to continue a run bitwise. ``fn`` (optional: zeros where absent) holds each
+    pair's normal force at the last implicit step, the warm start of the implicit solver
+    (explicit phases carry it unchanged).
     """
 
     x: np.ndarray
@@ -58,8 +71,10 @@ class State:
     fstate: Optional[np.ndarray] = None  # (P,) int8: 0 no force, 1 creeping, 2 failing
     disp: Optional[np.ndarray] = None    # (N, 2) peculiar displacement since refresh, m
     growth: Optional[np.ndarray] = None  # (2,) growth of space since refresh
+    fn: Optional[np.ndarray] = None      # (P,) normal force of the last implicit step, N
 
-    NEIGHBOUR_FIELDS = ("pairs", "shifts", "ft", "fstate", "disp", "growth")
+    NEIGHBOUR_FIELDS = ("pairs", "shifts", "ft", "fstate", "disp", "growth", "fn")
+    OPTIONAL_FIELDS = ("fn",)  # of the neighbour block
 
     @classmethod
     def from_disks(cls, x, radius, cell, rho: float = 1.0, v=None, omega=None) -> "State":
@@ -98,8 +113,8 @@ class State:
 
     def to_kernel(self) -> dict:
         d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
-        if self.pairs is None:
-            for k in self.NEIGHBOUR_FIELDS:
+        for k in self.NEIGHBOUR_FIELDS:
+            if self.pairs is None or d[k] is None:
                 d.pop(k)
         return d
 
@@ -146,6 +161,16 @@ class Phase:
     drag: float = 0.0  # background drag on peculiar motion (1/s), for preparation only
     stop: Optional[Stop] = None
     snapshot_times: tuple = ()
+    # the time scheme (explicit: eq. 2 with the force at the old velocity; implicit: the normal
+    # force at the velocity it produces, floedem._kernel's Implicit.h) and the implicit
+    # solver's settings: residual tolerance in units of P*, most sweeps per step,
+    # over-relaxation factor, and the residual over the tolerance at the sweep limit above
+    # which the phase fails (math.inf: never; a fixed number of sweeps)
+    scheme: str = "explicit"
+    solver_tolerance: float = 1e-4
+    solver_max_sweeps: int = 100
+    solver_relaxation: float = 1.0
+    solver_fail_factor: float = 100.0
 
 
 @dataclass
@@ -168,9 +193,17 @@ class PhaseResult:
     refreshes: int
     safety_factor: float
     snapshots: list = field(default_factory=list)
+    scheme: str = "explicit"
+    # the implicit scheme's solves (zero for the explicit scheme): mean and most sweeps per
+    # step, the largest final residual of a step (units of P*)
+    solver_sweeps_mean: float = 0.0
+    solver_sweeps_max: int = 0
+    solver_residual_max: float = 0.0
 
     @property
     def above_stable_limit(self) -> bool:
+        """The step is past the stability limit of its scheme's rule (eq. 10 for the explicit
+        scheme, :func:`implicit_time_step` for the implicit one)."""
         return self.safety_factor > 1.0
 
 
@@ -273,7 +306,8 @@ def validate_state(state: State) -> None:
         )
     if state.pairs is not None:
         p = state.pairs.shape[0] if state.pairs.ndim == 2 else -1
-        missing = [k for k in State.NEIGHBOUR_FIELDS if getattr(state, k) is None]
+        missing = [k for k in State.NEIGHBOUR_FIELDS
+                   if k not in State.OPTIONAL_FIELDS and getattr(state, k) is None]
         if missing:
             raise ValueError(f"neighbour block incomplete: {missing} missing")
         _check_array("pairs", state.pairs, (p, 2), np.int32)
@@ -282,6 +316,11 @@ def validate_state(state: State) -> None:
         _check_array("fstate", state.fstate, (p,), np.int8)
         _check_array("disp", state.disp, (n, 2))
         _check_array("growth", state.growth, (2,))
+        if state.fn is not None:
+            _check_array("fn", state.fn, (p,))
+            if np.any(state.fn < 0):
+                k = int(np.argmin(state.fn))
+                raise ValueError(f"fn must be non-negative, got {state.fn[k]!r} for pair {k}")
         if np.any((state.fstate < 0) | (state.fstate > 2)):
             k = int(np.argwhere((state.fstate < 0) | (state.fstate > 2))[0][0])
             raise ValueError(f"fstate must be 0, 1 or 2, got {state.fstate[k]!r} for pair {k}")
@@ -308,6 +347,7 @@ def validate_phase(phase: Phase) -> None:
         raise ValueError(
             f"interval {phase.interval!r} must divide duration {phase.duration!r} a whole number of times"
         )
+    validate_solver(phase)
     for name in ("mu", "kv", "ks", "pstar", "kn", "cn", "servo_pressure", "drag"):
         _check_finite_positive(name, getattr(phase, name), allow_zero=True)
     if phase.law == "viscous_plastic":
@@ -335,23 +375,77 @@ def validate_phase(phase: Phase) -> None:
                 raise ValueError(f"stop.{f.name} must be a number, got {v!r}")
 
 
+def validate_solver(phase: Phase) -> None:
+    """The scheme and the implicit solver's settings (checked whatever the scheme)."""
+    if not isinstance(phase.scheme, str) or phase.scheme not in SCHEMES:
+        raise ValueError(f"scheme must be one of {SCHEMES}, got {phase.scheme!r}")
+    _check_finite_positive("solver_tolerance", phase.solver_tolerance)
+    n = phase.solver_max_sweeps
+    if not (isinstance(n, (int, np.integer)) and not isinstance(n, (bool, np.bool_))
+            and 1 <= n <= MAX_STEPS):
+        raise ValueError(f"solver_max_sweeps must be a whole number from 1 to {MAX_STEPS}, "
+                         f"got {n!r}")
+    w = phase.solver_relaxation
+    if not (_is_real(w) and _finite(w) and 0 < w < 2):
+        raise ValueError(f"solver_relaxation must lie in (0, 2) (projected Gauss-Seidel "
+                         f"converges there), got {w!r}")
+    f = phase.solver_fail_factor
+    if not (_is_real(f) and not math.isnan(f) and f >= 1):
+        raise ValueError(f"solver_fail_factor must be at least 1 (math.inf: never fail), "
+                         f"got {f!r}")
+    if phase.scheme == "implicit":
+        if phase.law != "viscous_plastic":
+            raise ValueError(f"the implicit scheme is for the viscous-plastic law only, got "
+                             f"law {phase.law!r}")
+        if _is_real(phase.kv) and math.isinf(phase.kv):
+            raise ValueError(
+                "kv = inf is the zero-compliance limit, not a run: the implicit problem's matrix "
+                "W + I / (kv dt) becomes W, which is singular for a network with more contacts "
+                "than degrees of freedom (forces and stresses not unique); run large finite kv "
+                "(1e4, 1e5, 1e6) and take the limit")
+
+
+def implicit_time_step(state: State, phase: Phase) -> float:
+    """The stable step (s) of the implicit scheme, whose normal force is unconditionally
+    stable: the explicit tangential spring (eq. 6) of two touching disks. Its relative
+    tangential velocity at the contact, u_t = (v_2 - v_1) . t - w_1 r_1 - w_2 r_2, obeys
+    u_t'' = -ks (1/m_1 + 1/m_2 + r_1^2/I_1 + r_2^2/I_2) u_t (translation and rotation of both
+    disks), and the leapfrog of eq. (1)-(2) with the incremental spring is stable for
+    dt < 2 / omega, omega^2 = ks (1/m_1 + 1/m_2 + r_1^2/I_1 + r_2^2/I_2); taken for the two
+    disks with the largest 1/m + r^2/I (for uniform disks, I = m r^2 / 2: dt < 2 sqrt(m / (6 ks))
+    for two of the lightest). Like eq. (10) it is an upper bound: a disk with several
+    sticking contacts lowers the real limit (the safety factor covers it). The spring is
+    there whatever mu, so mu = 0 uses the same rule."""
+    q = np.sort(1.0 / state.mass + state.radius**2 / state.inertia)[::-1]
+    inv_mass = float(q[0] + (q[1] if q.size > 1 else q[0]))
+    return 2.0 / math.sqrt(phase.ks * inv_mass)
+
+
 def time_step(state: State, phase: Phase) -> tuple[float, float, int, int]:
-    """SPEC eq. (10) for the lightest disk, times the safety factor, rounded down so that a
+    """The stable step of the phase's scheme, times the safety factor, rounded down so that a
     whole number of steps fills each interval. Returns (dt, dt_limit, interval_steps,
     n_intervals).
 
-    The oscillator is k = ks, c = kv in the viscous-plastic phase and k = kn, c = cn while
-    preparing (with friction, the stiffer of kn and ks, since the tangential spring also acts).
+    Explicit scheme: SPEC eq. (10) for the lightest disk, the oscillator k = ks, c = kv in the
+    viscous-plastic phase and k = kn, c = cn while preparing (with friction, the stiffer of kn
+    and ks, since the tangential spring also acts). Implicit scheme:
+    :func:`implicit_time_step`.
     """
     m = float(np.min(state.mass))
-    if phase.law == "viscous_plastic":
-        k, c = phase.ks, phase.kv
+    if phase.scheme == "implicit":
+        k, c = phase.ks, 0.0
+        dt_limit = implicit_time_step(state, phase)
+        rule = "the implicit scheme's rule (tangential spring)"
     else:
-        k, c = (max(phase.kn, phase.ks) if phase.mu > 0 else phase.kn), phase.cn
-    dt_limit = _kernel.oscillator_dt(k, c, m)
+        if phase.law == "viscous_plastic":
+            k, c = phase.ks, phase.kv
+        else:
+            k, c = (max(phase.kn, phase.ks) if phase.mu > 0 else phase.kn), phase.cn
+        dt_limit = _kernel.oscillator_dt(k, c, m)
+        rule = "eq. (10)"
     target = phase.safety_factor * dt_limit
     if not (math.isfinite(target) and target > 0):
-        raise ValueError(f"the time step of eq. (10) is {dt_limit!r} s for the lightest disk "
+        raise ValueError(f"the time step of {rule} is {dt_limit!r} s for the lightest disk "
                          f"(mass {m!r} kg, k = {k!r} N/m, c = {c!r} N s/m), times safety_factor "
                          f"{phase.safety_factor!r}: no usable time step")
     per_interval = phase.interval / target * (1 - 1e-12)
@@ -402,16 +496,28 @@ def run_phase(
         drag=float(phase.drag),
         stop=None if phase.stop is None else dataclasses.asdict(phase.stop),
         snapshot_steps=snapshot_steps,
+        scheme=phase.scheme,
+        solver_tolerance=float(phase.solver_tolerance),
+        solver_max_sweeps=int(phase.solver_max_sweeps),
+        solver_relaxation=float(phase.solver_relaxation),
+        solver_fail_factor=float(phase.solver_fail_factor),
     )
     out_state, res = _kernel.run_phase(state.to_kernel(), params, progress)
     if res["status"] == "unstable":
         raise InstabilityError(res["what"], res["bad_step"], res["bad_time"], res["bad_disk"])
+    if res["status"] == "solver_failed":
+        raise SolverError(res["what"], res["bad_step"], res["bad_time"],
+                          res["solver_residual_last"], float(phase.solver_tolerance))
     if res["status"] == "interrupted":  # a callback asked to stop without raising
         raise KeyboardInterrupt("phase interrupted")
     result = PhaseResult(
         intervals=res["intervals"], status=res["status"], dt=dt, dt_limit=dt_limit,
         steps=res["steps"], interval_steps=interval_steps, n_intervals=n_intervals,
         refreshes=res["refreshes"], safety_factor=float(phase.safety_factor),
-        snapshots=res["snapshots"],
+        snapshots=res["snapshots"], scheme=phase.scheme,
+        solver_sweeps_mean=(res["solver_sweeps"] / res["solver_steps"]
+                            if res["solver_steps"] else 0.0),
+        solver_sweeps_max=int(res["solver_sweeps_max"]),
+        solver_residual_max=float(res["solver_residual_max"]),
     )
     return State.from_kernel(out_state), result
