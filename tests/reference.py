@@ -12,6 +12,11 @@ Conventions (SPEC 3-5):
   w_i r_i t, disk j's with -w_j r_j t); Ft = clamp(Ft_old - ks dt Ut, -mu Fn, mu Fn).
 - force on j: Fn n + Ft t, on i the opposite; torque on each disk p: -r_p Ft.
 - a contact is a pair whose centres are closer than r_i + r_j; when it opens its Ft is dropped.
+- the implicit scheme (``implicit_step``): the normal forces F solve the box-constrained
+  problem 0 <= F <= P* for w = A F + q, A = J M^-1 J^T + I / (kv dt), q = un* / dt, with J the
+  normal rows (un = J v + space part), un* the separating speed at v* = v + dt M^-1 (tangential
+  spring capped against the warm-start normal force); F = 0 needs w >= 0, F = P* needs w <= 0,
+  else w = 0. The step's tangential force is the spring capped against F.
 - the census at an interval end (``census``): the overlapping pairs of the state then, those
   whose normal force under the law (before the no-tension cut) is not positive at that state
   with the next step's rate of space, their mean overlap over the mean diameter, and the void
@@ -178,6 +183,84 @@ class Reference:
             record=c,
         )
 
+    def implicit_problem(self, law: Law, fn_warm: dict) -> dict:
+        """The implicit step's box-constrained problem at the current state (see the module
+        docstring). ``fn_warm``: {(i, j): normal force of the last step}, the warm start whose
+        Coulomb cap the tangential force of v* uses. Returns the contacts (``c``, as
+        :meth:`contacts`), A, q, the uncapped spring ``ft_trial`` and the rates."""
+        ex, ey = self.rate(law)
+        c = self.contacts(law, ex, ey)
+        i, j, n, t, r = c["i"], c["j"], c["n"], c["t"], self.r
+        space_rate = np.array([-ex, -ey])  # eps_s = diag(-ex, -ey)
+        d = self._sep(i, j)
+        u = self.v[j] - self.v[i] + space_rate * d
+        ut = np.sum(u * t, axis=1) - self.w[i] * r[i] - self.w[j] * r[j]
+        ft_trial = self.ft[c["k"]] - law.ks * law.dt * ut
+        warm = np.array([min(law.pstar, max(0.0, fn_warm.get((int(a), int(b)), 0.0)))
+                         for a, b in zip(i, j)])
+        ft_lag = np.clip(ft_trial, -law.mu * warm, law.mu * warm)
+        m = len(i)
+        nd = len(self.r)
+        # generalized velocities (vx, vy) per disk; J_n: un = (v_j - v_i) . n (+ space part)
+        jn = np.zeros((m, 2 * nd))
+        rows = np.arange(m)
+        jn[rows, 2 * j], jn[rows, 2 * j + 1] = n[:, 0], n[:, 1]
+        jn[rows, 2 * i], jn[rows, 2 * i + 1] = -n[:, 0], -n[:, 1]
+        minv = np.repeat(1.0 / self.m, 2)
+        f_t = np.zeros(2 * nd)
+        f_on_j = ft_lag[:, None] * t
+        np.add.at(f_t, 2 * j, f_on_j[:, 0])
+        np.add.at(f_t, 2 * j + 1, f_on_j[:, 1])
+        np.add.at(f_t, 2 * i, -f_on_j[:, 0])
+        np.add.at(f_t, 2 * i + 1, -f_on_j[:, 1])
+        v_star = self.v.reshape(-1) + law.dt * minv * f_t
+        space = np.sum((space_rate * d) * n, axis=1)
+        un_star = jn @ v_star + space
+        a = (jn * minv) @ jn.T + np.eye(m) / (law.kv * law.dt)
+        return dict(c=c, A=a, q=un_star / law.dt, ft_trial=ft_trial, ex=ex, ey=ey)
+
+    def _sep(self, i, j):
+        sep = self.x[j] - self.x[i]
+        return sep - self.cell * np.round(sep / self.cell)
+
+    def implicit_step(self, law: Law, fn_warm: dict, solve=None) -> dict:
+        """One implicit step (eq. 1-2 with the normal forces of :meth:`implicit_problem`),
+        solved by ``solve(A, q, pstar) -> F`` (default :func:`box_lcp`). Returns what
+        :meth:`step` returns, with ``F`` (per contact) and the problem."""
+        prob = self.implicit_problem(law, fn_warm)
+        c, ex, ey = prob["c"], prob["ex"], prob["ey"]
+        f_n = (solve or box_lcp)(prob["A"], prob["q"], law.pstar)
+        f_t = np.clip(prob["ft_trial"], -law.mu * f_n, law.mu * f_n)
+        i, j, n, t = c["i"], c["j"], c["n"], c["t"]
+        state = np.where(f_n <= 0.0, 0, np.where(f_n >= law.pstar, 2, 1))
+        prev = self.force_state[c["k"]]
+        chatter = ((prev == 0) & (state == 2)) | ((prev == 2) & (state == 0))
+        self.ft[:] = 0.0
+        self.force_state[:] = 0
+        self.ft[c["k"]] = f_t
+        self.force_state[c["k"]] = state
+        f_on_j = f_n[:, None] * n + f_t[:, None] * t
+        force = np.zeros_like(self.x)
+        np.add.at(force, j, f_on_j)
+        np.add.at(force, i, -f_on_j)
+        torque = np.zeros_like(self.w)
+        np.add.at(torque, i, -self.r[i] * f_t)
+        np.add.at(torque, j, -self.r[j] * f_t)
+        area = self.cell[0] * self.cell[1]
+        w = c["reach"] / area
+        sigma_n = np.einsum("k,ka,kb->ab", w * f_n, n, n)
+        sigma_t = np.einsum("k,ka,kb->ab", w * f_t, n, t)
+        self.pressure_prev = 0.5 * np.trace(sigma_n + sigma_t)
+        self.v = self.v + force * (law.dt / self.m[:, None])
+        self.w = self.w + torque * (law.dt / self.inertia)
+        rate = law.dt * np.array([ex, ey])
+        self.x = self.x + law.dt * self.v - rate * self.x
+        self.cell = self.cell - rate * self.cell
+        self.time += law.dt
+        return dict(sigma_n=sigma_n, sigma_t=sigma_t, contacts=len(f_n),
+                    failing=int(np.sum(state == 2)), chatter=int(np.sum(chatter)), F=f_n,
+                    Ft=f_t, pairs=list(zip(i.tolist(), j.tolist())), problem=prob)
+
     # --- derived quantities -------------------------------------------------------------
 
     @property
@@ -260,6 +343,19 @@ class Reference:
         result = {k: np.array(v) for k, v in out.items()}
         result["steps"] = steps
         return result
+
+
+def box_lcp(a, q, upper):
+    """The solution of 0 <= F <= upper for w = A F + q (A symmetric positive definite): the
+    minimiser of F.A.F / 2 + q.F over the box, i.e. with A = L L^T the bounded least-squares
+    problem |L^T F + L^-1 q| -> min, solved by the Bounded-Variable Least-Squares active-set
+    method (finite, exact to round-off; nothing like Gauss-Seidel)."""
+    from scipy.optimize import lsq_linear
+
+    low = np.linalg.cholesky(a)
+    sol = lsq_linear(low.T, -np.linalg.solve(low, q), bounds=(0.0, upper), method="bvls",
+                     tol=1e-15, lsmr_tol=None)
+    return np.clip(sol.x, 0.0, upper)
 
 
 def lens_area(a, b, d):

@@ -72,16 +72,34 @@ def experiment(argv=None) -> int:
     ap.add_argument("--pstar", type=float, default=d.pstar)
     ap.add_argument("--snapshot", type=float, action="append", default=[],
                     help="record the contact network at this time (s; repeatable)")
+    ap.add_argument("--scheme", choices=("explicit", "implicit"), default=d.scheme, help=(
+        "time scheme of the normal force: explicit (the step bound by kv, eq. 10) or implicit "
+        "(the force at the velocity it produces; the step bound by the tangential spring, "
+        "floedem.implicit_time_step)"))
+    ap.add_argument("--solver-tolerance", type=float, default=d.solver_tolerance,
+                    help="implicit solve: residual that ends the sweeps, in units of P*")
+    ap.add_argument("--solver-max-sweeps", type=int, default=d.solver_max_sweeps,
+                    help="implicit solve: most projected Gauss-Seidel sweeps per step")
+    ap.add_argument("--solver-relaxation", type=float, default=d.solver_relaxation,
+                    help="implicit solve: over-relaxation factor, in (0, 2)")
+    ap.add_argument("--solver-fail-factor", type=float, default=d.solver_fail_factor, help=(
+        "implicit solve: fail where the residual ends above this many tolerances "
+        "(inf: never, for a fixed number of sweeps)"))
     a = ap.parse_args(argv)
     sample = io.read_sample(a.sample)
     exp = Experiment(
         mu=float(sample.attrs["mu"]) if a.mu is None else a.mu, kv=a.kv, e_c=a.e_c, e_v=a.e_v,
         orientation=a.orientation, duration=a.duration, interval=a.interval,
         safety_factor=a.safety_factor, margin=a.margin, ks=a.ks, pstar=a.pstar,
-        snapshot_times=tuple(a.snapshot))
+        snapshot_times=tuple(a.snapshot), scheme=a.scheme, solver_tolerance=a.solver_tolerance,
+        solver_max_sweeps=a.solver_max_sweeps, solver_relaxation=a.solver_relaxation,
+        solver_fail_factor=a.solver_fail_factor)
     ds = run_experiment(sample, exp, progress=_log, sample_file=a.sample)
     io.write_atomic(ds, a.output)
-    _log(f"wrote {a.output} ({ds.attrs['steps']} steps, dt = {ds.attrs['dt']:.4g} s) "
+    solve = (f", {ds.attrs['solver_sweeps_mean']:.3g} sweeps per step (most "
+             f"{ds.attrs['solver_sweeps_max']}), residual at most "
+             f"{ds.attrs['solver_residual_max']:.3g} P*" if a.scheme == "implicit" else "")
+    _log(f"wrote {a.output} ({ds.attrs['steps']} steps, dt = {ds.attrs['dt']:.4g} s{solve}) "
          f"in {ds.attrs['wall_time_s']:.2f} s")
     return 0
 

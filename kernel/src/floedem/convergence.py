@@ -92,6 +92,25 @@ QUIET = 0.005             # errors under this must never be flagged (0.5%)
 ROUNDOFF = 1e-9           # relative stress difference that counts as "agrees to round-off"
 
 
+# Slip reversals of one implicit experiment above which its step is past the implicit
+# scheme's limit: the largest slip_reversal_fraction (tangential forces that jumped from one
+# Coulomb cap to the opposite one, per contact and step) of the intervals after the first.
+#
+# The implicit scheme is stable in the normal direction whatever the step; its explicit
+# tangential spring is not, and past its limit the Coulomb cap hides the failure (the
+# spring's period-2 mode grows until the cap holds it, then flips the force between +mu F_n
+# and -mu F_n each step). How it was set (one N = 1000 sample, mu = 0.5, isotropic
+# convergence and pure shear, solver tolerance 1e-3 P*; kv = 2000 for 0.03 s and kv = 100 for
+# 0.1 s): the sample's all-sticking contact network has its tangential limit at 0.656 times
+# implicit_time_step (largest eigenvalue of J_t M^-1 J_t^T); at safety factors 0.5 and 0.6
+# the statistic stays at 2e-6 ... 3e-4 (real slip reversals, most in shear), from 0.7 it
+# grows: 6e-5 ... 7e-4 at 0.7, 6e-4 ... 2.3e-2 at 0.8, 2e-2 ... 0.21 at 1.0 (where the stress
+# error reaches 1% of the mean stress and the failing fraction is off by 5%). The threshold
+# flags the runs at 0.8 in isotropic convergence (failing fraction off by 3% at kv = 100) and
+# every run from 1.0 on.
+SLIP_THRESHOLD: float = 1.0e-3
+
+
 class ChatterWarning(UserWarning):
     """An experiment chattered above :data:`CHATTER_THRESHOLD`: its stresses are suspect."""
 
@@ -133,6 +152,37 @@ def check_chatter(ds: xr.Dataset, threshold: Optional[float] = None,
     if flagged and strict:
         raise ChatterError(chatter_message(ds, value, threshold))
     return bool(flagged)
+
+
+class SlipWarning(UserWarning):
+    """An implicit experiment's slip reversals exceeded :data:`SLIP_THRESHOLD`: its step is
+    past the tangential spring's limit."""
+
+
+def slip_statistic(ds: xr.Dataset) -> float:
+    """The largest ``slip_reversal_fraction`` of the intervals after the first (all of them if
+    there is only one); 0 for an explicit experiment, which does not count slip reversals."""
+    if "slip_reversal_fraction" not in ds:
+        return 0.0
+    c = np.asarray(ds["slip_reversal_fraction"].values, dtype=float)
+    return float(np.max(c[1:] if c.size > 1 else c))
+
+
+def check_slip(ds: xr.Dataset, threshold: Optional[float] = None) -> bool:
+    """True if the implicit experiment ``ds`` reversed slip above ``threshold`` (default
+    :data:`SLIP_THRESHOLD`)."""
+    threshold = SLIP_THRESHOLD if threshold is None else float(threshold)
+    return bool(slip_statistic(ds) > threshold)
+
+
+def slip_message(ds: xr.Dataset) -> str:
+    a = ds.attrs
+    return (f"SLIP REVERSAL: implicit experiment kv = {a.get('kv')}, e_c = {a.get('e_c')}, "
+            f"e_v = {a.get('e_v')}, mu = {a.get('mu')}, N = {a.get('n_disks')}, safety factor "
+            f"{a.get('safety_factor')}: slip reversal fraction {slip_statistic(ds):.3g} exceeds "
+            f"the threshold {SLIP_THRESHOLD:.3g} (floedem.convergence.SLIP_THRESHOLD). The step "
+            f"is past the stability limit of the tangential spring: the Coulomb cap keeps the "
+            f"results finite but they are wrong. Lower the safety factor.")
 
 
 # --------------------------------------------------------------------------------------

@@ -15,7 +15,8 @@ import numpy as np
 import xarray as xr
 
 from . import io
-from .convergence import ChatterWarning, chatter_message, check_chatter
+from .convergence import (ChatterWarning, SlipWarning, chatter_message, check_chatter,
+                          check_slip, slip_message)
 from .kernel import Phase, run_phase
 
 ORIENTATIONS = ("x", "y")
@@ -159,9 +160,18 @@ def run_experiment(sample: io.Sample, exp: Experiment,
     )
     ds.attrs.update(a)
     ds.attrs.update(io.provenance())
-    ds.attrs["chatter_flagged"] = int(check_chatter(ds))
-    if ds.attrs["chatter_flagged"]:  # SPEC 6: past the accuracy limit the scheme fails silently
-        warnings.warn(chatter_message(ds), ChatterWarning, stacklevel=2)
+    if exp.scheme == "explicit":
+        ds.attrs["chatter_flagged"] = int(check_chatter(ds))
+        if ds.attrs["chatter_flagged"]:  # SPEC 6: past the accuracy limit it fails silently
+            warnings.warn(chatter_message(ds), ChatterWarning, stacklevel=2)
+    else:
+        # The implicit normal force is stable at any step: a force that flips between 0 and P*
+        # from one step to the next is no sign of instability there (it is still counted).
+        # Its own flag: slip reversals, past the explicit tangential spring's limit.
+        ds.attrs["chatter_flagged"] = 0
+        ds.attrs["slip_flagged"] = int(check_slip(ds))
+        if ds.attrs["slip_flagged"]:
+            warnings.warn(slip_message(ds), SlipWarning, stacklevel=2)
     for k, snap in enumerate(res.snapshots):
         ds = ds.merge(_snapshot_vars(snap, k))
     if res.snapshots:
