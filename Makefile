@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.floedem-installed
 KERNEL_FILES := $(wildcard kernel/cpp/* kernel/src/floedem/*.py) kernel/pyproject.toml kernel/CMakeLists.txt
 
-.PHONY: install reproduce quick test test-slurm benchmarks liggghts calibrate sensitivity report clean-venv
+.PHONY: install reproduce quick test test-slurm benchmarks liggghts siconos calibrate sensitivity report clean-venv
 
 $(STAMP): requirements.lock $(KERNEL_FILES)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -39,6 +39,13 @@ liggghts: export DEBIAN_FRONTEND := noninteractive
 liggghts:
 	command -v liggghts >/dev/null || apt-get install -y --no-install-recommends liggghts \
 	    || { apt-get update && apt-get install -y --no-install-recommends liggghts; }
+
+# Siconos 4.4, the independent reference of the implicit scheme's step (Debian package, for
+# Debian's own /usr/bin/python3; tests/test_kernel_implicit.py runs it in a subprocess)
+siconos: export DEBIAN_FRONTEND := noninteractive
+siconos:
+	/usr/bin/python3 -c "import siconos.numerics" 2>/dev/null || apt-get install -y --no-install-recommends python3-siconos \
+	    || { apt-get update && apt-get install -y --no-install-recommends python3-siconos; }
 
 calibrate: install
 	$(BIN)/snakemake -j2 calibrate

@@ -105,7 +105,7 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m, Pa
     // the sweep order: a greedy edge colouring of the contacts in list order, colour by
     // colour, so that consecutive contacts rarely share a disk (no two of one colour do; a
     // disk with more than 63 contacts puts the rest in the last colour) and the processor can
-    // overlap their updates (measured: 30% less time per sweep than list order)
+    // overlap their updates (measured: about 25% less time per sweep than list order)
     {
         mask_.assign(n, 0);
         colour_.resize(nc);

@@ -19,9 +19,9 @@ enum class Scheme : int { Explicit = 0, Implicit = 1 };
 
 // Settings of the implicit scheme's contact solver (projected Gauss-Seidel, Implicit.h).
 struct SolverSettings {
-    double tolerance = 1e-4;       // residual that ends the sweeps, in units of P*
-    std::int64_t max_sweeps = 100; // most sweeps per step
-    double relaxation = 1.0;       // over-relaxation factor, in (0, 2)
+    double tolerance = 1e-3;       // residual that ends the sweeps, in units of P*
+    std::int64_t max_sweeps = 200; // most sweeps per step
+    double relaxation = 1.4;       // over-relaxation factor, in (0, 2)
     double fail_factor = 100.0;    // fail where the residual ends above this many tolerances
 };
 

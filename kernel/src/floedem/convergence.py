@@ -106,8 +106,9 @@ ROUNDOFF = 1e-9           # relative stress difference that counts as "agrees to
 # the statistic stays at 2e-6 ... 3e-4 (real slip reversals, most in shear), from 0.7 it
 # grows: 6e-5 ... 7e-4 at 0.7, 6e-4 ... 2.3e-2 at 0.8, 2e-2 ... 0.21 at 1.0 (where the stress
 # error reaches 1% of the mean stress and the failing fraction is off by 5%). The threshold
-# flags the runs at 0.8 in isotropic convergence (failing fraction off by 3% at kv = 100) and
-# every run from 1.0 on.
+# flags every run from 0.8 on (there the failing fraction is off by 3% at kv = 100 in
+# isotropic convergence) but kv = 100 in pure shear at 0.8 (6e-4, failing fraction off by
+# 0.9%).
 SLIP_THRESHOLD: float = 1.0e-3
 
 

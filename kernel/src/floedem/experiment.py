@@ -42,9 +42,9 @@ class Experiment:
     size: str = "normal"
     # the time scheme and the implicit solver's settings (floedem.Phase)
     scheme: str = "explicit"
-    solver_tolerance: float = 1e-4
-    solver_max_sweeps: int = 100
-    solver_relaxation: float = 1.0
+    solver_tolerance: float = 1e-3
+    solver_max_sweeps: int = 200
+    solver_relaxation: float = 1.4
     solver_fail_factor: float = 100.0
 
     def validate(self) -> None:

@@ -165,11 +165,13 @@ class Phase:
     # force at the velocity it produces, floedem._kernel's Implicit.h) and the implicit
     # solver's settings: residual tolerance in units of P*, most sweeps per step,
     # over-relaxation factor, and the residual over the tolerance at the sweep limit above
-    # which the phase fails (math.inf: never; a fixed number of sweeps)
+    # which the phase fails (math.inf: never; a fixed number of sweeps). The defaults: measured
+    # on a 1000-disk sample at kv = 2000 (docs/implicit.md): relaxation 1.4 is within 10% of
+    # the fewest sweeps for mu = 0.1, 0.5 and 1 (1.0 takes 1.5 to 2 times as many)
     scheme: str = "explicit"
-    solver_tolerance: float = 1e-4
-    solver_max_sweeps: int = 100
-    solver_relaxation: float = 1.0
+    solver_tolerance: float = 1e-3
+    solver_max_sweeps: int = 200
+    solver_relaxation: float = 1.4
     solver_fail_factor: float = 100.0
 
 
