@@ -8,9 +8,7 @@ import dataclasses
 import json
 import math
 import os
-import shutil
 import subprocess
-import sys
 import warnings
 
 import numpy as np
@@ -194,7 +192,8 @@ def warm_state(seed, nx=5, ny=5):
     return state
 
 
-def problem(state, law):
+def problem(state):
+    """The reference at the state, and the warm-start forces by pair."""
     ref = reference.Reference.from_state(state)
     warm = {(int(a), int(b)): float(f) for (a, b), f in zip(state.pairs, state.fn)}
     return ref, warm
@@ -210,7 +209,7 @@ def test_one_step_matches_the_numpy_reference(seed):
     state = warm_state(seed)
     dt = 2e-5
     out, res = fixed_step(state, dt, solver_relaxation=1.5, **LAW, **CONVERGED)
-    ref, warm = problem(state, None)
+    ref, warm = problem(state)
     law = reference.Law(kv=LAW["kv"], mu=LAW["mu"], ex=0.5, ey=-0.2, dt=dt, pstar=PSTAR)
     r = ref.implicit_step(law, warm)
     assert 0 < r["failing"] < r["contacts"] and np.sum(r["F"] == 0) > 0  # all three regimes
@@ -257,7 +256,7 @@ def test_one_step_matches_siconos_lemke(seed, tmp_path):
     state = warm_state(seed, 4, 4)
     dt = 2e-5
     out, _ = fixed_step(state, dt, **LAW, **CONVERGED)
-    ref, warm = problem(state, None)
+    ref, warm = problem(state)
     law = reference.Law(kv=LAW["kv"], mu=LAW["mu"], ex=0.5, ey=-0.2, dt=dt, pstar=PSTAR)
     prob = ref.implicit_problem(law, warm)
     f = tmp_path / "problem.npz"
@@ -485,3 +484,35 @@ def test_experiment_file_and_cli_record_the_scheme(small_stages, tmp_path):
         assert ds[v].sizes["interval"] == 2 and "units" in ds[v].attrs and "long_name" in ds[v].attrs
     assert cli.main(["experiment", "--sample", str(sample), "--output", str(out),
                      "--scheme", "implicit", "--solver-relaxation", "2.5"]) == 1
+
+
+def test_the_warm_start_survives_a_sample_file(tmp_path):
+    """State.fn is stored with the contact history, so a run continues bitwise from a file."""
+    from floedem import io
+
+    state = warm_state(3, 6, 6)
+    phase = dense_phase(duration=2e-4, interval=2e-4)
+    mid, _ = run_phase(state, phase)
+    assert np.any(mid.fn > 0)
+    path = tmp_path / "mid.nc"
+    io.write_sample(io.Sample(mid, {"stage": "relax"}), path)
+    back = io.read_sample(path).state
+    assert back.fn.tobytes() == mid.fn.tobytes()
+    a, _ = run_phase(mid, phase)
+    b, _ = run_phase(back, phase)
+    assert a.x.tobytes() == b.x.tobytes() and a.fn.tobytes() == b.fn.tobytes()
+
+
+def test_bench_implicit_reports_its_fields(capsys):
+    """The benchmark's JSON (results/benchmarks/implicit.json) on a small, short case."""
+    from floedem import bench_implicit
+
+    assert bench_implicit.main(["--n", "100", "--duration", "0.004", "--ratio", "1"]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    (run,) = out["runs"]
+    for k in ("kernel_s", "steps", "iterations_per_step", "rel_error_mean", "rel_error_dev"):
+        assert math.isfinite(run[k]), k
+    assert run["kv"] == 2000.0 and run["ratio"] == 1.0
+    assert 0 < run["iterations_per_step"] <= 5 and run["steps"] < run["reference_steps"] / 100
+    assert run["rel_error_mean"] < 0.01 and run["rel_error_dev"] < 0.01
+    assert out["implicit"]["solver_fail_factor"] == "inf"
