@@ -15,7 +15,8 @@ import numpy as np
 import xarray as xr
 
 from . import io
-from .convergence import ChatterWarning, chatter_message, check_chatter
+from .convergence import (ChatterWarning, SlipWarning, chatter_message, check_chatter,
+                          check_slip, slip_message)
 from .kernel import Phase, run_phase
 
 ORIENTATIONS = ("x", "y")
@@ -39,6 +40,12 @@ class Experiment:
     snapshot_times: tuple = ()
     set: str = ""
     size: str = "normal"
+    # the time scheme and the implicit solver's settings (floedem.Phase)
+    scheme: str = "explicit"
+    solver_tolerance: float = 1e-3
+    solver_max_sweeps: int = 200
+    solver_relaxation: float = 1.4
+    solver_fail_factor: float = 100.0
 
     def validate(self) -> None:
         if self.orientation not in ORIENTATIONS:
@@ -59,7 +66,9 @@ class Experiment:
             law="viscous_plastic", duration=self.duration, interval=self.interval,
             strain_rate=self.strain_rate, mu=self.mu, kv=self.kv, ks=self.ks, pstar=self.pstar,
             safety_factor=self.safety_factor, margin=self.margin,
-            snapshot_times=tuple(self.snapshot_times),
+            snapshot_times=tuple(self.snapshot_times), scheme=self.scheme,
+            solver_tolerance=self.solver_tolerance, solver_max_sweeps=self.solver_max_sweeps,
+            solver_relaxation=self.solver_relaxation, solver_fail_factor=self.solver_fail_factor,
         )
 
 
@@ -93,6 +102,19 @@ _INTERVAL_VARS = {
     "open_area_fraction": (("interval",), "1", "open_area over the cell area"),
 }
 
+# the implicit scheme's solver, per interval (floedem.kernel.Phase.scheme = "implicit")
+_IMPLICIT_VARS = {
+    "solver_sweeps": (("interval",), "1", "mean number of solver sweeps per step"),
+    "solver_sweeps_max": (("interval",), "1", "most solver sweeps in one step"),
+    "solver_residual": (("interval",), "1",
+                        "largest final solver residual of a step, in units of P*"),
+    "slip_reversal": (("interval",), "1",
+                      "mean number per step of contacts whose tangential force jumped from "
+                      "one Coulomb cap to the opposite one"),
+    "slip_reversal_fraction": (("interval",), "1",
+                               "slip_reversal over the mean number of contacts"),
+}
+
 
 def run_experiment(sample: io.Sample, exp: Experiment,
                    progress: Optional[Callable[[str], None]] = None,
@@ -116,8 +138,9 @@ def run_experiment(sample: io.Sample, exp: Experiment,
     out, res = run_phase(state, phase, report)
     wall = _time.perf_counter() - t0
     iv = res.intervals
+    names = {**_INTERVAL_VARS, **(_IMPLICIT_VARS if exp.scheme == "implicit" else {})}
     data = {name: xr.Variable(dims, iv[name], {"units": u, "long_name": ln})
-            for name, (dims, u, ln) in _INTERVAL_VARS.items()}
+            for name, (dims, u, ln) in names.items()}
     ds = xr.Dataset(data, coords={"i": ["x", "y"], "j": ["x", "y"], "axis": ["x", "y"]})
     a = dataclasses.asdict(exp)
     a.pop("snapshot_times")
@@ -132,12 +155,23 @@ def run_experiment(sample: io.Sample, exp: Experiment,
         neighbour_refreshes=res.refreshes, above_stable_limit=int(res.above_stable_limit),
         K=float(sample.attrs["prep_mean_diameter"]) * exp.e_c * exp.kv / exp.pstar,
         wall_time_s=wall,
+        solver_sweeps_mean=res.solver_sweeps_mean, solver_sweeps_max=res.solver_sweeps_max,
+        solver_residual_max=res.solver_residual_max,
     )
     ds.attrs.update(a)
     ds.attrs.update(io.provenance())
-    ds.attrs["chatter_flagged"] = int(check_chatter(ds))
-    if ds.attrs["chatter_flagged"]:  # SPEC 6: past the accuracy limit the scheme fails silently
-        warnings.warn(chatter_message(ds), ChatterWarning, stacklevel=2)
+    if exp.scheme == "explicit":
+        ds.attrs["chatter_flagged"] = int(check_chatter(ds))
+        if ds.attrs["chatter_flagged"]:  # SPEC 6: past the accuracy limit it fails silently
+            warnings.warn(chatter_message(ds), ChatterWarning, stacklevel=2)
+    else:
+        # The implicit normal force is stable at any step: a force that flips between 0 and P*
+        # from one step to the next is no sign of instability there (it is still counted).
+        # Its own flag: slip reversals, past the explicit tangential spring's limit.
+        ds.attrs["chatter_flagged"] = 0
+        ds.attrs["slip_flagged"] = int(check_slip(ds))
+        if ds.attrs["slip_flagged"]:
+            warnings.warn(slip_message(ds), SlipWarning, stacklevel=2)
     for k, snap in enumerate(res.snapshots):
         ds = ds.merge(_snapshot_vars(snap, k))
     if res.snapshots:
