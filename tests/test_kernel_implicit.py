@@ -495,7 +495,7 @@ def test_the_warm_start_survives_a_sample_file(tmp_path):
     mid, _ = run_phase(state, phase)
     assert np.any(mid.fn > 0)
     path = tmp_path / "mid.nc"
-    io.write_sample(io.Sample(mid, {"stage": "relax"}), path)
+    io.write_sample(io.Sample(mid, {"stage": "relax", "n_disks": mid.n, "seed": 0, "mu": 0.5}), path)
     back = io.read_sample(path).state
     assert back.fn.tobytes() == mid.fn.tobytes()
     a, _ = run_phase(mid, phase)
