@@ -1,17 +1,22 @@
-"""Small helpers for the workflow's scripts: a job log with times, and its final line."""
+"""Small helpers for the workflow's scripts: a job log with times (Python warnings and the logging
+module included), and its final line."""
 
 from __future__ import annotations
 
 import contextlib
+import logging
 import sys
 import time
+import warnings
 from pathlib import Path
 
 
 @contextlib.contextmanager
 def job_log(path):
     """Yields ``log(msg)``, which writes time-stamped lines to ``path`` (and stderr); the last
-    line states the job's wall time, or the error that ended it."""
+    line states the job's wall time, or the error that ended it. Inside the block, Python
+    warnings (every one, each time it is raised: a repeated ChatterWarning names another run)
+    and the records of the ``logging`` module (INFO and above) go to the same log."""
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     with open(path, "w") as f:
@@ -20,12 +25,40 @@ def job_log(path):
             print(line, file=f, flush=True)
             print(line, file=sys.stderr, flush=True)
 
+        def show(message, category, filename, lineno, file=None, line=None):
+            log(f"WARNING {category.__name__}: {message} ({Path(filename).name}:{lineno})")
+
+        handler = _LogHandler(log)
+        root = logging.getLogger()
+        level = root.level
+        root.addHandler(handler)
+        root.setLevel(min(level, logging.INFO) if level else logging.INFO)
         try:
-            yield log
+            with warnings.catch_warnings():
+                warnings.simplefilter("always")
+                warnings.showwarning = show
+                yield log
         except BaseException as e:
             log(f"failed after {time.perf_counter() - t0:.2f} s: {type(e).__name__}: {e}")
             raise
+        finally:
+            root.removeHandler(handler)
+            root.setLevel(level)
         log(f"done: wall time {time.perf_counter() - t0:.2f} s")
+
+
+class _LogHandler(logging.Handler):
+    """Records of the logging module as lines of a job log."""
+
+    def __init__(self, log):
+        super().__init__(logging.INFO)
+        self._log = log
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            self._log(f"{record.levelname} {record.name}: {record.getMessage()}")
+        except Exception:  # noqa: BLE001 (logging must never end a job)
+            self.handleError(record)
 
 
 def code_hash(*modules: str) -> str:
