@@ -42,6 +42,9 @@ experiments:
   e_v: [0.02, 0.01, 0.005, 0.0, -0.01, -0.02]   # variable principal strain rates
   orientations: [x, y]        # e_c on x, then on y
   margin: 0.1                 # (choice) neighbour-list skin over the mean diameter
+  allow_flagged: false        # experiments whose time step is past its limit (chatter_flagged,
+                              #   above_stable_limit) stop every product with an error naming
+                              #   them; true carries them, marked flagged (floedem.flags)
   # per kv: duration and averaging interval (docs/model.md section 7), time-step safety factor
   # (choice, docs/choices.md: the fastest with stress error < 1% and chatter under a tenth of
   # the flag threshold, results/tables/runtime_vs_error.csv, results/tables/stability.csv)

@@ -10,6 +10,7 @@ experiments:
   e_v: [0.02, 0.0, -0.02]
   orientations: [x, y]
   margin: 0.1
+  allow_flagged: false
   timing:
     - {kv: 25, duration: 0.04, interval: 0.01, safety_factor: 0.3}
     - {kv: 100, duration: 0.04, interval: 0.01, safety_factor: 0.2}

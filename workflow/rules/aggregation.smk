@@ -1,5 +1,6 @@
 # Yield curves per set: principal stresses per strain-rate ratio, averaged over samples and
-# both orientations, with their spread and the raw per-run values.
+# both orientations, with their spread and the raw per-run values; flagged experiments refused
+# unless experiments.allow_flagged, then marked (floedem.flags).
 
 rule aggregate:
     input:
@@ -9,6 +10,7 @@ rule aggregate:
     params:
         curve_key=aggregate_curve_key,
         times=aggregate_times,
+        flags=flag_policy(),
         code=ANALYSIS_CODE,
     log:
         "logs/aggregation/{set}.log",

@@ -12,8 +12,8 @@ EXPERIMENT_CODE = code_hash("kernel", "io", "experiment", "convergence")
 CALIBRATION_CODE = code_hash("kernel", "io", "samples", "experiment", "convergence", "analysis",
                              "calibration")
 CALIBRATION_TABLE_CODE = code_hash("calibration", "plots_calibration")
-ANALYSIS_CODE = code_hash("analysis", "plots", "experiment")
-CLAIMS_CODE = code_hash("analysis", "claims", "experiment")
+ANALYSIS_CODE = code_hash("analysis", "plots", "experiment", "flags")
+CLAIMS_CODE = code_hash("analysis", "claims", "experiment", "flags")
 
 wildcard_constraints:
     mu=r"[0-9.]+",
@@ -79,6 +79,13 @@ def timing(kv):
         if float(row["kv"]) == float(kv):
             return row
     raise ValueError(f"experiments.timing has no entry for kv = {kv}")
+
+
+def flag_policy():
+    """What a product does with flagged experiments (floedem.flags): refuse them unless
+    experiments.allow_flagged; the timing and the stability table name the fix."""
+    return dict(allow=bool(config["experiments"]["allow_flagged"]),
+                timing=config["experiments"]["timing"], stability="results/tables/stability.csv")
 
 
 def rates(kind):

@@ -50,7 +50,7 @@ properties:
   experiments:
     type: object
     additionalProperties: false
-    required: [e_c, e_v, orientations, margin, timing]
+    required: [e_c, e_v, orientations, margin, allow_flagged, timing]
     properties:
       e_c: {type: number, not: {const: 0}}
       e_v: {type: array, minItems: 1, items: {$ref: "#/definitions/rate"}, uniqueItems: true}
@@ -60,6 +60,7 @@ properties:
         uniqueItems: true
         items: {enum: [x, y]}
       margin: {$ref: "#/definitions/positive"}
+      allow_flagged: {type: boolean}
       timing:
         type: array
         minItems: 1

@@ -1,13 +1,19 @@
-"""Assemble one set's yield curves from its experiments (rule aggregate)."""
+"""Assemble one set's yield curves from its experiments (rule aggregate); flagged experiments
+are refused unless the config allows them (floedem.flags)."""
 from floedem import io
 from floedem.analysis import assemble
+from floedem.flags import Advice
 from floedem.workflow_support import job_log
 
 with job_log(snakemake.log[0]) as log:
     set_name = snakemake.wildcards.set
+    policy = snakemake.params.flags
     log(f"{set_name}: {len(snakemake.input)} experiments")
     yc = assemble([io.open_dataset(p) for p in snakemake.input], set_name,
-                  snakemake.params.curve_key, times=snakemake.params.times)
+                  snakemake.params.curve_key, times=snakemake.params.times,
+                  allow_flagged=policy["allow"],
+                  advice=Advice.from_config(policy["timing"], policy["stability"]))
     yc.attrs.update(io.provenance())
     io.write_atomic(yc, snakemake.output[0])
-    log(f"{set_name}: curves {list(yc['curve'].values)}, ratios {list(yc['ratio'].values)}")
+    log(f"{set_name}: curves {list(yc['curve'].values)}, ratios {list(yc['ratio'].values)}, "
+        f"{yc.attrs['flagged_experiments']} flagged experiments")

@@ -58,6 +58,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from .flags import Advice, check as check_flags, flagged_runs, is_flagged
 from .io import write_csv_atomic
 
 # --------------------------------------------------------------------------------------
@@ -324,7 +325,8 @@ def _nanstat(a: np.ndarray, fn: str, axis: int = -1, ddof: int = 0) -> np.ndarra
 
 def assemble(datasets: Iterable, set_name: str, curve_key: str,
              times: Optional[Sequence[float]] = None,
-             time_tolerance: Optional[float] = None) -> xr.Dataset:
+             time_tolerance: Optional[float] = None, allow_flagged: bool = False,
+             advice: Optional[Advice] = None) -> xr.Dataset:
     """Yield curves of one set (SPEC 8), for ``results/yield_curves/<set>.nc``.
 
     ``datasets``: experiment datasets (or paths to their netCDF files). ``curve_key``: what
@@ -339,6 +341,12 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
     over the runs of a (curve, ratio), sigma_c with sigma_c and sigma_v with sigma_v; std
     uses ddof = 1 (NaN for a single run). Raw per-run values are kept as ``<name>_raw``
     (NaN where a run is absent).
+
+    Flagged experiments (:mod:`floedem.flags`: time step past its limit) are refused, in one
+    :class:`~floedem.flags.FlaggedRunsError` that lists them and names the fix (``advice``:
+    the config's timing and the measured limits); with ``allow_flagged`` they are carried, and
+    ``flagged_raw`` (curve, ratio, run) and ``flagged`` (curve, ratio: any of its runs) mark
+    them.
     """
     if curve_key not in CURVE_KEYS:
         raise ValueError(f"curve_key must be one of {CURVE_KEYS}, got {curve_key!r}")
@@ -352,6 +360,8 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
     if not exps:
         raise ValueError(f"set {set_name!r}: no experiments")
     exps = _companions(exps, set_name, curve_key)
+    check_flags((r for ds in exps for r in flagged_runs([ds])), allow_flagged,
+                f"set {set_name!r}", advice)
 
     records = []
     for ds in exps:
@@ -404,6 +414,7 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
     seed = np.full((len(values), n_run), -1, dtype=np.int64)
     orient = np.full((len(values), n_run), "", dtype=object)
     sample = np.full((len(values), n_run), "", dtype=object)
+    flagged = np.zeros(shape, dtype=bool)
     for v, ratio, run_key, p, a in records:
         c, r = values.index(v), ratios.index(ratio)
         k = runs[v].index(run_key)
@@ -415,6 +426,7 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
             raw[name][c, r, k] = float(a[name]) if name in ("e_c", "e_v") else p[name]
         seed[c, k], orient[c, k] = run_key
         sample[c, k] = str(a.get("sample_file", ""))
+        flagged[c, r, k] = is_flagged(a)
 
     dims3, dims2 = ("curve", "ratio", "run"), ("curve", "ratio")
     out = xr.Dataset(coords={
@@ -454,6 +466,10 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
         put(f"{name}_minus_last", dims2, _nanstat(raw[name] - raw[f"{name}_last"], "mean"), units,
             f"{long_name}: yield point minus the last interval alone, mean over runs")
     put("n_runs", dims2, n_runs.astype(np.int64), "1", "number of runs averaged")
+    put("flagged_raw", dims3, flagged, "1", "the run is flagged: its time step is past its limit "
+        "(chatter_flagged or above_stable_limit, floedem.flags)")
+    put("flagged", dims2, flagged.any(axis=-1), "1", "a run averaged into the point is flagged: "
+        "its time step is past its limit (chatter_flagged or above_stable_limit, floedem.flags)")
     kv = np.array(curve_params["kv"], dtype=float)
     d = np.array(curve_params["mean_diameter"], dtype=float)
     put("K", dims2, d[:, None] * out["e_c"].values * kv[:, None] / pstar, "1",
@@ -482,6 +498,7 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
                   else "tensor mean of the interval averages after the first interval"),
         "sign_convention": "compression and convergence positive",
         "n_experiments": len({id(r[4]) for r in records}),
+        "flagged_experiments": len({id(r[4]) for r in records if is_flagged(r[4])}),
         "kernel_hash": ",".join(hashes),
     })
     if curve_key == "time":
@@ -500,6 +517,9 @@ def load_yield_curve(path) -> xr.Dataset:
     for key in ("set", "curve_key", "pstar"):
         if key not in ds.attrs:
             raise ValueError(f"{path}: not a yield-curve file (no attribute {key!r})")
+    if "flagged" not in ds:
+        raise ValueError(f"{path}: no variable 'flagged': made by an older floedem, before "
+                         f"flagged runs were marked; rebuild it (snakemake -j2 {path})")
     for name in ("orientation", "size", "sample_file", "curve_value"):
         if name in ds and ds[name].dtype.kind in "SO":
             ds[name] = ds[name].astype(str).astype(object)

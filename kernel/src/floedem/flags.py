@@ -1,0 +1,236 @@
+"""Flagged experiments: runs whose time step is past its limit (docs/model.md section 6), and
+what every product does with them.
+
+An experiment is *flagged* when either attribute that :func:`floedem.experiment.run_experiment`
+sets on it is 1:
+
+- ``chatter_flagged``: its chatter statistic (:func:`floedem.convergence.chatter_statistic`)
+  exceeds :data:`floedem.convergence.CHATTER_THRESHOLD`, past the accuracy limit, where the
+  explicit scheme fails silently (finite, plausible, wrong);
+- ``above_stable_limit``: its safety factor exceeds 1, the oscillator limit of eq. (10).
+
+By default every product refuses flagged experiments: :func:`check` raises one
+:class:`FlaggedRunsError` that lists them (file, kv, ratio, orientation, seed, each flag with
+its value) and names the setting that fixes them (:class:`Advice`). With the config's opt-in
+``experiments.allow_flagged: true`` they are carried instead, with a
+:class:`FlaggedRunsWarning` in the job's log: every point or row that a flagged experiment
+contributes to is marked (a ``flagged`` variable or column), and every figure draws
+:data:`LABEL` over the flagged points. The run-time-against-error and stability study runs
+past the limits on purpose: it marks its flagged runs and never refuses them.
+
+Runs made in memory (the calibration and sensitivity variants) keep one record per
+experiment along the dimension ``run`` (:func:`run_records`), read back by :func:`runs_of`.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterable, Mapping, Optional, Sequence
+
+import numpy as np
+
+FLAGS = ("chatter_flagged", "above_stable_limit")
+LABEL = "flagged (time step past its limit)"
+ALLOW_KEY = "experiments.allow_flagged"
+STABILITY_TABLE = "results/tables/stability.csv"
+
+# the per-run records of in-memory runs: name -> (units, long_name), variables run_<name>
+RUN_VARS = {
+    "kv": ("N s m-1", "viscous coefficient of the run"),
+    "ratio": ("1", "strain-rate ratio e_v / e_c of the run"),
+    "orientation": ("1", "axis of the constant strain rate of the run"),
+    "seed": ("1", "sample seed of the run"),
+    "safety_factor": ("1", "time-step safety factor of the run"),
+    "chatter": ("1", "chatter statistic of the run: largest chatter_fraction after the first "
+                     "interval"),
+    "chatter_flagged": ("1", "1 where the run's chatter exceeds the threshold "
+                             "(floedem.convergence.CHATTER_THRESHOLD)"),
+    "above_stable_limit": ("1", "1 where the run's safety factor exceeds 1 (eq. 10)"),
+}
+
+
+class FlaggedRunsError(ValueError):
+    """Flagged experiments reached a product that refuses them (the message lists them and
+    names the setting that fixes them); ``runs`` holds the :class:`FlaggedRun` records."""
+
+    def __init__(self, message: str, runs: Sequence["FlaggedRun"]):
+        super().__init__(message)
+        self.runs = list(runs)
+
+
+class FlaggedRunsWarning(UserWarning):
+    """Flagged experiments were carried into a product, marked (``experiments.allow_flagged``)."""
+
+
+@dataclass(frozen=True)
+class FlaggedRun:
+    """One experiment and its flags; ``source`` names where it came from (its file)."""
+
+    source: str
+    kv: float
+    ratio: float
+    orientation: str
+    seed: int
+    safety_factor: float
+    chatter: float
+    chatter_flagged: int = 0
+    above_stable_limit: int = 0
+
+    @property
+    def flagged(self) -> bool:
+        return bool(self.chatter_flagged or self.above_stable_limit)
+
+    def describe(self) -> str:
+        from .convergence import CHATTER_THRESHOLD
+
+        why = []
+        if self.chatter_flagged:
+            why.append(f"chatter_flagged = 1 (chatter fraction {self.chatter:.3g} > threshold "
+                       f"{CHATTER_THRESHOLD:.3g})")
+        if self.above_stable_limit:
+            why.append(f"above_stable_limit = 1 (safety factor {self.safety_factor:g} > 1, "
+                       "eq. (10))")
+        return (f"{self.source}: kv = {self.kv:g}, ratio = {self.ratio:g}, orientation "
+                f"{self.orientation}, seed {self.seed}: " + "; ".join(why))
+
+
+def is_flagged(attrs: Mapping) -> bool:
+    """True if either flag of an experiment's attributes is set (absent flags: not set)."""
+    return any(int(attrs.get(name, 0)) for name in FLAGS)
+
+
+def _source(ds, source: Optional[str]) -> str:
+    if source is not None:
+        return str(source)
+    return str(ds.encoding.get("source") or "(in memory)")
+
+
+def runs_of(ds, source: Optional[str] = None) -> list:
+    """Every experiment of ``ds`` as a :class:`FlaggedRun`: one for an experiment's dataset,
+    one per record for a dataset with :func:`run_records` (dimension ``run``)."""
+    src = _source(ds, source)
+    if "run_chatter_flagged" in ds:
+        v = {name: ds[f"run_{name}"].values for name in RUN_VARS}
+        return [FlaggedRun(src, float(v["kv"][k]), float(v["ratio"][k]),
+                           str(v["orientation"][k]), int(v["seed"][k]),
+                           float(v["safety_factor"][k]), float(v["chatter"][k]),
+                           int(v["chatter_flagged"][k]), int(v["above_stable_limit"][k]))
+                for k in range(ds.sizes["run"])]
+    from .convergence import chatter_statistic
+
+    a = ds.attrs
+    chatter = chatter_statistic(ds) if "chatter_fraction" in ds else math.nan
+    return [FlaggedRun(src, float(a["kv"]), round(float(a["e_v"]) / float(a["e_c"]), 9),
+                       str(a["orientation"]), int(a["seed"]), float(a["safety_factor"]),
+                       chatter, int(a.get("chatter_flagged", 0)),
+                       int(a.get("above_stable_limit", 0)))]
+
+
+def flagged_runs(datasets: Iterable, sources: Optional[Sequence[str]] = None) -> list:
+    """The flagged :class:`FlaggedRun` of every dataset given (experiments or run records)."""
+    datasets = list(datasets)
+    sources = list(sources) if sources is not None else [None] * len(datasets)
+    return [r for ds, s in zip(datasets, sources) for r in runs_of(ds, s) if r.flagged]
+
+
+def run_records(experiments: Sequence) -> "xr.Dataset":  # noqa: F821
+    """One record per experiment dataset (dimension ``run``, variables ``run_<name>`` of
+    :data:`RUN_VARS`) for a product that keeps no experiment files."""
+    import xarray as xr
+
+    runs = [r for ds in experiments for r in runs_of(ds, "")]
+    data = {}
+    for name, (units, long_name) in RUN_VARS.items():
+        values = [getattr(r, name) for r in runs]
+        data[f"run_{name}"] = xr.Variable(("run",), np.array(values, dtype=str if name ==
+                                                             "orientation" else None),
+                                          {"units": units, "long_name": long_name})
+    data["run_chatter"].attrs["missing"] = "allowed"
+    return xr.Dataset(data)
+
+
+@dataclass(frozen=True)
+class Advice:
+    """What fixes a flagged experiment: the safety factor of its kv's entry of
+    ``experiments.timing``, lowered under the limits that the stability study measured
+    (``results/tables/stability.csv``: ``sf_recommended``, ``sf_accuracy``) where known, else
+    under the limit its flags know (1, eq. (10), for ``above_stable_limit``)."""
+
+    timing: tuple = ()                                 # (kv, safety_factor) per entry, in order
+    limits: dict = field(default_factory=dict)         # kv -> (sf_accuracy, sf_recommended)
+    stability: str = ""                                # the file the limits come from
+
+    @classmethod
+    def from_config(cls, timing: Optional[Sequence[Mapping]] = None,
+                    stability=None) -> "Advice":
+        """From ``experiments.timing`` and the stability table (where it exists)."""
+        entries = tuple((float(e["kv"]), float(e["safety_factor"])) for e in timing or ())
+        limits = {}
+        if stability is not None and Path(stability).is_file():
+            import pandas as pd
+
+            table = pd.read_csv(stability)
+            for row in table.itertuples():
+                limits[float(row.kv)] = (float(row.sf_accuracy), float(row.sf_recommended))
+        return cls(entries, limits, str(stability) if limits else "")
+
+    def fix(self, kv: float, safety_factor: float, above: bool) -> str:
+        """The change that fixes the runs at ``kv`` (run at ``safety_factor``; ``above``: one
+        of them is past eq. (10)'s limit)."""
+        index = next((k for k, (v, _) in enumerate(self.timing) if math.isclose(v, kv)), None)
+        if index is None:
+            setting, now = f"the safety_factor of the experiments.timing entry with kv: {kv:g}", \
+                safety_factor
+        else:
+            setting, now = f"experiments.timing[{index}].safety_factor", self.timing[index][1]
+        head = f"lower {setting} (kv = {kv:g}, now {now:g})"
+        accuracy, recommended = next((lim for v, lim in self.limits.items()
+                                      if math.isclose(v, kv)), (math.nan, math.nan))
+        measured = f"measured in {self.stability}"
+        if math.isfinite(recommended) and recommended < now:
+            return (f"{head} to the recommended {recommended:g} (under the accuracy limit "
+                    f"{accuracy:g}, {measured})")
+        if math.isfinite(accuracy) and accuracy < now:
+            return f"{head} under its accuracy limit {accuracy:g} ({measured})"
+        if above:
+            return (f"{head} under 1, the oscillator limit of eq. (10) (the accuracy limit "
+                    f"lies lower: `snakemake -j2 benchmarks` measures it, {STABILITY_TABLE})")
+        if math.isfinite(accuracy) or math.isfinite(recommended):
+            return (f"{head} below {now:g}: these runs chatter under the measured limits "
+                    f"(recommended {recommended:g}, accuracy limit {accuracy:g}, {measured})")
+        return (f"{head} below {now:g}: its accuracy limit is not known here "
+                f"(`snakemake -j2 benchmarks` measures it, {STABILITY_TABLE})")
+
+
+def message(runs: Sequence[FlaggedRun], what: str, advice: Optional[Advice] = None) -> str:
+    """The error of :func:`check`: every flagged run, then the fix per kv."""
+    advice = advice or Advice()
+    lines = [f"{what}: {len(runs)} flagged experiment(s), time step past its limit "
+             "(docs/model.md section 6):"]
+    lines += [f"  - {r.describe()}" for r in runs]
+    fixes = []
+    for kv in sorted({r.kv for r in runs}):
+        at = [r for r in runs if r.kv == kv]
+        fixes.append(advice.fix(kv, max(r.safety_factor for r in at),
+                                any(r.above_stable_limit for r in at)))
+    lines.append("To fix them, " + "; ".join(fixes) + f". Or set {ALLOW_KEY}: true to carry "
+                 "them into the products, marked as flagged.")
+    return "\n".join(lines)
+
+
+def check(runs: Iterable[FlaggedRun], allow: bool, what: str,
+          advice: Optional[Advice] = None) -> list:
+    """Refuse the flagged ``runs`` (:class:`FlaggedRunsError`) unless ``allow``; with
+    ``allow``, warn (:class:`FlaggedRunsWarning`) and return them."""
+    flagged = [r for r in runs if r.flagged]
+    if not flagged:
+        return flagged
+    if not allow:
+        raise FlaggedRunsError(message(flagged, what, advice), flagged)
+    warnings.warn(f"{what}: carrying {len(flagged)} flagged experiment(s), marked as flagged "
+                  f"({ALLOW_KEY} is true):\n" + "\n".join(f"  - {r.describe()}" for r in flagged),
+                  FlaggedRunsWarning, stacklevel=2)
+    return flagged
