@@ -550,7 +550,7 @@ def test_table1_columns_and_values(tmp_path):
     df = pd.read_csv(path)
     assert tuple(df.columns) == an.TABLE1_COLUMNS == (
         "mu", "sigma1_dev_normal", "sigma1_dev_tangential", "sigma1_dev_total",
-        "sigma1_dev_total_std", "n_runs")
+        "sigma1_dev_total_std", "n_runs", "flagged")
     assert list(df["mu"]) == [0.1, 0.5, 1.0]
     assert list(df["n_runs"]) == [6, 6, 6]
     assert np.allclose(df["sigma1_dev_normal"] + df["sigma1_dev_tangential"],
@@ -574,7 +574,7 @@ def test_yield_fits_columns(tmp_path):
         "mean_normality_deviation_deg", "n_points", "fit_n_params", "teardrop_n_params",
         "lens_n_params", "teardrop_fit_P", "teardrop_fit_rms", "teardrop_fit_n_params",
         "lens_fit_P", "lens_fit_rms", "lens_fit_n_params", "ellipse_aic", "teardrop_fit_aic",
-        "lens_fit_aic")
+        "lens_fit_aic", "flagged")
     assert list(df["curve"]) == ["mu=0.1", "mu=0.5", "mu=1", "kv=25", "kv=2000"]
     assert list(df["set"]) == ["friction"] * 3 + ["damping"] * 2
     assert df["ellipse_aspect_ratio"].iloc[4] == pytest.approx(1.5, rel=1e-6)

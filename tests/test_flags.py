@@ -166,3 +166,105 @@ def test_a_yield_curve_file_without_marks_is_refused(tmp_path):
     yc.drop_vars(["flagged", "flagged_raw"]).to_netcdf(path)
     with pytest.raises(ValueError, match="flagged.*rebuild"):
         an.load_yield_curve(path)
+
+
+# --------------------------------------------------------------------------------------
+# the tables: a flagged column, always, true exactly where a flagged run contributes
+# --------------------------------------------------------------------------------------
+
+def key_of(ds):
+    a = ds.attrs
+    return (a["mu"], a["kv"], a["size"], a["ratio"], a["seed"], a["orientation"])
+
+
+def flag_where(runs, which, chatter=2e-3):
+    return [flag(ds, chatter=chatter) if key_of(ds) in which else flag(ds) for ds in runs]
+
+
+@pytest.fixture(scope="module")
+def flagged_sets():
+    """Every set with a few flagged runs, and the (curve, ratio) points each flags."""
+    friction = []
+    for mu, (P, e) in {0.1: (6.0, 2.2), 0.5: (10.0, 2.0), 1.0: (12.0, 1.8)}.items():
+        friction += ellipse_set(P, e, mu=mu, seeds=(0, 1))
+    friction = flag_where(friction, {(0.5, 100.0, "normal", -1.0, 0, "x")})
+    damping, _ = damping_runs()
+    sweeps = [flag(ds) for ds in ellipse_set(14.0, 1.6, kv=2000.0, seeds=(0,), n_intervals=15,
+                                             interval=0.002, set_name="damping",
+                                             ratios=(1.0, 0.0, -1.0))]
+    divergence = []
+    for r in (-1.5, -3.0, -5.0):
+        for o in ("x", "y"):
+            bad = (r, o) == (-5.0, "y")  # flagged, and ends at 0.02 s: not in the 0.03 s curve
+            ds = make_experiment(0, 0, ratio=r, orientation=o, seed=0, kv=2000.0,
+                                 set_name="divergence", n_intervals=10 if bad else 15,
+                                 interval=0.002,
+                                 drift=lambda t, r=r: ((9 + 1.2 * r) * PSTAR * (1 - 10 * t),
+                                                       (1 + 0.8 * r) * PSTAR * (1 - 10 * t)))
+            divergence.append(flag(ds, chatter=1e-3) if bad else flag(ds))
+    normal = ellipse_set(10.0, 2.0, seeds=(0, 1, 2), ratios=(1.0, 0.0, -1.0))
+    doubled = ellipse_set(10.5, 2.0, seeds=(0, 1, 2), ratios=(1.0, 0.0, -1.0),
+                          set_name="size_check", size="doubled")
+    size = flag_where(normal + doubled, {(0.5, 100.0, "doubled", 0.0, 1, "y")})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", flags.FlaggedRunsWarning)
+        curves = {
+            "friction": an.assemble(friction, "friction", "mu", allow_flagged=True),
+            "damping": an.assemble(damping, "damping", "kv", allow_flagged=True),
+            "divergence": an.assemble(divergence + sweeps, "divergence", "time",
+                                      times=[0.01, 0.02, 0.03], allow_flagged=True),
+            "size_check": an.assemble(size, "size_check", "size", allow_flagged=True),
+        }
+    points = {"friction": {("mu=0.5", -1.0)},
+              "damping": {("kv=2000", -1.0), ("kv=2000", 1.0)},
+              "divergence": {("t=0.01", -5.0), ("t=0.02", -5.0)},
+              "size_check": {("size=doubled", 0.0)}}
+    return curves, points
+
+
+def test_the_marks_of_each_set_are_where_its_flagged_runs_are(flagged_sets):
+    curves, points = flagged_sets
+    for name, yc in curves.items():
+        marked = {(str(yc["curve"].values[c]), float(yc["ratio"].values[r]))
+                  for c, r in zip(*np.nonzero(yc["flagged"].values))}
+        assert marked == points[name], name
+
+
+def test_table1_is_flagged_where_its_pure_shear_point_is(flagged_sets, tmp_path):
+    curves, _ = flagged_sets
+    path = an.write_table1(curves["friction"], tmp_path / "table1.csv")
+    t = pd.read_csv(path)
+    assert list(t.columns) == list(an.TABLE1_COLUMNS) and t.columns[-1] == "flagged"
+    assert dict(zip(t["mu"], t["flagged"])) == {0.1: False, 0.5: True, 1.0: False}
+
+
+def test_yield_fits_are_flagged_per_curve(flagged_sets, tmp_path):
+    curves, points = flagged_sets
+    path = an.write_yield_fits(list(curves.values()), tmp_path / "fits.csv", n_boot=3)
+    t = pd.read_csv(path)
+    assert list(t.columns) == list(an.YIELD_FITS_COLUMNS) and "flagged" in t.columns
+    expected = {(s, c) for s, p in points.items() for c, _ in p}
+    assert len(t) == sum(yc.sizes["curve"] for yc in curves.values())
+    for row in t.itertuples():
+        assert row.flagged == ((row.set, row.curve) in expected), (row.set, row.curve)
+
+
+def test_size_check_point_vs_last_and_intercepts_are_flagged_per_row(flagged_sets, tmp_path):
+    curves, points = flagged_sets
+    t = pd.read_csv(an.write_size_check(curves["size_check"], tmp_path / "size.csv"))
+    assert list(t.columns) == list(an.SIZE_CHECK_COLUMNS)
+    assert dict(zip(t["ratio"], t["flagged"])) == {1.0: False, 0.0: True, -1.0: False}
+    for name, yc in curves.items():
+        pv = an.point_vs_last(yc)
+        assert len(pv) and pv["flagged"].dtype == bool
+        for row in pv.itertuples():
+            assert row.flagged == ((row.curve, row.ratio) in points[name]), (name, row)
+    t = pd.read_csv(an.write_divergence_intercepts(curves["divergence"], tmp_path / "x.csv"))
+    assert dict(zip(t["curve"], t["flagged"])) == {"t=0.01": True, "t=0.02": True,
+                                                   "t=0.03": False}
+
+
+def test_a_table_of_an_unflagged_set_still_has_the_column():
+    runs = ellipse_set(10.0, 2.0, seeds=(0, 1))
+    t = an.table1(an.assemble(runs, "friction", "mu"))
+    assert "flagged" in t.columns and not t["flagged"].any()

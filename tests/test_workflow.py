@@ -147,7 +147,8 @@ def test_quick_programme_makes_every_product(quick_run):
             assert len(set(np.asarray(im.convert("L")).ravel().tolist())) > 10, f"{name} looks empty"
         assert (quick_run / "results/figures" / f"{name}.pdf").stat().st_size > 1000
     header = (quick_run / "results/tables/table1.csv").read_text().splitlines()[0]
-    assert header == "mu,sigma1_dev_normal,sigma1_dev_tangential,sigma1_dev_total,sigma1_dev_total_std,n_runs"
+    assert header == ("mu,sigma1_dev_normal,sigma1_dev_tangential,sigma1_dev_total,sigma1_dev_total_std,"
+                      "n_runs,flagged")
     header = (quick_run / "results/tables/yield_fits.csv").read_text().splitlines()[0]
     assert header.startswith("set,curve,ellipse_P,ellipse_aspect_ratio,ellipse_aspect_ratio_std,"
                              "fit_rms,teardrop_rms,lens_rms,max_normality_deviation_deg,"

@@ -526,6 +526,20 @@ def load_yield_curve(path) -> xr.Dataset:
     return ds
 
 
+def point_flags(yc: xr.Dataset) -> np.ndarray:
+    """(curve, ratio) booleans: a flagged run contributes to the point (``flagged`` of
+    :func:`assemble`; all false for a dataset made without the marks)."""
+    if "flagged" not in yc:
+        return np.zeros((yc.sizes["curve"], yc.sizes["ratio"]), dtype=bool)
+    return np.asarray(yc["flagged"].transpose("curve", "ratio").values, dtype=bool)
+
+
+def curve_flagged(yc: xr.Dataset, curve: str) -> bool:
+    """True if a flagged run contributes to any point of ``curve``."""
+    c = list(np.asarray(yc["curve"].values).astype(str)).index(str(curve))
+    return bool(point_flags(yc)[c].any())
+
+
 # --------------------------------------------------------------------------------------
 # points of one curve
 # --------------------------------------------------------------------------------------
@@ -1063,14 +1077,17 @@ def divergence_intercepts(yc: xr.Dataset, origin_tolerance: float = 0.05) -> pd.
     for curve in yc["curve"].values:
         cp = curve_points(yc, str(curve))
         rows.append({"set": yc.attrs["set"], "curve": str(curve),
-                     **axis_intercepts(cp.sigma_c, cp.sigma_v, cp.ratio, origin_tolerance)})
+                     **axis_intercepts(cp.sigma_c, cp.sigma_v, cp.ratio, origin_tolerance),
+                     "flagged": curve_flagged(yc, str(curve))})
     return pd.DataFrame(rows)
 
 
 def point_vs_last(yc: xr.Dataset) -> pd.DataFrame:
     """How much the yield-curve point differs from the last interval alone (SPEC 8), per
-    (curve, ratio), in P*/m^2 and relative to the point."""
+    (curve, ratio), in P*/m^2 and relative to the point; ``flagged``: a flagged run
+    contributes to the point."""
     ps = float(yc.attrs["pstar"])
+    marks = point_flags(yc)
     rows = []
     for c in range(yc.sizes["curve"]):
         for r in range(yc.sizes["ratio"]):
@@ -1084,6 +1101,7 @@ def point_vs_last(yc: xr.Dataset) -> pd.DataFrame:
                 row.update({s: point, f"{s}_last": float(x[f"{s}_last"]) / ps,
                             f"{s}_minus_last": diff,
                             f"{s}_relative_difference": diff / point if point else math.nan})
+            row["flagged"] = bool(marks[c, r])
             rows.append(row)
     return pd.DataFrame(rows)
 
@@ -1192,27 +1210,29 @@ def analyse_curve(yc: xr.Dataset, curve: str, n_boot: int = 200, seed: int = 0,
 # --------------------------------------------------------------------------------------
 
 TABLE1_COLUMNS = ("mu", "sigma1_dev_normal", "sigma1_dev_tangential", "sigma1_dev_total",
-                  "sigma1_dev_total_std", "n_runs")
+                  "sigma1_dev_total_std", "n_runs", "flagged")
 YIELD_FITS_COLUMNS = ("set", "curve", "ellipse_P", "ellipse_aspect_ratio",
                       "ellipse_aspect_ratio_std", "fit_rms", "teardrop_rms", "lens_rms",
                       "max_normality_deviation_deg", "mean_normality_deviation_deg",
                       "n_points", "fit_n_params", "teardrop_n_params", "lens_n_params",
                       "teardrop_fit_P", "teardrop_fit_rms", "teardrop_fit_n_params",
                       "lens_fit_P", "lens_fit_rms", "lens_fit_n_params",
-                      "ellipse_aic", "teardrop_fit_aic", "lens_fit_aic")
+                      "ellipse_aic", "teardrop_fit_aic", "lens_fit_aic", "flagged")
 
 
 def table1(yc: xr.Dataset, e_c: float = 0.02, e_v: float = -0.02,
            kv: float = 100.0) -> pd.DataFrame:
     """Table 1 (SPEC 9): the deviatoric principal stress in pure shear (e_c, e_v) at ``kv``,
     one row per mu, split into normal- and tangential-force parts, in P*/m^2; std over
-    samples and orientations (ddof=1); n_runs the number of runs averaged."""
+    samples and orientations (ddof=1); n_runs the number of runs averaged; flagged: a flagged
+    run is among them."""
     ps = float(yc.attrs["pstar"])
     r = round(e_v / e_c, 9)
     hit = np.isclose(yc["ratio"].values, r)
     if not np.any(hit):
         raise ValueError(f"no strain-rate ratio {r} in set {yc.attrs['set']!r}")
     at = yc.isel(ratio=int(np.argmax(hit)))
+    marks = point_flags(yc)[:, int(np.argmax(hit))]
     rows = []
     for c in range(yc.sizes["curve"]):
         row = at.isel(curve=c)
@@ -1225,7 +1245,7 @@ def table1(yc: xr.Dataset, e_c: float = 0.02, e_v: float = -0.02,
                      "sigma1_dev_tangential": float(row["sigma_dev_tangential"]) / ps,
                      "sigma1_dev_total": float(row["sigma_dev"]) / ps,
                      "sigma1_dev_total_std": float(row["sigma_dev_std"]) / ps,
-                     "n_runs": int(row["n_runs"])})
+                     "n_runs": int(row["n_runs"]), "flagged": bool(marks[c])})
     if not rows:
         raise ValueError(f"no curve at kv = {kv} and e_c = {e_c} in set {yc.attrs['set']!r}")
     return pd.DataFrame(rows, columns=list(TABLE1_COLUMNS)).sort_values("mu", ignore_index=True)
@@ -1244,7 +1264,8 @@ def yield_fits(yield_curves: Sequence[xr.Dataset], n_boot: int = 200, seed: int 
     ``teardrop_rms``, ``lens_rms`` (same measure, P from the measured isotropic point), the
     absolute deviation from the normal flow rule, max and mean over the points, and the
     comparison on equal terms of :func:`fit_comparison` (fitted teardrop and lens sizes,
-    parameter counts, Akaike's criterion)."""
+    parameter counts, Akaike's criterion); ``flagged``: a flagged run contributes to the
+    curve."""
     rows = []
     for yc in yield_curves:
         for curve in yc["curve"].values:
@@ -1257,7 +1278,7 @@ def yield_fits(yield_curves: Sequence[xr.Dataset], n_boot: int = 200, seed: int 
                          "teardrop_rms": a.zr_rms["teardrop"], "lens_rms": a.zr_rms["lens"],
                          "max_normality_deviation_deg": a.max_normality,
                          "mean_normality_deviation_deg": a.mean_normality,
-                         **fit_comparison(a)})
+                         **fit_comparison(a), "flagged": curve_flagged(yc, str(curve))})
     return pd.DataFrame(rows, columns=list(YIELD_FITS_COLUMNS))
 
 
@@ -1296,11 +1317,15 @@ def size_check(yc: xr.Dataset, normal: str = "size=normal",
     """The size check (SPEC 8): per strain-rate ratio, the normal-CA samples (each the mean
     of its two orientations) give mean, min, max and std (ddof=1) of sigma_c and sigma_v;
     the doubled CA gives its mean over runs; ``*_within_spread`` is min <= doubled <= max
-    and ``within_spread`` holds for both stresses. Stresses in P*/m^2."""
+    and ``within_spread`` holds for both stresses; ``flagged``: a flagged run of either cell
+    at that ratio. Stresses in P*/m^2."""
     ps = float(yc.attrs["pstar"])
     rows = []
     n = yc.sel(curve=normal)
     d = yc.sel(curve=doubled)
+    marks = point_flags(yc)
+    labels = list(np.asarray(yc["curve"].values).astype(str))
+    marked = marks[labels.index(normal)] | marks[labels.index(doubled)]
     seeds = n["seed"].values
     for r in range(yc.sizes["ratio"]):
         if int(n["n_runs"][r]) == 0 or int(d["n_runs"][r]) == 0:
@@ -1319,7 +1344,7 @@ def size_check(yc: xr.Dataset, normal: str = "size=normal",
                         f"{s}_normal_std": float(per.std(ddof=1)) if per.size > 1 else math.nan,
                         f"{s}_doubled": dbl, f"{s}_within_spread": ok})
         row.update({"within_spread": within, "n_normal_samples": int(per.size),
-                    "n_doubled_runs": int(d["n_runs"][r])})
+                    "n_doubled_runs": int(d["n_runs"][r]), "flagged": bool(marked[r])})
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -1328,7 +1353,7 @@ SIZE_CHECK_COLUMNS = ("ratio", "e_c", "e_v",
                       *(f"{s}_{k}" for s in ("sigma_c", "sigma_v")
                         for k in ("normal_mean", "normal_min", "normal_max", "normal_std",
                                   "doubled", "within_spread")),
-                      "within_spread", "n_normal_samples", "n_doubled_runs")
+                      "within_spread", "n_normal_samples", "n_doubled_runs", "flagged")
 
 
 def write_size_check(yc: xr.Dataset, path, **kw) -> Path:
