@@ -219,11 +219,11 @@ def flagged_sets():
               "damping": {("kv=2000", -1.0), ("kv=2000", 1.0)},
               "divergence": {("t=0.01", -5.0), ("t=0.02", -5.0)},
               "size_check": {("size=doubled", 0.0)}}
-    return curves, points
+    return curves, points, dict(friction=friction, damping=damping, divergence=divergence)
 
 
 def test_the_marks_of_each_set_are_where_its_flagged_runs_are(flagged_sets):
-    curves, points = flagged_sets
+    curves, points = flagged_sets[:2]
     for name, yc in curves.items():
         marked = {(str(yc["curve"].values[c]), float(yc["ratio"].values[r]))
                   for c, r in zip(*np.nonzero(yc["flagged"].values))}
@@ -231,7 +231,7 @@ def test_the_marks_of_each_set_are_where_its_flagged_runs_are(flagged_sets):
 
 
 def test_table1_is_flagged_where_its_pure_shear_point_is(flagged_sets, tmp_path):
-    curves, _ = flagged_sets
+    curves, _ = flagged_sets[:2]
     path = an.write_table1(curves["friction"], tmp_path / "table1.csv")
     t = pd.read_csv(path)
     assert list(t.columns) == list(an.TABLE1_COLUMNS) and t.columns[-1] == "flagged"
@@ -239,7 +239,7 @@ def test_table1_is_flagged_where_its_pure_shear_point_is(flagged_sets, tmp_path)
 
 
 def test_yield_fits_are_flagged_per_curve(flagged_sets, tmp_path):
-    curves, points = flagged_sets
+    curves, points = flagged_sets[:2]
     path = an.write_yield_fits(list(curves.values()), tmp_path / "fits.csv", n_boot=3)
     t = pd.read_csv(path)
     assert list(t.columns) == list(an.YIELD_FITS_COLUMNS) and "flagged" in t.columns
@@ -250,7 +250,7 @@ def test_yield_fits_are_flagged_per_curve(flagged_sets, tmp_path):
 
 
 def test_size_check_point_vs_last_and_intercepts_are_flagged_per_row(flagged_sets, tmp_path):
-    curves, points = flagged_sets
+    curves, points = flagged_sets[:2]
     t = pd.read_csv(an.write_size_check(curves["size_check"], tmp_path / "size.csv"))
     assert list(t.columns) == list(an.SIZE_CHECK_COLUMNS)
     assert dict(zip(t["ratio"], t["flagged"])) == {1.0: False, 0.0: True, -1.0: False}
@@ -268,3 +268,50 @@ def test_a_table_of_an_unflagged_set_still_has_the_column():
     runs = ellipse_set(10.0, 2.0, seeds=(0, 1))
     t = an.table1(an.assemble(runs, "friction", "mu"))
     assert "flagged" in t.columns and not t["flagged"].any()
+
+
+def test_claims_are_flagged_where_their_points_or_runs_are(flagged_sets):
+    from floedem import claims as cl
+
+    curves, _, runs = flagged_sets
+    # the sweeps of the friction and damping sets, each once (kv = 100, mu = 0.5 is in both)
+    sweeps = runs["friction"] + [d for d in runs["damping"] if d.attrs["kv"] != 100.0]
+    t = cl.claims_table(curves, sweeps=sweeps, divergence=runs["divergence"])
+    assert list(t.columns) == list(cl.CLAIMS_COLUMNS) and t["flagged"].dtype == bool
+    flagged = dict(zip(t["claim"], t["flagged"]))
+    expected = {
+        # friction: only mu = 0.5 at pure shear is flagged
+        "normal_part_increases_mu0.1_0.5": True, "normal_part_increases_mu0.1_1": False,
+        "breadth_increases_mu0.5_1": True, "breadth_increases_mu0.1_1": False,
+        "strain_rates_not_normal_mu0.5": True, "strain_rates_not_normal_mu0.1": False,
+        "shape_close_to_hibler_2to1_ellipse_mu0.5": True,
+        "shape_close_to_hibler_2to1_ellipse_mu1": False,
+        # damping: kv = 2000 at ratios 1 (every position angle's centre) and -1
+        "kv_moves_toward_convergence_kv25_100_ratio0": False,
+        "kv_moves_toward_convergence_kv100_2000_ratio0": True,
+        "minor_stress_rises_ratio0_kv25_2000": False,  # ratio 0 alone
+        "kv2000_near_infinite_viscosity_limit": True,
+        "failing_fraction_increases_with_K_kv25_100": False,
+        "failing_fraction_increases_with_K_kv25_2000": True,
+        # divergence: ratio -5 at 0.01 and 0.02 s
+        "divergent_stresses_fall_ratio-1.5": False, "divergent_stresses_fall_ratio-5": True,
+        "divergent_curve_ends_at_origin_t0.01": True,
+        "divergent_curve_ends_at_origin_t0.03": False,
+        # size check: a doubled run
+        "doubled_cell_within_normal_range": True,
+        # the runs themselves
+        "contact_network_nearly_constant_mu0.5_kv100": True,
+        "contact_network_nearly_constant_mu0.5_kv2000": True,
+        "contact_network_nearly_constant_mu0.5_kv25": False,
+        "contact_network_nearly_constant_mu0.1_kv100": False,
+        "divergence_coordination_falls_ratio-5": True,
+        "divergence_coordination_falls_ratio-1.5": False,
+    }
+    for claim, value in expected.items():
+        assert flagged[claim] == value, claim
+    drift = cl.kv_drift(sweeps, kv=2000.0, mu=0.5)
+    assert list(drift.columns) == list(cl.DRIFT_COLUMNS)
+    by_ratio = drift.groupby("ratio")["flagged"].agg(["all", "any"])
+    assert by_ratio.to_dict("index") == {-1.0: {"all": True, "any": True},
+                                         0.0: {"all": False, "any": False},
+                                         1.0: {"all": True, "any": True}}

@@ -35,6 +35,7 @@ rule claims:
     params:
         tolerances=claims_tolerances(),
         drift=drift_runs(),
+        flags=flag_policy(),
         code=CLAIMS_CODE,
     log:
         "logs/tables/claims.log",

@@ -1,12 +1,17 @@
-"""Every claim of the paper with its verdict, and the drift of the kv = 2000 runs (rule claims)."""
-from floedem import analysis, claims
+"""Every claim of the paper with its verdict, and the drift of the kv = 2000 runs (rule claims).
+The experiments it reads directly are refused when flagged, unless the config allows them."""
+from floedem import analysis, claims, flags, io
 from floedem.workflow_support import job_log
 
 with job_log(snakemake.log[0]) as log:
     curves = {s: analysis.load_yield_curve(snakemake.input[s])
               for s in ("friction", "damping", "divergence", "size_check")}
-    sweeps = claims.interval_table(snakemake.input.sweeps)
-    divergence = claims.interval_table(snakemake.input.divergence_runs)
+    runs = {k: [io.open_dataset(p) for p in snakemake.input[k]] for k in ("sweeps", "divergence_runs")}
+    policy = snakemake.params.flags
+    flags.check(flags.flagged_runs(runs["sweeps"] + runs["divergence_runs"]), policy["allow"],
+                "claims", flags.Advice.from_config(policy["timing"], policy["stability"]))
+    sweeps = claims.interval_table(runs["sweeps"])
+    divergence = claims.interval_table(runs["divergence_runs"])
     log(f"{len(snakemake.input.sweeps)} sweep and {len(snakemake.input.divergence_runs)} "
         "divergence experiments")
     tolerances = claims.Tolerances.from_config(snakemake.params.tolerances)

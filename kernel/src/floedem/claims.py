@@ -35,11 +35,12 @@ import pandas as pd
 import xarray as xr
 
 from . import analysis
+from .flags import is_flagged
 from .io import write_csv_atomic
 
 CLAIMS_COLUMNS = ("claim", "paper_says", "quantity", "value", "uncertainty", "verdict",
                   "number", "effect", "direction", "reference", "tolerance", "n", "unit",
-                  "uncertainty_from", "detail")
+                  "uncertainty_from", "detail", "flagged")
 DIRECTIONS = ("increase", "decrease", "within")
 VERDICTS = ("holds", "fails", "not resolved")
 
@@ -131,6 +132,7 @@ class Row:
     unit: str = "1"
     uncertainty_from: str = SEEDS
     detail: str = ""
+    flagged: bool = False       # a flagged run contributes (floedem.flags)
 
     @property
     def effect(self) -> float:
@@ -232,6 +234,26 @@ def _missing(claim, number, paper_says, quantity, reason, **kw) -> Row:
     return Row(claim, number, paper_says, quantity, detail=reason, **kw)
 
 
+def _flagged(yc: Optional[xr.Dataset], curves: Optional[Iterable[str]] = None,
+             ratios: Optional[Iterable[float]] = None) -> bool:
+    """True if a flagged run contributes to the points of ``curves`` (default: all) at
+    ``ratios`` (default: all) of ``yc`` (:func:`analysis.point_flags`)."""
+    if yc is None:
+        return False
+    marks = analysis.point_flags(yc)
+    labels = list(np.asarray(yc["curve"].values).astype(str))
+    rows = range(len(labels)) if curves is None else [labels.index(str(c)) for c in curves]
+    cols = np.ones(marks.shape[1], dtype=bool) if ratios is None else np.isclose(
+        np.asarray(yc["ratio"].values, float)[:, None], np.asarray(list(ratios), float)[None, :],
+        atol=1e-9).any(axis=1)
+    return bool(marks[np.ix_(list(rows), cols)].any())
+
+
+def _runs_flagged(iv: pd.DataFrame) -> bool:
+    """True if a run of the interval table ``iv`` is flagged."""
+    return bool(len(iv) and "flagged" in iv and iv["flagged"].any())
+
+
 # --------------------------------------------------------------------------------------
 # claims 1-4: the friction set (Figure 2, Table 1)
 # --------------------------------------------------------------------------------------
@@ -263,7 +285,8 @@ def friction_parts(fr: Optional[xr.Dataset]) -> list:
                       else "no pure-shear point")
             rows.append(_stat_row(f"{cid}_mu{_fmt(a)}_{_fmt(b)}", number, says, quantity,
                                   paired(sa, sb), unit="P*/m^2", uncertainty_from=PAIRED,
-                                  detail=detail))
+                                  detail=detail, flagged=_flagged(fr, (curves[a], curves[b]),
+                                                                  (PURE_SHEAR,))))
     return rows
 
 
@@ -289,7 +312,8 @@ def friction_breadth(fr: Optional[xr.Dataset]) -> list:
     return [_stat_row(f"breadth_increases_mu{_fmt(a)}_{_fmt(b)}", 3, says, quantity,
                       paired(breadth[a], breadth[b]), unit="P*/m^2", uncertainty_from=PAIRED,
                       detail=f"mean mu = {_fmt(a)}: {breadth[a].mean():.4g}, "
-                             f"mu = {_fmt(b)}: {breadth[b].mean():.4g}")
+                             f"mu = {_fmt(b)}: {breadth[b].mean():.4g}",
+                      flagged=_flagged(fr, (curves[a], curves[b])))
             for a, b in itertools.combinations(curves, 2)]
 
 
@@ -348,7 +372,8 @@ def normality(fr: Optional[xr.Dataset]) -> list:
                 detail = "fewer than three points"
         rows.append(_stat_row(f"strain_rates_not_normal_mu{_fmt(mu)}", 4, says, quantity,
                               jackknife(excess, seeds), unit="degree",
-                              uncertainty_from=JACKKNIFE, detail=detail))
+                              uncertainty_from=JACKKNIFE, detail=detail,
+                              flagged=_flagged(fr, (curve,))))
     return rows
 
 
@@ -400,7 +425,8 @@ def kv_moves_toward_convergence(dm: Optional[xr.Dataset]) -> list:
                 f"kv_moves_toward_convergence_kv{_fmt(a)}_{_fmt(b)}_ratio{_fmt(r)}", 5, says,
                 quantity, paired(sa, sb), direction="decrease", unit="degree",
                 uncertainty_from=PAIRED,
-                detail=f"mean angle kv = {_fmt(a)}: {sa.mean():.4g}, kv = {_fmt(b)}: {sb.mean():.4g}"))
+                detail=f"mean angle kv = {_fmt(a)}: {sa.mean():.4g}, kv = {_fmt(b)}: {sb.mean():.4g}",
+                flagged=_flagged(dm, (kv[a], kv[b]), (r, 1.0))))
     return rows
 
 
@@ -424,13 +450,15 @@ def largest_shift_at_uniaxial(dm: Optional[xr.Dataset]) -> list:
                          uncertainty_from=PAIRED)]
     others = [r for r in shift.index if not (np.isclose(r, UNIAXIAL) or np.isclose(r, 1.0))]
     return _against(shift, UNIAXIAL, others, f"largest_kv_shift_at_uniaxial_kv{_fmt(lo)}_{_fmt(hi)}",
-                    6, says, quantity, "shift", unit="degree")
+                    6, says, quantity, "shift", unit="degree",
+                    flagged=lambda r: _flagged(dm, (kv[lo], kv[hi]), (UNIAXIAL, r, 1.0)))
 
 
 def _against(per: pd.DataFrame, ref: float, others: Iterable[float], cid: str, number: int,
-             says: str, quantity: str, label: str, unit: str) -> list:
+             says: str, quantity: str, label: str, unit: str,
+             flagged: Callable[[float], bool] = lambda r: False) -> list:
     """Rows ``<cid>_vs_ratio<r>``: the per-seed value at ratio ``ref`` minus that at each
-    ratio of ``others`` (paired seeds), claimed positive."""
+    ratio of ``others`` (paired seeds), claimed positive; ``flagged(r)`` marks a row."""
     at_ref = _at(per, ref)
     rows = []
     for r in others:
@@ -438,7 +466,8 @@ def _against(per: pd.DataFrame, ref: float, others: Iterable[float], cid: str, n
         rows.append(_stat_row(
             f"{cid}_vs_ratio{_fmt(r)}", number, says, quantity, paired(other, at_ref), unit=unit,
             uncertainty_from=PAIRED, detail=(f"mean {label} ratio {_fmt(ref)}: {at_ref.mean():.4g}, "
-                                             f"ratio {_fmt(r)}: {other.mean():.4g} ({unit})")))
+                                             f"ratio {_fmt(r)}: {other.mean():.4g} ({unit})"),
+            flagged=flagged(r)))
     return rows
 
 
@@ -470,7 +499,9 @@ def uniaxial_stresses(dm: Optional[xr.Dataset], tol: Tolerances) -> list:
     stats = (mean_se(dv.values), mean_se((dc / c[lo]).values), mean_se((dv - dc.abs()).values))
     detail = (f"sigma_c {c[lo].mean():.4g} -> {c[hi].mean():.4g}, "
               f"sigma_v {v[lo].mean():.4g} -> {v[hi].mean():.4g} (P*/m^2)")
-    return [_stat_row(f"{cid}_{tag}", 7, says, q, stat, uncertainty_from=PAIRED, detail=detail, **kw)
+    mark = _flagged(dm, (kv[lo], kv[hi]), (UNIAXIAL,))
+    return [_stat_row(f"{cid}_{tag}", 7, says, q, stat, uncertainty_from=PAIRED, detail=detail,
+                      flagged=mark, **kw)
             for (cid, q, kw), stat in zip(specs, stats)]
 
 
@@ -502,7 +533,8 @@ def near_infinite_viscosity(dm: Optional[xr.Dataset]) -> list:
                       paired(last, first), unit="P*/m^2", uncertainty_from=PAIRED,
                       detail=(f"mean change kv {_fmt(k[0])} -> {_fmt(k[1])}: {first.mean():.4g}, "
                               f"kv {_fmt(k[-2])} -> {_fmt(k[-1])}: {last.mean():.4g}; direct test "
-                              "needs a kv = infinity run (implicit solver), not yet available"))]
+                              "needs a kv = infinity run (implicit solver), not yet available"),
+                      flagged=_flagged(dm, (kv[k[0]], kv[k[1]], kv[k[-2]], kv[k[-1]])))]
 
 
 def failing_fraction_with_K(dm: Optional[xr.Dataset]) -> list:
@@ -520,7 +552,8 @@ def failing_fraction_with_K(dm: Optional[xr.Dataset]) -> list:
     return [_stat_row(f"failing_fraction_increases_with_K_kv{_fmt(a)}_{_fmt(b)}", 9, says,
                       quantity, paired(ff[a], ff[b]), uncertainty_from=PAIRED,
                       detail=(f"K {K[a]:.4g} -> {K[b]:.4g}; mean failing fraction "
-                              f"{ff[a].mean():.4g} -> {ff[b].mean():.4g}"))
+                              f"{ff[a].mean():.4g} -> {ff[b].mean():.4g}"),
+                      flagged=_flagged(dm, (kv[a], kv[b])))
             for a, b in _pairs(list(kv))]
 
 
@@ -538,7 +571,8 @@ def interval_table(datasets: Iterable) -> pd.DataFrame:
     ``mean_stress`` = (sigma_c + sigma_v)/2 in P*/m^2; ``coordination``, ``failing_fraction``,
     ``kinetic_energy`` (J), ``cell_area`` (m2); ``point_sigma_dev``, the run's yield point
     (:func:`analysis.yield_point`, repeated); and the diagnostics :data:`DIAGNOSTICS` (NaN
-    where a file lacks them). Two experiments with the same run keys are an error."""
+    where a file lacks them); ``flagged``, the run's flags (:func:`floedem.flags.is_flagged`).
+    Two experiments with the same run keys are an error."""
     frames, seen = [], {}
     for d in datasets:
         ds = d if isinstance(d, xr.Dataset) else _open(d)
@@ -565,6 +599,7 @@ def interval_table(datasets: Iterable) -> pd.DataFrame:
         df["point_sigma_dev"] = analysis.yield_point(ds)["sigma_dev"] / ps
         for name in DIAGNOSTICS:
             df[name] = np.asarray(ds[name].values, float) if name in ds else math.nan
+        df["flagged"] = is_flagged(a)
         frames.append(df)
     if not frames:
         return pd.DataFrame(columns=[*RUN_KEYS, "interval", "time"])
@@ -622,7 +657,8 @@ def contact_network(iv: pd.DataFrame, tol: Tolerances) -> list:
             f"{_fmt(r)}: {x:+.3g}" for r, x in by_ratio.items())
         rows.append(_stat_row(f"contact_network_nearly_constant_mu{_fmt(mu)}_kv{_fmt(kv)}", 10,
                               says, quantity, mean_se(worst.values), direction="within",
-                              tolerance=tol.coordination, detail=detail))
+                              tolerance=tol.coordination, detail=detail,
+                              flagged=_runs_flagged(sub[(sub["mu"] == mu) & (sub["kv"] == kv)])))
     return rows
 
 
@@ -670,6 +706,7 @@ def divergence_mechanism(iv: pd.DataFrame) -> list:
     rows = []
     for ratio in sorted(runs["ratio"].unique(), reverse=True):
         at = runs[runs["ratio"] == ratio]
+        mark = _runs_flagged(sub[sub["ratio"] == ratio])
         for cid, says, quantity, direction, needs in _MECHANISM:
             name = f"{cid}_ratio{_fmt(ratio)}"
             lacking = [v for v in needs if not np.all(np.isfinite(at[f"{v}_first"]))]
@@ -687,7 +724,7 @@ def divergence_mechanism(iv: pd.DataFrame) -> list:
                 detail += (f"; unloaded share {(at['unloaded_overlaps_first'] / at['overlaps_first']).mean():.3g}"
                            f" -> {(at['unloaded_overlaps_last'] / at['overlaps_last']).mean():.3g}")
             rows.append(_stat_row(name, 11, says, quantity, mean_se(per.values),
-                                  direction=direction, detail=detail))
+                                  direction=direction, detail=detail, flagged=mark))
     return rows
 
 
@@ -727,11 +764,13 @@ def divergent_stress_fall(dv: Optional[xr.Dataset]) -> list:
         rows.append(_stat_row(f"divergent_stresses_fall_ratio{_fmt(r)}", 11, says_fall, q_fall,
                               mean_se((b / a - 1).dropna().values), direction="decrease",
                               detail=f"mean |sigma| t = {_fmt(t0)} s: {a.mean():.4g}, "
-                                     f"t = {_fmt(t1)} s: {b.mean():.4g} (P*/m^2)"))
+                                     f"t = {_fmt(t1)} s: {b.mean():.4g} (P*/m^2)",
+                              flagged=_flagged(dv, (times[t0], times[t1]), (r,))))
     most = min(ratios)
     others = [r for r in sorted(ratios, reverse=True) if r != most]
     return rows + _against(rate, most, others, f"stress_fall_fastest_at_ratio{_fmt(most)}", 11,
-                           says_fast, q_fast, "rate", unit="s-1")
+                           says_fast, q_fast, "rate", unit="s-1",
+                           flagged=lambda r: _flagged(dv, (times[t0], times[t1]), (most, r)))
 
 
 # --------------------------------------------------------------------------------------
@@ -771,12 +810,13 @@ def divergent_curve_ends(dv: Optional[xr.Dataset], tol: Tolerances) -> list:
         mean = analysis.axis_intercepts(c.mean(axis=1).values, v.mean(axis=1).values,
                                         c.index.values, tol.origin)
         detail = f"mean curve: {mean['verdict']}"
+        mark = _flagged(dv, (curve,))
         rows.append(_stat_row(f"divergent_curve_ends_at_origin_t{_fmt(t)}", 12, says_end, q_end,
                               mean_se(end), direction="within", tolerance=tol.origin,
-                              detail=detail))
+                              detail=detail, flagged=mark))
         rows.append(_stat_row(f"divergent_curve_meets_axis_only_at_origin_t{_fmt(t)}", 12,
                               says_axis, q_axis, mean_se(axis), direction="within",
-                              tolerance=tol.origin, detail=detail))
+                              tolerance=tol.origin, detail=detail, flagged=mark))
     return rows
 
 
@@ -808,6 +848,7 @@ def doubled_cell(sz: Optional[xr.Dataset], tol: Tolerances,
                            tolerance=tol.size) for n in names[1:])]
     inside, counts = [], []
     rows = []
+    mark = _flagged(sz, (normal, doubled))
     for stress in ("sigma_c", "sigma_v"):
         nrm, dbl = per_seed(sz, normal, stress), per_seed(sz, doubled, stress)
         ratios = nrm.index.intersection(dbl.index)
@@ -823,7 +864,7 @@ def doubled_cell(sz: Optional[xr.Dataset], tol: Tolerances,
         rows.append(_stat_row(f"doubled_cell_size_effect_{stress}", 13, says, q_size,
                               (md - mn, math.hypot(sn, sd), nn + nd), direction="within",
                               tolerance=tol.size, uncertainty_from="seeds (two samples)",
-                              detail=f"{nn} normal, {nd} doubled samples"))
+                              detail=f"{nn} normal, {nd} doubled samples", flagged=mark))
     inside_all = pd.concat(inside)
     n_norm = int(min(counts)) if counts else 0
     q = (n_norm - 1) / (n_norm + 1) if n_norm > 0 else math.nan
@@ -837,7 +878,7 @@ def doubled_cell(sz: Optional[xr.Dataset], tol: Tolerances,
                        n=n_dbl, uncertainty_from="binomial, exchangeable draws",
                        detail=(f"{k} of {m} doubled per-sample points inside the range of "
                                f"{n_norm} normal samples; an exchangeable draw falls inside "
-                               f"with probability {q:.3g}")))
+                               f"with probability {q:.3g}"), flagged=mark))
     return rows
 
 
@@ -883,9 +924,10 @@ def shape(fr: Optional[xr.Dataset], tol: Tolerances) -> list:
         tag = f"mu{_fmt(mu)}"
         c, v = per_seed(fr, curve, "sigma_c"), per_seed(fr, curve, "sigma_v")
         w = [between_index(c[s].values, v[s].values, c.index.values) for s in c.columns]
+        mark = _flagged(fr, (curve,))
         rows.append(_stat_row(f"shape_between_teardrop_and_lens_{tag}", 14, says_between,
                               q_between, mean_se(w), direction="within", reference=0.5,
-                              tolerance=0.5))
+                              tolerance=0.5, flagged=mark))
         seeds = _seeds(fr, curve)
 
         def fitted(seeds, curve=curve):
@@ -908,7 +950,7 @@ def shape(fr: Optional[xr.Dataset], tol: Tolerances) -> list:
         rows.append(_stat_row(f"shape_close_to_hibler_2to1_ellipse_{tag}", 14, says_e, q_e,
                               jackknife(lambda s: stat("e", s), seeds), direction="within",
                               reference=2.0, tolerance=tol.aspect_ratio,
-                              uncertainty_from=JACKKNIFE))
+                              uncertainty_from=JACKKNIFE, flagged=mark))
         for kind in ("teardrop", "lens"):
             rows.append(_stat_row(
                 f"ellipse_fits_better_than_{kind}_{tag}", 14, says_aic,
@@ -916,7 +958,7 @@ def shape(fr: Optional[xr.Dataset], tol: Tolerances) -> list:
                 "(2 parameters), mean curve", jackknife(lambda s, k=kind: stat(k, s), seeds),
                 uncertainty_from=JACKKNIFE,
                 detail=(f"AIC ellipse {full['ellipse']:.4g}, {kind} {full[kind]:.4g}"
-                        if full else "fewer than three points")))
+                        if full else "fewer than three points"), flagged=mark))
     return rows
 
 
@@ -964,7 +1006,7 @@ DRIFT_COLUMNS = ("ratio", "interval", "time", "n_runs",
                  "mean_stress", "mean_stress_std", "isotropic_point",
                  "failing_fraction", "failing_fraction_std", "kinetic_energy", "kinetic_energy_std",
                  "sigma_dev_minus_last", "sigma_dev_minus_last_std",
-                 "point_sigma_dev", "point_minus_last", "point_minus_last_std")
+                 "point_sigma_dev", "point_minus_last", "point_minus_last_std", "flagged")
 
 
 def kv_drift(sweeps, kv: float, mu: float) -> pd.DataFrame:
@@ -974,8 +1016,8 @@ def kv_drift(sweeps, kv: float, mu: float) -> pd.DataFrame:
     stress (sigma_c + sigma_v)/2 (``isotropic_point``: its value at ratio 1 in that
     interval), the failing fraction, the kinetic energy (J) and sigma1' minus the last
     interval's; and per ratio the yield point's sigma1' (the mean of the intervals after the
-    first) and how far it lies from the last interval (``point_minus_last``). Stresses in
-    P*/m^2; :data:`DRIFT_COLUMNS`."""
+    first) and how far it lies from the last interval (``point_minus_last``); ``flagged``: a
+    flagged run at that ratio. Stresses in P*/m^2; :data:`DRIFT_COLUMNS`."""
     iv = sweeps if isinstance(sweeps, pd.DataFrame) else interval_table(sweeps)
     if len(iv):
         iv = iv[np.isclose(iv["kv"], kv) & np.isclose(iv["mu"], mu) & (iv["size"] == "normal")]
@@ -995,6 +1037,7 @@ def kv_drift(sweeps, kv: float, mu: float) -> pd.DataFrame:
         out[name] = g[name].mean()
         out[f"{name}_std"] = g[name].std(ddof=1)
     out["point_sigma_dev"] = g["point_sigma_dev"].mean()
+    out["flagged"] = g["flagged"].any() if "flagged" in iv else False
     point = iv[is_last].groupby("ratio")["point_minus_last"].agg(["mean", lambda x: x.std(ddof=1)])
     point.columns = ["point_minus_last", "point_minus_last_std"]
     out = out.reset_index().merge(point, on="ratio", how="left")
