@@ -315,3 +315,119 @@ def test_claims_are_flagged_where_their_points_or_runs_are(flagged_sets):
     assert by_ratio.to_dict("index") == {-1.0: {"all": True, "any": True},
                                          0.0: {"all": False, "any": False},
                                          1.0: {"all": True, "any": True}}
+
+
+# --------------------------------------------------------------------------------------
+# the figures: every flagged point under a marker of its own, with its legend entry
+# --------------------------------------------------------------------------------------
+
+@pytest.fixture
+def drawn(monkeypatch):
+    """The matplotlib figures saved while the fixture is active (every plot module saves
+    through Figure.savefig)."""
+    from matplotlib.figure import Figure
+
+    figures, save = [], Figure.savefig
+
+    def spy(self, *args, **kw):
+        figures.append(self)
+        return save(self, *args, **kw)
+
+    monkeypatch.setattr(Figure, "savefig", spy)
+    return figures
+
+
+def marks(fig) -> np.ndarray:
+    """The points under the flagged marker, (n, 2), and checks its legend entry."""
+    artists = [c for ax in fig.axes for c in ax.collections if c.get_gid() == "flagged"]
+    texts = [t.get_text() for lg in [*fig.legends, *(ax.get_legend() for ax in fig.axes)]
+             if lg is not None for t in lg.get_texts()]
+    if artists:
+        assert flags.LABEL in texts, texts
+    return (np.concatenate([a.get_offsets() for a in artists]) if artists
+            else np.empty((0, 2)))
+
+
+def same_points(a, b):
+    key = lambda p: sorted(map(tuple, np.round(np.asarray(p, float).reshape(-1, 2), 9)))  # noqa: E731
+    return key(a) == key(b)
+
+
+def stress_points(yc, points, mirror=True):
+    """(sigma1, sigma2) in P*/m^2 of the flagged points, and of their mirrors."""
+    out = []
+    for curve, ratio in points:
+        x = yc.sel(curve=curve).sel(ratio=ratio)
+        c, v = float(x["sigma_c"]) / PSTAR, float(x["sigma_v"]) / PSTAR
+        out.append((c, v))
+        if mirror and ratio != 1.0:
+            out.append((v, c))
+    return out
+
+
+@pytest.mark.parametrize("name", ["fig2", "fig3", "fig4"])
+def test_yield_curve_figures_mark_every_flagged_point_and_its_mirror(flagged_sets, drawn,
+                                                                     tmp_path, name):
+    from floedem import plots
+
+    curves, points, _ = flagged_sets
+    set_name = {"fig2": "friction", "fig3": "damping", "fig4": "divergence"}[name]
+    kw = {} if name == "fig4" else {"n_boot": 3}
+    getattr(plots, name)(curves[set_name], tmp_path / f"{name}.png", **kw)
+    assert same_points(marks(drawn[-1]), stress_points(curves[set_name], points[set_name]))
+
+
+def test_an_unflagged_figure_has_no_flagged_marker(drawn, tmp_path):
+    from floedem import plots
+
+    yc = an.assemble(ellipse_set(10.0, 2.0, seeds=(0, 1)), "friction", "mu")
+    plots.fig2(yc, tmp_path / "fig2.png", n_boot=3)
+    assert marks(drawn[-1]).size == 0
+
+
+def test_normality_failing_fraction_and_size_check_figures_mark_flagged_points(
+        flagged_sets, drawn, tmp_path):
+    from floedem import plots
+
+    curves, points, runs = flagged_sets
+    sets = [curves[s] for s in ("friction", "damping", "divergence")]
+    plots.fig_normality(sets, tmp_path / "normality.png")
+    got = marks(drawn[-1])
+    want = [r for s in ("friction", "damping", "divergence") for _, r in points[s]]
+    assert sorted(got[:, 0]) == sorted(want)
+    # K against the failing fraction and the coordination; the per-interval series of a
+    # flagged experiment are marked at every interval
+    series = [runs["damping"][0], next(d for d in runs["damping"] if flags.is_flagged(d.attrs))]
+    plots.fig_failing_fraction(sets[:2], series, tmp_path / "failing_fraction.png")
+    fig = drawn[-1]
+    expected = []
+    for s in ("friction", "damping"):
+        yc = curves[s]
+        for curve, ratio in points[s]:
+            x = yc.sel(curve=curve).sel(ratio=ratio)
+            expected += [(float(x["K"]), float(x["failing_fraction"])),
+                         (float(x["K"]), float(x["coordination"]))]
+    bad = series[1]
+    expected += list(zip(bad["time"].values, bad["failing_fraction"].values))
+    expected += list(zip(bad["time"].values, bad["coordination"].values))
+    assert same_points(marks(fig), expected)
+    plots.fig_size_check(curves["size_check"], tmp_path / "size_check.png")
+    got = marks(drawn[-1])
+    table = an.size_check(curves["size_check"])
+    row = table[table["ratio"] == 0.0].iloc[0]
+    want = [(0.0, row[f"{s}_{k}"]) for s in ("sigma_c", "sigma_v") for k in ("normal_mean", "doubled")]
+    assert same_points(got, want)
+
+
+def test_figure1_of_a_flagged_snapshot_says_so(drawn, tmp_path):
+    from floedem import plots
+    from test_plots import snapshot
+
+    s = snapshot(n=40)
+    plots.fig1(s, tmp_path / "fig1.png")
+    assert not [t for ax in drawn[-1].axes for t in ax.texts if t.get_gid() == "flagged"]
+    s.attrs.update(chatter_flagged=1, above_stable_limit=0)
+    plots.fig1(s, tmp_path / "fig1.png")
+    texts = [t for ax in drawn[-1].axes for t in ax.texts if t.get_gid() == "flagged"]
+    assert len(texts) == 1 and flags.LABEL in texts[0].get_text()
+    assert "chatter_flagged" in texts[0].get_text()

@@ -8,6 +8,7 @@ rule fig1:
         png=report("results/figures/fig1.png", caption="../report/fig1.rst", category="Figures"),
         pdf="results/figures/fig1.pdf",
     params:
+        flags=flag_policy(),
         code=ANALYSIS_CODE,
     log:
         "logs/figures/fig1.log",
@@ -25,6 +26,7 @@ rule yield_curve_figure:
     wildcard_constraints:
         figure="fig2|fig3|fig4|normality|failing_fraction|size_check",
     params:
+        flags=flag_policy(),
         code=ANALYSIS_CODE,
     log:
         "logs/figures/{figure}.log",

@@ -564,6 +564,7 @@ class CurvePoints:
     raw_c: np.ndarray = field(repr=False)  # (ratio, run)
     raw_v: np.ndarray = field(repr=False)
     scale: float = 1.0
+    flagged: Optional[np.ndarray] = None   # a flagged run contributes (floedem.flags)
 
 
 def curve_points(yc: xr.Dataset, curve: str, normalise: bool = True) -> CurvePoints:
@@ -577,6 +578,8 @@ def curve_points(yc: xr.Dataset, curve: str, normalise: bool = True) -> CurvePoi
         return np.asarray(c[name].values, dtype=float)[keep][order]
 
     runs = np.asarray(c["seed"].values) >= 0
+    labels = list(np.asarray(yc["curve"].values).astype(str))
+    flagged = point_flags(yc)[labels.index(str(curve))][keep][order]
 
     def raw(name):
         return np.asarray(c[name].values, dtype=float)[keep][order][:, runs] / scale
@@ -586,7 +589,8 @@ def curve_points(yc: xr.Dataset, curve: str, normalise: bool = True) -> CurvePoi
                        sigma_c_std=get("sigma_c_std") / scale,
                        sigma_v_std=get("sigma_v_std") / scale,
                        e_c=get("e_c"), e_v=get("e_v"), n_runs=get("n_runs").astype(int),
-                       raw_c=raw("sigma_c_raw"), raw_v=raw("sigma_v_raw"), scale=scale)
+                       raw_c=raw("sigma_c_raw"), raw_v=raw("sigma_v_raw"), scale=scale,
+                       flagged=flagged)
 
 
 def mirrored(s_c, s_v, ratio=None):

@@ -11,6 +11,10 @@ paper's units, stress / P* ("P*/m^2").
 The numbers a figure finds (fitted aspect ratio, deviation from the normal flow rule,
 where the divergent curves end, the size-check verdict) are written on it, from the same
 functions of :mod:`floedem.analysis` that make the tables.
+
+Flagged points (:mod:`floedem.flags`, carried with ``experiments.allow_flagged``) are drawn
+under a red open circle of their own, with the legend entry :data:`floedem.flags.LABEL`
+(:func:`mark_flagged`; every plot module uses it).
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
 
 from . import analysis as an
+from .flags import FLAGS, LABEL as FLAG_LABEL, is_flagged
 
 DPI = 200
 FIGSIZE = {
@@ -46,6 +51,18 @@ _MARKERS = ("o", "s", "D", "^", "v", "P", "X")
 # Figure 3 (SPEC 9): kv = 25 triangles, 100 squares, 2000 diamonds
 _KV_MARKERS = {25.0: "^", 100.0: "s", 2000.0: "D"}
 _MU_MARKERS = {0.1: "o", 0.5: "s", 1.0: "^"}
+
+
+FLAG_STYLE = dict(s=120, facecolors="none", edgecolors="#e41a1c", linewidths=1.5, zorder=8)
+
+
+def mark_flagged(ax, x, y):
+    """A red open circle over each flagged point (x, y), labelled once per axes."""
+    x, y = np.asarray(x, float).ravel(), np.asarray(y, float).ravel()
+    if not x.size:
+        return None
+    label = "_nolegend_" if FLAG_LABEL in ax.get_legend_handles_labels()[1] else FLAG_LABEL
+    return ax.scatter(x, y, label=label, gid="flagged", **FLAG_STYLE)
 
 
 def pixel_size(name: str) -> tuple:
@@ -118,6 +135,9 @@ def _draw_curve(ax, a: an.CurveAnalysis, colour, marker, label, ellipse=True):
                 yerr=_zero_nan(p.sigma_c_std[mirror]), fmt=marker, mfc="white", **kw)
     s1, s2, _ = an.mirrored(p.sigma_c, p.sigma_v, p.ratio)
     ax.plot(s1, s2, "-", color=colour, lw=0.8, alpha=0.6)
+    f = np.zeros(p.ratio.shape, bool) if p.flagged is None else np.asarray(p.flagged, bool)
+    mark_flagged(ax, np.r_[p.sigma_c[f], p.sigma_v[f & mirror]],
+                 np.r_[p.sigma_v[f], p.sigma_c[f & mirror]])
     if ellipse and a.fit is not None:
         e1, e2 = an.ellipse_curve(a.fit.P, a.fit.e)
         ax.plot(e1, e2, "--", color=colour, lw=1.0)
@@ -342,6 +362,11 @@ def fig1(snapshot: xr.Dataset, path, bar_length: Optional[float] = None,
     when = f" at t = {float(snapshot.attrs['time']):.3g} s" if "time" in snapshot.attrs else ""
     ax.set_title(f"Periodic control area{when}", fontsize=9)
     ax.text(0.5, -0.12, note, transform=ax.transAxes, ha="center", va="top", fontsize=7)
+    if is_flagged(snapshot.attrs):
+        which = ", ".join(f"{k} = 1" for k in FLAGS if int(snapshot.attrs.get(k, 0)))
+        ax.text(0.5, 0.5, f"{FLAG_LABEL}: {which}", transform=ax.transAxes, ha="center",
+                va="center", fontsize=10, color="#e41a1c", gid="flagged",
+                bbox=dict(facecolor="white", edgecolor="#e41a1c", alpha=0.85))
     return _save(fig, path)
 
 
@@ -365,6 +390,8 @@ def fig_normality(yield_curves: Sequence[xr.Dataset], path) -> tuple:
                     label=f"{_curve_name(a.curve)}: {a.mean_normality:.1f}$^\\circ$ mean, "
                           f"{a.max_normality:.1f}$^\\circ$ max")
             ax.plot(a.points.ratio, a.normality_floor, ":", color=colour, lw=0.8)
+            f = np.asarray(a.points.flagged, bool)
+            mark_flagged(ax, a.points.ratio[f], a.normality[f])
         ax.axhline(0.0, color="0.4", lw=0.6)
         ax.set_title(f"{yc.attrs['set']} set", fontsize=9)
         ax.set_xlabel(r"strain-rate ratio $\dot\epsilon_v/\dot\epsilon_c$")
@@ -393,6 +420,8 @@ def fig_failing_fraction(yield_curves: Sequence[xr.Dataset], experiments: Sequen
             sc = ax.scatter(K, yc[var].values[has], c=ratio, cmap="viridis", vmin=vmin, vmax=vmax,
                             marker=m, s=22, edgecolors="k", linewidths=0.3,
                             label=f"{yc.attrs['set']} set")
+            f = an.point_flags(yc)[has]
+            mark_flagged(ax, K[f], yc[var].values[has][f])
     for ax, lab in ((ax_f, "failing-contact fraction"), (ax_z, "coordination number")):
         ax.set_xscale("log")
         ax.set_xlabel(r"$K = \langle d\rangle\,\dot\epsilon_c\,k_v / P^*$")
@@ -410,6 +439,9 @@ def fig_failing_fraction(yield_curves: Sequence[xr.Dataset], experiments: Sequen
                   label=f"$\\mu$={float(a['mu']):g}, $k_v$={float(a['kv']):g}, "
                         f"ratio {float(a['ratio']):g} ({a['orientation']})")
         ax_t2.plot(t, ds["coordination"].values, "--s", color=colour, ms=3, lw=1, mfc="white")
+        if is_flagged(a):
+            mark_flagged(ax_t, t, ds["failing_fraction"].values)
+            mark_flagged(ax_t2, t, ds["coordination"].values)
     ax_t.set_xlabel("time (s), end of interval")
     ax_t.set_ylabel("failing-contact fraction (solid)")
     ax_t2.set_ylabel("coordination number (dashed)")
@@ -442,6 +474,8 @@ def fig_size_check(size: xr.Dataset, path) -> tuple:
         d = table[f"{s}_doubled"].values
         ax.plot(r[inside], d[inside], "D", color="#2e933c", ms=5, label="doubled CA, within")
         ax.plot(r[~inside], d[~inside], "D", color="#d1495b", ms=5, label="doubled CA, outside")
+        f = table["flagged"].values.astype(bool)
+        mark_flagged(ax, np.r_[r[f], r[f]], np.r_[mean[f], d[f]])
         ax.set_xlabel(r"strain-rate ratio $\dot\epsilon_v/\dot\epsilon_c$")
         ax.set_ylabel(f"{sym} {STRESS_LABEL}")
         ax.invert_xaxis()
