@@ -431,3 +431,136 @@ def test_figure1_of_a_flagged_snapshot_says_so(drawn, tmp_path):
     texts = [t for ax in drawn[-1].axes for t in ax.texts if t.get_gid() == "flagged"]
     assert len(texts) == 1 and flags.LABEL in texts[0].get_text()
     assert "chatter_flagged" in texts[0].get_text()
+
+
+# --------------------------------------------------------------------------------------
+# the calibration and the sensitivity study: their in-memory runs follow the same rule
+# --------------------------------------------------------------------------------------
+
+def test_a_calibration_variant_records_the_flags_of_each_of_its_runs(small_prep):
+    from floedem import calibration as cal
+    from floedem.convergence import CHATTER_THRESHOLD, ChatterWarning
+    from floedem.experiment import Experiment
+
+    exp = Experiment(kv=100.0, duration=0.004, interval=0.002, safety_factor=2.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ChatterWarning)
+        ds = cal.run_variant(small_prep, 0.5, [1], exp, log=lambda m: None)
+    # per seed: pure shear in x and y, then isotropic convergence
+    assert ds.sizes["run"] == 3
+    assert list(ds["run_orientation"].values) == ["x", "y", "x"]
+    assert list(ds["run_ratio"].values) == [-1.0, -1.0, 1.0]
+    assert list(ds["run_seed"].values) == [1, 1, 1]
+    assert (ds["run_safety_factor"].values == 2.0).all()
+    assert (ds["run_above_stable_limit"].values == 1).all()  # 2 > 1 (eq. 10)
+    assert np.array_equal(ds["run_chatter_flagged"].values,
+                          (ds["run_chatter"].values > CHATTER_THRESHOLD).astype(int))
+    for name in flags.RUN_VARS:
+        assert ds[f"run_{name}"].attrs["units"] and ds[f"run_{name}"].attrs["long_name"]
+
+
+def calibration_variant(dev, flagged_runs=()):
+    """A variant file's content (test_calibration's) with run records; the runs at the
+    indices ``flagged_runs`` (of seed x [pure shear x, y, isotropic]) have chatter 1e-3."""
+    import xarray as xr
+
+    from test_calibration import variant_dataset
+
+    ds = variant_dataset(dev)
+    exps = []
+    for s in ds["seed"].values:
+        for ratio, o in ((-1.0, "x"), (-1.0, "y"), (1.0, "x")):
+            k = len(exps)
+            e = make_experiment(1.0, 0.5, ratio=ratio, orientation=o, seed=int(s))
+            exps.append(flag(e, chatter=1e-3) if k in flagged_runs else flag(e))
+    return xr.merge([ds, flags.run_records(exps)])
+
+
+def test_the_calibration_refuses_flagged_variants_or_marks_them():
+    from floedem import calibration as cal
+
+    dev = [[6.8, 7.0], [6.7, 7.1]]
+    variants = {"stop_pressure=0.03": calibration_variant(dev),
+                "stop_pressure=0.04": calibration_variant(dev, flagged_runs=(4,)),
+                "stop_pressure=0.05": calibration_variant(dev)}
+    with pytest.raises(flags.FlaggedRunsError) as err:
+        cal.summarize(variants, 6.9, 0.05, advice=flags.Advice.from_config(TIMING))
+    msg = str(err.value)
+    assert "1 flagged experiment" in msg and "variant stop_pressure=0.04" in msg
+    assert "ratio = -1, orientation y, seed 2" in msg  # run 4: seed 2, pure shear in y
+    assert "experiments.timing[1].safety_factor (kv = 100, now 0.2)" in msg
+    with pytest.warns(flags.FlaggedRunsWarning):
+        summary = cal.summarize(variants, 6.9, 0.05, allow_flagged=True)
+    assert dict(zip(summary.variant, summary.flagged)) == {
+        "stop_pressure=0.03": False, "stop_pressure=0.04": True, "stop_pressure=0.05": False}
+    fit = cal.fit_root(summary.value, summary.dev_pure_shear + summary.value * 10, 7.25, 1, 3)
+    confirmation = cal.variant_name("stop_pressure", fit["chosen"])
+    variants[confirmation] = calibration_variant(dev)
+    with pytest.warns(flags.FlaggedRunsWarning):
+        summary = cal.summarize(variants, 6.9, 0.05, allow_flagged=True)
+    table = cal.calibration_table(summary, list(variants)[:3], confirmation, fit, 0.02,
+                                  fit["chosen"])
+    assert list(table.columns) == list(cal.TABLE_COLUMNS)
+    # the root is fitted through the scan: flagged where a scan variant is
+    assert dict(zip(table.role + ":" + table.variant.fillna(""), table.flagged)) == {
+        "scan:stop_pressure=0.03": False, "scan:stop_pressure=0.04": True,
+        "scan:stop_pressure=0.05": False, "root:": True, f"confirmation:{confirmation}": False}
+
+
+def test_the_sensitivity_study_refuses_flagged_runs_or_marks_them(small_stages):
+    from floedem import sensitivity as sens
+    from floedem.convergence import ChatterWarning
+    from floedem.experiment import Experiment
+
+    sample = small_stages["relax"]
+    quiet = Experiment(kv=100.0, duration=0.006, interval=0.002, safety_factor=0.2)
+    loud = Experiment(kv=100.0, duration=0.006, interval=0.002, safety_factor=2.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ChatterWarning)
+        default = sens.run_variant({1: sample}, quiet, log=lambda m: None)
+        bad = sens.run_variant({1: sample}, loud, inertia_factor=2.0, log=lambda m: None)
+    assert list(bad["run_above_stable_limit"].values) == [1, 1]
+    assert list(bad["run_orientation"].values) == ["x", "y"]
+    assert not default["run_chatter_flagged"].values.any()
+    assert not default["run_above_stable_limit"].values.any()
+    variants = {"default": default, "inertia_factor=2": bad}
+    with pytest.raises(flags.FlaggedRunsError, match=r"variant inertia_factor=2: kv = 100, "
+                       r"ratio = -1, orientation x, seed 1: .*above_stable_limit = 1"):
+        sens.summarize(variants, windows=("last",), stress_arm=False)
+    with pytest.warns(flags.FlaggedRunsWarning):
+        table, per_run = sens.summarize(variants, windows=("last",), stress_arm=False,
+                                        allow_flagged=True)
+    assert list(table.columns) == list(sens.TABLE_COLUMNS)
+    # the window row is the default's runs averaged again: as flagged as they are
+    assert dict(zip(table.variant, table.flagged)) == {
+        "default": False, "window=last": False, "inertia_factor=2": True}
+    assert list(per_run["flagged"].values) == [False, False, True]
+    assert per_run["flagged"].attrs["units"] == "1"
+
+
+def test_the_calibration_and_sensitivity_figures_mark_flagged_variants(drawn, tmp_path):
+    from floedem.plots_calibration import plot_sensitivity
+    from floedem.plots_sensitivity import plot_model_sensitivity
+
+    summary = pd.DataFrame({
+        "variant": ["stop_pressure=0.03", "stop_pressure=0.04", "kn=1e+06"],
+        "parameter": ["stop_pressure", "stop_pressure", "kn"], "value": [0.03, 0.04, 1e6],
+        "dev_pure_shear": [6.0, 7.0, 6.5], "dev_pure_shear_std": [0.1, 0.1, 0.1],
+        "pressure_isotropic": [20.0, 25.0, 22.0], "pressure_isotropic_std": [1.0, 1.0, 1.0],
+        "area_fraction": [0.85, 0.86, 0.85], "overlap_mean": [0.02, 0.03, 0.02],
+        "sensible": [True, True, True], "flagged": [False, True, False]})
+    plot_sensitivity(summary, 6.9, 0.05, tmp_path / "prep.png", {"kn": 2.5e5},
+                     "stop_pressure=0.04", 0.5, 100.0)
+    # the flagged defaults' run is drawn in both panels, at its pure-shear and isotropic values
+    assert same_points(marks(drawn[-1]), [(0.04, 7.0), (0.04, 25.0), (2.5e5, 7.0),
+                                          (2.5e5, 25.0)])
+    table = pd.DataFrame({"variant": ["default", "window=last", "n_disks=500"],
+                          "paired": [True, True, False], "flagged": [False, False, True],
+                          **{f"{k}_{p}": [0.0, 0.1, -0.2] if k == "delta" else [1.0, 1.1, 0.9]
+                             for k in ("delta", "sigma1_dev") for p in ("normal", "tangential",
+                                                                        "total")},
+                          **{f"delta_{p}_se": [0.0, 0.01, 0.02] for p in ("normal", "tangential",
+                                                                          "total")}})
+    plot_model_sensitivity(table, tmp_path / "model.png")
+    # rows drawn bottom-up: n_disks=500 at y = 0, in each of the three panels
+    assert same_points(marks(drawn[-1]), [(-0.2, 0.0)] * 3)

@@ -10,8 +10,8 @@ KERNEL = code_hash("kernel")
 SAMPLES_CODE = code_hash("kernel", "io", "samples")
 EXPERIMENT_CODE = code_hash("kernel", "io", "experiment", "convergence")
 CALIBRATION_CODE = code_hash("kernel", "io", "samples", "experiment", "convergence", "analysis",
-                             "calibration")
-CALIBRATION_TABLE_CODE = code_hash("calibration", "plots_calibration")
+                             "calibration", "flags")
+CALIBRATION_TABLE_CODE = code_hash("calibration", "plots_calibration", "plots", "flags")
 ANALYSIS_CODE = code_hash("analysis", "plots", "experiment", "flags")
 CLAIMS_CODE = code_hash("analysis", "claims", "experiment", "flags")
 

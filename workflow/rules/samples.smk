@@ -84,6 +84,7 @@ checkpoint calibration_fit:
         overlap_limit=config["calibration"]["overlap_limit"],
         fit_degree=config["calibration"]["fit_degree"],
         significant_digits=config["calibration"]["significant_digits"],
+        flags=flag_policy(),
         code=CALIBRATION_TABLE_CODE,
     log:
         "logs/calibration/fit.log",
@@ -110,6 +111,7 @@ rule calibration_table:
         configured=config["preparation"]["stop_pressure"],
         mu=config["calibration"]["mu"],
         kv=config["calibration"]["kv"],
+        flags=flag_policy(),
         code=CALIBRATION_TABLE_CODE,
     log:
         "logs/calibration/table.log",

@@ -8,8 +8,8 @@ from floedem.sensitivity import Sensitivity, parse_variant
 SENSITIVITY = Sensitivity.from_config(config["sensitivity"])
 SENSITIVITY_VARIANTS = SENSITIVITY.variants()
 SENSITIVITY_CODE = code_hash("kernel", "io", "samples", "experiment", "convergence", "analysis",
-                             "sensitivity")
-SENSITIVITY_PLOT_CODE = code_hash("analysis", "sensitivity", "plots_sensitivity")
+                             "sensitivity", "flags")
+SENSITIVITY_PLOT_CODE = code_hash("analysis", "sensitivity", "plots_sensitivity", "plots", "flags")
 
 
 def sensitivity_samples(wildcards):
@@ -72,6 +72,7 @@ rule model_sensitivity:
     params:
         variants=SENSITIVITY_VARIANTS,
         windows=list(SENSITIVITY.window),
+        flags=flag_policy(),
         code=SENSITIVITY_PLOT_CODE,
     log:
         "logs/sensitivity/model_sensitivity.log",

@@ -1,8 +1,10 @@
-"""The calibration table, the sensitivity table and its figure (rule calibration_table)."""
+"""The calibration table, the sensitivity table and its figure (rule calibration_table);
+flagged runs are refused unless the config allows them (floedem.flags)."""
 import json
 
 from floedem import io
 from floedem.calibration import calibration_table, summarize
+from floedem.flags import Advice
 from floedem.plots_calibration import plot_sensitivity
 from floedem.workflow_support import job_log
 
@@ -12,7 +14,9 @@ with job_log(snakemake.log[0]) as log:
         fit = json.load(f)
     names = list(dict.fromkeys([*p.variants, p.confirmation]))
     paths = dict(zip(p.variants, inp.variants), **{p.confirmation: inp.confirmation})
-    summary = summarize({n: io.open_dataset(paths[n]) for n in names}, p.target, p.overlap_limit)
+    summary = summarize({n: io.open_dataset(paths[n]) for n in names}, p.target, p.overlap_limit,
+                        allow_flagged=p.flags["allow"],
+                        advice=Advice.from_config(p.flags["timing"], p.flags["stability"]))
     roles = {n: [role for role, members in p.roles.items() if n in members] for n in names}
     roles[p.confirmation].append("confirmation")
     summary.insert(1, "role", summary.variant.map(lambda n: "+".join(roles[n])))

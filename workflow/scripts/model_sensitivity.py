@@ -1,12 +1,17 @@
-"""The model-sensitivity table, its per-run values and its figure (rule model_sensitivity)."""
+"""The model-sensitivity table, its per-run values and its figure (rule model_sensitivity);
+flagged runs are refused unless the config allows them (floedem.flags)."""
 from floedem import io, sensitivity
+from floedem.flags import Advice
 from floedem.plots_sensitivity import plot_model_sensitivity
 from floedem.workflow_support import job_log
 
 with job_log(snakemake.log[0]) as log:
     variants = {name: io.open_dataset(path)
                 for name, path in zip(snakemake.params.variants, snakemake.input)}
-    table, per_run = sensitivity.summarize(variants, windows=snakemake.params.windows)
+    policy = snakemake.params.flags
+    table, per_run = sensitivity.summarize(
+        variants, windows=snakemake.params.windows, allow_flagged=policy["allow"],
+        advice=Advice.from_config(policy["timing"], policy["stability"]))
     sensitivity.write(table, per_run, snakemake.output.table, snakemake.output.nc)
     plot_model_sensitivity(table, snakemake.output.figure)
     for row in table.itertuples():

@@ -15,6 +15,10 @@ the scan; its root at the target (``scipy.optimize.brentq`` inside the scan); th
 confirmation, the same samples prepared and sheared at the chosen value. The confirmation meets
 the tolerance when its mean is within ``max(tolerance, se / target)`` of the target (relative),
 ``se`` the standard error of its mean over the seeds x orientations.
+
+Each variant file keeps the flags of every run it made (:func:`floedem.flags.run_records`); a
+variant with a flagged run is refused by :func:`summarize` (the fit and the tables), unless
+allowed, and then marked ``flagged`` in both tables (the root where a scan variant is).
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ from scipy.optimize import brentq
 
 from . import io, samples
 from .analysis import yield_point
+from .flags import Advice, run_records, variant_runs
 from .experiment import Experiment, run_experiment
 
 OWN = "own"                         # variant value: compaction_mu null, the sample's own friction
@@ -85,16 +90,22 @@ def run_variant(prep: samples.Preparation, mu: float, seeds, exp: Experiment,
                 log: Callable[[str], None] = print) -> xr.Dataset:
     """Prepare each seed's sample and measure it: the pure-shear deviatoric principal stress
     per orientation (with its normal and tangential parts, as Table 1 measures them), the
-    isotropic pressure, and the sample's density, contacts and overlaps."""
+    isotropic pressure, and the sample's density, contacts and overlaps; and the flags of each
+    run (:func:`floedem.flags.run_records`: per seed, pure shear in each orientation, then
+    isotropic convergence)."""
     per_seed, dev = [], {k: [] for k in ("", "_normal", "_tangential")}
+    experiments = []
     for seed in seeds:
         t0 = _time.perf_counter()
         sample = samples.prepare(prep, mu, seed, log=lambda m: None)
-        points = [yield_point(run_experiment(sample, dataclasses.replace(exp, e_v=-exp.e_c, orientation=o)))
-                  for o in ORIENTATIONS]
+        shear = [run_experiment(sample, dataclasses.replace(exp, e_v=-exp.e_c, orientation=o))
+                 for o in ORIENTATIONS]
+        points = [yield_point(ds) for ds in shear]
         for part in dev:
             dev[part].append([p[f"sigma_dev{part}"] / exp.pstar for p in points])
-        iso = yield_point(run_experiment(sample, dataclasses.replace(exp, e_v=exp.e_c)))
+        iso_run = run_experiment(sample, dataclasses.replace(exp, e_v=exp.e_c))
+        experiments += [*shear, iso_run]
+        iso = yield_point(iso_run)
         a = sample.attrs
         per_seed.append(dict(
             pressure_isotropic=float(0.5 * (iso["sigma_c"] + iso["sigma_v"]) / exp.pstar),
@@ -120,17 +131,22 @@ def run_variant(prep: samples.Preparation, mu: float, seeds, exp: Experiment,
                       for k, v in dataclasses.asdict(prep).items()})
     out.attrs.update(mu=mu, kv=exp.kv, e_c=exp.e_c, duration=exp.duration, interval=exp.interval)
     out.attrs.update(io.provenance())
-    return out
+    return xr.merge([out, run_records(experiments)], combine_attrs="override")
 
 
 # --------------------------------------------------------------------------------------
 # summary, fit, tolerance
 # --------------------------------------------------------------------------------------
 
-def summarize(variants: dict, target: float, overlap_limit: float) -> pd.DataFrame:
+def summarize(variants: dict, target: float, overlap_limit: float, allow_flagged: bool = False,
+              advice: Optional[Advice] = None) -> pd.DataFrame:
     """One row per variant (name -> dataset): the pure-shear deviatoric stress as its mean,
     standard deviation and standard error of the mean over every seed and orientation
-    (``n_runs`` values); the other quantities as means (and spreads) over seeds."""
+    (``n_runs`` values); the other quantities as means (and spreads) over seeds; ``flagged``
+    where a run of the variant is. Flagged runs are refused
+    (:class:`~floedem.flags.FlaggedRunsError`, ``advice`` names the fix) unless
+    ``allow_flagged``."""
+    marked = variant_runs(variants, allow_flagged, "calibration", advice)
     rows = []
     for name, ds in variants.items():
         parameter, value = parse_variant(name)
@@ -152,6 +168,7 @@ def summarize(variants: dict, target: float, overlap_limit: float) -> pd.DataFra
         row["n_runs"] = int(n)
         row["sensible"] = bool(row["overlap_mean"] <= overlap_limit)
         row["misfit"] = row["dev_pure_shear"] / target - 1.0
+        row["flagged"] = marked[name]
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -219,7 +236,7 @@ def meets_tolerance(mean: float, se: float, target: float, tolerance: float) -> 
 TABLE_COLUMNS = ("role", "variant", "stop_pressure", "dev_pure_shear", "dev_pure_shear_std",
                  "dev_pure_shear_se", "n_runs", "fitted", "misfit", "tolerance", "meets_tolerance",
                  "area_fraction", "coordination", "overlap_mean", "overlap_max", "sensible",
-                 "config_stop_pressure")
+                 "config_stop_pressure", "flagged")
 
 
 def calibration_table(summary: pd.DataFrame, scan: list, confirmation: str, fit: dict,
@@ -227,16 +244,18 @@ def calibration_table(summary: pd.DataFrame, scan: list, confirmation: str, fit:
     """The rows of results/calibration/calibration.csv: the scan (``role`` scan, with the
     fitted curve at each point), the fitted root (``root``, unrounded) and the confirmation at
     the chosen (rounded) value (``confirmation``: its mean, std, standard error, misfit, the
-    tolerance it must meet, whether it does, and the value the config holds)."""
+    tolerance it must meet, whether it does, and the value the config holds); ``flagged``
+    where a run of the variant is (the root: where a run of the scan is)."""
     by = summary.set_index("variant")
     keep = ["dev_pure_shear", "dev_pure_shear_std", "dev_pure_shear_se", "n_runs", "misfit",
-            "area_fraction", "coordination", "overlap_mean", "overlap_max", "sensible"]
+            "area_fraction", "coordination", "overlap_mean", "overlap_max", "sensible", "flagged"]
     rows = []
     for name in scan:
         r = by.loc[name]
         rows.append(dict(role="scan", variant=name, stop_pressure=r.value,
                          fitted=float(evaluate_fit(fit, r.value)), **{k: r[k] for k in keep}))
-    rows.append(dict(role="root", stop_pressure=fit["root"], fitted=fit["target"]))
+    rows.append(dict(role="root", stop_pressure=fit["root"], fitted=fit["target"],
+                     flagged=any(r["flagged"] for r in rows)))
     r = by.loc[confirmation]
     if r.parameter != "stop_pressure" or r.value != fit["chosen"]:
         raise ValueError(f"calibration: the confirmation {confirmation!r} is not at the chosen "

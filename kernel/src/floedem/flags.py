@@ -109,8 +109,9 @@ def _source(ds, source: Optional[str]) -> str:
 
 
 def runs_of(ds, source: Optional[str] = None) -> list:
-    """Every experiment of ``ds`` as a :class:`FlaggedRun`: one for an experiment's dataset,
-    one per record for a dataset with :func:`run_records` (dimension ``run``)."""
+    """Every experiment of ``ds`` as a :class:`FlaggedRun`: one per record for a dataset with
+    :func:`run_records` (dimension ``run``), one for an experiment's dataset (attribute
+    ``orientation``), none for a dataset with neither (it recorded no runs)."""
     src = _source(ds, source)
     if "run_chatter_flagged" in ds:
         v = {name: ds[f"run_{name}"].values for name in RUN_VARS}
@@ -122,6 +123,8 @@ def runs_of(ds, source: Optional[str] = None) -> list:
     from .convergence import chatter_statistic
 
     a = ds.attrs
+    if "orientation" not in a:
+        return []
     chatter = chatter_statistic(ds) if "chatter_fraction" in ds else math.nan
     return [FlaggedRun(src, float(a["kv"]), round(float(a["e_v"]) / float(a["e_c"]), 9),
                        str(a["orientation"]), int(a["seed"]), float(a["safety_factor"]),
@@ -234,3 +237,15 @@ def check(runs: Iterable[FlaggedRun], allow: bool, what: str,
                   f"({ALLOW_KEY} is true):\n" + "\n".join(f"  - {r.describe()}" for r in flagged),
                   FlaggedRunsWarning, stacklevel=2)
     return flagged
+
+
+def variant_runs(variants: Mapping, allow: bool, what: str,
+                 advice: Optional[Advice] = None) -> dict:
+    """:func:`check` the run records of named variant datasets (the calibration's, the
+    sensitivity study's); returns name -> True where a run of the variant is flagged."""
+    runs = {}
+    for name, ds in variants.items():
+        file = ds.encoding.get("source")
+        runs[name] = runs_of(ds, f"{file}, variant {name}" if file else f"variant {name}")
+    check((r for rs in runs.values() for r in rs), allow, what, advice)
+    return {name: any(r.flagged for r in rs) for name, rs in runs.items()}

@@ -1,5 +1,6 @@
 """The preparation-sensitivity figure: pure-shear and isotropic stresses against each
-preparation parameter varied alone, with the defaults' run in every panel."""
+preparation parameter varied alone, with the defaults' run in every panel; a variant with a
+flagged run is marked (floedem.plots.mark_flagged)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+
+from .plots import mark_flagged  # noqa: E402
 
 
 def plot_sensitivity(table: pd.DataFrame, target: float, overlap_limit: float, path,
@@ -36,6 +39,9 @@ def plot_sensitivity(table: pd.DataFrame, target: float, overlap_limit: float, p
         ax.axhline(target, color="k", ls=":", lw=1, label=f"paper: {target} (pure shear)")
         is_base = (t.variant == baseline).to_numpy()
         ax.plot(x[is_base], t.dev_pure_shear[is_base], "k*", ms=10, label="defaults")
+        f = t["flagged"].to_numpy(bool) if "flagged" in t else np.zeros(len(t), bool)
+        mark_flagged(ax, np.r_[x[f], x[f]], np.r_[t.dev_pure_shear.to_numpy()[f],
+                                                  t.pressure_isotropic.to_numpy()[f]])
         for xi, (_, row) in zip(x, t.iterrows()):
             if not row.sensible:
                 ax.axvspan(xi * 0.985 if numeric else xi - 0.2, xi * 1.015 if numeric else xi + 0.2,

@@ -1,5 +1,6 @@
 """The model-sensitivity figure: the change of the pure-shear sigma1' parts for each choice
-changed alone (floedem.sensitivity)."""
+changed alone (floedem.sensitivity); a variant with a flagged run is marked
+(floedem.plots.mark_flagged)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .io import _atomic
+from .plots import mark_flagged
 
 PARTS = ("normal", "tangential", "total")
 
@@ -27,12 +29,17 @@ def plot_model_sensitivity(table: pd.DataFrame, path) -> None:
             ax.errorbar(getattr(row, f"delta_{part}"), k,
                         xerr=2 * getattr(row, f"delta_{part}_se"), marker="o", color=color,
                         mfc=color if row.paired else "none", capsize=2)
+        f = rows["flagged"].to_numpy(bool) if "flagged" in rows else np.zeros(len(rows), bool)
+        mark_flagged(ax, rows[f"delta_{part}"].to_numpy()[f], np.arange(len(rows))[f])
         ax.axvline(0.0, color="k", lw=0.8)
         what = "total" if part == "total" else f"{part} part"
         ax.set_xlabel(f"change of the {what} (P*/m$^2$)")
         ax.set_title(f"default {base[f'sigma1_dev_{part}']:.3f} P*/m$^2$", fontsize=9)
         ax.grid(axis="x", lw=0.3)
     axes[0].set_yticks(np.arange(len(rows)), rows.variant)
+    handles, labels = axes[0].get_legend_handles_labels()
+    if handles:  # only the flagged marker carries a label
+        fig.legend(handles, labels, loc="outside lower center", fontsize=7, frameon=False)
     fig.suptitle("pure-shear $\\sigma_1'$, each choice changed alone (bars: 2 standard errors)",
                  fontsize=10)
     with _atomic(path) as tmp:

@@ -21,6 +21,10 @@ The choices:
 - **averaging window** (:data:`WINDOWS`): the same runs averaged over other intervals.
 - **stop criterion**: ``preparation.stop_pressure`` times a factor, samples prepared anew.
 - **N**: other numbers of disks, the same preparation otherwise.
+
+Every variant keeps the flags of each of its runs (:func:`floedem.flags.run_records`);
+:func:`summarize` refuses a variant with a flagged run unless allowed, and then marks its
+rows ``flagged`` (the window and stress-arm rows are the default's runs: flagged as they are).
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ import xarray as xr
 
 from . import io, samples
 from .analysis import role_stresses, yield_point
+from .flags import Advice, run_records, variant_runs
 from .experiment import Experiment, run_experiment, snapshot
 from .kernel import State
 
@@ -57,7 +62,7 @@ TABLE_COLUMNS = (
     "sigma1_dev_normal", "sigma1_dev_normal_se", "sigma1_dev_tangential",
     "sigma1_dev_tangential_se", "sigma1_dev_total", "sigma1_dev_total_se",
     "delta_normal", "delta_normal_se", "delta_tangential", "delta_tangential_se",
-    "delta_total", "delta_total_se", "area_fraction", "coordination",
+    "delta_total", "delta_total_se", "area_fraction", "coordination", "flagged",
 )
 
 
@@ -258,6 +263,7 @@ def run_variant(samples_by_seed: Mapping[int, io.Sample], exp: Experiment,
                      {"units": units, "long_name": long_name})
     if times:
         out = out.merge(_snapshot_stresses(runs, seeds, orientations, times))
+    out = out.merge(run_records([runs[s, o] for s in seeds for o in orientations]))
     out.attrs.update({k: v for k, v in dataclasses.asdict(exp).items()
                       if k not in ("snapshot_times", "orientation", "set", "size")})
     out.attrs.update(inertia_factor=float(inertia_factor), n_disks=int(first.attrs["n_disks"]),
@@ -441,7 +447,8 @@ def _span(ds: xr.Dataset, window: str) -> str:
 
 def summarize(variants: Mapping[str, xr.Dataset],
               windows: Sequence[str] = ("all", "last", "second_half"),
-              stress_arm: bool = True) -> tuple[pd.DataFrame, xr.Dataset]:
+              stress_arm: bool = True, allow_flagged: bool = False,
+              advice: Optional[Advice] = None) -> tuple[pd.DataFrame, xr.Dataset]:
     """The table (one row per variant, sigma1' parts in P*/m^2, mean over seeds with its
     standard error, and the change against the default) and the per-run values (N m-1).
 
@@ -450,9 +457,13 @@ def summarize(variants: Mapping[str, xr.Dataset],
     the default's. A row is paired (its change is the mean of per-seed differences) where the
     variant starts from the default's fill: every row but the N variants, whose change is the
     difference of the means with their standard errors added in quadrature.
+
+    A variant with a flagged run is refused (:class:`~floedem.flags.FlaggedRunsError`,
+    ``advice`` names the fix) unless ``allow_flagged``; then its rows are ``flagged``.
     """
     if "default" not in variants:
         raise ValueError("sensitivity: the default variant is missing")
+    marked = variant_runs(variants, allow_flagged, "sensitivity", advice)
     base = variants["default"]
     pstar = float(base.attrs["pstar"])
     seeds, orientations = base["seed"].values, base["orientation"].values
@@ -497,6 +508,7 @@ def summarize(variants: Mapping[str, xr.Dataset],
                 row[f"delta_{p}_se"] = math.hypot(row[f"sigma1_dev_{p}_se"], se0)
         row["area_fraction"] = float(ds["sample_area_fraction"].mean())
         row["coordination"] = float(ds["sample_coordination"].mean())
+        row["flagged"] = marked[name if name in variants else "default"]
         rows.append(row)
     table = pd.DataFrame(rows, columns=list(TABLE_COLUMNS))
     return table, _per_run(values, table, base, variants, ratio if stress_arm else None)
@@ -521,6 +533,9 @@ def _per_run(values, table, base, variants, ratio) -> xr.Dataset:
                              {"long_name": "what the variant changes"})
     out["n_disks"] = (("variant",), table["n_disks"].values,
                       {"units": "1", "long_name": "number of disks"})
+    out["flagged"] = (("variant",), table["flagged"].values.astype(bool),
+                      {"units": "1", "long_name": "a run of the variant is flagged: its time step "
+                                                  "is past its limit (floedem.flags)"})
     if ratio is not None:
         for p in PARTS:
             out[f"arm_ratio_{p}"] = (("seed", "orientation"), ratio[p], {
