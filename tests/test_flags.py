@@ -564,3 +564,50 @@ def test_the_calibration_and_sensitivity_figures_mark_flagged_variants(drawn, tm
     plot_model_sensitivity(table, tmp_path / "model.png")
     # rows drawn bottom-up: n_disks=500 at y = 0, in each of the three panels
     assert same_points(marks(drawn[-1]), [(-0.2, 0.0)] * 3)
+
+
+# --------------------------------------------------------------------------------------
+# the run-time-against-error and stability study: flagged runs are its point, never refused
+# --------------------------------------------------------------------------------------
+
+def test_the_study_tables_say_which_runs_are_flagged_and_never_refuse(small_stages, drawn,
+                                                                      tmp_path):
+    from floedem import convergence as cv
+    from floedem.plots_convergence import _FLOOR, plot_runtime_vs_error
+
+    base = dict(mu=0.5, kv=100.0, e_c=0.02, e_v=-0.02, orientation="x", duration=0.004,
+                interval=0.002, margin=0.1, ks=2.5e5, pstar=PSTAR)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", cv.ChatterWarning)
+        case = cv.run_case(small_stages["relax"], base,
+                           cv.CaseSettings(safety_factors=(0.05, 0.2, 2.0)), log=lambda m: None)
+    ds = cv.combine([case], main_n=int(case.attrs["N"]))
+    runs = cv.runs_frame(ds)
+    # independently of the recorded flags: the threshold and eq. (10)'s limit
+    expected = (runs["chatter"] > cv.CHATTER_THRESHOLD) | (runs["safety_factor"] > 1)
+    assert expected.any() and not expected.all()
+    assert not expected[runs["safety_factor"] == 0.05].any()  # the reference
+    t = cv.table(ds)
+    assert list(t.columns) == cv.TABLE_COLUMNS and t["flagged"].dtype == bool
+    assert dict(zip(t["safety_factor"], t["flagged"])) == dict(zip(runs["safety_factor"],
+                                                                   expected))
+    limits = [dict(kv=100.0, sf_exception=0.7, sf_exception_upper=0.8, sf_energy=0.3,
+                   sf_energy_upper=0.4, dt_oscillator=1e-4, sf_two_disks=0.5,
+                   energy_reference=1.0, exception_before_nonfinite=1,
+                   trials=[dict(safety_factor=0.1, step=10, kinetic_energy=1.0, wall_s=0.1,
+                                finite_before=1, status="completed")])]
+    vp = {100.0: [dict(safety_factor=2.0, status="completed", finite=1, chatter=0.1)]}
+    large = [dict(kv=100.0, N=1000, safety_factor=0.2, steps=10, wall_s=1.0,
+                  particle_steps_per_s=1e7, status="completed")]
+    stab = cv.stability_dataset(limits, vp, large, {})
+    for sf in (0.05, 2.0):
+        row = cv.stability_table(ds, stab, {100.0: sf}).iloc[0]
+        assert row["flagged"] == bool(expected[runs["safety_factor"] == sf].any()), sf
+        assert row["n_flagged_runs"] == int(expected.sum())
+    # the figure marks the flagged runs in each panel: (a) and (b) at their error and wall
+    # time, (c) at their error and chatter
+    plot_runtime_vs_error(ds, tmp_path / "runtime_vs_error.png")
+    bad = runs[expected]
+    want = [(max(e, _FLOOR), w) for e, w in zip(bad["rel_error"], bad["wall_s"])] * 2
+    want += [(max(e, _FLOOR), max(c, 1e-9)) for e, c in zip(bad["rel_error"], bad["chatter"])]
+    assert same_points(marks(drawn[-1]), want)

@@ -6,7 +6,7 @@ from functools import partial
 from floedem import workflow_convergence as study
 
 CONVERGENCE_CODE = code_hash("kernel", "io", "experiment", "analysis", "convergence")
-PLOT_CONVERGENCE_CODE = code_hash("convergence", "plots_convergence")
+PLOT_CONVERGENCE_CODE = code_hash("convergence", "plots_convergence", "plots", "flags")
 KERNEL_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench")
 LIGGGHTS_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench", "bench_liggghts")
 

@@ -40,6 +40,9 @@ stress error.
 
 Wall times are the kernel's own (``wall_time_s`` of each experiment) on whatever machine ran
 the study; ``steps`` is the machine-independent cost.
+
+The study runs past the limits on purpose: its flagged runs (:mod:`floedem.flags`) are kept
+and marked (``flagged`` in both tables, a marker in the figure), never refused.
 """
 
 from __future__ import annotations
@@ -232,6 +235,8 @@ _RUN_VARS = {
     "coordination": ("1", "coordination number (intervals after the first)"),
     "chatter": ("1", "chatter statistic: largest chatter_fraction after the first interval"),
     "chatter_mean": ("1", "mean chatter_fraction after the first interval"),
+    "chatter_flagged": ("1", "1 where the run's chatter exceeds CHATTER_THRESHOLD (floedem.flags)"),
+    "above_stable_limit": ("1", "1 where the run's safety factor exceeds 1, eq. (10) (floedem.flags)"),
     "rel_error": ("1", "max(|d sigma_c|, |d sigma_v|) / max(|sigma_c|, |sigma_v|) of the reference"),
     "rel_error_last": ("1", "rel_error of the last interval alone against the reference's"),
     "failing_error": ("1", "relative deviation of the failing fraction from the reference's"),
@@ -270,6 +275,7 @@ def run_one(sample: io.Sample, base: dict, safety_factor: float, margin: float,
         sigma_v_last=p["sigma_v_last"], failing_fraction=p["failing_fraction"],
         coordination=p["coordination"], chatter=chatter_statistic(ds),
         chatter_mean=float(np.mean(c[1:] if c.size > 1 else c)),
+        chatter_flagged=int(a["chatter_flagged"]), above_stable_limit=int(a["above_stable_limit"]),
         _stress=np.asarray(ds["stress"].values, dtype=float),
     )
 
@@ -393,7 +399,7 @@ CASE_ATTRS = ("kv", "ratio", "N", "reference_safety_factor", "accuracy_limit",
               "dt_limit", "duration", "interval")
 
 TABLE_COLUMNS = ["kv", "ratio", "N", "safety_factor", "neighbour_margin", "wall_s", "steps",
-                 "rel_error"]
+                 "rel_error", "flagged"]
 
 
 def combine(cases: Sequence[xr.Dataset], main_n: int) -> xr.Dataset:
@@ -423,8 +429,10 @@ def combine(cases: Sequence[xr.Dataset], main_n: int) -> xr.Dataset:
 
 
 def table(ds: xr.Dataset) -> pd.DataFrame:
-    """results/tables/runtime_vs_error.csv: one row per setting (perturbed runs left out)."""
-    df = pd.DataFrame({c: ds[c].values for c in TABLE_COLUMNS})
+    """results/tables/runtime_vs_error.csv: one row per setting (perturbed runs left out);
+    ``flagged``: the run is flagged (chatter_flagged or above_stable_limit)."""
+    df = pd.DataFrame({c: ds[c].values for c in TABLE_COLUMNS if c != "flagged"})
+    df["flagged"] = run_flagged(ds)
     df = df[ds["kind"].values != "perturbed"]
     df["N"] = df["N"].astype(int)
     df["steps"] = df["steps"].astype(int)
@@ -432,9 +440,19 @@ def table(ds: xr.Dataset) -> pd.DataFrame:
                           ascending=[True, False, True, True, True]).reset_index(drop=True)
 
 
+def run_flagged(ds: xr.Dataset) -> np.ndarray:
+    """Per run of the combined study: flagged (chatter_flagged or above_stable_limit)."""
+    if "chatter_flagged" not in ds:
+        raise ValueError("the study records no flags (made by an older floedem): rebuild it "
+                         "(snakemake -j2 benchmarks)")
+    return (ds["chatter_flagged"].values.astype(bool)
+            | ds["above_stable_limit"].values.astype(bool))
+
+
 def runs_frame(ds: xr.Dataset) -> pd.DataFrame:
     """Every run of the combined study as a table, with its case's numbers beside it."""
     df = pd.DataFrame({name: ds[name].values for name in ds.data_vars if ds[name].dims == ("run",)})
+    df["flagged"] = run_flagged(ds)
     cases = pd.DataFrame({name: ds[f"case_{name}"].values for name in CASE_ATTRS})
     for name in ("accuracy_limit", "accuracy_limit_upper", "reference_safety_factor"):
         df[f"case_{name}"] = cases[name].values[df["case_index"].values]
@@ -723,7 +741,9 @@ def stability_table(study: xr.Dataset, stab: xr.Dataset, defaults: dict) -> pd.D
     limits, the accuracy limit (the lowest over the ratios), the recommended safety factor,
     the configured one and its error, and the chatter threshold with how it separates the
     study; ``defaults`` maps kv to the safety factor of config/config.yaml
-    (experiments.timing)."""
+    (experiments.timing). Every kv's study runs past the limits on purpose: ``flagged`` says
+    whether a run at the configured safety factor is flagged, ``n_flagged_runs`` how many of
+    the kv's runs are (perturbed runs left out)."""
     df = runs_frame(study)
     cases = cases_frame(study)
     main_n = int(study.attrs["main_N"])
@@ -767,6 +787,8 @@ def stability_table(study: xr.Dataset, stab: xr.Dataset, defaults: dict) -> pd.D
             sf_config=d,
             error_at_config=float(at_d.rel_error.max()) if len(at_d) else math.nan,
             chatter_at_config=float(at_d.chatter.max()) if len(at_d) else math.nan,
+            flagged=bool(at_d.flagged.any()),
+            n_flagged_runs=int(df[(df.kv == kv) & (df.kind != "perturbed")].flagged.sum()),
             large_n=int(stab["large_N"].values[large_sel].max()) if large_sel.any() else 0,
             large_n_status="/".join(sorted(set(stab["large_status"].values[large_sel].tolist()))),
             **sep,

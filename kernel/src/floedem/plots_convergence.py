@@ -13,6 +13,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from . import convergence as cv
+from .plots import mark_flagged
 
 DPI = 200
 FIGSIZE = (15.0, 4.8)
@@ -37,7 +38,8 @@ def plot_runtime_vs_error(ds: xr.Dataset, path) -> Path:
     the largest error over the strain-rate ratios and the mean wall time at each safety
     factor (labelled), the reference drawn at its estimated error (open marker); (b) the
     same in pure shear for each N against its own finest run; (c) the chatter statistic
-    against the error of every run, with :data:`floedem.convergence.CHATTER_THRESHOLD`."""
+    against the error of every run, with :data:`floedem.convergence.CHATTER_THRESHOLD`.
+    Flagged runs (a setting with one, in (a)) are marked (:func:`floedem.plots.mark_flagged`)."""
     df = cv.runs_frame(ds)
     cases = cv.cases_frame(ds)
     main_n = int(ds.attrs["main_N"])
@@ -49,7 +51,8 @@ def plot_runtime_vs_error(ds: xr.Dataset, path) -> Path:
     sweep = df[(df.kind == "sweep") & (df.neighbour_margin == m0)]
     for kv in sorted(sweep.kv.unique()):
         d = sweep[(sweep.kv == kv) & (sweep.N == main_n)]
-        g = d.groupby("safety_factor").agg(err=("rel_error", "max"), wall=("wall_s", "mean"))
+        g = d.groupby("safety_factor").agg(err=("rel_error", "max"), wall=("wall_s", "mean"),
+                                            flagged=("flagged", "any"))
         c = cases[(cases.kv == kv) & (cases.N == main_n)]
         est = np.nanmax(np.concatenate([c.richardson_first_order.values,
                                         c.sensitivity_floor.values]))
@@ -63,6 +66,8 @@ def plot_runtime_vs_error(ds: xr.Dataset, path) -> Path:
             x = max(row.err if sf > ref else est, _FLOOR)
             ax_a.annotate(f"{sf:g}", (x, row.wall), fontsize=6, xytext=(3, 2),
                           textcoords="offset points", color=_colour(kv))
+            if row.flagged:
+                mark_flagged(ax_a, [x], [row.wall])
     _tolerances(ax_a)
     ax_a.set(xscale="log", yscale="log", xlabel="error (largest over the strain-rate ratios)",
              ylabel="wall time per experiment (s)",
@@ -78,6 +83,8 @@ def plot_runtime_vs_error(ds: xr.Dataset, path) -> Path:
             ax_b.plot(np.maximum(g.rel_error, _FLOOR), g.wall_s, marker=_MARKERS.get(kv, "o"),
                       ls=_N_STYLES[k % len(_N_STYLES)], color=_colour(kv), ms=4,
                       label=f"$k_v$ = {kv:g}, N = {n}")
+            f = g.flagged.to_numpy(bool)
+            mark_flagged(ax_b, np.maximum(g.rel_error, _FLOOR)[f], g.wall_s[f])
     _tolerances(ax_b)
     ax_b.set(xscale="log", yscale="log", xlabel="error against the same N's finest run",
              ylabel="wall time per experiment (s)", title="(b) N, pure shear")
@@ -88,6 +95,8 @@ def plot_runtime_vs_error(ds: xr.Dataset, path) -> Path:
         d = runs[runs.kv == kv]
         ax_c.scatter(np.maximum(d.rel_error, _FLOOR), np.maximum(d.chatter, 1e-9), s=10,
                      marker=_MARKERS.get(kv, "o"), color=_colour(kv), label=f"$k_v$ = {kv:g}")
+        f = d.flagged.to_numpy(bool)
+        mark_flagged(ax_c, np.maximum(d.rel_error, _FLOOR)[f], np.maximum(d.chatter, 1e-9)[f])
     _tolerances(ax_c)
     ax_c.axhline(cv.CHATTER_THRESHOLD, color="r", lw=1,
                  label=f"threshold {cv.CHATTER_THRESHOLD:.2g}")
