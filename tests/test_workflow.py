@@ -1,5 +1,7 @@
 """The Snakemake workflow: the plan for both programmes, the quick programme end to end,
-reruns of only what a change touches, and recovery from a killed job."""
+reruns of only what a change touches, recovery from a killed job, and flagged runs: none in
+either default programme, and the quick programme with a kv = 2000 time step past its limit
+(tests/configs/sf5.yaml) stopped, or with the opt-in marked in every product."""
 
 import os
 import re
@@ -20,12 +22,15 @@ from PIL import Image
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 QUICK = ["--configfile", "config/quick.yaml"]
+SF5 = [*QUICK, "tests/configs/sf5.yaml"]
+SF5_ALLOWED = [*SF5, "tests/configs/allow_flagged.yaml"]
 
 
 def copy_workflow(dest: Path) -> Path:
     dest.mkdir(parents=True, exist_ok=True)
-    for name in ("Snakefile", "workflow", "config"):
+    for name in ("Snakefile", "workflow", "config", "tests/configs"):
         src = ROOT / name
+        (dest / name).parent.mkdir(parents=True, exist_ok=True)
         (shutil.copytree if src.is_dir() else shutil.copy)(src, dest / name)
     return dest
 
@@ -62,21 +67,22 @@ def planned_jobs(cwd, *args) -> dict:
 # compaction (and one fill) per N and seed, so 6 of each. Sweep jobs, one per
 # (mu, kv, N, seed): (0.1, 100), (0.5, 100), (1.0, 100), (0.5, 25), (0.5, 2000) at N = 1000 and
 # (0.5, 100) at N = 2000, times 3 seeds = 18; divergence: 1 per seed = 3; the Figure 1
-# snapshot 1; 4 sets; fig1 + 6 yield-curve figures; 1 tables job; 1 claims job; all.
+# snapshot 1; 4 sets; fig1 + 6 yield-curve figures; 1 tables job; 1 claims job; the flags
+# of every experiment; all.
 FULL_PLAN = dict(prepare_fill=6, prepare_compact=6, prepare_relax=12, run_sweep=18,
                  run_divergence=3, run_snapshot=1, aggregate=4, fig1=1, yield_curve_figure=6,
-                 tables=1, claims=1, all=1)
+                 tables=1, claims=1, experiment_flags=1, all=1)
 # config/quick.yaml: the same with one seed.
 QUICK_PLAN = dict(prepare_fill=2, prepare_compact=2, prepare_relax=4, run_sweep=6,
                   run_divergence=1, run_snapshot=1, aggregate=4, fig1=1, yield_curve_figure=6,
-                  tables=1, claims=1, all=1)
+                  tables=1, claims=1, experiment_flags=1, all=1)
 
 
 def planned_files(cwd, *args) -> dict:
-    """Rule -> [(inputs, outputs)] of every job of a dry run."""
+    """Rule -> [(inputs, outputs)] of every job of a dry run (grouped jobs are indented)."""
     jobs, rule = {}, None
     for line in snakemake(cwd, "-n", *args).stdout.splitlines():
-        if m := re.match(r"^(?:local)?(?:rule|checkpoint) (\w+):$", line):
+        if m := re.match(r"^\s*(?:local)?(?:rule|checkpoint) (\w+):$", line):
             rule = m.group(1)
             jobs.setdefault(rule, []).append(([], []))
         elif rule and (m := re.match(r"^\s+(input|output): (.*)$", line)):
@@ -189,7 +195,8 @@ def test_nothing_to_do_after_a_complete_run(quick_run):
 
 def test_a_changed_parameter_reruns_only_what_it_touches(quick_run):
     args = edited_config(quick_run, "edit1.yaml", lambda c: c["figure1"].update(time=0.03))
-    assert planned_jobs(quick_run, *args) == dict(run_snapshot=1, fig1=1, all=1, total=3)
+    assert planned_jobs(quick_run, *args) == dict(run_snapshot=1, fig1=1, experiment_flags=1,
+                                                  all=1, total=4)
 
     args = edited_config(quick_run, "edit4.yaml", lambda c: c["claims"].update(size=0.1))
     assert planned_jobs(quick_run, *args) == dict(claims=1, all=1, total=2)
@@ -283,3 +290,203 @@ def test_quick_calibration_runs_and_its_check_is_enforced_on_request(tmp_path):
         assert message in (cwd / "logs/calibration/calibrate.log").read_text()
     if c.stop_pressure != configured:
         assert f"stop_pressure = {configured:g}, but the calibration chose {c.stop_pressure:g}" in r.stdout + r.stderr
+
+
+# --------------------------------------------------------------------------------------
+# flagged runs (floedem.flags)
+# --------------------------------------------------------------------------------------
+
+def experiment_files(cwd):
+    return sorted((cwd / "results/experiments").rglob("*.nc"))
+
+
+def run_flags(path) -> dict:
+    """An experiment file's flags, read from the file itself."""
+    with xr.open_dataset(path) as ds:
+        return {k: int(ds.attrs[k]) for k in ("chatter_flagged", "above_stable_limit")}
+
+
+def test_no_run_of_the_quick_programme_is_flagged(quick_run):
+    files = experiment_files(quick_run)
+    assert len(files) == 36 + 4 + 1
+    for path in files:
+        assert run_flags(path) == {"chatter_flagged": 0, "above_stable_limit": 0}, path
+    tables = sorted((quick_run / "results/tables").glob("*.csv"))
+    assert {t.stem for t in tables} == {"table1", "yield_fits", "size_check", "point_vs_last",
+                                        "divergence_intercepts", "claims", "kv2000_drift",
+                                        "experiment_flags"}
+    for table in tables:
+        t = pd.read_csv(table)
+        assert "flagged" in t.columns and not t["flagged"].any(), table.name
+    listed = pd.read_csv(quick_run / "results/tables/experiment_flags.csv")
+    assert sorted(listed["file"]) == [str(p.relative_to(quick_run)) for p in files]
+    for name in ("friction", "damping", "divergence", "size_check"):
+        with xr.open_dataset(quick_run / f"results/yield_curves/{name}.nc") as yc:
+            assert not yc["flagged"].values.any()
+
+
+def test_no_run_of_the_full_programme_is_flagged(tmp_path):
+    """The full programme is too slow for the test suite, so its record is checked: the flags
+    of every experiment of a full run (results/published/tables/experiment_flags.csv, the
+    workflow's own table). The record must cover the experiments that config/config.yaml
+    plans now, at the timing it sets now, with no run flagged: a changed setting fails here
+    until a full run refreshes the record."""
+    from floedem.convergence import CHATTER_THRESHOLD
+
+    copy_workflow(tmp_path)
+    jobs = planned_files(tmp_path)
+    planned = sorted(out for rule in ("run_sweep", "run_divergence", "run_snapshot")
+                     for _, outs in jobs[rule] for out in outs)
+    record = pd.read_csv(ROOT / "results/published/tables/experiment_flags.csv")
+    assert sorted(record["file"]) == planned
+    timing = {float(t["kv"]): t for t in
+              yaml.safe_load((ROOT / "config/config.yaml").read_text())["experiments"]["timing"]}
+    for row in record.itertuples():
+        t = timing[row.kv]
+        assert (row.duration, row.interval, row.safety_factor) == \
+            (t["duration"], t["interval"], t["safety_factor"]), row.file
+    assert all(t["safety_factor"] <= 1 for t in timing.values())  # never above_stable_limit
+    assert (record["chatter"] <= CHATTER_THRESHOLD).all()
+    assert not (record["chatter_flagged"].any() or record["above_stable_limit"].any()
+                or record["flagged"].any())
+
+
+def test_the_sf5_overlay_changes_only_the_kv2000_safety_factor():
+    quick = yaml.safe_load((ROOT / "config/quick.yaml").read_text())["experiments"]["timing"]
+    sf5 = yaml.safe_load((ROOT / "tests/configs/sf5.yaml").read_text())
+    assert list(sf5) == ["experiments"] and list(sf5["experiments"]) == ["timing"]
+    assert sf5["experiments"]["timing"] == [dict(t, safety_factor=5.0) if t["kv"] == 2000 else t
+                                            for t in quick]
+    allowed = yaml.safe_load((ROOT / "tests/configs/allow_flagged.yaml").read_text())
+    assert allowed == {"experiments": {"allow_flagged": True}}
+
+
+@pytest.fixture(scope="module")
+def sf5_run(quick_run, tmp_path_factory):
+    """The sf5 programme from the quick programme's samples and experiments (only the
+    kv = 2000 runs change): first as configured, then with the opt-in. The aggregation logs and
+    the products of the first run are noted before the second overwrites them."""
+    cwd = copy_workflow(tmp_path_factory.mktemp("sf5"))
+    for name in ("results/samples", "results/experiments", ".snakemake/metadata"):
+        shutil.copytree(quick_run / name, cwd / name)  # copy2: the times are kept
+    refused = snakemake(cwd, "-j2", *SF5, check=False)
+    logs = {p.stem: p.read_text() for p in (cwd / "logs/aggregation").glob("*.log")}
+    made = {str(p.relative_to(cwd)) for folder in ("yield_curves", "tables", "figures")
+            for p in (cwd / "results" / folder).glob("*")}
+    allowed = snakemake(cwd, "-j2", *SF5_ALLOWED, check=False)
+    return cwd, (refused, made), logs, allowed
+
+
+# the experiment folders of each set (the layout of rules/common.smk) and a folder's curve
+SET_RUNS = {
+    "friction": ("sweep/mu*_kv100_N200_seed1", lambda d: f"mu={d.split('_')[0][2:]}"),
+    "damping": ("sweep/mu0.5_kv*_N200_seed1", lambda d: f"kv={d.split('_')[1][2:]}"),
+    "divergence": ("*/mu0.5_kv2000_N200_seed1", None),  # every run in every time curve
+    "size_check": ("sweep/mu0.5_kv100_N*_seed1",
+                   lambda d: "size=normal" if "_N200_" in d else "size=doubled"),
+}
+
+
+def expected_marks(cwd, set_name, curves) -> set:
+    """The (curve, ratio) points of a set that a flagged run contributes to, from the flags
+    and rates in the experiment files themselves."""
+    pattern, curve_of = SET_RUNS[set_name]
+    out = set()
+    for path in sorted((cwd / "results/experiments").glob(f"{pattern}/*.nc")):
+        if not any(run_flags(path).values()):
+            continue
+        with xr.open_dataset(path) as ds:
+            ratio = round(float(ds.attrs["e_v"]) / float(ds.attrs["e_c"]), 9)
+        for curve in (curves if curve_of is None else [curve_of(path.parent.name)]):
+            out.add((curve, ratio))
+    return out
+
+
+def test_the_sf5_programme_stops_with_the_error_naming_the_flagged_runs(sf5_run):
+    cwd, (refused, made), logs, _ = sf5_run
+    assert refused.returncode != 0
+    assert "flagged experiment(s)" in refused.stdout + refused.stderr
+    flagged = {str(p.relative_to(cwd)): run_flags(p) for p in experiment_files(cwd)
+               if any(run_flags(p).values())}
+    assert flagged and all("_kv2000_" in f for f in flagged)
+    failed = {name: text for name, text in logs.items() if "FlaggedRunsError" in text}
+    assert failed and set(failed) <= {"damping", "divergence"}
+    for name, text in failed.items():
+        members = {str(p.relative_to(cwd)) for p in
+                   (cwd / "results/experiments").glob(f"{SET_RUNS[name][0]}/*.nc")}
+        listed = dict(re.findall(r"- (results/experiments/\S+\.nc): (.*)", text))
+        assert set(listed) == {f for f in flagged if f in members}, name
+        for f, line in listed.items():
+            assert "kv = 2000" in line and "orientation" in line and "seed 1" in line
+            assert "above_stable_limit = 1 (safety factor 5 > 1" in line
+            assert ("chatter_flagged = 1 (chatter fraction" in line) == \
+                bool(flagged[f]["chatter_flagged"])
+        assert "experiments.timing[2].safety_factor (kv = 2000, now 5) under 1" in text
+        assert "experiments.allow_flagged: true" in text
+    # no product of a flagged set, and none of the tables that read them
+    assert not {f"results/yield_curves/{name}.nc" for name in failed} & made
+    assert not {f for f in made if f.startswith("results/tables/") and
+                "experiment_flags" not in f}, made
+
+
+def test_the_chatter_warnings_are_in_the_experiment_jobs_logs(sf5_run):
+    cwd = sf5_run[0]
+    for kind in ("sweep", "divergence"):
+        folder = cwd / "results/experiments" / kind / "mu0.5_kv2000_N200_seed1"
+        chattered = [p for p in folder.glob("*.nc") if run_flags(p)["chatter_flagged"]]
+        log = (cwd / "logs/experiments" / kind / f"{folder.name}.log").read_text()
+        assert log.count("WARNING ChatterWarning: CHATTER") == len(chattered), kind
+        assert chattered, kind  # a safety factor of 5 chatters
+
+
+def test_with_the_opt_in_the_sf5_programme_marks_every_flagged_point(sf5_run, monkeypatch):
+    from matplotlib.figure import Figure
+
+    from floedem import analysis, plots
+    from test_flags import marks, same_points, stress_points
+
+    cwd, _, _, allowed = sf5_run
+    assert allowed.returncode == 0, allowed.stderr[-3000:]
+    assert "FlaggedRunsWarning" in (cwd / "logs/aggregation/damping.log").read_text()
+    curves, points = {}, {}
+    for name in SET_RUNS:
+        curves[name] = analysis.load_yield_curve(cwd / f"results/yield_curves/{name}.nc")
+        labels = [str(c) for c in curves[name]["curve"].values]
+        points[name] = expected_marks(cwd, name, labels)
+        yc = curves[name]
+        got = {(labels[c], float(yc["ratio"].values[r]))
+               for c, r in zip(*np.nonzero(yc["flagged"].values))}
+        assert got == points[name], name
+    assert points["damping"] and points["divergence"]
+    assert not points["friction"] and not points["size_check"]
+    tables = cwd / "results/tables"
+    fits = pd.read_csv(tables / "yield_fits.csv")
+    for row in fits.itertuples():
+        assert row.flagged == any(c == row.curve for c, _ in points[row.set]), row.curve
+    pv = pd.read_csv(tables / "point_vs_last.csv")
+    for row in pv.itertuples():
+        assert row.flagged == ((row.curve, row.ratio) in points[row.set]), (row.set, row.curve)
+    assert not pd.read_csv(tables / "table1.csv")["flagged"].any()
+    assert not pd.read_csv(tables / "size_check.csv")["flagged"].any()
+    ends = pd.read_csv(tables / "divergence_intercepts.csv")
+    assert dict(zip(ends["curve"], ends["flagged"])) == {
+        c: any(c == x for x, _ in points["divergence"]) for c in ends["curve"]}
+    drift = pd.read_csv(tables / "kv2000_drift.csv")
+    assert dict(drift.groupby("ratio")["flagged"].all()) == {
+        r: any(k == ("kv=2000", r) for k in points["damping"]) for r in drift["ratio"].unique()}
+    claims = pd.read_csv(tables / "claims.csv").set_index("claim")
+    assert not claims.loc[claims["number"] <= 4, "flagged"].any()  # the friction set
+    assert claims.loc["kv2000_near_infinite_viscosity_limit", "flagged"]
+    listed = pd.read_csv(tables / "experiment_flags.csv").set_index("file")["flagged"]
+    assert dict(listed) == {str(p.relative_to(cwd)): any(run_flags(p).values())
+                            for p in experiment_files(cwd)}
+    for name in ("fig3", "fig4"):
+        assert (cwd / f"results/figures/{name}.png").stat().st_size > 10_000
+    # the figure functions draw the marker over every flagged point and its mirror
+    drawn, save = [], Figure.savefig
+    monkeypatch.setattr(Figure, "savefig", lambda self, *a, **k: (drawn.append(self),
+                                                                  save(self, *a, **k))[1])
+    for draw, name in ((lambda p: plots.fig3(curves["damping"], p, n_boot=3), "damping"),
+                       (lambda p: plots.fig4(curves["divergence"], p), "divergence")):
+        draw(cwd / "figure.png")
+        assert same_points(marks(drawn[-1]), stress_points(curves[name], points[name])), name

@@ -14,6 +14,7 @@ CALIBRATION_CODE = code_hash("kernel", "io", "samples", "experiment", "convergen
 CALIBRATION_TABLE_CODE = code_hash("calibration", "plots_calibration", "plots", "flags")
 ANALYSIS_CODE = code_hash("analysis", "plots", "experiment", "flags")
 CLAIMS_CODE = code_hash("analysis", "claims", "experiment", "flags")
+FLAGS_CODE = code_hash("flags", "io", "convergence")
 
 wildcard_constraints:
     mu=r"[0-9.]+",
@@ -83,9 +84,11 @@ def timing(kv):
 
 def flag_policy():
     """What a product does with flagged experiments (floedem.flags): refuse them unless
-    experiments.allow_flagged; the timing and the stability table name the fix."""
+    experiments.allow_flagged; the timing and the stability table name the fix. The timing
+    rows in a fixed key order (a param compares by its text)."""
     return dict(allow=bool(config["experiments"]["allow_flagged"]),
-                timing=config["experiments"]["timing"], stability="results/tables/stability.csv")
+                timing=[dict(sorted(row.items())) for row in config["experiments"]["timing"]],
+                stability="results/tables/stability.csv")
 
 
 def rates(kind):
@@ -159,7 +162,15 @@ def final_products():
     out = [f"results/yield_curves/{s}.nc" for s in SETS]
     out += [f"results/figures/{f}.{ext}" for f in FIGURES for ext in ("png", "pdf")]
     out += [f"results/tables/{t}.csv" for t in TABLES + CLAIMS_TABLES]
+    out.append("results/tables/experiment_flags.csv")
     return out
+
+
+def all_experiments():
+    """Every experiment file of the programme: the sets' (all sweeps and divergence runs) and
+    the Figure 1 snapshot."""
+    files = {f for s in SETS for f in set_experiments(s)}
+    return sorted(files) + ["results/experiments/snapshot/figure1.nc"]
 
 
 def figure1_sample():

@@ -1,4 +1,5 @@
-# The tables of the paper and of its claims, from stored results.
+# The tables of the paper and of its claims, from stored results; and the flags of every
+# experiment (floedem.flags), listed, never refused.
 
 
 rule tables:
@@ -41,3 +42,17 @@ rule claims:
         "logs/tables/claims.log",
     script:
         "../scripts/claims.py"
+
+
+rule experiment_flags:
+    input:
+        all_experiments(),
+    output:
+        report("results/tables/experiment_flags.csv", caption="../report/experiment_flags.rst",
+               category="Tables"),
+    params:
+        code=FLAGS_CODE,
+    log:
+        "logs/tables/experiment_flags.log",
+    script:
+        "../scripts/experiment_flags.py"

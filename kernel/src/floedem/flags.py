@@ -20,6 +20,8 @@ past the limits on purpose: it marks its flagged runs and never refuses them.
 
 Runs made in memory (the calibration and sensitivity variants) keep one record per
 experiment along the dimension ``run`` (:func:`run_records`), read back by :func:`runs_of`.
+:func:`flag_table` lists the flags of every experiment file of a programme
+(``results/tables/experiment_flags.csv``).
 """
 
 from __future__ import annotations
@@ -103,9 +105,15 @@ def is_flagged(attrs: Mapping) -> bool:
 
 
 def _source(ds, source: Optional[str]) -> str:
+    """Where ``ds`` came from: its file (xarray keeps it absolute), relative to the working
+    directory where it lies under it, as the workflow names it."""
     if source is not None:
         return str(source)
-    return str(ds.encoding.get("source") or "(in memory)")
+    file = ds.encoding.get("source")
+    if not file:
+        return "(in memory)"
+    path = Path(file)
+    return str(path.relative_to(Path.cwd())) if path.is_relative_to(Path.cwd()) else str(path)
 
 
 def runs_of(ds, source: Optional[str] = None) -> list:
@@ -137,6 +145,32 @@ def flagged_runs(datasets: Iterable, sources: Optional[Sequence[str]] = None) ->
     datasets = list(datasets)
     sources = list(sources) if sources is not None else [None] * len(datasets)
     return [r for ds, s in zip(datasets, sources) for r in runs_of(ds, s) if r.flagged]
+
+
+TABLE_COLUMNS = ("file", "mu", "kv", "e_v", "ratio", "orientation", "seed", "n_disks",
+                 "duration", "interval", "safety_factor", "chatter", "chatter_flagged",
+                 "above_stable_limit", "flagged")
+
+
+def flag_table(paths: Iterable) -> "pd.DataFrame":  # noqa: F821
+    """One row per experiment file (:data:`TABLE_COLUMNS`): where it is, what it ran and at
+    which timing, its chatter statistic and its flags."""
+    import pandas as pd
+
+    from .io import open_dataset
+
+    rows = []
+    for path in paths:
+        ds = open_dataset(path)
+        run, = runs_of(ds, str(path))
+        a = ds.attrs
+        rows.append(dict(file=str(path), mu=float(a["mu"]), kv=run.kv, e_v=float(a["e_v"]),
+                         ratio=run.ratio, orientation=run.orientation, seed=run.seed,
+                         n_disks=int(a["n_disks"]), duration=float(a["duration"]),
+                         interval=float(a["interval"]), safety_factor=run.safety_factor,
+                         chatter=run.chatter, chatter_flagged=run.chatter_flagged,
+                         above_stable_limit=run.above_stable_limit, flagged=run.flagged))
+    return pd.DataFrame(rows, columns=list(TABLE_COLUMNS))
 
 
 def run_records(experiments: Sequence) -> "xr.Dataset":  # noqa: F821
@@ -245,7 +279,7 @@ def variant_runs(variants: Mapping, allow: bool, what: str,
     sensitivity study's); returns name -> True where a run of the variant is flagged."""
     runs = {}
     for name, ds in variants.items():
-        file = ds.encoding.get("source")
+        file = _source(ds, None) if ds.encoding.get("source") else ""
         runs[name] = runs_of(ds, f"{file}, variant {name}" if file else f"variant {name}")
     check((r for rs in runs.values() for r in rs), allow, what, advice)
     return {name: any(r.flagged for r in rs) for name, rs in runs.items()}

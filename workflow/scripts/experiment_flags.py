@@ -1,0 +1,10 @@
+"""The flags of every experiment of the programme (rule experiment_flags): listed, never
+refused."""
+from floedem import flags, io
+from floedem.workflow_support import job_log
+
+with job_log(snakemake.log[0]) as log:
+    table = flags.flag_table(snakemake.input)
+    io.write_csv_atomic(table, snakemake.output[0])
+    log(f"{len(table)} experiments, {int(table.flagged.sum())} flagged; largest chatter "
+        f"{table.chatter.max():.3g} ({table.file[table.chatter.idxmax()]})")
