@@ -1,4 +1,5 @@
-# The tables of the paper and of its claims, from stored results.
+# The tables of the paper and of its claims, from stored results; and the flags of every
+# experiment (floedem.flags), listed, never refused.
 
 
 rule tables:
@@ -35,8 +36,23 @@ rule claims:
     params:
         tolerances=claims_tolerances(),
         drift=drift_runs(),
+        flags=flag_policy(),
         code=CLAIMS_CODE,
     log:
         "logs/tables/claims.log",
     script:
         "../scripts/claims.py"
+
+
+rule experiment_flags:
+    input:
+        all_experiments(),
+    output:
+        report("results/tables/experiment_flags.csv", caption="../report/experiment_flags.rst",
+               category="Tables"),
+    params:
+        code=FLAGS_CODE,
+    log:
+        "logs/tables/experiment_flags.log",
+    script:
+        "../scripts/experiment_flags.py"

@@ -58,6 +58,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from .flags import Advice, check as check_flags, flagged_runs, is_flagged
 from .io import write_csv_atomic
 
 # --------------------------------------------------------------------------------------
@@ -324,7 +325,8 @@ def _nanstat(a: np.ndarray, fn: str, axis: int = -1, ddof: int = 0) -> np.ndarra
 
 def assemble(datasets: Iterable, set_name: str, curve_key: str,
              times: Optional[Sequence[float]] = None,
-             time_tolerance: Optional[float] = None) -> xr.Dataset:
+             time_tolerance: Optional[float] = None, allow_flagged: bool = False,
+             advice: Optional[Advice] = None) -> xr.Dataset:
     """Yield curves of one set (SPEC 8), for ``results/yield_curves/<set>.nc``.
 
     ``datasets``: experiment datasets (or paths to their netCDF files). ``curve_key``: what
@@ -339,6 +341,12 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
     over the runs of a (curve, ratio), sigma_c with sigma_c and sigma_v with sigma_v; std
     uses ddof = 1 (NaN for a single run). Raw per-run values are kept as ``<name>_raw``
     (NaN where a run is absent).
+
+    Flagged experiments (:mod:`floedem.flags`: time step past its limit) are refused, in one
+    :class:`~floedem.flags.FlaggedRunsError` that lists them and names the fix (``advice``:
+    the config's timing and the measured limits); with ``allow_flagged`` they are carried, and
+    ``flagged_raw`` (curve, ratio, run) and ``flagged`` (curve, ratio: any of its runs) mark
+    them.
     """
     if curve_key not in CURVE_KEYS:
         raise ValueError(f"curve_key must be one of {CURVE_KEYS}, got {curve_key!r}")
@@ -352,6 +360,8 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
     if not exps:
         raise ValueError(f"set {set_name!r}: no experiments")
     exps = _companions(exps, set_name, curve_key)
+    check_flags((r for ds in exps for r in flagged_runs([ds])), allow_flagged,
+                f"set {set_name!r}", advice)
 
     records = []
     for ds in exps:
@@ -404,6 +414,7 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
     seed = np.full((len(values), n_run), -1, dtype=np.int64)
     orient = np.full((len(values), n_run), "", dtype=object)
     sample = np.full((len(values), n_run), "", dtype=object)
+    flagged = np.zeros(shape, dtype=bool)
     for v, ratio, run_key, p, a in records:
         c, r = values.index(v), ratios.index(ratio)
         k = runs[v].index(run_key)
@@ -415,6 +426,7 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
             raw[name][c, r, k] = float(a[name]) if name in ("e_c", "e_v") else p[name]
         seed[c, k], orient[c, k] = run_key
         sample[c, k] = str(a.get("sample_file", ""))
+        flagged[c, r, k] = is_flagged(a)
 
     dims3, dims2 = ("curve", "ratio", "run"), ("curve", "ratio")
     out = xr.Dataset(coords={
@@ -454,6 +466,10 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
         put(f"{name}_minus_last", dims2, _nanstat(raw[name] - raw[f"{name}_last"], "mean"), units,
             f"{long_name}: yield point minus the last interval alone, mean over runs")
     put("n_runs", dims2, n_runs.astype(np.int64), "1", "number of runs averaged")
+    put("flagged_raw", dims3, flagged, "1", "the run is flagged: its time step is past its limit "
+        "(chatter_flagged or above_stable_limit, floedem.flags)")
+    put("flagged", dims2, flagged.any(axis=-1), "1", "a run averaged into the point is flagged: "
+        "its time step is past its limit (chatter_flagged or above_stable_limit, floedem.flags)")
     kv = np.array(curve_params["kv"], dtype=float)
     d = np.array(curve_params["mean_diameter"], dtype=float)
     put("K", dims2, d[:, None] * out["e_c"].values * kv[:, None] / pstar, "1",
@@ -482,6 +498,7 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
                   else "tensor mean of the interval averages after the first interval"),
         "sign_convention": "compression and convergence positive",
         "n_experiments": len({id(r[4]) for r in records}),
+        "flagged_experiments": len({id(r[4]) for r in records if is_flagged(r[4])}),
         "kernel_hash": ",".join(hashes),
     })
     if curve_key == "time":
@@ -500,10 +517,27 @@ def load_yield_curve(path) -> xr.Dataset:
     for key in ("set", "curve_key", "pstar"):
         if key not in ds.attrs:
             raise ValueError(f"{path}: not a yield-curve file (no attribute {key!r})")
+    if "flagged" not in ds:
+        raise ValueError(f"{path}: no variable 'flagged': made by an older floedem, before "
+                         f"flagged runs were marked; rebuild it (snakemake -j2 {path})")
     for name in ("orientation", "size", "sample_file", "curve_value"):
         if name in ds and ds[name].dtype.kind in "SO":
             ds[name] = ds[name].astype(str).astype(object)
     return ds
+
+
+def point_flags(yc: xr.Dataset) -> np.ndarray:
+    """(curve, ratio) booleans: a flagged run contributes to the point (``flagged`` of
+    :func:`assemble`; all false for a dataset made without the marks)."""
+    if "flagged" not in yc:
+        return np.zeros((yc.sizes["curve"], yc.sizes["ratio"]), dtype=bool)
+    return np.asarray(yc["flagged"].transpose("curve", "ratio").values, dtype=bool)
+
+
+def curve_flagged(yc: xr.Dataset, curve: str) -> bool:
+    """True if a flagged run contributes to any point of ``curve``."""
+    c = list(np.asarray(yc["curve"].values).astype(str)).index(str(curve))
+    return bool(point_flags(yc)[c].any())
 
 
 # --------------------------------------------------------------------------------------
@@ -530,6 +564,7 @@ class CurvePoints:
     raw_c: np.ndarray = field(repr=False)  # (ratio, run)
     raw_v: np.ndarray = field(repr=False)
     scale: float = 1.0
+    flagged: Optional[np.ndarray] = None   # a flagged run contributes (floedem.flags)
 
 
 def curve_points(yc: xr.Dataset, curve: str, normalise: bool = True) -> CurvePoints:
@@ -543,6 +578,8 @@ def curve_points(yc: xr.Dataset, curve: str, normalise: bool = True) -> CurvePoi
         return np.asarray(c[name].values, dtype=float)[keep][order]
 
     runs = np.asarray(c["seed"].values) >= 0
+    labels = list(np.asarray(yc["curve"].values).astype(str))
+    flagged = point_flags(yc)[labels.index(str(curve))][keep][order]
 
     def raw(name):
         return np.asarray(c[name].values, dtype=float)[keep][order][:, runs] / scale
@@ -552,7 +589,8 @@ def curve_points(yc: xr.Dataset, curve: str, normalise: bool = True) -> CurvePoi
                        sigma_c_std=get("sigma_c_std") / scale,
                        sigma_v_std=get("sigma_v_std") / scale,
                        e_c=get("e_c"), e_v=get("e_v"), n_runs=get("n_runs").astype(int),
-                       raw_c=raw("sigma_c_raw"), raw_v=raw("sigma_v_raw"), scale=scale)
+                       raw_c=raw("sigma_c_raw"), raw_v=raw("sigma_v_raw"), scale=scale,
+                       flagged=flagged)
 
 
 def mirrored(s_c, s_v, ratio=None):
@@ -1043,14 +1081,17 @@ def divergence_intercepts(yc: xr.Dataset, origin_tolerance: float = 0.05) -> pd.
     for curve in yc["curve"].values:
         cp = curve_points(yc, str(curve))
         rows.append({"set": yc.attrs["set"], "curve": str(curve),
-                     **axis_intercepts(cp.sigma_c, cp.sigma_v, cp.ratio, origin_tolerance)})
+                     **axis_intercepts(cp.sigma_c, cp.sigma_v, cp.ratio, origin_tolerance),
+                     "flagged": curve_flagged(yc, str(curve))})
     return pd.DataFrame(rows)
 
 
 def point_vs_last(yc: xr.Dataset) -> pd.DataFrame:
     """How much the yield-curve point differs from the last interval alone (SPEC 8), per
-    (curve, ratio), in P*/m^2 and relative to the point."""
+    (curve, ratio), in P*/m^2 and relative to the point; ``flagged``: a flagged run
+    contributes to the point."""
     ps = float(yc.attrs["pstar"])
+    marks = point_flags(yc)
     rows = []
     for c in range(yc.sizes["curve"]):
         for r in range(yc.sizes["ratio"]):
@@ -1064,6 +1105,7 @@ def point_vs_last(yc: xr.Dataset) -> pd.DataFrame:
                 row.update({s: point, f"{s}_last": float(x[f"{s}_last"]) / ps,
                             f"{s}_minus_last": diff,
                             f"{s}_relative_difference": diff / point if point else math.nan})
+            row["flagged"] = bool(marks[c, r])
             rows.append(row)
     return pd.DataFrame(rows)
 
@@ -1172,27 +1214,29 @@ def analyse_curve(yc: xr.Dataset, curve: str, n_boot: int = 200, seed: int = 0,
 # --------------------------------------------------------------------------------------
 
 TABLE1_COLUMNS = ("mu", "sigma1_dev_normal", "sigma1_dev_tangential", "sigma1_dev_total",
-                  "sigma1_dev_total_std", "n_runs")
+                  "sigma1_dev_total_std", "n_runs", "flagged")
 YIELD_FITS_COLUMNS = ("set", "curve", "ellipse_P", "ellipse_aspect_ratio",
                       "ellipse_aspect_ratio_std", "fit_rms", "teardrop_rms", "lens_rms",
                       "max_normality_deviation_deg", "mean_normality_deviation_deg",
                       "n_points", "fit_n_params", "teardrop_n_params", "lens_n_params",
                       "teardrop_fit_P", "teardrop_fit_rms", "teardrop_fit_n_params",
                       "lens_fit_P", "lens_fit_rms", "lens_fit_n_params",
-                      "ellipse_aic", "teardrop_fit_aic", "lens_fit_aic")
+                      "ellipse_aic", "teardrop_fit_aic", "lens_fit_aic", "flagged")
 
 
 def table1(yc: xr.Dataset, e_c: float = 0.02, e_v: float = -0.02,
            kv: float = 100.0) -> pd.DataFrame:
     """Table 1 (SPEC 9): the deviatoric principal stress in pure shear (e_c, e_v) at ``kv``,
     one row per mu, split into normal- and tangential-force parts, in P*/m^2; std over
-    samples and orientations (ddof=1); n_runs the number of runs averaged."""
+    samples and orientations (ddof=1); n_runs the number of runs averaged; flagged: a flagged
+    run is among them."""
     ps = float(yc.attrs["pstar"])
     r = round(e_v / e_c, 9)
     hit = np.isclose(yc["ratio"].values, r)
     if not np.any(hit):
         raise ValueError(f"no strain-rate ratio {r} in set {yc.attrs['set']!r}")
     at = yc.isel(ratio=int(np.argmax(hit)))
+    marks = point_flags(yc)[:, int(np.argmax(hit))]
     rows = []
     for c in range(yc.sizes["curve"]):
         row = at.isel(curve=c)
@@ -1205,7 +1249,7 @@ def table1(yc: xr.Dataset, e_c: float = 0.02, e_v: float = -0.02,
                      "sigma1_dev_tangential": float(row["sigma_dev_tangential"]) / ps,
                      "sigma1_dev_total": float(row["sigma_dev"]) / ps,
                      "sigma1_dev_total_std": float(row["sigma_dev_std"]) / ps,
-                     "n_runs": int(row["n_runs"])})
+                     "n_runs": int(row["n_runs"]), "flagged": bool(marks[c])})
     if not rows:
         raise ValueError(f"no curve at kv = {kv} and e_c = {e_c} in set {yc.attrs['set']!r}")
     return pd.DataFrame(rows, columns=list(TABLE1_COLUMNS)).sort_values("mu", ignore_index=True)
@@ -1224,7 +1268,8 @@ def yield_fits(yield_curves: Sequence[xr.Dataset], n_boot: int = 200, seed: int 
     ``teardrop_rms``, ``lens_rms`` (same measure, P from the measured isotropic point), the
     absolute deviation from the normal flow rule, max and mean over the points, and the
     comparison on equal terms of :func:`fit_comparison` (fitted teardrop and lens sizes,
-    parameter counts, Akaike's criterion)."""
+    parameter counts, Akaike's criterion); ``flagged``: a flagged run contributes to the
+    curve."""
     rows = []
     for yc in yield_curves:
         for curve in yc["curve"].values:
@@ -1237,7 +1282,7 @@ def yield_fits(yield_curves: Sequence[xr.Dataset], n_boot: int = 200, seed: int 
                          "teardrop_rms": a.zr_rms["teardrop"], "lens_rms": a.zr_rms["lens"],
                          "max_normality_deviation_deg": a.max_normality,
                          "mean_normality_deviation_deg": a.mean_normality,
-                         **fit_comparison(a)})
+                         **fit_comparison(a), "flagged": curve_flagged(yc, str(curve))})
     return pd.DataFrame(rows, columns=list(YIELD_FITS_COLUMNS))
 
 
@@ -1276,11 +1321,15 @@ def size_check(yc: xr.Dataset, normal: str = "size=normal",
     """The size check (SPEC 8): per strain-rate ratio, the normal-CA samples (each the mean
     of its two orientations) give mean, min, max and std (ddof=1) of sigma_c and sigma_v;
     the doubled CA gives its mean over runs; ``*_within_spread`` is min <= doubled <= max
-    and ``within_spread`` holds for both stresses. Stresses in P*/m^2."""
+    and ``within_spread`` holds for both stresses; ``flagged``: a flagged run of either cell
+    at that ratio. Stresses in P*/m^2."""
     ps = float(yc.attrs["pstar"])
     rows = []
     n = yc.sel(curve=normal)
     d = yc.sel(curve=doubled)
+    marks = point_flags(yc)
+    labels = list(np.asarray(yc["curve"].values).astype(str))
+    marked = marks[labels.index(normal)] | marks[labels.index(doubled)]
     seeds = n["seed"].values
     for r in range(yc.sizes["ratio"]):
         if int(n["n_runs"][r]) == 0 or int(d["n_runs"][r]) == 0:
@@ -1299,7 +1348,7 @@ def size_check(yc: xr.Dataset, normal: str = "size=normal",
                         f"{s}_normal_std": float(per.std(ddof=1)) if per.size > 1 else math.nan,
                         f"{s}_doubled": dbl, f"{s}_within_spread": ok})
         row.update({"within_spread": within, "n_normal_samples": int(per.size),
-                    "n_doubled_runs": int(d["n_runs"][r])})
+                    "n_doubled_runs": int(d["n_runs"][r]), "flagged": bool(marked[r])})
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -1308,7 +1357,7 @@ SIZE_CHECK_COLUMNS = ("ratio", "e_c", "e_v",
                       *(f"{s}_{k}" for s in ("sigma_c", "sigma_v")
                         for k in ("normal_mean", "normal_min", "normal_max", "normal_std",
                                   "doubled", "within_spread")),
-                      "within_spread", "n_normal_samples", "n_doubled_runs")
+                      "within_spread", "n_normal_samples", "n_doubled_runs", "flagged")
 
 
 def write_size_check(yc: xr.Dataset, path, **kw) -> Path:
