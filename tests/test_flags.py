@@ -74,6 +74,14 @@ def test_an_experiment_is_flagged_by_either_flag():
     assert flags.is_flagged(flag(ds, chatter=1e-3).attrs)
     assert flags.is_flagged(flag(ds, safety_factor=1.5).attrs)
     assert not flags.is_flagged(flag(ds, safety_factor=0.9).attrs)
+    slipped = flag(ds)
+    slipped.attrs["slip_flagged"] = 1  # the implicit scheme's own flag
+    assert flags.is_flagged(slipped.attrs)
+    run, = flags.runs_of(slipped, "implicit.nc")
+    assert run.flagged and "slip_flagged = 1" in run.describe()
+    records = flags.run_records([slipped, flag(ds)])
+    assert list(records["run_slip_flagged"].values) == [1, 0]
+    assert [r.flagged for r in flags.runs_of(records)] == [True, False]
 
 
 def test_the_aggregation_refuses_flagged_experiments_in_one_error(tmp_path):

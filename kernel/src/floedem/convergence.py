@@ -237,6 +237,7 @@ _RUN_VARS = {
     "chatter_mean": ("1", "mean chatter_fraction after the first interval"),
     "chatter_flagged": ("1", "1 where the run's chatter exceeds CHATTER_THRESHOLD (floedem.flags)"),
     "above_stable_limit": ("1", "1 where the run's safety factor exceeds 1, eq. (10) (floedem.flags)"),
+    "slip_flagged": ("1", "1 where the run's slip reversals exceed the implicit scheme's threshold"),
     "rel_error": ("1", "max(|d sigma_c|, |d sigma_v|) / max(|sigma_c|, |sigma_v|) of the reference"),
     "rel_error_last": ("1", "rel_error of the last interval alone against the reference's"),
     "failing_error": ("1", "relative deviation of the failing fraction from the reference's"),
@@ -276,6 +277,7 @@ def run_one(sample: io.Sample, base: dict, safety_factor: float, margin: float,
         coordination=p["coordination"], chatter=chatter_statistic(ds),
         chatter_mean=float(np.mean(c[1:] if c.size > 1 else c)),
         chatter_flagged=int(a["chatter_flagged"]), above_stable_limit=int(a["above_stable_limit"]),
+        slip_flagged=int(a.get("slip_flagged", 0)),
         _stress=np.asarray(ds["stress"].values, dtype=float),
     )
 
@@ -430,7 +432,7 @@ def combine(cases: Sequence[xr.Dataset], main_n: int) -> xr.Dataset:
 
 def table(ds: xr.Dataset) -> pd.DataFrame:
     """results/tables/runtime_vs_error.csv: one row per setting (perturbed runs left out);
-    ``flagged``: the run is flagged (chatter_flagged or above_stable_limit)."""
+    ``flagged``: the run is flagged (floedem.flags.FLAGS)."""
     df = pd.DataFrame({c: ds[c].values for c in TABLE_COLUMNS if c != "flagged"})
     df["flagged"] = run_flagged(ds)
     df = df[ds["kind"].values != "perturbed"]
@@ -441,12 +443,13 @@ def table(ds: xr.Dataset) -> pd.DataFrame:
 
 
 def run_flagged(ds: xr.Dataset) -> np.ndarray:
-    """Per run of the combined study: flagged (chatter_flagged or above_stable_limit)."""
+    """Per run of the combined study: flagged (any of floedem.flags.FLAGS)."""
+    from .flags import FLAGS
+
     if "chatter_flagged" not in ds:
         raise ValueError("the study records no flags (made by an older floedem): rebuild it "
                          "(snakemake -j2 benchmarks)")
-    return (ds["chatter_flagged"].values.astype(bool)
-            | ds["above_stable_limit"].values.astype(bool))
+    return np.any([ds[name].values.astype(bool) for name in FLAGS if name in ds], axis=0)
 
 
 def runs_frame(ds: xr.Dataset) -> pd.DataFrame:

@@ -7,7 +7,9 @@ sets on it is 1:
 - ``chatter_flagged``: its chatter statistic (:func:`floedem.convergence.chatter_statistic`)
   exceeds :data:`floedem.convergence.CHATTER_THRESHOLD`, past the accuracy limit, where the
   explicit scheme fails silently (finite, plausible, wrong);
-- ``above_stable_limit``: its safety factor exceeds 1, the oscillator limit of eq. (10).
+- ``above_stable_limit``: its safety factor exceeds 1, the oscillator limit of eq. (10);
+- ``slip_flagged``: the implicit scheme's own flag, where an experiment ran with it (slip
+  reversals above ``floedem.convergence.SLIP_THRESHOLD``); an absent flag is not set.
 
 By default every product refuses flagged experiments: :func:`check` raises one
 :class:`FlaggedRunsError` that lists them (file, kv, ratio, orientation, seed, each flag with
@@ -34,7 +36,7 @@ from typing import Iterable, Mapping, Optional, Sequence
 
 import numpy as np
 
-FLAGS = ("chatter_flagged", "above_stable_limit")
+FLAGS = ("chatter_flagged", "above_stable_limit", "slip_flagged")
 LABEL = "flagged (time step past its limit)"
 ALLOW_KEY = "experiments.allow_flagged"
 STABILITY_TABLE = "results/tables/stability.csv"
@@ -51,6 +53,8 @@ RUN_VARS = {
     "chatter_flagged": ("1", "1 where the run's chatter exceeds the threshold "
                              "(floedem.convergence.CHATTER_THRESHOLD)"),
     "above_stable_limit": ("1", "1 where the run's safety factor exceeds 1 (eq. 10)"),
+    "slip_flagged": ("1", "1 where the run's slip reversals exceed the implicit scheme's "
+                          "threshold (floedem.convergence.SLIP_THRESHOLD)"),
 }
 
 
@@ -80,10 +84,11 @@ class FlaggedRun:
     chatter: float
     chatter_flagged: int = 0
     above_stable_limit: int = 0
+    slip_flagged: int = 0
 
     @property
     def flagged(self) -> bool:
-        return bool(self.chatter_flagged or self.above_stable_limit)
+        return bool(self.chatter_flagged or self.above_stable_limit or self.slip_flagged)
 
     def describe(self) -> str:
         from .convergence import CHATTER_THRESHOLD
@@ -95,6 +100,9 @@ class FlaggedRun:
         if self.above_stable_limit:
             why.append(f"above_stable_limit = 1 (safety factor {self.safety_factor:g} > 1, "
                        "eq. (10))")
+        if self.slip_flagged:
+            why.append("slip_flagged = 1 (slip reversals above the implicit scheme's threshold, "
+                       "floedem.convergence.SLIP_THRESHOLD)")
         return (f"{self.source}: kv = {self.kv:g}, ratio = {self.ratio:g}, orientation "
                 f"{self.orientation}, seed {self.seed}: " + "; ".join(why))
 
@@ -122,11 +130,11 @@ def runs_of(ds, source: Optional[str] = None) -> list:
     ``orientation``), none for a dataset with neither (it recorded no runs)."""
     src = _source(ds, source)
     if "run_chatter_flagged" in ds:
-        v = {name: ds[f"run_{name}"].values for name in RUN_VARS}
+        v = {name: ds[f"run_{name}"].values for name in RUN_VARS if f"run_{name}" in ds}
         return [FlaggedRun(src, float(v["kv"][k]), float(v["ratio"][k]),
                            str(v["orientation"][k]), int(v["seed"][k]),
                            float(v["safety_factor"][k]), float(v["chatter"][k]),
-                           int(v["chatter_flagged"][k]), int(v["above_stable_limit"][k]))
+                           *(int(v[name][k]) if name in v else 0 for name in FLAGS))
                 for k in range(ds.sizes["run"])]
     from .convergence import chatter_statistic
 
@@ -136,8 +144,7 @@ def runs_of(ds, source: Optional[str] = None) -> list:
     chatter = chatter_statistic(ds) if "chatter_fraction" in ds else math.nan
     return [FlaggedRun(src, float(a["kv"]), round(float(a["e_v"]) / float(a["e_c"]), 9),
                        str(a["orientation"]), int(a["seed"]), float(a["safety_factor"]),
-                       chatter, int(a.get("chatter_flagged", 0)),
-                       int(a.get("above_stable_limit", 0)))]
+                       chatter, *(int(a.get(name, 0)) for name in FLAGS))]
 
 
 def flagged_runs(datasets: Iterable, sources: Optional[Sequence[str]] = None) -> list:
@@ -148,8 +155,7 @@ def flagged_runs(datasets: Iterable, sources: Optional[Sequence[str]] = None) ->
 
 
 TABLE_COLUMNS = ("file", "mu", "kv", "e_v", "ratio", "orientation", "seed", "n_disks",
-                 "duration", "interval", "safety_factor", "chatter", "chatter_flagged",
-                 "above_stable_limit", "flagged")
+                 "duration", "interval", "safety_factor", "chatter", *FLAGS, "flagged")
 
 
 def flag_table(paths: Iterable) -> "pd.DataFrame":  # noqa: F821
@@ -168,8 +174,8 @@ def flag_table(paths: Iterable) -> "pd.DataFrame":  # noqa: F821
                          ratio=run.ratio, orientation=run.orientation, seed=run.seed,
                          n_disks=int(a["n_disks"]), duration=float(a["duration"]),
                          interval=float(a["interval"]), safety_factor=run.safety_factor,
-                         chatter=run.chatter, chatter_flagged=run.chatter_flagged,
-                         above_stable_limit=run.above_stable_limit, flagged=run.flagged))
+                         chatter=run.chatter, **{name: getattr(run, name) for name in FLAGS},
+                         flagged=run.flagged))
     return pd.DataFrame(rows, columns=list(TABLE_COLUMNS))
 
 
