@@ -70,7 +70,7 @@ def cases():
         if n == BENCH_N:
             return bench.make_sample(n, log=_quiet)
         prep = samples.Preparation(n_disks=n)
-        state, _ = samples.compact(samples.fill(prep, 0.5, 3), prep, 0.5)
+        state, _ = samples.compact(samples.fill(prep, 3), prep, 0.5)
         return state
 
     def run(n, **kw):
