@@ -27,10 +27,10 @@ list(APPEND CMAKE_PREFIX_PATH ${CMEEL_PREFIXES})
 find_package(Eigen3 3.3 CONFIG REQUIRED NO_MODULE)
 
 set(FLOEDEM_SOURCES
-  cpp/Integrator.cc cpp/Neighbours.cc cpp/Overlaps.cc cpp/Paths.cc cpp/Simd_avx2.cc cpp/Simd_avx512.cc
+  cpp/Energy.cc cpp/Integrator.cc cpp/Neighbours.cc cpp/Overlaps.cc cpp/Paths.cc cpp/Simd_avx2.cc cpp/Simd_avx512.cc
   cpp/module.cc)
 set(FLOEDEM_HEADERS
-  cpp/Contacts.h cpp/Integrator.h cpp/Neighbours.h cpp/Overlaps.h cpp/Params.h cpp/Paths.h
+  cpp/Contacts.h cpp/Energy.h cpp/Integrator.h cpp/Neighbours.h cpp/Overlaps.h cpp/Params.h cpp/Paths.h
   cpp/SimdKernels.h cpp/State.h)
 
 # The SIMD paths: one translation unit per instruction set, picked at run time (Paths.cc), so

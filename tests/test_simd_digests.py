@@ -51,3 +51,9 @@ def test_compare_names_what_differs():
     new["cases"]["c"] = {"digest": "4", "arrays": {}}
     assert simd_digests.compare(new, old) == [
         "a: y differ", "b: only in the old digests", "c: only in the new digests"]
+    grown = copy.deepcopy(old)
+    grown["cases"]["a"]["arrays"]["z"] = "5"  # a new output, the old ones untouched
+    assert simd_digests.compare(grown, old) == []
+    assert simd_digests.added(grown, old) == ["a: z added"]
+    del grown["cases"]["a"]["arrays"]["x"]  # an old output missing is a difference
+    assert simd_digests.compare(grown, old) == ["a: x differ"]

@@ -30,7 +30,7 @@ struct ContactRecord {
 };
 
 inline PairArgs pair_args(State& s, const Params& p, double ex, double ey,
-                          double* f4) {
+                          double* f4, EnergySums* energy = nullptr) {
     PairArgs a;
     a.x = s.x.data(); a.y = s.y.data(); a.vx = s.vx.data(); a.vy = s.vy.data();
     a.w = s.omega.data(); a.r = s.radius.data();
@@ -42,6 +42,7 @@ inline PairArgs pair_args(State& s, const Params& p, double ex, double ey,
     a.lx = s.lx; a.ly = s.ly; a.ex = ex; a.ey = ey;
     a.kv = p.kv; a.pstar = p.pstar; a.kn = p.kn; a.cn = p.cn; a.mu = p.mu;
     a.ks_dt = p.ks * p.dt;
+    a.energy = energy;
     return a;
 }
 
@@ -99,7 +100,7 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
         const double ux = (vx[j] - vx[i]) - ex * dx;
         const double uy = (vy[j] - vy[i]) - ey * dy;
         const double un = ux * nx + uy * ny;  // separating speed (> 0 opens)
-        double fn;
+        double fn, delta = 0.0, spring = 0.0;
         std::int8_t state;
         if constexpr (Law == ForceLaw::ViscousPlastic) {
             fn = -kv * un;  // eq. (4): viscous, compressive only
@@ -113,7 +114,9 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
                 state = 1;
             }
         } else {
-            fn = kn * (reach - d) - cn * un;
+            delta = reach - d;
+            spring = kn * delta;
+            fn = spring - cn * un;
             if (fn <= 0.0) {
                 fn = 0.0;
                 state = 0;
@@ -126,11 +129,12 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
         sums.chatter += ((state ^ fstate[k]) == 2);  // 0 <-> 2 since the last step
         fstate[k] = state;
 
-        double f = 0.0;
+        double f = 0.0, f_trial = 0.0;
         if constexpr (Friction) {
             // eq. (6): incremental spring on the tangential relative velocity at the contact
             const double ut = ((ux * tx + uy * ty) - w[i] * r[i]) - w[j] * r[j];
             f = ftang[k] - ks_dt * ut;
+            f_trial = f;
             const double cap = mu * fn;  // eq. (7): Coulomb
             if (cap < f) f = cap;
             if (-cap > f) f = -cap;
@@ -156,6 +160,17 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
             sums.st_xy[lane] += rft * nx * ty;
             sums.st_yx[lane] += rft * ny * tx;
             sums.st_yy[lane] += rft * ny * ty;
+        }
+        if constexpr (Law == ForceLaw::Elastic) {  // the energy balance (Integrator.cc)
+            EnergySums& e = *a.energy;
+            e.spring[lane] += spring * delta;
+            e.dashpot[lane] += (spring - fn) * un;
+            e.virial_x[lane] += fxk * dx;
+            e.virial_y[lane] += fyk * dy;
+            if constexpr (Friction) {
+                e.tangent2[lane] += f * f;
+                e.slip[lane] += f * (f_trial - f);
+            }
         }
         if constexpr (Record) {
             const double q = r[i] - 0.5 * (reach - d);

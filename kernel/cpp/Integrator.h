@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "Contacts.h"
+#include "Energy.h"
 #include "Params.h"
 #include "State.h"
 
@@ -30,6 +31,7 @@ struct Intervals {
     // (cell minus disks plus lenses, m2) with its fraction of the cell
     std::vector<std::int64_t> overlaps, unloaded_overlaps;
     std::vector<double> overlap_mean, open_area, open_area_fraction;
+    std::vector<EnergyInterval> energy;  // the elastic law's energy balance (Energy.h)
     std::size_t size() const { return time.size(); }
 };
 

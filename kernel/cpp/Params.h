@@ -38,6 +38,9 @@ struct Params {
     std::int64_t interval_steps = 0;
     double margin = 0.0;             // neighbour-list skin (m)
     double max_move_fraction = 0.5;  // instability: displacement per step over radius
+    // instability of the elastic law: energy gained beyond the work done, over the energy
+    // that has flowed (Energy.h); infinite: no check
+    double energy_tolerance = std::numeric_limits<double>::infinity();
     // Pressure servo for compaction: the isotropic rate is ex * clamp(1 - p / p_target, -1, 1),
     // with p the previous step's pressure. Disabled when servo_pressure <= 0.
     double servo_pressure = 0.0;

@@ -10,7 +10,8 @@
 //   (i, j)), each pair adding its force to j and the negated force to i;
 // - the stress sums of eq. (8): eight partial sums, pair k into partial k mod 8, combined as
 //   ((p0 + p1) + (p2 + p3)) + ((p4 + p5) + (p6 + p7));
-// - the kinetic energy: likewise over disks, disk i into partial i mod 8.
+// - the kinetic energy: likewise over disks, disk i into partial i mod 8;
+// - the energy balance of the elastic law (EnergySums): as the stress sums.
 //
 // This header is shared by the generic and the SIMD translation units, so it holds plain data
 // only: an inline function compiled with -mavx512f could otherwise be picked by the linker for
@@ -30,6 +31,19 @@ bool path_available(Path p);  // the CPU (and the OS) support it
 // unavailable name.
 Path selected_path();
 
+// The elastic law's per-contact energy terms of one step (Integrator.cc: the energy balance),
+// eight partial sums each, before the constant factors: with delta = r_i + r_j - d the overlap,
+// s = kn delta the spring force, un the separating speed, F the force on j and (dx, dy) the
+// separation, f the tangential force and f* its value before the Coulomb cap (eq. 6, 7):
+struct EnergySums {
+    double spring[8];     // s delta (twice the normal spring energy)
+    double dashpot[8];    // (s - fn) un: dissipation rate of the dashpot and the no-tension cut
+    double virial_x[8];   // F_x dx, F_y dy: with the strain rates, the power of the strain
+    double virial_y[8];
+    double tangent2[8];   // f^2 (2 ks times the tangential spring energy)
+    double slip[8];       // f (f* - f) (ks times the Coulomb slip dissipation of the step)
+};
+
 // The pair loop's inputs and outputs (raw pointers into the State and the force array).
 // Forces and torques are interleaved, four doubles per disk: f4[4 i ..] = fx, fy, torque, 0,
 // so that one pair adds to each of its disks with one 256-bit add.
@@ -42,6 +56,7 @@ struct PairArgs {
     std::int64_t n_pairs;
     double lx, ly, ex, ey;
     double kv, pstar, kn, cn, mu, ks_dt;
+    EnergySums* energy;       // the elastic law's energy sums; unused by viscous-plastic
 };
 
 // eq. (8) before division by the area: eight partial sums per component (see above).

@@ -68,6 +68,12 @@ struct StressAcc {
     typename T::V sn_xx, sn_xy, sn_yy, st_xx, st_xy, st_yx, st_yy;
 };
 
+// the elastic law's energy sums (EnergySums, Paths.h) of one vector's lanes
+template <class T>
+struct EnergyAcc {
+    typename T::V spring, dashpot, virial_x, virial_y, tangent2, slip;
+};
+
 // vectors a block of eight pairs (disks), the unit of the partial sums (Paths.h)
 template <class T>
 constexpr int kVectors = 8 / T::W;
@@ -144,7 +150,7 @@ FLOEDEM_SIMD_INLINE void geometry(const PairArgs& a, const PairConsts<T>& p,
 template <class T, int Law, bool Friction>
 FLOEDEM_SIMD_INLINE bool force_law(const PairArgs& a, const PairConsts<T>& p,
                                    std::int64_t k, std::int64_t q, PairChunk& c,
-                                   StressAcc<T>& acc, Counts& n) {
+                                   StressAcc<T>& acc, EnergyAcc<T>& en, Counts& n) {
     using V = typename T::V;
     using M = typename T::M;
     const V zero = V{};
@@ -160,7 +166,7 @@ FLOEDEM_SIMD_INLINE bool force_law(const PairArgs& a, const PairConsts<T>& p,
     const V tx = -ny, ty = nx;
     const V ux = load<T>(c.ux + q), uy = load<T>(c.uy + q);
     const V un = ux * nx + uy * ny;
-    V fn;
+    V fn, delta = zero, spring = zero;
     M z, cap{};  // cap: the plastic limit (eq. 5), viscous-plastic only
     if constexpr (Law == 0) {  // eq. (4), (5)
         fn = p.mkv * un;
@@ -169,17 +175,20 @@ FLOEDEM_SIMD_INLINE bool force_law(const PairArgs& a, const PairConsts<T>& p,
         fn = T::select(z, fn, zero);
         fn = T::select(cap, fn, p.pstar);
     } else {
-        fn = p.kn * (reach - d) - p.cn * un;
+        delta = reach - d;
+        spring = p.kn * delta;
+        fn = spring - p.cn * un;
         z = T::le(fn, zero);
         fn = T::select(z, fn, zero);
     }
     fn = T::keep(closed, fn);  // open: no force
     T::template states<Law == 0>(a.fstate + k, closed, z, cap, n);
 
-    V f = zero, ti = zero, tj = zero;
+    V f = zero, f_trial = zero, ti = zero, tj = zero;
     if constexpr (Friction) {  // eq. (6), (7)
         const V ut = ((ux * tx + uy * ty) - load<T>(c.wri + q)) - load<T>(c.wrj + q);
         f = loadu<T>(a.ft + k) - p.ks_dt * ut;
+        f_trial = f;
         const V cap_f = p.mu * fn;
         f = T::min(cap_f, f);   // (cap < f) ? cap : f
         f = T::max(-cap_f, f);  // (-cap > f) ? -cap : f
@@ -207,6 +216,16 @@ FLOEDEM_SIMD_INLINE bool force_law(const PairArgs& a, const PairConsts<T>& p,
         acc.st_yx = acc.st_yx + (rft * ny) * tx;
         acc.st_yy = acc.st_yy + (rft * ny) * ty;
     }
+    if constexpr (Law == 1) {  // the energy balance; an open pair adds zeros (as above)
+        en.spring = en.spring + T::keep(closed, spring * delta);
+        en.dashpot = en.dashpot + T::keep(closed, (spring - fn) * un);
+        en.virial_x = en.virial_x + fx * dx;
+        en.virial_y = en.virial_y + fy * dy;
+        if constexpr (Friction) {
+            en.tangent2 = en.tangent2 + f * f;
+            en.slip = en.slip + T::keep(closed, f * (f_trial - f));
+        }
+    }
     return true;
 }
 
@@ -221,6 +240,8 @@ std::int64_t pairs(const PairArgs& args, PairSums& s) {
                           T::set1(a.mu),  T::set1(a.ks_dt)};
     StressAcc<T> acc[kVectors<T>];
     for (StressAcc<T>& t : acc) t = {V{}, V{}, V{}, V{}, V{}, V{}, V{}};
+    EnergyAcc<T> en[kVectors<T>];
+    for (EnergyAcc<T>& t : en) t = {V{}, V{}, V{}, V{}, V{}, V{}};
     Counts n;
     PairChunk c;
     const std::int64_t nb = whole_blocks(a.n_pairs);
@@ -230,7 +251,8 @@ std::int64_t pairs(const PairArgs& args, PairSums& s) {
         for (std::int64_t q = 0; q < m; q += 8) {
 #pragma GCC unroll 8  // the partial sums stay in registers
             for (int h = 0; h < kVectors<T>; ++h)
-                if (!force_law<T, Law, Friction>(a, p, k0 + q + W * h, q + W * h, c, acc[h], n))
+                if (!force_law<T, Law, Friction>(a, p, k0 + q + W * h, q + W * h, c, acc[h],
+                                                 en[h], n))
                     return -1;
         }
         // pass 3: the forces in list order. An open pair adds zeros (a force sum is never -0,
@@ -252,6 +274,15 @@ std::int64_t pairs(const PairArgs& args, PairSums& s) {
         storeu<T>(s.st_xy + W * h, acc[h].st_xy);
         storeu<T>(s.st_yx + W * h, acc[h].st_yx);
         storeu<T>(s.st_yy + W * h, acc[h].st_yy);
+        if constexpr (Law == 1) {
+            EnergySums& e = *a.energy;
+            storeu<T>(e.spring + W * h, en[h].spring);
+            storeu<T>(e.dashpot + W * h, en[h].dashpot);
+            storeu<T>(e.virial_x + W * h, en[h].virial_x);
+            storeu<T>(e.virial_y + W * h, en[h].virial_y);
+            storeu<T>(e.tangent2 + W * h, en[h].tangent2);
+            storeu<T>(e.slip + W * h, en[h].slip);
+        }
     }
     s.contacts += n.contacts;
     s.failing += n.failing;

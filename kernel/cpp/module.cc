@@ -134,6 +134,7 @@ Params params_from_dict(const py::dict& d) {
     p.interval_steps = d["interval_steps"].cast<std::int64_t>();
     p.margin = d["margin"].cast<double>();
     p.max_move_fraction = d["max_move_fraction"].cast<double>();
+    p.energy_tolerance = d["energy_tolerance"].cast<double>();
     p.servo_pressure = d["servo_pressure"].cast<double>();
     p.snapshot_steps = d["snapshot_steps"].cast<std::vector<std::int64_t>>();
     if (d.contains("stop") && !d["stop"].is_none()) {
@@ -185,6 +186,20 @@ py::dict result_to_dict(const PhaseResult& r) {
     v["overlap_mean"] = vec(iv.overlap_mean);
     v["open_area"] = vec(iv.open_area);
     v["open_area_fraction"] = vec(iv.open_area_fraction);
+    if (!iv.energy.empty()) {  // the elastic law's energy balance
+        const auto col = [&iv](double EnergyInterval::*m) {
+            std::vector<double> out;
+            for (const EnergyInterval& e : iv.energy) out.push_back(e.*m);
+            return vec(out);
+        };
+        v["work_strain"] = col(&EnergyInterval::work);
+        v["dissipated_normal"] = col(&EnergyInterval::dissipated_normal);
+        v["dissipated_slip"] = col(&EnergyInterval::dissipated_slip);
+        v["dissipated_drag"] = col(&EnergyInterval::dissipated_drag);
+        v["elastic_energy_end"] = col(&EnergyInterval::stored);
+        v["energy_residual_end"] = col(&EnergyInterval::residual);
+        v["energy_residual_max"] = col(&EnergyInterval::residual_max);
+    }
     d["intervals"] = v;
     py::list snaps;
     for (const Snapshot& s : r.snapshots) {

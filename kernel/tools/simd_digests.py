@@ -8,7 +8,8 @@ paths agree, and prints one line per case (its digest over every array of the fi
 the interval series, the snapshots and the run's counts; or over the error of a failing
 run). ``--out`` writes the digests, array by array, as JSON; ``--compare`` checks them
 against such a file written by another build (for example the parent commit's, installed in
-a second virtual environment) and exits 1 on any difference, naming the arrays.
+a second virtual environment) and exits 1 on any difference, naming the arrays (arrays that
+only the new build writes are listed, and are no difference).
 """
 
 from __future__ import annotations
@@ -152,17 +153,27 @@ def run_all(log=print) -> dict:
 
 
 def compare(new: dict, old: dict) -> list:
-    """The differences between two results of run_all, as lines."""
+    """The differences between two results of run_all, as lines. An array that only the new
+    build writes moves no old bit: it is not a difference (see :func:`added`)."""
     out = []
     for name in sorted(set(new["cases"]) | set(old["cases"])):
         a, b = new["cases"].get(name), old["cases"].get(name)
         if a is None or b is None:
             out.append(f"{name}: only in the {'old' if a is None else 'new'} digests")
             continue
-        bad = sorted(k for k in set(a["arrays"]) | set(b["arrays"])
-                     if a["arrays"].get(k) != b["arrays"].get(k))
+        bad = sorted(k for k in b["arrays"] if a["arrays"].get(k) != b["arrays"][k])
         if bad:
             out.append(f"{name}: {', '.join(bad)} differ")
+    return out
+
+
+def added(new: dict, old: dict) -> list:
+    """The arrays that only the new build writes, per case both have, as lines."""
+    out = []
+    for name in sorted(set(new["cases"]) & set(old["cases"])):
+        extra = sorted(set(new["cases"][name]["arrays"]) - set(old["cases"][name]["arrays"]))
+        if extra:
+            out.append(f"{name}: {', '.join(extra)} added")
     return out
 
 
@@ -178,8 +189,9 @@ def main(argv=None) -> int:
         os.replace(a.out + ".tmp", a.out)
     if a.compare:
         with open(a.compare) as fh:
-            diff = compare(result, json.load(fh))
-        for line in diff:
+            before = json.load(fh)
+        diff = compare(result, before)
+        for line in added(result, before) + diff:
             print(line)
         print("the same bits as" if not diff else "DIFFERENT from", a.compare)
         return 1 if diff else 0

@@ -18,8 +18,9 @@ with job_log(snakemake.log[0]) as log:
                                       p["large_n_steps"], pstar=p["pstar"], **common)
         large.append(r)
         d = limits[-1]
-        log(f"kv {kv:g}: exception limit {d['sf_exception']:.4g} (next {d['sf_exception_upper']:.4g}), "
-            f"energy limit {d['sf_energy']:.4g}; N = {r['N']} at {r['safety_factor']:g}: {r['status']}, "
+        log(f"kv {kv:g}: exception limit {d['sf_exception']:.4g} (next {d['sf_exception_upper']:.4g}; "
+            f"half-radius check alone {d['sf_exception_displacement']:.4g}), energy limit "
+            f"{d['sf_energy']:.4g}; N = {r['N']} at {r['safety_factor']:g}: {r['status']}, "
             f"{r['particle_steps_per_s']:.3g} particle-steps/s")
     settings = {k: v for k, v in p.items() if isinstance(v, (int, float))}
     ds = convergence.stability_dataset(limits, vp, large, settings)

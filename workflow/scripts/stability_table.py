@@ -13,8 +13,9 @@ with job_log(snakemake.log[0]) as log:
             f"{r.sf_fastest_stress_only:g} (error {r.error_at_fastest:.3g}, chatter "
             f"{r.chatter_at_fastest:.3g}), recommended {r.sf_recommended:g} "
             f"(error {r.error_at_recommended:.3g}), configured {r.sf_config:g} (error "
-            f"{r.error_at_config:.3g}); elastic blow-up {r.sf_blowup_exception:.4g}, energy "
-            f"{r.sf_blowup_energy:.4g}, oscillator 1, two disks {r.sf_two_disks:.3g}")
+            f"{r.error_at_config:.3g}); elastic blow-up {r.sf_blowup_exception:.4g} (half-radius "
+            f"check alone {r.sf_blowup_displacement:.4g}), energy {r.sf_blowup_energy:.4g}, "
+            f"oscillator 1, two disks {r.sf_two_disks:.3g}")
     r = t.iloc[0]
     verdict = "separates" if r.chatter_ok else "does NOT separate"
     log(f"chatter threshold {r.chatter_threshold:.3g} {verdict} the study: largest chatter "

@@ -26,8 +26,10 @@ measures the chaos floor. The other N sweep a shorter grid against their own fin
 Stability (:func:`blowup_limit`): the viscous-plastic force is capped at P* and never pulls,
 so past its limit the scheme fails silently (bounded, plausible, wrong). The elastic law with
 the oscillator of eq. (10) itself (kn = ks, cn = kv) has no cap: there the limit is found by
-bisection twice, once on the kernel's :class:`~floedem.InstabilityError` and once on the
-growth of the kinetic energy, which the unilateral contacts also keep bounded for a while.
+bisection three times: on the kernel's :class:`~floedem.InstabilityError` (its energy balance,
+kernel/cpp/Energy.h, or a disk jumping half its radius), on the half-radius check alone (the
+kernel's only check before the energy balance), and on the growth of the kinetic energy,
+which the unilateral contacts also keep bounded for a while.
 
 Chatter (:data:`CHATTER_THRESHOLD`, :func:`check_chatter`): past the accuracy limit the
 normal force of many contacts flips between 0 and P* from one step to the next; the kernel
@@ -56,7 +58,7 @@ import pandas as pd
 import xarray as xr
 
 from . import _kernel, io
-from .kernel import InstabilityError, Phase, State, run_phase, time_step
+from .kernel import ENERGY_TOLERANCE, InstabilityError, Phase, State, run_phase, time_step
 
 # Chatter statistic of one experiment above which its results are not trusted: the largest
 # chatter_fraction (normal-force flips 0 <-> P* per contact and step) of the averaging
@@ -498,15 +500,17 @@ def oscillator_estimates(k: float, c: float, m: float) -> dict:
 
 def elastic_trial(state: State, kv: float, sf: float, steps_at_unit: int, kn: float, ks: float,
                   mu: float, strain_rate=(0.02, -0.02), margin: float = 0.1,
-                  n_intervals: int = 10) -> dict:
+                  n_intervals: int = 10, energy_tolerance: float = ENERGY_TOLERANCE) -> dict:
     """The elastic phase with the oscillator of eq. (10) (kn, cn = kv) for ``steps_at_unit``
-    steps of the oscillator limit (the same physical time for every safety factor)."""
+    steps of the oscillator limit (the same physical time for every safety factor), with the
+    kernel's energy-balance check at ``energy_tolerance`` (``math.inf``: the half-radius check
+    alone). ``energy_residual``: the largest ``energy_residual_max`` of a completed run."""
     probe = Phase(duration=1.0, interval=1.0, law="elastic", kn=kn, ks=ks, cn=kv, mu=mu)
     _, dt_limit, _, _ = time_step(state, probe)
     duration = steps_at_unit * dt_limit
     phase = Phase(duration=duration, interval=duration / n_intervals, law="elastic", kn=kn,
                   ks=ks, cn=kv, mu=mu, strain_rate=tuple(strain_rate), safety_factor=sf,
-                  margin=margin)
+                  margin=margin, energy_tolerance=energy_tolerance)
     seen = []
 
     def watch(info):
@@ -516,11 +520,14 @@ def elastic_trial(state: State, kv: float, sf: float, steps_at_unit: int, kn: fl
     try:
         _, res = run_phase(state.copy(), phase, watch)
         out = dict(status="completed", step=int(res.steps),
-                   kinetic_energy=float(res.intervals["kinetic_energy_end"][-1]))
+                   kinetic_energy=float(res.intervals["kinetic_energy_end"][-1]),
+                   energy_residual=float(np.max(res.intervals["energy_residual_max"])), what="")
     except InstabilityError as e:
-        out = dict(status="exception", step=int(e.step), kinetic_energy=math.inf, what=e.what)
+        out = dict(status="exception", step=int(e.step), kinetic_energy=math.inf,
+                   energy_residual=math.nan, what=e.what)
     out.update(safety_factor=float(sf), wall_s=_time.perf_counter() - t0,
-               finite_before=int(all(math.isfinite(v) for v in seen)))
+               finite_before=int(all(math.isfinite(v) for v in seen)),
+               energy_check=int(math.isfinite(energy_tolerance)))
     return out
 
 
@@ -539,41 +546,50 @@ def blowup_limit(state: State, kv: float, scan: Sequence[float], bisection_steps
                  kn: float = 2.5e5, ks: float = 2.5e5, mu: float = 0.5,
                  strain_rate=(0.02, -0.02), log: Callable[[str], None] = print) -> dict:
     """The elastic-phase limits of the safety factor for one kv by a scan and bisection:
-    ``sf_exception`` (the kernel raises InstabilityError) and ``sf_energy`` (the exception,
-    or the kinetic energy at the same physical time above ``energy_factor`` times that of the
-    run at ``reference_safety_factor``). Returns the limits (lower and upper bounds) and every
-    trial."""
+    ``sf_exception`` (the kernel raises InstabilityError, with its default checks: the energy
+    balance and the half-radius step), ``sf_exception_displacement`` (the half-radius check
+    alone, the kernel's only one before the energy balance) and ``sf_energy`` (without the
+    energy balance: the exception, or the kinetic energy at the same physical time above
+    ``energy_factor`` times that of the run at ``reference_safety_factor``). Returns the
+    limits (lower and upper bounds) and every trial. A run that completes under the energy
+    check is bitwise the run without it, so it serves both."""
     trials = []
+    checked, unchecked = {}, {}
 
-    def trial(sf):
-        r = elastic_trial(state, kv, sf, steps_at_unit, kn, ks, mu, strain_rate)
+    def trial(sf, tolerance):
+        r = elastic_trial(state, kv, sf, steps_at_unit, kn, ks, mu, strain_rate,
+                          energy_tolerance=tolerance)
         trials.append(r)
-        log(f"elastic kv {kv:g}, safety factor {sf:.4g}: {r['status']} at step {r['step']}, "
-            f"kinetic energy {r['kinetic_energy']:.3g} J")
+        log(f"elastic kv {kv:g}, safety factor {sf:.4g}"
+            f"{'' if math.isfinite(tolerance) else ', no energy check'}: {r['status']} at step "
+            f"{r['step']}, kinetic energy {r['kinetic_energy']:.3g} J, largest energy residual "
+            f"{r['energy_residual']:.3g}" + (f" ({r['what']})" if r["what"] else ""))
         return r
 
-    ref = trial(reference_safety_factor)
+    def get(sf, check):
+        key = round(sf, 12)
+        mine, other = (checked, unchecked) if check else (unchecked, checked)
+        if key not in mine:
+            done = other.get(key)
+            same = (done is not None and done["status"] == "completed"
+                    and (not check or done["energy_residual"] <= ENERGY_TOLERANCE))
+            mine[key] = done if same else trial(sf, ENERGY_TOLERANCE if check else math.inf)
+        return mine[key]
+
+    ref = get(reference_safety_factor, False)
     if ref["status"] != "completed":
         raise RuntimeError(f"the elastic reference run at safety factor {reference_safety_factor} is unstable")
     e_ref = max(ref["kinetic_energy"], 1e-300)
-    results = {round(reference_safety_factor, 12): ref}
 
-    def get(sf):
-        key = round(sf, 12)
-        if key not in results:
-            results[key] = trial(sf)
-        return results[key]
-
-    def exception(sf):
-        return get(sf)["status"] == "exception"
-
-    def energy(sf):
-        r = get(sf)
-        return r["status"] == "exception" or r["kinetic_energy"] > energy_factor * e_ref
-
+    criteria = {
+        "exception": lambda sf: get(sf, True)["status"] == "exception",
+        "exception_displacement": lambda sf: get(sf, False)["status"] == "exception",
+        "energy": lambda sf: (get(sf, False)["status"] == "exception"
+                              or get(sf, False)["kinetic_energy"] > energy_factor * e_ref),
+    }
     out = dict(kv=float(kv), energy_reference=e_ref)
     grid = sorted(float(s) for s in scan)
-    for name, bad in (("exception", exception), ("energy", energy)):
+    for name, bad in criteria.items():
         first = next((k for k, sf in enumerate(grid) if bad(sf)), None)
         if first is None:
             lo, hi = grid[-1], math.nan
@@ -583,8 +599,10 @@ def blowup_limit(state: State, kv: float, scan: Sequence[float], bisection_steps
         else:
             lo, hi = _bisect(grid[first - 1], grid[first], bad, bisection_steps)
         out[f"sf_{name}"], out[f"sf_{name}_upper"] = lo, hi
-    out["trials"] = sorted(trials, key=lambda r: r["safety_factor"])
+    out["trials"] = sorted(trials, key=lambda r: (r["safety_factor"], r["energy_check"]))
     out["exception_before_nonfinite"] = int(all(t["finite_before"] for t in trials))
+    completed = [t["energy_residual"] for t in trials if t["status"] == "completed"]
+    out["energy_residual_stable_max"] = float(max(completed)) if completed else math.nan
     m = float(np.min(state.mass))
     out.update(oscillator_estimates(ks, kv, m))
     return out
@@ -658,17 +676,21 @@ def stability_dataset(limits: Sequence[dict], vp: dict, large: Sequence[dict],
     """The elastic limits per kv, their trials, the viscous-plastic runs past the limit and
     the large-N runs, as one dataset."""
     kvs = [d["kv"] for d in limits]
-    scalar = ("sf_exception", "sf_exception_upper", "sf_energy", "sf_energy_upper",
-              "dt_oscillator", "sf_two_disks", "energy_reference", "exception_before_nonfinite")
+    scalar = ("sf_exception", "sf_exception_upper", "sf_exception_displacement",
+              "sf_exception_displacement_upper", "sf_energy", "sf_energy_upper",
+              "dt_oscillator", "sf_two_disks", "energy_reference", "exception_before_nonfinite",
+              "energy_residual_stable_max")
     data = {name: xr.Variable(("kv",), np.array([float(d[name]) for d in limits]),
                               {"units": "s" if name.startswith("dt") else ("J" if "energy_ref" in name else "1"),
                                "missing": "allowed"})
             for name in scalar}
     trials = [dict(t, kv=d["kv"]) for d in limits for t in d["trials"]]
-    for name in ("kv", "safety_factor", "step", "kinetic_energy", "wall_s", "finite_before"):
+    for name in ("kv", "safety_factor", "step", "kinetic_energy", "wall_s", "finite_before",
+                 "energy_check", "energy_residual"):
         data[f"trial_{name}"] = xr.Variable(("trial",), np.array([float(t[name]) for t in trials]),
                                             {"missing": "allowed"})
     data["trial_status"] = xr.Variable(("trial",), np.array([t["status"] for t in trials], dtype=str))
+    data["trial_what"] = xr.Variable(("trial",), np.array([t["what"] for t in trials], dtype=str))
     vprows = [dict(r, kv=kv) for kv, rows in vp.items() for r in rows]
     for name in ("kv", "safety_factor", "finite", "chatter"):
         data[f"vp_{name}"] = xr.Variable(("vp_trial",), np.array([float(r[name]) for r in vprows]),
@@ -755,9 +777,13 @@ def stability_table(study: xr.Dataset, stab: xr.Dataset, defaults: dict) -> pd.D
             sf_two_disks=float(s["sf_two_disks"]),
             sf_blowup_exception=float(s["sf_exception"]),
             sf_blowup_exception_upper=_finite_or_nan(s["sf_exception_upper"]),
+            sf_blowup_displacement=float(s["sf_exception_displacement"]),
+            sf_blowup_displacement_upper=_finite_or_nan(s["sf_exception_displacement_upper"]),
             sf_blowup_energy=float(s["sf_energy"]),
             sf_blowup_energy_upper=_finite_or_nan(s["sf_energy_upper"]),
             exception_before_nonfinite=int(s["exception_before_nonfinite"]),
+            energy_residual_stable_max=float(s["energy_residual_stable_max"]),
+            energy_tolerance=ENERGY_TOLERANCE,
             vp_largest_sf_completed=float(vp.max()) if vp.size else math.nan,
             sf_accuracy=acc, sf_accuracy_upper=acc_hi, limiting_ratio=limiting_ratio,
             sf_fastest_stress_only=fastest["sf"], error_at_fastest=fastest["error"],

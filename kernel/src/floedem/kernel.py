@@ -22,9 +22,19 @@ BUILD_FLAGS: str = _kernel.BUILD_FLAGS
 
 LAWS = ("viscous_plastic", "elastic")
 
+# The elastic law's energy balance (kernel/cpp/Energy.h): the largest energy the disks may gain
+# beyond the work done on them, as a fraction of the energy turned over (work done, energy
+# dissipated, kinetic energy). Stable runs stay under 0.052 (every compaction of the workflow:
+# under 0.031 at the preparation's safety factor 0.2; 0.052 at 0.35, the largest stable one;
+# the stability study's elastic trials: under 0.016); past the stable step the scheme creates
+# energy and the residual rises to 0.8 ... 1 within a few hundred steps (README, "Run time
+# against error, and stability").
+ENERGY_TOLERANCE = 0.2
+
 
 class InstabilityError(RuntimeError):
-    """The explicit scheme blew up: raised instead of letting a non-finite value out."""
+    """The explicit scheme blew up, or (elastic law) began to create energy: raised instead of
+    letting a wrong or non-finite state out."""
 
     def __init__(self, what: str, step: int, time: float, disk: int):
         self.what, self.step, self.time, self.disk = what, step, time, disk
@@ -142,6 +152,7 @@ class Phase:
     safety_factor: float = 0.5
     margin: float = 0.1
     max_move_fraction: float = 0.5
+    energy_tolerance: float = ENERGY_TOLERANCE  # elastic law only; math.inf: no check
     servo_pressure: float = 0.0
     drag: float = 0.0  # background drag on peculiar motion (1/s), for preparation only
     stop: Optional[Stop] = None
@@ -156,7 +167,18 @@ class PhaseResult:
     among them the census of the overlapping pairs at the interval end (``overlaps``,
     ``unloaded_overlaps``: those to which the law gives no normal force at the end state,
     ``overlap_mean`` over the mean diameter, ``open_area`` in m2, ``open_area_fraction``;
-    see results/README.md)."""
+    see results/README.md).
+
+    The elastic law adds its energy balance (J; kernel/cpp/Energy.h): per interval the work
+    done on the disks by the strain of space (``work_strain``), the energy dissipated by the
+    dashpot and the no-tension cut (``dissipated_normal``), by Coulomb slip
+    (``dissipated_slip``) and by the background drag (``dissipated_drag``); at its end the
+    energy of the normal and tangential springs (``elastic_energy_end``) and the energy gained
+    beyond the work done since the interval's first step (``energy_residual_end``); and the
+    largest such residual over the energy turned over (``energy_residual_max``, the quantity
+    ``Phase.energy_tolerance`` bounds). Each interval is balanced from its first step to its
+    last, so the flows from one interval's last step to the next one's first are in
+    neither."""
 
     intervals: dict
     status: str
@@ -366,6 +388,9 @@ def validate_phase(phase: Phase) -> None:
     _check_finite_positive("safety_factor", phase.safety_factor)
     _check_finite_positive("margin", phase.margin)
     _check_finite_positive("max_move_fraction", phase.max_move_fraction)
+    tol = phase.energy_tolerance
+    if not (_is_real(tol) and not math.isnan(tol) and tol > 0):
+        raise ValueError(f"energy_tolerance must be positive (math.inf: no check), got {tol!r}")
     if not isinstance(phase.snapshot_times, (tuple, list)):
         raise ValueError(f"snapshot_times must be a tuple of times, got {phase.snapshot_times!r}")
     for t in phase.snapshot_times:
@@ -444,6 +469,7 @@ def run_phase(
         n_intervals=n_intervals, interval_steps=interval_steps,
         margin=margin_length(state, phase),
         max_move_fraction=float(phase.max_move_fraction),
+        energy_tolerance=float(phase.energy_tolerance),
         servo_pressure=float(phase.servo_pressure),
         drag=float(phase.drag),
         stop=None if phase.stop is None else dataclasses.asdict(phase.stop),
