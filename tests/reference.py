@@ -117,12 +117,14 @@ class Reference:
         # eq. (6)-(7): incremental spring, Coulomb cap
         ut = np.sum(u * t, axis=1) - self.w[i] * r[i] - self.w[j] * r[j]
         cap = law.mu * fn
-        ft = np.clip(self.ft[k] - law.ks * law.dt * ut, -cap, cap)
+        ft_trial = self.ft[k] - law.ks * law.dt * ut  # before the Coulomb cap
+        ft = np.clip(ft_trial, -cap, cap)
 
         prev = self.force_state[k]
         chatter = ((prev == 0) & (state == 2)) | ((prev == 2) & (state == 0))
         return dict(k=k, i=i, j=j, n=n, t=t, fn=fn, ft=ft, state=state, dist=dist,
-                    reach=reach, chatter=chatter, xi=self.x[i], cell=self.cell.copy())
+                    reach=reach, chatter=chatter, xi=self.x[i], cell=self.cell.copy(),
+                    sep=sep, un=un, ft_trial=ft_trial, rate=(ex, ey))
 
     def rate(self, law: Law) -> tuple[float, float]:
         """The strain rate of space for the next step (the servo scales it while preparing)."""

@@ -1,5 +1,6 @@
-// Contact forces (eq. 3-7) and the Cundall stress sums (eq. 8) over the pair list: the scalar
-// reference of the pair loop. SimdKernels.h (the AVX2 and AVX-512 paths) repeats it operation
+// Contact forces (eq. 3-7), the Cundall stress sums (eq. 8) and, for the elastic law, the
+// sums of its energy balance (Energy.h) over the pair list: the scalar reference of the pair
+// loop. SimdKernels.h (the AVX2 and AVX-512 paths) repeats it operation
 // for operation (see Paths.h for the summation orders every path shares).
 #pragma once
 
@@ -161,7 +162,7 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
             sums.st_yx[lane] += rft * ny * tx;
             sums.st_yy[lane] += rft * ny * ty;
         }
-        if constexpr (Law == ForceLaw::Elastic) {  // the energy balance (Integrator.cc)
+        if constexpr (Law == ForceLaw::Elastic) {  // the energy balance (Energy.h)
             EnergySums& e = *a.energy;
             e.spring[lane] += spring * delta;
             e.dashpot[lane] += (spring - fn) * un;

@@ -19,12 +19,26 @@ double sum8(const double* a) {
 
 }  // namespace
 
-EnergyBalance::EnergyBalance(double dt, double drag_dt, double inv_ks, double kinetic0,
-                             double tolerance)
-    : dt_(dt), drag_dt_(drag_dt), inv_ks_(inv_ks), tolerance_(tolerance),
-      kinetic_prev_(kinetic0) {}
+EnergyBalance::EnergyBalance(const State& s, const Params& p)
+    : dt_(p.dt), drag_dt_(p.drag * p.dt), inv_ks_(p.mu > 0.0 ? 1.0 / p.ks : 0.0),
+      tolerance_(p.energy_tolerance), sums_() {
+    // as the disk update sums it (Integrator.cc), so that a phase run in two calls starts
+    // its second from the same bits
+    double ke[8] = {0};
+    for (std::size_t i = 0; i < s.n(); ++i) {
+        const double v2 = s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i];
+        ke[i & 7] += (0.5 * s.mass[i]) * v2 + ((0.5 * s.inertia[i]) * s.omega[i]) * s.omega[i];
+    }
+    kinetic_prev_ = sum8(ke);
+}
 
-void EnergyBalance::contacts(const EnergySums& s, double ex, double ey) {
+EnergySums* EnergyBalance::begin_step() {
+    sums_ = EnergySums();
+    return &sums_;
+}
+
+void EnergyBalance::contacts(double ex, double ey) {
+    const EnergySums& s = sums_;
     // springs at x^n: kn delta^2 / 2 and, with friction, f^2 / (2 ks) (eq. 6)
     stored_ = 0.5 * sum8(s.spring) + (0.5 * inv_ks_) * sum8(s.tangent2);
     now_.ex = ex;
@@ -69,7 +83,10 @@ bool EnergyBalance::disks(double kinetic) {
     prev_ = now_;
     kinetic_prev_ = kinetic;
     residual_ = (energy - energy0_) - net_;
-    scale_ = (flow_ + k_mean) + kRoundOff * std::abs(stored_);
+    // the energy turned over: what flowed in and out, and the kinetic energy (its largest in
+    // the interval, since two disks at the turn of a collision hold all theirs in the spring)
+    kinetic_max_ = std::max(kinetic_max_, k_mean);
+    scale_ = (flow_ + kinetic_max_) + kRoundOff * std::abs(stored_);
     interval_.stored = stored_;
     interval_.residual = residual_;
     if (scale_ > 0.0) interval_.residual_max = std::max(interval_.residual_max, residual_ / scale_);
@@ -80,17 +97,17 @@ EnergyInterval EnergyBalance::take_interval() {
     const EnergyInterval out = interval_;
     interval_ = EnergyInterval();
     started_ = false;  // the next interval's balance starts from its first step
-    net_ = flow_ = 0.0;
+    net_ = flow_ = kinetic_max_ = 0.0;
     return out;
 }
 
 std::string EnergyBalance::what() const {
-    char buf[320];
+    char buf[400];
     std::snprintf(buf, sizeof buf,
                   "energy balance: the disks gained %.3g J beyond the work done on them in "
                   "this averaging interval, %.3g%% of the energy turned over (work done, energy "
-                  "dissipated and kinetic energy; energy_tolerance %.3g%%): the time step is "
-                  "too long for the elastic contacts",
+                  "dissipated and the largest kinetic energy; energy_tolerance %.3g%%): the "
+                  "time step is too long for the elastic contacts",
                   residual_, 100.0 * residual_ / scale_, 100.0 * tolerance_);
     return buf;
 }

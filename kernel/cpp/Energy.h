@@ -18,16 +18,18 @@
 // energy of a linear spring to second order, with K_n the mean of K at n - 1/2 and n + 1/2;
 // the dashpot works with the velocity half a step old, which over-counts the dissipation of a
 // collision by about cn dt |change of un^2| / 4: at a stable step R stays a few percent of the
-// energy turned over, to first order in dt (over the workflow's compactions at most 3.3%, at
-// the preparation's safety factor 0.2). Past the stable step the scheme creates energy: R
-// grows exponentially from the first steps and soon matches the whole flow, long before a
-// disk jumps by half its radius.
+// energy turned over, to first order in dt (over the workflow's compactions at most 4.1% at
+// the preparation's safety factor 0.2, 5.0% at 0.35, the largest stable one). Past the
+// stable step the scheme creates energy: R grows exponentially from the first steps and
+// soon matches the whole flow, long before a disk jumps by half its radius.
 #pragma once
 
 #include <cstdint>
 #include <string>
 
+#include "Params.h"
 #include "Paths.h"
+#include "State.h"
 
 namespace floedem {
 
@@ -44,13 +46,13 @@ struct EnergyInterval {
 
 class EnergyBalance {
 public:
-    // dt, drag * dt, 1 / ks (0 without friction), kinetic energy at the phase start (J), and
-    // the tolerance: the largest residual allowed, as a fraction of the energy turned over.
-    EnergyBalance(double dt, double drag_dt, double inv_ks, double kinetic0, double tolerance);
+    // For a phase of p from s (its kinetic energy is that of the half step before the first).
+    EnergyBalance(const State& s, const Params& p);
 
-    // The contacts' sums of step n (positions x^n, the forces of step n) and the strain rate
-    // of space of the step.
-    void contacts(const EnergySums& s, double ex, double ey);
+    EnergySums* begin_step();  // zeroed, for the pair loop of the step
+    // After the pair loop of step n (positions x^n, the forces of step n), with the strain
+    // rate of space of the step.
+    void contacts(double ex, double ey);
     // The kinetic energy at n + 1/2 after the disk update; false once the residual exceeds
     // the tolerance (then what() says by how much).
     bool disks(double kinetic);
@@ -64,6 +66,7 @@ private:
         double normal = 0.0, slip = 0.0, drag = 0.0;  // dissipated in one step (J)
     };
     double dt_, drag_dt_, inv_ks_, tolerance_;
+    EnergySums sums_;
     double kinetic_prev_;  // K at n - 1/2
     double stored_ = 0.0;  // springs at x^n
     Step now_, prev_;
@@ -71,6 +74,7 @@ private:
     double energy0_ = 0.0;  // K + V at the interval's first step
     double net_ = 0.0;   // work done minus energy dissipated in the interval up to step n
     double flow_ = 0.0;  // work done plus energy dissipated in the interval up to step n
+    double kinetic_max_ = 0.0;  // the largest kinetic energy in the interval up to step n
     double residual_ = 0.0, scale_ = 0.0;
     EnergyInterval interval_;
 };

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "Neighbours.h"
 #include "Overlaps.h"
@@ -147,15 +148,8 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
     const double mean_diameter = diameter_sum / static_cast<double>(n);
     const double t0 = s.time;
     const double drag_dt = p.drag * dt;
-    // the kinetic energy at -1/2 as the disk update sums it (the same bits as a run that
-    // got here in one call)
-    double ke8[8] = {0};
-    if constexpr (Law == ForceLaw::Elastic)
-        for (std::size_t i = 0; i < n; ++i)
-            ke8[i & 7] += half_m[i] * (s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i]) +
-                          half_i[i] * s.omega[i] * s.omega[i];
-    EnergyBalance balance(dt, drag_dt, Friction ? 1.0 / p.ks : 0.0, sum8(ke8),
-                          p.energy_tolerance);
+    std::optional<EnergyBalance> balance;  // the elastic law's (Energy.h)
+    if constexpr (Law == ForceLaw::Elastic) balance.emplace(s, p);
     const std::int64_t n_steps = p.n_intervals * p.interval_steps;
     std::size_t next_snapshot = 0;
     IntervalSums acc;
@@ -175,9 +169,9 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
         double ex, ey;
         space_rate(p, s.pressure_prev, ex, ey);
         // f4 is zero here: so allocated, then zeroed by each disk update
-        EnergySums es;
-        if constexpr (Law == ForceLaw::Elastic) es = EnergySums{};
-        const PairArgs pa = pair_args(s, p, ex, ey, f4, &es);
+        EnergySums* energy = nullptr;
+        if constexpr (Law == ForceLaw::Elastic) energy = balance->begin_step();
+        const PairArgs pa = pair_args(s, p, ex, ey, f4, energy);
         PairSums ps{};
         const bool snap = next_snapshot < p.snapshot_steps.size() &&
                           p.snapshot_steps[next_snapshot] == step;
@@ -192,7 +186,7 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
         }
         if (!ok) return fail(step, -1, "two disks with coincident centres");
         const StepSums sums = reduce(ps);
-        if constexpr (Law == ForceLaw::Elastic) balance.contacts(es, ex, ey);
+        if constexpr (Law == ForceLaw::Elastic) balance->contacts(ex, ey);
 
         const double area = s.lx * s.ly;
         const double sn[4] = {sums.sn_xx, sums.sn_xy, sums.sn_xy, sums.sn_yy};
@@ -224,7 +218,7 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
                                : "non-finite velocity");
         const double ke = sum8(ds.ke), disp2 = ds.disp2, speed2 = ds.speed2;
         if constexpr (Law == ForceLaw::Elastic)
-            if (!balance.disks(ke)) return fail(step, -1, balance.what());
+            if (!balance->disks(ke)) return fail(step, -1, balance->what());
         s.lx = s.lx - dex * s.lx;
         s.ly = s.ly - dey * s.ly;
         s.growth_x *= ax;
@@ -268,7 +262,7 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
             const double open = (cell_area - disk_area) + oc.lens_sum;
             iv.open_area.push_back(open);
             iv.open_area_fraction.push_back(open / cell_area);
-            if constexpr (Law == ForceLaw::Elastic) iv.energy.push_back(balance.take_interval());
+            if constexpr (Law == ForceLaw::Elastic) iv.energy.push_back(balance->take_interval());
             acc.reset();
             if (hooks.on_interval && !hooks.on_interval(iv, step + 1)) {
                 out.status = Status::Interrupted;

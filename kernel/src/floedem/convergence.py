@@ -601,8 +601,10 @@ def blowup_limit(state: State, kv: float, scan: Sequence[float], bisection_steps
         out[f"sf_{name}"], out[f"sf_{name}_upper"] = lo, hi
     out["trials"] = sorted(trials, key=lambda r: (r["safety_factor"], r["energy_check"]))
     out["exception_before_nonfinite"] = int(all(t["finite_before"] for t in trials))
-    completed = [t["energy_residual"] for t in trials if t["status"] == "completed"]
-    out["energy_residual_stable_max"] = float(max(completed)) if completed else math.nan
+    # the largest residual of a run the energy check lets through (at most sf_exception)
+    passed = [t["energy_residual"] for t in trials if t["status"] == "completed"
+              and t["safety_factor"] <= out["sf_exception"] * (1 + 1e-12)]
+    out["energy_residual_stable_max"] = float(max(passed)) if passed else math.nan
     m = float(np.min(state.mass))
     out.update(oscillator_estimates(ks, kv, m))
     return out

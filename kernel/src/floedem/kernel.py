@@ -23,12 +23,12 @@ BUILD_FLAGS: str = _kernel.BUILD_FLAGS
 LAWS = ("viscous_plastic", "elastic")
 
 # The elastic law's energy balance (kernel/cpp/Energy.h): the largest energy the disks may gain
-# beyond the work done on them, as a fraction of the energy turned over (work done, energy
-# dissipated, kinetic energy). Stable runs stay under 0.052 (every compaction of the workflow:
-# under 0.031 at the preparation's safety factor 0.2; 0.052 at 0.35, the largest stable one;
-# the stability study's elastic trials: under 0.016); past the stable step the scheme creates
-# energy and the residual rises to 0.8 ... 1 within a few hundred steps (README, "Run time
-# against error, and stability").
+# beyond the work done on them in an averaging interval, as a fraction of the energy turned
+# over (work done, energy dissipated, the largest kinetic energy). Stable runs stay under 0.05
+# (the workflow's compactions: at most 0.041 at the preparation's safety factor 0.2, 0.050 at
+# 0.35, the largest stable one; the stability study's elastic trials: under 6e-4); past the
+# stable step the scheme creates energy and the residual rises to 0.8 ... 1 within a few
+# hundred steps (README, "Run time against error, and stability").
 ENERGY_TOLERANCE = 0.2
 
 

@@ -209,25 +209,32 @@ def compaction_friction(prep: Preparation, mu: Optional[float]) -> float:
     return float(mu)
 
 
-def compact(state: State, prep: Preparation, mu: Optional[float] = None,
-            progress: Optional[Callable[[dict], None]] = None) -> tuple[State, dict]:
-    """Elastic isotropic compaction under the pressure servo to the densest state, with the
-    friction :func:`compaction_friction` (none by default: the sample's ``mu`` is used only
-    when ``prep.compaction_mu`` is None). With friction 0 the kernel skips the tangential
-    spring, so no tangential force or spin builds up."""
-    mu = compaction_friction(prep, mu)
+def compaction_phase(state: State, prep: Preparation, mu: Optional[float] = None) -> Phase:
+    """The kernel phase of :func:`compact` from the fill ``state``."""
     p_target = prep.stop_pressure * prep.kn
     n_int = max(1, round(prep.compaction_max_time / prep.compaction_interval))
-    phase = Phase(
+    return Phase(
         law="elastic", duration=n_int * prep.compaction_interval,
         interval=prep.compaction_interval,
-        strain_rate=(prep.compaction_rate, prep.compaction_rate), mu=mu, ks=prep.ks,
+        strain_rate=(prep.compaction_rate, prep.compaction_rate),
+        mu=compaction_friction(prep, mu), ks=prep.ks,
         kn=prep.kn, cn=normal_damping(prep, state), safety_factor=prep.safety_factor,
         margin=prep.margin, servo_pressure=p_target, drag=prep.drag,
         stop=Stop(pressure_min=(1 - prep.stop_tolerance) * p_target,
                   pressure_max=(1 + prep.stop_tolerance) * p_target,
                   coordination_min=prep.stop_coordination, speed_max=prep.stop_speed),
     )
+
+
+def compact(state: State, prep: Preparation, mu: Optional[float] = None,
+            progress: Optional[Callable[[dict], None]] = None) -> tuple[State, dict]:
+    """Elastic isotropic compaction under the pressure servo to the densest state, with the
+    friction :func:`compaction_friction` (none by default: the sample's ``mu`` is used only
+    when ``prep.compaction_mu`` is None). With friction 0 the kernel skips the tangential
+    spring, so no tangential force or spin builds up. A time step too long for the elastic
+    contacts raises :class:`~floedem.InstabilityError` (the kernel's energy balance)."""
+    phase = compaction_phase(state, prep, mu)
+    p_target = phase.servo_pressure
     out, res = run_phase(state, phase, progress)
     iv = res.intervals
     if res.status != "stopped":
