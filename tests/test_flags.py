@@ -599,11 +599,14 @@ def test_the_study_tables_say_which_runs_are_flagged_and_never_refuse(small_stag
     assert list(t.columns) == cv.TABLE_COLUMNS and t["flagged"].dtype == bool
     assert dict(zip(t["safety_factor"], t["flagged"])) == dict(zip(runs["safety_factor"],
                                                                    expected))
-    limits = [dict(kv=100.0, sf_exception=0.7, sf_exception_upper=0.8, sf_energy=0.3,
+    limits = [dict(kv=100.0, sf_exception=0.7, sf_exception_upper=0.8,
+                   sf_exception_displacement=0.75, sf_exception_displacement_upper=0.85,
+                   energy_residual_stable_max=0.01, sf_energy=0.3,
                    sf_energy_upper=0.4, dt_oscillator=1e-4, sf_two_disks=0.5,
                    energy_reference=1.0, exception_before_nonfinite=1,
                    trials=[dict(safety_factor=0.1, step=10, kinetic_energy=1.0, wall_s=0.1,
-                                finite_before=1, status="completed")])]
+                                finite_before=1, energy_check=1,
+                                energy_residual=0.01, status="completed", what="")])]
     vp = {100.0: [dict(safety_factor=2.0, status="completed", finite=1, chatter=0.1)]}
     large = [dict(kv=100.0, N=1000, safety_factor=0.2, steps=10, wall_s=1.0,
                   particle_steps_per_s=1e7, status="completed")]

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 #include "Implicit.h"
@@ -149,6 +150,8 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
     const double mean_diameter = diameter_sum / static_cast<double>(n);
     const double t0 = s.time;
     const double drag_dt = p.drag * dt;
+    std::optional<EnergyBalance> balance;  // the elastic law's (Energy.h)
+    if constexpr (Law == ForceLaw::Elastic) balance.emplace(s, p);
     const std::int64_t n_steps = p.n_intervals * p.interval_steps;
     std::size_t next_snapshot = 0;
     IntervalSums acc;
@@ -170,7 +173,9 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
         double ex, ey;
         space_rate(p, s.pressure_prev, ex, ey);
         // f4 is zero here: so allocated, then zeroed by each disk update
-        const PairArgs pa = pair_args(s, p, ex, ey, f4);
+        EnergySums* energy = nullptr;
+        if constexpr (Law == ForceLaw::Elastic) energy = balance->begin_step();
+        const PairArgs pa = pair_args(s, p, ex, ey, f4, energy);
         PairSums ps{};
         const bool snap = next_snapshot < p.snapshot_steps.size() &&
                           p.snapshot_steps[next_snapshot] == step;
@@ -195,6 +200,7 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
             return;
         }
         const StepSums sums = reduce(ps);
+        if constexpr (Law == ForceLaw::Elastic) balance->contacts(ex, ey);
 
         const double area = s.lx * s.ly;
         const double sn[4] = {sums.sn_xx, sums.sn_xy, sums.sn_xy, sums.sn_yy};
@@ -225,6 +231,8 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
                                  "radius (or turned more than 1 rad) in one step"
                                : "non-finite velocity");
         const double ke = sum8(ds.ke), disp2 = ds.disp2, speed2 = ds.speed2;
+        if constexpr (Law == ForceLaw::Elastic)
+            if (!balance->disks(ke)) return fail(step, -1, balance->what());
         s.lx = s.lx - dex * s.lx;
         s.ly = s.ly - dey * s.ly;
         s.growth_x *= ax;
@@ -269,6 +277,7 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
             iv.open_area.push_back(open);
             iv.open_area_fraction.push_back(open / cell_area);
             if (implicit) scheme.end_interval(iv, acc.contacts);
+            if constexpr (Law == ForceLaw::Elastic) iv.energy.push_back(balance->take_interval());
             acc.reset();
             if (hooks.on_interval && !hooks.on_interval(iv, step + 1)) {
                 out.status = Status::Interrupted;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "Contacts.h"
+#include "Energy.h"
 #include "Params.h"
 #include "State.h"
 
@@ -39,6 +40,7 @@ struct Intervals {
     std::vector<double> solver_sweeps;
     std::vector<std::int64_t> solver_sweeps_max;
     std::vector<double> solver_residual, slip_reversal, slip_reversal_fraction;
+    std::vector<EnergyInterval> energy;  // the elastic law's energy balance (Energy.h)
     std::size_t size() const { return time.size(); }
 };
 

@@ -14,8 +14,9 @@ with job_log(snakemake.log[0]) as log:
             f"{r.chatter_at_fastest:.3g}), recommended {r.sf_recommended:g} "
             f"(error {r.error_at_recommended:.3g}), configured {r.sf_config:g} (error "
             f"{r.error_at_config:.3g}, flagged {bool(r.flagged)}; {r.n_flagged_runs} flagged runs in "
-            f"the study); elastic blow-up {r.sf_blowup_exception:.4g}, energy "
-            f"{r.sf_blowup_energy:.4g}, oscillator 1, two disks {r.sf_two_disks:.3g}")
+            f"the study); elastic blow-up {r.sf_blowup_exception:.4g} (half-radius check alone "
+            f"{r.sf_blowup_displacement:.4g}), energy {r.sf_blowup_energy:.4g}, oscillator 1, two "
+            f"disks {r.sf_two_disks:.3g}")
     r = t.iloc[0]
     verdict = "separates" if r.chatter_ok else "does NOT separate"
     log(f"chatter threshold {r.chatter_threshold:.3g} {verdict} the study: largest chatter "
