@@ -109,7 +109,8 @@ convergence:                  # run time against error, stability: `snakemake -j
   seed: 1
   n_disks: [1000, 2000, 4000] # the first runs the full sweep, the others the size grid
   kv: [25, 100, 2000]
-  ratios: [1.0, 0.0, -1.0]    # e_v / e_c: isotropic, uniaxial convergence, pure shear
+  ratios: [1.0, 0.0, -1.0, -2.5]  # e_v / e_c: isotropic, uniaxial convergence, pure shear,
+                              #   divergence (e_v = -0.05, a Figure 4 run)
   timing:                     # per kv: duration and averaging interval (docs/model.md section 7)
     - {kv: 25, duration: 0.1, interval: 0.02}
     - {kv: 100, duration: 0.1, interval: 0.02}
@@ -124,6 +125,8 @@ convergence:                  # run time against error, stability: `snakemake -j
   perturbation_safety_factor: 0.2
   size_ratios: [-1.0]         # the other N: these ratios, this grid, against their finest run
   size_safety_factors: [0.1, 0.2, 0.3, 0.4, 0.5, 1.0]
+  step_check_windows: [1.0, 0.5, 0.2, 0.1]  # half-step check: candidate windows (of an
+                              #   interval) measured on every run, besides the experiment's own
   blowup:                     # elastic phase with kn = ks, cn = kv (the oscillator of eq. 10)
     scan: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.5, 2.0]
     bisection_steps: 6

@@ -62,7 +62,7 @@ convergence:
   seed: 1
   n_disks: [200, 400]
   kv: [25, 100, 2000]
-  ratios: [-1.0]
+  ratios: [-1.0, -2.5]
   timing:
     - {kv: 25, duration: 0.01, interval: 0.005}
     - {kv: 100, duration: 0.01, interval: 0.005}
@@ -77,6 +77,7 @@ convergence:
   perturbation_safety_factor: 0.5
   size_ratios: [-1.0]
   size_safety_factors: [0.2, 0.5]
+  step_check_windows: [1.0, 0.2]
   blowup:
     scan: [0.2, 0.5, 1.0, 2.0]
     bisection_steps: 2

@@ -201,6 +201,34 @@ def test_richardson_recovers_a_first_order_error():
     assert math.isnan(cv.richardson(h, [0.0, 1e-3, 5e-4])["observed_order"])  # noise
 
 
-def test_rel_error_is_relative_to_the_larger_reference_stress():
-    assert cv.rel_error(10.5, 4.0, 10.0, 4.2) == pytest.approx(0.05)
-    assert cv.rel_error(-2.0, -10.0, -2.0, -10.4) == pytest.approx(0.4 / 10.4)
+def test_pure_shear_error_relative_to_the_mean_stress():
+    """Pure shear, reference sigma_c = 3, sigma_v = 1 (p = 2, sigma1' = 1): a run at 3.03,
+    0.97 is 1% off by the old measure (0.03 over the larger principal stress 3) but 3% off in
+    sigma1'; relative to the mean stress its deviatoric error is 0.03 / 2 = 1.5%, the old one
+    times sigma_c / p = 1.5, and its mean stress is exact."""
+    old = max(abs(3.03 - 3.0), abs(0.97 - 1.0)) / 3.0
+    mean, dev = cv.rel_errors(3.03, 0.97, 3.0, 1.0)
+    assert old == pytest.approx(0.01)
+    assert mean == pytest.approx(0.0, abs=1e-15) and dev == pytest.approx(0.015)
+    assert cv.rel_error(3.03, 0.97, 3.0, 1.0) == pytest.approx(old * 1.5)
+    # an error of the mean stress alone: both principal stresses up by 0.02
+    mean, dev = cv.rel_errors(3.02, 1.02, 3.0, 1.0)
+    assert mean == pytest.approx(0.01) and dev == pytest.approx(0.0, abs=1e-15)
+
+
+def test_isotropic_error_is_finite_where_sigma1_prime_is_zero():
+    """Isotropic convergence: sigma1' of the reference is 0, the error relative to the mean
+    stress (2) is finite: 0.02 / 2."""
+    mean, dev = cv.rel_errors(2.02, 1.98, 2.0, 2.0)
+    assert mean == pytest.approx(0.0, abs=1e-15) and dev == pytest.approx(0.01)
+    assert cv.rel_errors(2.0, 2.0, 2.0, 2.0) == (0.0, 0.0)
+
+
+def test_errors_of_arrays_and_of_a_zero_reference():
+    c, v = np.array([0.52, 0.5, 0.0]), np.array([0.1, 0.14, 0.0])
+    mean, dev = cv.rel_errors(c, v, 0.5, 0.1)  # divergence: p_ref = 0.3 of its own window
+    np.testing.assert_allclose(mean, [0.01 / 0.3, 0.02 / 0.3, 1.0])
+    np.testing.assert_allclose(dev, [0.01 / 0.3, 0.02 / 0.3, 0.2 / 0.3])
+    np.testing.assert_array_equal(cv.rel_error(c, v, 0.5, 0.1), np.maximum(mean, dev))
+    assert cv.rel_errors(0.0, 0.0, 0.0, 0.0) == (0.0, 0.0)  # no stress, no error
+    assert cv.rel_errors(1e-3, 0.0, 0.0, 0.0)[0] == math.inf

@@ -5,8 +5,8 @@ from functools import partial
 
 from floedem import workflow_convergence as study
 
-CONVERGENCE_CODE = code_hash("kernel", "io", "experiment", "analysis", "convergence")
-PLOT_CONVERGENCE_CODE = code_hash("convergence", "plots_convergence")
+CONVERGENCE_CODE = code_hash("kernel", "io", "experiment", "analysis", "convergence", "step_check")
+PLOT_CONVERGENCE_CODE = code_hash("convergence", "step_check", "plots_convergence")
 KERNEL_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench")
 LIGGGHTS_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench", "bench_liggghts")
 
@@ -117,6 +117,8 @@ rule stability:
         stability="results/benchmarks/stability.nc",
     output:
         "results/tables/stability.csv",
+        "results/tables/flag_quality.csv",
+        "results/figures/flag_quality.png",
     params:
         defaults=study.configured_safety_factors(config),
         code=CONVERGENCE_CODE,
@@ -128,6 +130,22 @@ rule stability:
         "../scripts/stability_table.py"
 
 
+rule flag_quality:
+    input:
+        "results/benchmarks/runtime_vs_error.nc",
+    output:
+        table="results/tables/flag_quality.csv",
+        figure="results/figures/flag_quality.png",
+    params:
+        code=PLOT_CONVERGENCE_CODE,
+    log:
+        "logs/benchmarks/flag_quality.log",
+    benchmark:
+        "benchmarks/benchmarks/flag_quality.tsv"
+    script:
+        "../scripts/flag_quality.py"
+
+
 rule benchmarks:
     input:
         "results/benchmarks/kernel.json",
@@ -136,3 +154,5 @@ rule benchmarks:
         "results/tables/runtime_vs_error.csv",
         "results/figures/runtime_vs_error.png",
         "results/tables/stability.csv",
+        "results/tables/flag_quality.csv",
+        "results/figures/flag_quality.png",

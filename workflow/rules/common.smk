@@ -8,9 +8,9 @@ from floedem.workflow_support import code_hash
 # Code versions as params: a job reruns when the kernel or the modules it runs change.
 KERNEL = code_hash("kernel")
 SAMPLES_CODE = code_hash("kernel", "io", "samples")
-EXPERIMENT_CODE = code_hash("kernel", "io", "experiment", "convergence")
-CALIBRATION_CODE = code_hash("kernel", "io", "samples", "experiment", "convergence", "analysis",
-                             "calibration")
+EXPERIMENT_CODE = code_hash("kernel", "io", "experiment", "convergence", "step_check")
+CALIBRATION_CODE = code_hash("kernel", "io", "samples", "experiment", "convergence", "step_check",
+                             "analysis", "calibration")
 CALIBRATION_TABLE_CODE = code_hash("calibration", "plots_calibration")
 ANALYSIS_CODE = code_hash("analysis", "plots", "experiment")
 CLAIMS_CODE = code_hash("analysis", "claims", "experiment")

@@ -174,7 +174,7 @@ properties:
     additionalProperties: false
     required: [mu, seed, n_disks, kv, ratios, timing, safety_factors, bisection_steps, tolerance,
                margin, margins, margin_safety_factor, perturbations, perturbation_safety_factor,
-               size_ratios, size_safety_factors, blowup]
+               size_ratios, size_safety_factors, step_check_windows, blowup]
     properties:
       mu: {type: number, minimum: 0}
       seed: {type: integer, minimum: 0}
@@ -209,6 +209,10 @@ properties:
       perturbation_safety_factor: {$ref: "#/definitions/positive"}
       size_ratios: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/rate"}}
       size_safety_factors: *factors
+      step_check_windows:
+        type: array
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0, maximum: 1}
       blowup:
         type: object
         additionalProperties: false

@@ -7,5 +7,5 @@ with job_log(snakemake.log[0]) as log:
     ds = convergence.combine(cases, snakemake.params.main_n)
     io.write_atomic(ds, snakemake.output.nc)
     table = convergence.table(ds)
-    table.to_csv(snakemake.output.table, index=False, float_format="%.6g")
+    io.write_csv_atomic(table, snakemake.output.table)
     log(f"{len(cases)} cases, {len(table)} settings")

@@ -7,7 +7,7 @@ with job_log(snakemake.log[0]) as log:
     study = io.open_dataset(snakemake.input.study)
     stab = io.open_dataset(snakemake.input.stability)
     t = convergence.stability_table(study, stab, dict(snakemake.params.defaults))
-    t.to_csv(snakemake.output[0], index=False, float_format="%.6g")
+    io.write_csv_atomic(t, snakemake.output[0])
     for _, r in t.iterrows():
         log(f"kv {r.kv:g}: accuracy limit {r.sf_accuracy:.4g}, fastest under the tolerance "
             f"{r.sf_fastest_stress_only:g} (error {r.error_at_fastest:.3g}, chatter "
@@ -16,7 +16,9 @@ with job_log(snakemake.log[0]) as log:
             f"{r.error_at_config:.3g}); elastic blow-up {r.sf_blowup_exception:.4g}, energy "
             f"{r.sf_blowup_energy:.4g}, oscillator 1, two disks {r.sf_two_disks:.3g}")
     r = t.iloc[0]
-    verdict = "separates" if r.chatter_ok else "does NOT separate"
-    log(f"chatter threshold {r.chatter_threshold:.3g} {verdict} the study: largest chatter "
-        f"under 0.5% error {r.chatter_quiet_max:.3g}, smallest over 1% {r.chatter_high_min:.3g}, "
-        f"missed {r.chatter_missed}, false alarms {r.chatter_false_alarms}")
+    for name in ("chatter", "step_check"):
+        log(f"{name} threshold {r[name + '_threshold']:.3g}: missed {r[name + '_missed']} of "
+            f"{r[name + '_n_high']} runs past 1% error, false flags on {r[name + '_false_flags']} "
+            f"of {r[name + '_n_quiet']} under 0.5% ({r[name + '_false_flags_below_limit']} of them "
+            f"below their case's accuracy limit); largest value under 0.5% "
+            f"{r[name + '_quiet_max']:.3g}, smallest past 1% {r[name + '_high_min']:.3g}")

@@ -140,11 +140,30 @@ def check_chatter(ds: xr.Dataset, threshold: Optional[float] = None,
 # --------------------------------------------------------------------------------------
 
 
-def rel_error(sigma_c, sigma_v, ref_c: float, ref_v: float):
-    """max(|d sigma_c|, |d sigma_v|) / max(|sigma_c|, |sigma_v|) of the reference."""
-    scale = max(abs(ref_c), abs(ref_v))
-    return np.maximum(np.abs(np.asarray(sigma_c) - ref_c),
-                      np.abs(np.asarray(sigma_v) - ref_v)) / scale
+def rel_errors(sigma_c, sigma_v, ref_c, ref_v) -> tuple:
+    """The errors of the mean stress p = (sigma_c + sigma_v) / 2 and of the deviatoric stress
+    s = sigma1' = (sigma_c - sigma_v) / 2, both relative to the reference's mean stress:
+    ``(|p - p_ref| / |p_ref|, |s - s_ref| / |p_ref|)``. Relative to p_ref, not to s_ref,
+    because sigma1' is near zero in isotropic convergence, where an error relative to it
+    means nothing; not to the larger principal stress, which in pure shear is about three
+    times sigma1' and so hides a third of its error. A difference of zero is an error of zero
+    (also where p_ref is zero)."""
+    c, v = np.asarray(sigma_c, dtype=float), np.asarray(sigma_v, dtype=float)
+    rc, rv = np.asarray(ref_c, dtype=float), np.asarray(ref_v, dtype=float)
+    scale = np.abs(0.5 * (rc + rv))
+    out = []
+    for d in (0.5 * np.abs((c + v) - (rc + rv)), 0.5 * np.abs((c - v) - (rc - rv))):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out.append(np.where(d == 0, 0.0, d / scale))
+    return out[0], out[1]
+
+
+def rel_error(sigma_c, sigma_v, ref_c, ref_v):
+    """The error the tolerance applies to: the larger of the two errors of
+    :func:`rel_errors` (mean stress and sigma1', both relative to the reference's mean
+    stress)."""
+    mean, dev = rel_errors(sigma_c, sigma_v, ref_c, ref_v)
+    return np.maximum(mean, dev)
 
 
 def richardson(h: Sequence[float], err: Sequence[float]) -> dict:
@@ -192,6 +211,7 @@ class CaseSettings:
     perturbation_safety_factor: float = 0.2
     bisection_steps: int = 0
     tolerance: float = TOLERANCE
+    step_check_windows: tuple = ()      # candidate windows of the half-step check (of an interval)
 
     def validate(self) -> None:
         sf = self.safety_factors
@@ -209,6 +229,9 @@ class CaseSettings:
             raise ValueError(f"bisection_steps must be a non-negative integer, got {self.bisection_steps!r}")
         if not 0 < self.tolerance < 1:
             raise ValueError(f"tolerance must lie in (0, 1), got {self.tolerance!r}")
+        w = self.step_check_windows
+        if len(set(w)) != len(w) or any(not (isinstance(x, (int, float)) and 0 < x <= 1) for x in w):
+            raise ValueError(f"step_check_windows must be distinct numbers in (0, 1], got {w!r}")
 
 
 _RUN_VARS = {
@@ -232,8 +255,19 @@ _RUN_VARS = {
     "coordination": ("1", "coordination number (intervals after the first)"),
     "chatter": ("1", "chatter statistic: largest chatter_fraction after the first interval"),
     "chatter_mean": ("1", "mean chatter_fraction after the first interval"),
-    "rel_error": ("1", "max(|d sigma_c|, |d sigma_v|) / max(|sigma_c|, |sigma_v|) of the reference"),
-    "rel_error_last": ("1", "rel_error of the last interval alone against the reference's"),
+    "kinetic_energy": ("J", "mean kinetic energy (intervals after the first)"),
+    "chatter_flagged": ("1", "1 where the chatter statistic exceeds CHATTER_THRESHOLD"),
+    "step_check_change": ("1", "half-step check: change of the stresses at half the step "
+                               "(floedem.step_check)"),
+    "step_check_failing_change": ("1", "half-step check: relative change of the failing fraction"),
+    "step_check_wall_s": ("s", "wall time of the half-step check"),
+    "step_check_flagged": ("1", "1 where step_check_change exceeds STEP_CHECK_THRESHOLD"),
+    "flagged": ("1", "the experiment's flag: any of its flags (floedem.experiment.run_experiment)"),
+    "rel_error_mean": ("1", "|p - p_ref| / |p_ref|, p = (sigma_c + sigma_v) / 2 (yield-curve point)"),
+    "rel_error_dev": ("1", "|s - s_ref| / |p_ref|, s = sigma1' = (sigma_c - sigma_v) / 2"),
+    "rel_error": ("1", "max(rel_error_mean, rel_error_dev): the error the tolerance applies to"),
+    "rel_error_last": ("1", "rel_error of the last interval alone against the reference's last "
+                            "interval (relative to its mean stress)"),
     "failing_error": ("1", "relative deviation of the failing fraction from the reference's"),
     "stress_deviation": ("1", "largest relative difference of the interval stress tensors from "
                               "the run it is compared with (margin: the sweep margin at the "
@@ -247,20 +281,46 @@ def _perturbed(sample: io.Sample, rel: float) -> io.Sample:
     return dataclasses.replace(sample, state=state)
 
 
+# the half-step check at each candidate window (dims run, window)
+_WINDOW_VARS = {
+    "window_change": ("1", "half-step check at this window: step_check_change"),
+    "window_change_mean": ("1", "half-step check at this window: change of the mean stress"),
+    "window_change_dev": ("1", "half-step check at this window: change of sigma1'"),
+    "window_failing_change": ("1", "half-step check at this window: change of the failing fraction"),
+    "window_chatter": ("1", "chatter fraction of the window at the experiment's step"),
+    "window_chatter_half": ("1", "chatter fraction of the window at half the step"),
+    "window_kinetic_change": ("1", "|KE(dt) / KE(dt / 2) - 1| over the window"),
+    "window_wall_s": ("s", "wall time of the half-step check at this window"),
+}
+
+
 def run_one(sample: io.Sample, base: dict, safety_factor: float, margin: float,
-            kind: str, perturbation: float = 0.0) -> dict:
-    """One experiment of a case, its numbers as a dict (and its interval stresses)."""
+            kind: str, perturbation: float = 0.0, windows: Sequence[float] = ()) -> dict:
+    """One experiment of a case, its numbers as a dict (and its interval stresses), with
+    the half-step check at each of ``windows`` (fractions of an interval) besides its own."""
     from .analysis import yield_point
-    from .experiment import Experiment, run_experiment
+    from .experiment import Experiment, run_experiment_state
+    from .step_check import StepCheckWarning, half_step_check
 
     exp = Experiment(**dict(base, safety_factor=float(safety_factor), margin=float(margin)))
     s = _perturbed(sample, perturbation) if perturbation else sample
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ChatterWarning)  # the study runs past the limit on purpose
-        ds = run_experiment(s, exp)
+    with warnings.catch_warnings():  # the study runs past the limit on purpose
+        warnings.simplefilter("ignore", ChatterWarning)
+        warnings.simplefilter("ignore", StepCheckWarning)
+        ds, end = run_experiment_state(s, exp)
     p = yield_point(ds)
     c = np.asarray(ds["chatter_fraction"].values, dtype=float)
+    ke = np.asarray(ds["kinetic_energy"].values, dtype=float)
     a = ds.attrs
+    checks = []
+    for w in windows:
+        if exp.step_check and float(w) == float(a["step_check_window"]):
+            checks.append({k: a[k] for k in a if k.startswith("step_check_")})
+        else:
+            checks.append(half_step_check(end, exp.phase(), float(a["dt"]), float(a["dt_limit"]),
+                                          int(a["interval_steps"]), exp.orientation, window=w))
+    own = {k: float(a.get(k, math.nan)) for k in
+           ("step_check_change", "step_check_failing_change", "step_check_wall_s")}
     return dict(
         kind=kind, kv=float(exp.kv), ratio=exp.e_v / exp.e_c, N=int(a["n_disks"]),
         safety_factor=float(safety_factor), neighbour_margin=float(margin),
@@ -270,7 +330,12 @@ def run_one(sample: io.Sample, base: dict, safety_factor: float, margin: float,
         sigma_v_last=p["sigma_v_last"], failing_fraction=p["failing_fraction"],
         coordination=p["coordination"], chatter=chatter_statistic(ds),
         chatter_mean=float(np.mean(c[1:] if c.size > 1 else c)),
+        kinetic_energy=float(np.mean(ke[1:] if ke.size > 1 else ke)),
+        chatter_flagged=int(a["chatter_flagged"]), step_check_flagged=int(a["step_check_flagged"]),
+        flagged=int(a["flagged"]), **own,
         _stress=np.asarray(ds["stress"].values, dtype=float),
+        _windows={name: [float(ch["step_check_" + name[len("window_"):]]) for ch in checks]
+                  for name in _WINDOW_VARS},
     )
 
 
@@ -290,13 +355,15 @@ def run_case(sample: io.Sample, base: dict, settings: CaseSettings,
         key = (round(float(sf), 12), round(float(margin), 12), perturbation)
         if key in done:
             return done[key]
-        r = run_one(sample, base, sf, margin, kind, perturbation)
+        r = run_one(sample, base, sf, margin, kind, perturbation,
+                    windows=settings.step_check_windows)
         runs.append(r)
         done[key] = r
         log(f"{kind}: safety factor {sf:.4g}, margin {margin:g}"
             + (f", perturbation {perturbation:g}" if perturbation else "")
             + f": {r['steps']} steps, {r['wall_s']:.2f} s, sigma_c {r['sigma_c']:.6g}, "
-              f"sigma_v {r['sigma_v']:.6g} N/m, chatter {r['chatter']:.3g}")
+              f"sigma_v {r['sigma_v']:.6g} N/m, chatter {r['chatter']:.3g}, step check "
+              f"{r['step_check_change']:.3g} ({r['step_check_wall_s']:.2f} s)")
         return r
 
     grid = sorted(float(s) for s in settings.safety_factors)
@@ -345,24 +412,37 @@ def run_case(sample: io.Sample, base: dict, settings: CaseSettings,
 
     rich = richardson(grid[:3], errs[:3])
     data = {}
+    derived = ("rel_error", "rel_error_mean", "rel_error_dev", "rel_error_last", "failing_error")
     for name, (units, long_name) in _RUN_VARS.items():
-        if name in ("rel_error", "rel_error_last", "failing_error"):
+        if name in derived:
             continue
         values = [r.get(name, 0.0) for r in runs]
         data[name] = xr.Variable(("run",), np.array(values, dtype=object if name == "kind" else None),
                                  {"units": units, "long_name": long_name})
     data["kind"] = data["kind"].astype(str)
-    data["rel_error"] = xr.Variable(("run",), np.array([err(r) for r in runs]),
-                                    {"units": "1", "long_name": _RUN_VARS["rel_error"][1]})
+    for name in ("step_check_change", "step_check_failing_change", "step_check_wall_s"):
+        data[name].attrs["missing"] = "allowed"  # NaN where the experiment ran without it
+    mean, dev = rel_errors([r["sigma_c"] for r in runs], [r["sigma_v"] for r in runs],
+                           ref["sigma_c"], ref["sigma_v"])
+    for name, values in (("rel_error_mean", mean), ("rel_error_dev", dev),
+                         ("rel_error", np.maximum(mean, dev))):
+        data[name] = xr.Variable(("run",), values, {"units": "1", "long_name": _RUN_VARS[name][1]})
     data["rel_error_last"] = xr.Variable(
         ("run",), rel_error([r["sigma_c_last"] for r in runs], [r["sigma_v_last"] for r in runs],
                             ref["sigma_c_last"], ref["sigma_v_last"]),
         {"units": "1", "long_name": _RUN_VARS["rel_error_last"][1]})
+    for name, (units, long_name) in _WINDOW_VARS.items():
+        data[name] = xr.Variable(("run", "window"),
+                                 np.array([r["_windows"][name] for r in runs], dtype=float).reshape(
+                                     len(runs), len(settings.step_check_windows)),
+                                 {"units": units, "long_name": long_name, "missing": "allowed"})
     ff = np.array([r["failing_fraction"] for r in runs])
     data["failing_error"] = xr.Variable(
         ("run",), np.abs(ff - ref["failing_fraction"]) / max(ref["failing_fraction"], 1e-300),
         {"units": "1", "long_name": _RUN_VARS["failing_error"][1]})
-    ds = xr.Dataset(data)
+    ds = xr.Dataset(data, coords={"window": ("window", np.array(settings.step_check_windows, dtype=float),
+                                             {"units": "1", "long_name": "window of the half-step "
+                                                                         "check, of an interval"})})
     order = np.lexsort((ds["neighbour_margin"].values, ds["safety_factor"].values,
                         ds["kind"].values == "perturbed"))
     ds = ds.isel(run=order)
@@ -378,6 +458,8 @@ def run_case(sample: io.Sample, base: dict, settings: CaseSettings,
         perturbations=np.array(sorted(settings.perturbations), dtype=float),
         perturbation_safety_factor=settings.perturbation_safety_factor, **rich,
         dt_limit=float(ref["dt_limit"]),
+        reference_mean_stress=0.5 * (ref["sigma_c"] + ref["sigma_v"]),
+        reference_sigma_dev=0.5 * (ref["sigma_c"] - ref["sigma_v"]),
     )
     return ds
 
@@ -390,10 +472,10 @@ CASE_ATTRS = ("kv", "ratio", "N", "reference_safety_factor", "accuracy_limit",
               "accuracy_limit_upper", "chaos_floor", "sensitivity_floor",
               "richardson_first_order", "observed_order",
               "richardson_observed", "margin_max_deviation", "margin_agrees_to_roundoff",
-              "dt_limit", "duration", "interval")
+              "dt_limit", "duration", "interval", "reference_mean_stress", "reference_sigma_dev")
 
 TABLE_COLUMNS = ["kv", "ratio", "N", "safety_factor", "neighbour_margin", "wall_s", "steps",
-                 "rel_error"]
+                 "rel_error_mean", "rel_error_dev", "rel_error"]
 
 
 def combine(cases: Sequence[xr.Dataset], main_n: int) -> xr.Dataset:
@@ -445,43 +527,119 @@ def cases_frame(ds: xr.Dataset) -> pd.DataFrame:
     return pd.DataFrame({name: ds[f"case_{name}"].values for name in CASE_ATTRS})
 
 
-def chatter_separation(ds: xr.Dataset, threshold: Optional[float] = None) -> dict:
-    """How well a chatter threshold separates the study's runs: every run whose error is
-    above :data:`TOLERANCE` must be flagged, and no run under :data:`QUIET` below its case's
-    accuracy limit. Runs past the limit whose stresses agree by coincidence are counted apart
-    (``coincidental``); flagging them is right."""
-    threshold = CHATTER_THRESHOLD if threshold is None else threshold
+# The runs a flag is judged on: every setting of the study, not its repeats (a margin run
+# agrees with its sweep run to round-off; a perturbed run measures a floor).
+JUDGED_KINDS = ("sweep", "bisection")
+
+
+def judged_runs(ds: xr.Dataset) -> pd.DataFrame:
+    """The runs of the study that a flag is judged on (:data:`JUDGED_KINDS`), with the
+    half-step check at every candidate window as columns ``<name>_w<window>``."""
     df = runs_frame(ds)
-    df = df[df["kind"] != "perturbed"]
-    err, chat = df["rel_error"].values, df["chatter"].values
+    if "window" in ds.coords:
+        for name in _WINDOW_VARS:
+            if name in ds:
+                for k, w in enumerate(ds["window"].values):
+                    df[f"{name}_w{float(w):g}"] = ds[name].values[:, k]
+    return df[df["kind"].isin(JUDGED_KINDS)].reset_index(drop=True)
+
+
+def indicators(ds: xr.Dataset) -> dict:
+    """Candidate indicators of a step past its accuracy limit, each a column of
+    :func:`judged_runs` flagged where it exceeds a threshold: ``chatter`` (the statistic of
+    :func:`check_chatter`), ``step_check`` (the experiment's own half-step check,
+    ``step_check_change``), the half-step check's stress change (``step_change``), failing
+    fraction change (``failing_change``) and kinetic-energy change (``kinetic_change``) at
+    each candidate window (``_w<window>``, of an interval), and the ``safety_factor`` itself
+    (the step against the oscillator limit of eq. 10). Returns name -> (column, description)."""
+    out = {"chatter": ("chatter", "largest chatter fraction after the first interval"),
+           "step_check": ("step_check_change", "half-step check (the experiment's own window)")}
+    if "window" in ds.coords:
+        for w in ds["window"].values:
+            w = float(w)
+            out[f"step_change_w{w:g}"] = (f"window_change_w{w:g}",
+                                          f"stress change at half the step, window {w:g}")
+            out[f"failing_change_w{w:g}"] = (f"window_failing_change_w{w:g}",
+                                             f"failing-fraction change at half the step, window {w:g}")
+            out[f"kinetic_change_w{w:g}"] = (f"window_kinetic_change_w{w:g}",
+                                             f"kinetic-energy change at half the step, window {w:g}")
+    out["safety_factor"] = ("safety_factor", "safety factor (step over the limit of eq. 10)")
+    return out
+
+
+def separation(error, value, threshold: float, tolerance: float = TOLERANCE,
+               quiet: float = QUIET) -> dict:
+    """How a flag ``value > threshold`` separates runs by their ``error``: ``missed`` among
+    the ``n_high`` runs with an error above ``tolerance`` (must be none), ``false_flags``
+    among the ``n_quiet`` runs with an error under ``quiet``. A NaN value (no measurement)
+    counts as not flagged."""
+    err = np.asarray(error, dtype=float)
+    v = np.asarray(value, dtype=float)
+    flagged = np.where(np.isnan(v), False, v > threshold)
+    high, calm = err > tolerance, err < quiet
+    return dict(threshold=float(threshold), missed=int(np.sum(high & ~flagged)),
+                false_flags=int(np.sum(calm & flagged)), n_high=int(np.sum(high)),
+                n_quiet=int(np.sum(calm)))
+
+
+# thresholds of the flag-quality curves: 8 per decade, and each flag's own
+FLAG_QUALITY_THRESHOLDS = np.logspace(-8, 1, 73)
+
+
+def own_thresholds() -> dict:
+    """The thresholds the experiments apply: indicator -> threshold."""
+    from .step_check import STEP_CHECK_THRESHOLD
+
+    return {"chatter": CHATTER_THRESHOLD, "step_check": STEP_CHECK_THRESHOLD, "safety_factor": 1.0}
+
+
+def flag_quality(ds: xr.Dataset, thresholds: Optional[Sequence[float]] = None) -> pd.DataFrame:
+    """results/tables/flag_quality.csv: for every candidate indicator (:func:`indicators`)
+    and threshold, the misses among the judged runs past the tolerance and the false flags
+    among those under :data:`QUIET` (:func:`separation`, on ``rel_error``: the mean and
+    deviatoric errors, both relative to the reference's mean stress). ``own`` marks the
+    thresholds the experiments apply (:func:`own_thresholds`)."""
+    df = judged_runs(ds)
+    grid = np.asarray(FLAG_QUALITY_THRESHOLDS if thresholds is None else thresholds, dtype=float)
+    own = own_thresholds()
+    rows = []
+    for name, (column, _) in indicators(ds).items():
+        values = df[column].values
+        ts = sorted(set(grid.tolist()) | ({own[name]} if name in own else set()))
+        for t in ts:
+            rows.append(dict(indicator=name, **separation(df["rel_error"].values, values, t),
+                             own=int(name in own and t == own[name])))
+    return pd.DataFrame(rows, columns=["indicator", "threshold", "missed", "false_flags", "n_high",
+                                       "n_quiet", "own"])
+
+
+def flag_summary(ds: xr.Dataset, name: str, column: str, threshold: float) -> dict:
+    """One flag on the judged runs, as columns ``<name>_*`` of the stability table: the
+    threshold, the misses and false flags (:func:`separation`), the false flags under
+    :data:`QUIET` among the runs below their case's accuracy limit alone
+    (``false_flags_below_limit``), the largest value among the quiet runs and the smallest
+    among the runs past the tolerance (a gap where the first is the smaller), and the largest
+    error of an unflagged run."""
+    df = judged_runs(ds)
+    err, v = df["rel_error"].values, df[column].values
     upper = df["case_accuracy_limit_upper"].values
-    past = np.isfinite(upper) & (df["safety_factor"].values >= upper * (1 - 1e-12))
-    high = err > TOLERANCE
-    quiet = (err < QUIET) & ~past
-    coincidental = (err < QUIET) & past
-    hi_min = float(np.min(chat[high])) if high.any() else math.inf
-    quiet_max = float(np.max(chat[quiet])) if quiet.any() else 0.0
-    missed = high & (chat <= threshold)
-    false_alarm = quiet & (chat > threshold)
-    failing = df["failing_error"].values
-    return dict(
-        chatter_threshold=threshold,
-        chatter_quiet_max=quiet_max,          # largest chatter of an error < 0.5% (below the limit)
-        chatter_high_min=hi_min,              # smallest chatter of an error > 1%
-        chatter_gap=int(quiet_max < hi_min),
-        chatter_suggested=(math.sqrt(quiet_max * hi_min)  # only where a gap exists
-                           if 0 < quiet_max < hi_min < math.inf else math.nan),
-        chatter_missed=int(np.sum(missed)),
-        chatter_false_alarms=int(np.sum(false_alarm)),
-        # flagged with a stress error under 0.5% although the failing fraction is within 2%
-        chatter_false_alarms_failing_ok=int(np.sum(false_alarm & (failing < 0.02))),
-        chatter_false_alarms_failing_min=(float(np.min(failing[false_alarm]))
-                                          if false_alarm.any() else math.nan),
-        chatter_unflagged_max_error=float(np.max(err[chat <= threshold])) if (chat <= threshold).any() else math.nan,
-        chatter_coincidental=int(np.sum(coincidental)),
-        chatter_coincidental_flagged=int(np.sum(coincidental & (chat > threshold))),
-        chatter_ok=int(not missed.any() and not false_alarm.any()),
-    )
+    below = ~(np.isfinite(upper) & (df["safety_factor"].values >= upper * (1 - 1e-12)))
+    sep = separation(err, v, threshold)
+    calm, high = err < QUIET, err > TOLERANCE
+    flagged = np.where(np.isnan(v), False, v > threshold)
+    out = dict(threshold=threshold, missed=sep["missed"], false_flags=sep["false_flags"],
+               n_high=sep["n_high"], n_quiet=sep["n_quiet"],
+               false_flags_below_limit=int(np.sum(calm & below & flagged)),
+               quiet_max=float(np.nanmax(v[calm])) if calm.any() else math.nan,
+               high_min=float(np.nanmin(v[high])) if high.any() else math.nan,
+               unflagged_max_error=float(np.max(err[~flagged])) if (~flagged).any() else math.nan)
+    out["gap"] = int(out["quiet_max"] < out["high_min"])
+    return {f"{name}_{k}": val for k, val in out.items()}
+
+
+def chatter_separation(ds: xr.Dataset, threshold: Optional[float] = None) -> dict:
+    """:func:`flag_summary` of the chatter flag (default :data:`CHATTER_THRESHOLD`)."""
+    return flag_summary(ds, "chatter", "chatter", CHATTER_THRESHOLD if threshold is None else threshold)
 
 
 # --------------------------------------------------------------------------------------
@@ -728,7 +886,10 @@ def stability_table(study: xr.Dataset, stab: xr.Dataset, defaults: dict) -> pd.D
     cases = cases_frame(study)
     main_n = int(study.attrs["main_N"])
     margin = float(study.attrs["neighbour_margin"])
-    sep = chatter_separation(study)
+    from .step_check import STEP_CHECK_THRESHOLD
+
+    sep = {**chatter_separation(study),
+           **flag_summary(study, "step_check", "step_check_change", STEP_CHECK_THRESHOLD)}
     rows = []
     for kv in stab["kv"].values:
         kv = float(kv)
@@ -766,7 +927,10 @@ def stability_table(study: xr.Dataset, stab: xr.Dataset, defaults: dict) -> pd.D
             chatter_at_recommended=rec["chatter"],
             sf_config=d,
             error_at_config=float(at_d.rel_error.max()) if len(at_d) else math.nan,
+            error_mean_at_config=float(at_d.rel_error_mean.max()) if len(at_d) else math.nan,
+            error_dev_at_config=float(at_d.rel_error_dev.max()) if len(at_d) else math.nan,
             chatter_at_config=float(at_d.chatter.max()) if len(at_d) else math.nan,
+            step_check_at_config=float(at_d.step_check_change.max()) if len(at_d) else math.nan,
             large_n=int(stab["large_N"].values[large_sel].max()) if large_sel.any() else 0,
             large_n_status="/".join(sorted(set(stab["large_status"].values[large_sel].tolist()))),
             **sep,

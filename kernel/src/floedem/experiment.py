@@ -16,7 +16,8 @@ import xarray as xr
 
 from . import io
 from .convergence import ChatterWarning, chatter_message, check_chatter
-from .kernel import Phase, run_phase
+from .kernel import Phase, State, run_phase
+from .step_check import StepCheckWarning, check_step, half_step_check, step_check_message
 
 ORIENTATIONS = ("x", "y")
 
@@ -39,8 +40,13 @@ class Experiment:
     snapshot_times: tuple = ()
     set: str = ""
     size: str = "normal"
+    # the half-step check (floedem.step_check) of the final state: about 12% more steps
+    # with five intervals, 4% with fifteen; it sets step_check_flagged
+    step_check: bool = True
 
     def validate(self) -> None:
+        if not isinstance(self.step_check, (bool, np.bool_)):
+            raise ValueError(f"step_check must be True or False, got {self.step_check!r}")
         if self.orientation not in ORIENTATIONS:
             raise ValueError(f"orientation must be 'x' or 'y', got {self.orientation!r}")
         for name in ("e_c", "e_v"):
@@ -98,7 +104,21 @@ def run_experiment(sample: io.Sample, exp: Experiment,
                    progress: Optional[Callable[[str], None]] = None,
                    sample_file: str = "") -> xr.Dataset:
     """Run ``exp`` from the relaxed ``sample`` (:func:`floedem.io.read_sample`) and return the
-    experiment's dataset."""
+    experiment's dataset.
+
+    Flags (attributes, 0 or 1; each flagged one also warns): ``chatter_flagged``
+    (:func:`floedem.convergence.check_chatter`), ``step_check_flagged`` (the half-step check,
+    :mod:`floedem.step_check`, with its measured ``step_check_change``; 0 when the check is
+    off, ``step_check = 0``), ``above_stable_limit`` (safety factor above 1), and ``flagged``:
+    1 where ``step_check_flagged`` or ``above_stable_limit`` is set, or, with the check off,
+    ``chatter_flagged``."""
+    return run_experiment_state(sample, exp, progress, sample_file)[0]
+
+
+def run_experiment_state(sample: io.Sample, exp: Experiment,
+                         progress: Optional[Callable[[str], None]] = None,
+                         sample_file: str = "") -> tuple[xr.Dataset, State]:
+    """:func:`run_experiment`, and the final state (for further checks of the same run)."""
     exp.validate()
     if sample.attrs.get("stage") != "relax":
         raise ValueError(f"experiments start from a relaxed sample, got stage {sample.attrs.get('stage')!r}")
@@ -133,17 +153,31 @@ def run_experiment(sample: io.Sample, exp: Experiment,
         K=float(sample.attrs["prep_mean_diameter"]) * exp.e_c * exp.kv / exp.pstar,
         wall_time_s=wall,
     )
+    a["step_check"] = int(exp.step_check)
     ds.attrs.update(a)
     ds.attrs.update(io.provenance())
+    # past the accuracy limit the scheme fails silently (docs/model.md, section 6)
     ds.attrs["chatter_flagged"] = int(check_chatter(ds))
-    if ds.attrs["chatter_flagged"]:  # SPEC 6: past the accuracy limit the scheme fails silently
-        warnings.warn(chatter_message(ds), ChatterWarning, stacklevel=2)
+    if ds.attrs["chatter_flagged"]:
+        warnings.warn(chatter_message(ds), ChatterWarning, stacklevel=3)
+    if exp.step_check:
+        check = half_step_check(out, phase, res.dt, res.dt_limit, res.interval_steps,
+                                exp.orientation)
+        ds.attrs.update(check)
+        ds.attrs["step_check_flagged"] = int(check_step(check["step_check_change"]))
+        if ds.attrs["step_check_flagged"]:
+            warnings.warn(step_check_message(ds.attrs), StepCheckWarning, stacklevel=3)
+        flagged = ds.attrs["step_check_flagged"] or ds.attrs["above_stable_limit"]
+    else:
+        ds.attrs["step_check_flagged"] = 0
+        flagged = ds.attrs["chatter_flagged"] or ds.attrs["above_stable_limit"]
+    ds.attrs["flagged"] = int(bool(flagged))
     for k, snap in enumerate(res.snapshots):
         ds = ds.merge(_snapshot_vars(snap, k))
     if res.snapshots:
         ds["radius"] = xr.Variable(("disk",), state.radius, {"units": "m", "long_name": "disk radius"})
     io.assert_finite(ds)
-    return ds
+    return ds, out
 
 
 def _snapshot_vars(snap: dict, k: int) -> xr.Dataset:

@@ -95,6 +95,10 @@ def plot_runtime_vs_error(ds: xr.Dataset, path) -> Path:
              title="(c) chatter flags the inaccurate runs")
     ax_c.legend(fontsize=7)
 
+    return _save(fig, path)
+
+
+def _save(fig, path) -> Path:
     png = Path(path)
     png.parent.mkdir(parents=True, exist_ok=True)
     tmp = png.with_name(f".{png.name}.part")
@@ -105,3 +109,50 @@ def plot_runtime_vs_error(ds: xr.Dataset, path) -> Path:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
     return png
+
+
+_FAMILIES = (  # panel title, indicator name prefix
+    ("(a) chatter (the old flag)", "chatter"),
+    ("(b) half-step check (the experiments' flag)", "step_check"),
+    ("(c) stress change at half the step, by window", "step_change_w"),
+    ("(d) failing-fraction change at half the step", "failing_change_w"),
+    ("(e) kinetic-energy change at half the step", "kinetic_change_w"),
+    ("(f) safety factor", "safety_factor"),
+)
+_WINDOW_COLOURS = ("#1b6ca8", "#d1495b", "#2e933c", "#6a4c93", "#e07a1f", "#555555")
+
+
+def plot_flag_quality(table, path) -> Path:
+    """results/figures/flag_quality.png from the table of
+    :func:`floedem.convergence.flag_quality`: for each candidate indicator, the share of the
+    runs past the tolerance that it misses (dashed) and of the runs under 0.5% error that it
+    flags (solid) against its threshold; the experiments' thresholds are marked (dots)."""
+    fig = Figure(figsize=(15.0, 8.0), dpi=DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(2, 3).ravel()
+    for ax, (title, prefix) in zip(axes, _FAMILIES):
+        names = [n for n in dict.fromkeys(table.indicator)
+                 if (n.startswith(prefix) if prefix.endswith("_w") else n == prefix)]
+        for k, name in enumerate(names):
+            d = table[table.indicator == name].sort_values("threshold")
+            colour = _WINDOW_COLOURS[k % len(_WINDOW_COLOURS)]
+            n_high = max(int(d.n_high.iloc[0]), 1)
+            n_quiet = max(int(d.n_quiet.iloc[0]), 1)
+            label = name[len(prefix):] if prefix.endswith("_w") else None
+            ax.plot(d.threshold, d.false_flags / n_quiet, color=colour,
+                    label=None if label is None else f"window {label}")
+            ax.plot(d.threshold, d.missed / n_high, color=colour, ls="--")
+            own = d[d.own == 1]
+            for _, r in own.iterrows():
+                ax.plot([r.threshold] * 2, [r.false_flags / n_quiet, r.missed / n_high], "o",
+                        color=colour, ms=4)
+                ax.annotate(f"{r.threshold:.2g}: {r.missed} missed of {r.n_high}, "
+                            f"{r.false_flags} false of {r.n_quiet}", (r.threshold, 0.55),
+                            fontsize=7, xytext=(4, 0), textcoords="offset points")
+        ax.axhline(0.05, color="0.5", ls=":", lw=0.8)
+        ax.set(xscale="log", ylim=(-0.02, 1.02), xlabel="threshold", ylabel="share of runs",
+               title=title)
+        if prefix.endswith("_w") and names:
+            ax.legend(fontsize=7, title="solid: false flags (error < 0.5%)\n"
+                                        "dashed: missed (error > 1%)", title_fontsize=7)
+    return _save(fig, path)

@@ -57,13 +57,15 @@ def case_settings(config: dict, wildcards) -> dict:
     """floedem.convergence.CaseSettings of one case: the full sweep at the first N, the size
     grid against its own finest run at the others."""
     c = config["convergence"]
+    common = dict(tolerance=float(c["tolerance"]),
+                  step_check_windows=tuple(float(w) for w in c["step_check_windows"]))
     if int(wildcards.n) == int(c["n_disks"][0]):
         return dict(safety_factors=tuple(c["safety_factors"]), margins=tuple(c["margins"]),
                     margin_safety_factor=float(c["margin_safety_factor"]),
                     perturbations=tuple(float(x) for x in c["perturbations"]),
                     perturbation_safety_factor=float(c["perturbation_safety_factor"]),
-                    bisection_steps=int(c["bisection_steps"]), tolerance=float(c["tolerance"]))
-    return dict(safety_factors=tuple(c["size_safety_factors"]), tolerance=float(c["tolerance"]))
+                    bisection_steps=int(c["bisection_steps"]), **common)
+    return dict(safety_factors=tuple(c["size_safety_factors"]), **common)
 
 
 def configured_safety_factors(config: dict) -> dict:

@@ -1,0 +1,244 @@
+"""Issue 14 (detection quality): the half-step check of floedem.step_check, the flags an
+experiment carries, and the separation statistics of the run-time-against-error study
+(floedem.convergence.separation, flag_quality) on synthetic studies with known counts."""
+
+import dataclasses
+import math
+import warnings
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import kernel_samples as samples
+from floedem import Phase, run_phase, time_step
+from floedem import convergence as cv
+from floedem import step_check as sc
+from floedem.experiment import Experiment, run_experiment
+
+PSTAR, KV, D = 0.00625, 100.0, samples.MEAN_D
+
+
+def lattice_phase(rate, dt, state):
+    """Isotropic convergence of a hexagonal packing at a safety factor giving the step dt."""
+    probe = Phase(duration=1.0, interval=1.0, strain_rate=(rate, rate), kv=KV, pstar=PSTAR, mu=0.5)
+    dt_limit = time_step(state, probe)[1]
+    return dataclasses.replace(probe, safety_factor=dt * (1 + 1e-9) / dt_limit), dt_limit
+
+
+@pytest.mark.parametrize("window,interval_steps", [(0.2, 100), (1.0, 30), (0.5, 7)])
+def test_lattice_change_is_the_analytic_one(window, interval_steps):
+    """Every contact of a hexagonal packing under isotropic convergence stays at P*, so the
+    window's stress is the mean of sqrt(3) P* d / a_k^2 over its steps, a_k = a (1 - dt e)^k
+    (eq. 1): at dt over m steps and at dt / 2 over 2 m steps the means differ by a known
+    amount; sigma1' is zero in both, and so is its change."""
+    nx, ny, a, rate, dt = 6, 6, 0.97 * D, 5.0, 1e-6
+    state = samples.hexagonal(nx, ny, a, D)
+    phase, dt_limit = lattice_phase(rate, dt, state)
+    before = state.copy()
+    out = sc.half_step_check(state, phase, dt, dt_limit, interval_steps, "x", window=window)
+    m = math.ceil(window * interval_steps - 1e-9)
+    assert out["step_check_steps"] == m
+
+    def mean_stress(h, steps):
+        ak = a * (1 - h * rate) ** np.arange(steps)
+        return np.mean(np.sqrt(3.0) * PSTAR * D / ak**2)
+
+    full, half = mean_stress(dt, m), mean_stress(dt / 2, 2 * m)
+    want = abs(full - half) / half
+    assert want > 1e-7  # the windows do differ
+    assert out["step_check_change_mean"] == pytest.approx(want, rel=1e-4)
+    assert out["step_check_change_dev"] <= 1e-12
+    assert out["step_check_change"] == out["step_check_change_mean"]
+    assert out["step_check_failing_change"] == 0.0  # failing throughout, at both steps
+    assert out["step_check_unstable"] == 0 and out["step_check_wall_s"] >= 0
+    np.testing.assert_array_equal(state.x, before.x)  # the check leaves its state alone
+    assert not sc.check_step(out["step_check_change"])
+
+
+def test_disks_apart_change_nothing():
+    """No contact, no stress at either step: the change is exactly zero (not 0 / 0)."""
+    state = samples.two_disks(0.06, 0.3)
+    probe = Phase(duration=1.0, interval=1.0, kv=KV, pstar=PSTAR, strain_rate=(0.02, -0.02))
+    dt, dt_limit, _, _ = time_step(state, dataclasses.replace(probe, safety_factor=0.2))
+    out = sc.half_step_check(state, probe, dt, dt_limit, 50)
+    assert out["step_check_change"] == 0.0 and out["step_check_failing_change"] == 0.0
+
+
+def numpy_change(state, phase, dt, dt_limit, steps, orientation):
+    """A slow reference: the two windows run as plain phases, principal stresses by
+    eigenvalues, the changes by hand."""
+    values = []
+    for factor, n in ((1.0, steps), (0.5, 2 * steps)):
+        ph = dataclasses.replace(phase, duration=steps * dt, interval=steps * dt,
+                                 safety_factor=factor * dt / dt_limit, snapshot_times=())
+        _, res = run_phase(state.copy(), ph)
+        assert res.steps == n
+        t = res.intervals["stress"][-1]
+        w, vec = np.linalg.eigh(0.5 * (t + t.T))
+        on_x = w[np.argmax(np.abs(vec[0]))]  # the principal stress nearer the x axis
+        on_y = w[1 - np.argmax(np.abs(vec[0]))]
+        c, v = (on_x, on_y) if orientation == "x" else (on_y, on_x)
+        values.append(((c + v) / 2, (c - v) / 2))
+    (p1, s1), (p2, s2) = values
+    return abs(p1 - p2) / abs(p2), abs(s1 - s2) / abs(p2)
+
+
+@pytest.mark.parametrize("orientation", ["x", "y"])
+def test_change_matches_a_numpy_reference(small_stages, orientation):
+    sample = small_stages["relax"]
+    exp = Experiment(kv=KV, duration=0.004, interval=0.002, safety_factor=0.6,
+                     orientation=orientation, step_check=False)
+    phase = exp.phase()
+    end, res = run_phase(sample.state.copy(), phase)
+    out = sc.half_step_check(end, phase, res.dt, res.dt_limit, res.interval_steps, orientation)
+    mean, dev = numpy_change(end, phase, res.dt, res.dt_limit, out["step_check_steps"], orientation)
+    assert out["step_check_change_mean"] == pytest.approx(mean, rel=1e-9, abs=1e-15)
+    assert out["step_check_change_dev"] == pytest.approx(dev, rel=1e-9, abs=1e-15)
+
+
+def test_stable_run_is_not_flagged_and_far_past_its_limit_is(small_stages):
+    """kv = 2000 at a safety factor of 0.05 (far inside the accuracy limit, about 0.35 in the
+    study) flags nothing; at 3 (far past it, and above the oscillator limit) every flag is
+    set. The check runs after the experiment: its results are bitwise those without it."""
+    sample = small_stages["relax"]
+    exp = Experiment(kv=2000.0, duration=0.004, interval=0.002, safety_factor=0.05)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        calm = run_experiment(sample, exp)
+    a = calm.attrs
+    assert a["step_check"] == 1 and a["step_check_change"] < sc.STEP_CHECK_THRESHOLD / 10
+    assert (a["step_check_flagged"], a["chatter_flagged"], a["above_stable_limit"],
+            a["flagged"]) == (0, 0, 0, 0)
+    unchecked = run_experiment(sample, dataclasses.replace(exp, step_check=False))
+    assert unchecked["stress"].values.tobytes() == calm["stress"].values.tobytes()
+    assert unchecked.attrs["step_check"] == 0 and "step_check_change" not in unchecked.attrs
+    with pytest.warns(sc.StepCheckWarning, match="STEP CHECK.*safety factor 3"):
+        loud = run_experiment(sample, dataclasses.replace(exp, safety_factor=3.0))
+    b = loud.attrs
+    assert b["step_check_change"] > sc.STEP_CHECK_THRESHOLD
+    assert (b["step_check_flagged"], b["above_stable_limit"], b["flagged"]) == (1, 1, 1)
+
+
+def test_flagged_without_the_check_is_the_chatter_flag(small_stages):
+    sample = small_stages["relax"]
+    exp = Experiment(kv=100.0, duration=0.004, interval=0.002, safety_factor=0.9,
+                     step_check=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ds = run_experiment(sample, exp)
+    a = ds.attrs
+    assert a["step_check_flagged"] == 0 and a["above_stable_limit"] == 0
+    assert a["flagged"] == a["chatter_flagged"]
+
+
+@pytest.mark.parametrize("window", [0.0, -0.1, 1.5, math.nan, math.inf])
+def test_bad_window_is_refused(window):
+    state = samples.two_disks(0.06, 0.3)
+    phase = Phase(duration=1.0, interval=1.0, kv=KV, pstar=PSTAR)
+    with pytest.raises(ValueError, match="window"):
+        sc.half_step_check(state, phase, 1e-5, 1e-4, 10, window=window)
+
+
+@pytest.mark.parametrize("steps", [0, -3, 2.5])
+def test_bad_interval_steps_are_refused(steps):
+    state = samples.two_disks(0.06, 0.3)
+    phase = Phase(duration=1.0, interval=1.0, kv=KV, pstar=PSTAR)
+    with pytest.raises(ValueError, match="interval_steps"):
+        sc.half_step_check(state, phase, 1e-5, 1e-4, steps)
+
+
+@pytest.mark.parametrize("value", ["yes", 1, None])
+def test_step_check_option_must_be_a_bool(small_stages, value):
+    with pytest.raises(ValueError, match="step_check must be True or False"):
+        run_experiment(small_stages["relax"], Experiment(step_check=value))
+
+
+# --------------------------------------------------------------------------------------
+# separation statistics on synthetic studies
+# --------------------------------------------------------------------------------------
+
+
+def test_separation_counts_a_known_frame():
+    err = np.array([0.0, 0.001, 0.004, 0.006, 0.009, 0.02, 0.05, 0.3])
+    val = np.array([1e-6, 5e-3, 2e-3, 1.0, 1e-6, 4e-3, math.nan, 0.1])
+    # high (> 1%): 0.02 (4e-3), 0.05 (NaN: unflagged), 0.3 (0.1); quiet (< 0.5%): the first 3
+    s = cv.separation(err, val, 3e-3)
+    assert s == dict(threshold=3e-3, missed=1, false_flags=1, n_high=3, n_quiet=3)
+    s = cv.separation(err, val, 1e-9)
+    assert (s["missed"], s["false_flags"]) == (1, 3)
+    s = cv.separation(err, val, 0.05)
+    assert (s["missed"], s["false_flags"]) == (2, 0)
+
+
+def synthetic_case(kv, n, rows, windows=(1.0, 0.2)):
+    """One case dataset as convergence.run_case writes it, from rows of (kind, safety
+    factor, rel_error, chatter, step_check_change); the window changes are the step check's
+    times the window (known values)."""
+    k = len(rows)
+    data = {name: ("run", np.zeros(k)) for name, _ in cv._RUN_VARS.items() if name != "kind"}
+    data["kind"] = ("run", np.array([r[0] for r in rows]))
+    data["safety_factor"] = ("run", np.array([r[1] for r in rows], dtype=float))
+    data["rel_error"] = ("run", np.array([r[2] for r in rows], dtype=float))
+    data["chatter"] = ("run", np.array([r[3] for r in rows], dtype=float))
+    data["step_check_change"] = ("run", np.array([r[4] for r in rows], dtype=float))
+    data["kv"] = ("run", np.full(k, float(kv)))
+    data["N"] = ("run", np.full(k, n))
+    for name in cv._WINDOW_VARS:
+        data[name] = (("run", "window"), np.outer([r[4] for r in rows], windows))
+    ds = xr.Dataset(data, coords={"window": ("window", np.array(windows, dtype=float))})
+    attrs = {name: 1.0 for name in cv.CASE_ATTRS}
+    attrs.update(kv=kv, N=n, accuracy_limit=0.3, accuracy_limit_upper=0.4, mu=0.5, e_c=0.02,
+                 orientation="x", seed=1, neighbour_margin=0.1, tolerance=0.01,
+                 perturbation_safety_factor=0.2, bisection_steps=0,
+                 perturbations=np.array([1e-6]))
+    ds.attrs.update(attrs)
+    return ds
+
+
+def synthetic_study():
+    a = synthetic_case(100.0, 1000, [
+        ("sweep", 0.1, 0.0, 1e-8, 1e-6),
+        ("sweep", 0.3, 0.004, 1e-3, 1e-4),     # quiet, chatter flags it, the step check not
+        ("sweep", 0.5, 0.02, 1e-2, 1e-2),      # high, both flag it
+        ("margin", 0.5, 0.02, 1e-2, 1e-2),     # a repeat: not judged
+        ("perturbed", 0.5, 0.02, 0.0, 0.0),    # a floor: not judged
+    ])
+    b = synthetic_case(2000.0, 1000, [
+        ("sweep", 0.1, 0.0, 1e-8, 1e-7),
+        ("bisection", 0.35, 0.015, 2e-4, 4e-3),  # high: chatter misses it
+        ("sweep", 1.0, 0.003, 0.2, 2e-2),        # quiet past the limit: both flag it
+        ("sweep", 2.0, 0.007, 0.3, 3e-2),        # neither quiet nor high
+    ])
+    return cv.combine([a, b], 1000)
+
+
+def test_flag_quality_on_a_synthetic_study():
+    study = synthetic_study()
+    judged = cv.judged_runs(study)
+    assert len(judged) == 7 and set(judged.kind) == {"sweep", "bisection"}
+    t = cv.flag_quality(study, thresholds=[1e-9, 1e-3])
+    row = lambda name, thr: t[(t.indicator == name) & np.isclose(t.threshold, thr)].iloc[0]  # noqa: E731
+    ch = row("chatter", cv.CHATTER_THRESHOLD)
+    assert (ch.missed, ch.false_flags, ch.n_high, ch.n_quiet, ch.own) == (1, 2, 2, 4, 1)
+    step = row("step_check", 1e-3)
+    assert (step.missed, step.false_flags, step.own) == (0, 1, 0)
+    assert row("step_check", 1e-9).false_flags == 4
+    # the window columns are the step check times the window
+    w = row("step_change_w0.2", 1e-3)
+    assert (w.missed, w.false_flags) == (1, 1)  # 4e-3 * 0.2 is under 1e-3
+    sf = row("safety_factor", 1.0)
+    assert (sf.missed, sf.false_flags, sf.own) == (2, 0, 1)
+    assert list(t.columns) == ["indicator", "threshold", "missed", "false_flags", "n_high",
+                               "n_quiet", "own"]
+
+
+def test_flag_summary_of_a_synthetic_study():
+    s = cv.flag_summary(synthetic_study(), "step_check", "step_check_change", 1e-3)
+    assert (s["step_check_missed"], s["step_check_false_flags"]) == (0, 1)
+    # the quiet run flagged lies past its case's accuracy limit (0.4): none below it
+    assert s["step_check_false_flags_below_limit"] == 0
+    assert s["step_check_quiet_max"] == pytest.approx(2e-2)
+    assert s["step_check_high_min"] == pytest.approx(4e-3)
+    assert s["step_check_gap"] == 0
+    assert s["step_check_unflagged_max_error"] == pytest.approx(0.004)
