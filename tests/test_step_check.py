@@ -242,3 +242,15 @@ def test_flag_summary_of_a_synthetic_study():
     assert s["step_check_high_min"] == pytest.approx(4e-3)
     assert s["step_check_gap"] == 0
     assert s["step_check_unflagged_max_error"] == pytest.approx(0.004)
+
+
+def test_flag_quality_figure_is_drawn(tmp_path):
+    from PIL import Image
+
+    from floedem.plots_convergence import plot_flag_quality
+
+    table = cv.flag_quality(synthetic_study())
+    png = plot_flag_quality(table, tmp_path / "flag_quality.png")
+    with Image.open(png) as im:
+        assert im.size == (3000, 1600)  # 15 x 8 in at 200 dpi
+    assert not list(tmp_path.glob(".*.part"))  # written atomically

@@ -117,8 +117,6 @@ rule stability:
         stability="results/benchmarks/stability.nc",
     output:
         "results/tables/stability.csv",
-        "results/tables/flag_quality.csv",
-        "results/figures/flag_quality.png",
     params:
         defaults=study.configured_safety_factors(config),
         code=CONVERGENCE_CODE,

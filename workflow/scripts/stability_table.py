@@ -16,7 +16,7 @@ with job_log(snakemake.log[0]) as log:
             f"{r.error_at_config:.3g}); elastic blow-up {r.sf_blowup_exception:.4g}, energy "
             f"{r.sf_blowup_energy:.4g}, oscillator 1, two disks {r.sf_two_disks:.3g}")
     r = t.iloc[0]
-    for name in ("chatter", "step_check"):
+    for name in ("chatter", "flag"):  # the old chatter flag; the experiments' flag
         log(f"{name} threshold {r[name + '_threshold']:.3g}: missed {r[name + '_missed']} of "
             f"{r[name + '_n_high']} runs past 1% error, false flags on {r[name + '_false_flags']} "
             f"of {r[name + '_n_quiet']} under 0.5% ({r[name + '_false_flags_below_limit']} of them "

@@ -3,11 +3,20 @@
 The study (``snakemake -j2 benchmarks``) runs one *case* per job: one kv, one strain-rate
 ratio e_v / e_c and one N, from one relaxed sample. A case sweeps the time-step safety factor
 one setting at a time, everything else fixed; the reference is the case's smallest safety
-factor. The error of a run is
+factor. The errors of a run are those of the mean stress p = (sigma_c + sigma_v) / 2 and of
+the deviatoric stress s = sigma1' = (sigma_c - sigma_v) / 2, both relative to the reference's
+mean stress (:func:`rel_errors`):
 
-    rel_error = max(|d sigma_c|, |d sigma_v|) / max(|sigma_c|, |sigma_v|) of the reference,
+    rel_error_mean = |p - p_ref| / |p_ref|,   rel_error_dev = |s - s_ref| / |p_ref|,
+    rel_error = max(rel_error_mean, rel_error_dev)   (the error the tolerance applies to),
 
-on the yield-curve point (the mean of the interval averages after the first, SPEC 8). How far
+on the yield-curve point (the mean of the interval averages after the first, docs/model.md).
+Relative to p_ref because sigma1' is near zero in isotropic convergence, and because the
+larger principal stress (the scale of an earlier version) is about three times sigma1' in
+pure shear. In divergence the mean stress falls over the run; p_ref is the reference's mean
+stress over the same window as the compared stresses (the yield-curve point's window for
+``rel_error``, the last interval for ``rel_error_last``), never a value from another time.
+How far
 the reference itself is from converged is estimated twice: by Richardson extrapolation from
 the two smallest safety factors (first order assumed, and with the order observed from the
 three smallest where the differences resolve it), and by two floors: the same run repeated
@@ -29,14 +38,18 @@ the oscillator of eq. (10) itself (kn = ks, cn = kv) has no cap: there the limit
 bisection twice, once on the kernel's :class:`~floedem.InstabilityError` and once on the
 growth of the kinetic energy, which the unilateral contacts also keep bounded for a while.
 
-Chatter (:data:`CHATTER_THRESHOLD`, :func:`check_chatter`): past the accuracy limit the
-normal force of many contacts flips between 0 and P* from one step to the next; the kernel
-counts those flips per contact and step (``chatter_fraction``). An experiment whose chatter
-exceeds the threshold is flagged by :func:`floedem.experiment.run_experiment` (a
-:class:`ChatterWarning` and the attribute ``chatter_flagged``). The stresses are not the only
-casualty: past the onset the failing fraction drifts first and furthest, which is why the
-recommended safety factors (:func:`recommend`) stay well below the onset, not just under 1%
-stress error.
+Flags. Past the accuracy limit the normal force of many contacts flips between 0 and P* from
+one step to the next; the kernel counts those flips per contact and step
+(``chatter_fraction``), and an experiment whose chatter exceeds :data:`CHATTER_THRESHOLD` gets
+``chatter_flagged`` (:func:`check_chatter`, a :class:`ChatterWarning`). The half-step check
+(:mod:`floedem.step_check`) measures the stress change at half the step directly and sets
+``step_check_flagged``. How well each separates the study's runs past the tolerance from
+those under :data:`QUIET`, against its threshold, is :func:`flag_quality`
+(results/tables/flag_quality.csv, together with the other candidates measured on every run:
+the half-step check at several windows, its failing-fraction and kinetic-energy changes, the
+safety factor). The stresses are not the only casualty: past the onset the failing fraction
+drifts first and furthest, which is why the recommended safety factors (:func:`recommend`)
+stay below the onset, not just under 1% stress error.
 
 Wall times are the kernel's own (``wall_time_s`` of each experiment) on whatever machine ran
 the study; ``steps`` is the machine-independent cost.
@@ -81,6 +94,12 @@ from .kernel import InstabilityError, Phase, State, run_phase, time_step
 # all past the onset, with the failing fraction (SPEC 10, reported per interval) off by 2%
 # to 80% (nearly all by more than 3%): flagging them is right. ``rule stability`` re-checks
 # the threshold against every new study (results/tables/stability.csv, columns chatter_*).
+#
+# With the errors of the mean stress and of sigma1' relative to the mean stress, and the
+# divergent ratio e_v / e_c = -2.5 in the study, this threshold misses 2 of the 69 runs past 1%
+# error and flags 29 of the 111 under 0.5% (results/tables/flag_quality.csv). The experiments'
+# flag (``flagged``) is now the half-step check (floedem.step_check), which misses none and
+# flags 13; ``chatter_flagged`` stays as the sign that the failing fraction is wrong.
 CHATTER_THRESHOLD: float = 3.0e-4
 
 # A recommended safety factor keeps its chatter this many times under the threshold, so that
@@ -262,7 +281,9 @@ _RUN_VARS = {
     "step_check_failing_change": ("1", "half-step check: relative change of the failing fraction"),
     "step_check_wall_s": ("s", "wall time of the half-step check"),
     "step_check_flagged": ("1", "1 where step_check_change exceeds STEP_CHECK_THRESHOLD"),
-    "flagged": ("1", "the experiment's flag: any of its flags (floedem.experiment.run_experiment)"),
+    "above_stable_limit": ("1", "1 where the safety factor exceeds 1, the limit of eq. (10)"),
+    "flagged": ("1", "the experiment's flag: step_check_flagged or above_stable_limit "
+                     "(floedem.experiment.run_experiment)"),
     "rel_error_mean": ("1", "|p - p_ref| / |p_ref|, p = (sigma_c + sigma_v) / 2 (yield-curve point)"),
     "rel_error_dev": ("1", "|s - s_ref| / |p_ref|, s = sigma1' = (sigma_c - sigma_v) / 2"),
     "rel_error": ("1", "max(rel_error_mean, rel_error_dev): the error the tolerance applies to"),
@@ -332,7 +353,7 @@ def run_one(sample: io.Sample, base: dict, safety_factor: float, margin: float,
         chatter_mean=float(np.mean(c[1:] if c.size > 1 else c)),
         kinetic_energy=float(np.mean(ke[1:] if ke.size > 1 else ke)),
         chatter_flagged=int(a["chatter_flagged"]), step_check_flagged=int(a["step_check_flagged"]),
-        flagged=int(a["flagged"]), **own,
+        above_stable_limit=int(a["above_stable_limit"]), flagged=int(a["flagged"]), **own,
         _stress=np.asarray(ds["stress"].values, dtype=float),
         _windows={name: [float(ch["step_check_" + name[len("window_"):]]) for ch in checks]
                   for name in _WINDOW_VARS},
@@ -475,7 +496,7 @@ CASE_ATTRS = ("kv", "ratio", "N", "reference_safety_factor", "accuracy_limit",
               "dt_limit", "duration", "interval", "reference_mean_stress", "reference_sigma_dev")
 
 TABLE_COLUMNS = ["kv", "ratio", "N", "safety_factor", "neighbour_margin", "wall_s", "steps",
-                 "rel_error_mean", "rel_error_dev", "rel_error"]
+                 "rel_error_mean", "rel_error_dev", "rel_error", "step_check_change", "flagged"]
 
 
 def combine(cases: Sequence[xr.Dataset], main_n: int) -> xr.Dataset:
@@ -505,7 +526,9 @@ def combine(cases: Sequence[xr.Dataset], main_n: int) -> xr.Dataset:
 
 
 def table(ds: xr.Dataset) -> pd.DataFrame:
-    """results/tables/runtime_vs_error.csv: one row per setting (perturbed runs left out)."""
+    """results/tables/runtime_vs_error.csv: one row per setting (perturbed runs left out):
+    the errors of :func:`rel_errors` (``rel_error`` their larger), the half-step check's
+    change and the experiment's ``flagged``."""
     df = pd.DataFrame({c: ds[c].values for c in TABLE_COLUMNS})
     df = df[ds["kind"].values != "perturbed"]
     df["N"] = df["N"].astype(int)
@@ -541,6 +564,9 @@ def judged_runs(ds: xr.Dataset) -> pd.DataFrame:
             if name in ds:
                 for k, w in enumerate(ds["window"].values):
                     df[f"{name}_w{float(w):g}"] = ds[name].values[:, k]
+    # the experiments' flag as one value: the half-step change, infinite above the limit
+    df["flag_value"] = np.where(df["safety_factor"].values > 1.0, math.inf,
+                                df["step_check_change"].values)
     return df[df["kind"].isin(JUDGED_KINDS)].reset_index(drop=True)
 
 
@@ -564,6 +590,8 @@ def indicators(ds: xr.Dataset) -> dict:
             out[f"kinetic_change_w{w:g}"] = (f"window_kinetic_change_w{w:g}",
                                              f"kinetic-energy change at half the step, window {w:g}")
     out["safety_factor"] = ("safety_factor", "safety factor (step over the limit of eq. 10)")
+    out["flagged"] = ("flag_value", "the experiments' flag: the half-step check, or a safety "
+                                    "factor above 1 (above_stable_limit)")
     return out
 
 
@@ -590,7 +618,8 @@ def own_thresholds() -> dict:
     """The thresholds the experiments apply: indicator -> threshold."""
     from .step_check import STEP_CHECK_THRESHOLD
 
-    return {"chatter": CHATTER_THRESHOLD, "step_check": STEP_CHECK_THRESHOLD, "safety_factor": 1.0}
+    return {"chatter": CHATTER_THRESHOLD, "step_check": STEP_CHECK_THRESHOLD, "safety_factor": 1.0,
+            "flagged": STEP_CHECK_THRESHOLD}
 
 
 def flag_quality(ds: xr.Dataset, thresholds: Optional[Sequence[float]] = None) -> pd.DataFrame:
@@ -616,10 +645,12 @@ def flag_quality(ds: xr.Dataset, thresholds: Optional[Sequence[float]] = None) -
 def flag_summary(ds: xr.Dataset, name: str, column: str, threshold: float) -> dict:
     """One flag on the judged runs, as columns ``<name>_*`` of the stability table: the
     threshold, the misses and false flags (:func:`separation`), the false flags under
-    :data:`QUIET` among the runs below their case's accuracy limit alone
-    (``false_flags_below_limit``), the largest value among the quiet runs and the smallest
-    among the runs past the tolerance (a gap where the first is the smaller), and the largest
-    error of an unflagged run."""
+    :data:`QUIET` among the runs below their case's accuracy limit (the bisected crossing of
+    the tolerance) alone (``false_flags_below_limit``), the largest value among the quiet
+    runs and the smallest among the runs past the tolerance (a gap where the first is the
+    smaller), the largest error of an unflagged run, and the smallest relative error of the
+    failing fraction among the false flags (``false_flags_failing_min``: above a few percent,
+    every false flag is past the onset, where the failing fraction is wrong)."""
     df = judged_runs(ds)
     err, v = df["rel_error"].values, df[column].values
     upper = df["case_accuracy_limit_upper"].values
@@ -632,7 +663,10 @@ def flag_summary(ds: xr.Dataset, name: str, column: str, threshold: float) -> di
                false_flags_below_limit=int(np.sum(calm & below & flagged)),
                quiet_max=float(np.nanmax(v[calm])) if calm.any() else math.nan,
                high_min=float(np.nanmin(v[high])) if high.any() else math.nan,
-               unflagged_max_error=float(np.max(err[~flagged])) if (~flagged).any() else math.nan)
+               unflagged_max_error=float(np.max(err[~flagged])) if (~flagged).any() else math.nan,
+               # the false flags are past the onset when their failing fraction is off
+               false_flags_failing_min=(float(np.min(df["failing_error"].values[calm & flagged]))
+                                        if (calm & flagged).any() else math.nan))
     out["gap"] = int(out["quiet_max"] < out["high_min"])
     return {f"{name}_{k}": val for k, val in out.items()}
 
@@ -848,31 +882,43 @@ def _finite_or_nan(v):
 
 
 def recommend(df: pd.DataFrame, kv: float, main_n: int, margin: float,
-              chatter_limit: Optional[float] = None) -> dict:
-    """The fastest safety factor of the sweep grid whose stress error is under the tolerance
-    for every ratio at the sweep's N, with every smaller grid value under it too (so at or
-    under the accuracy limit), whose chatter stays under ``chatter_limit`` (default: the
-    threshold over :data:`RECOMMEND_MARGIN`; ``math.inf``: stresses only), and which every
-    other N's sweep confirms (all of its safety factors up to this one under the tolerance
-    and the chatter limit)."""
+              chatter_limit: Optional[float] = None, step_limit: Optional[float] = None) -> dict:
+    """The fastest safety factor of the sweep grid whose error (:func:`rel_error`: the mean
+    stress and sigma1', both relative to the mean stress) is under the tolerance for every
+    ratio at the sweep's N, with every smaller grid value under it too (so at or under the
+    accuracy limit), whose chatter stays under ``chatter_limit`` (default: the threshold over
+    :data:`RECOMMEND_MARGIN`: below the onset, where the failing fraction is still right;
+    ``math.inf``: stresses only), which the half-step check does not flag (its change at or
+    under ``step_limit``, default :data:`floedem.step_check.STEP_CHECK_THRESHOLD`), and
+    which every other N's sweep confirms (all of its safety factors up to this one under the
+    same limits)."""
+    from .step_check import STEP_CHECK_THRESHOLD
+
     if chatter_limit is None:
         chatter_limit = CHATTER_THRESHOLD / RECOMMEND_MARGIN
+    if step_limit is None:
+        step_limit = STEP_CHECK_THRESHOLD if math.isfinite(chatter_limit) else math.inf
+
+    def fails(g) -> bool:
+        return bool(g.rel_error.max() > TOLERANCE or g.chatter.max() > chatter_limit
+                    or g.step_check_change.max() > step_limit)
+
     d = df[(df.kv == kv) & (df.kind == "sweep") & (df.neighbour_margin == margin)]
     main = d[d.N == main_n]
     n_ratios = main.ratio.nunique()
-    best = dict(sf=math.nan, error=math.nan, chatter=math.nan)
+    best = dict(sf=math.nan, error=math.nan, chatter=math.nan, step_check=math.nan)
     for sf, g in main.groupby("safety_factor"):
         if g.ratio.nunique() < n_ratios:
             continue
-        if g.rel_error.max() > TOLERANCE or g.chatter.max() > chatter_limit:
+        if fails(g):
             break
         others = d[(d.N != main_n) & (d.safety_factor <= sf * (1 + 1e-12))]
-        if len(others) and (others.rel_error.max() > TOLERANCE
-                            or others.chatter.max() > chatter_limit):
+        if len(others) and fails(others):
             break
         every = d[np.isclose(d.safety_factor, sf)]
         best = dict(sf=float(sf), error=float(every.rel_error.max()),
-                    chatter=float(every.chatter.max()))
+                    chatter=float(every.chatter.max()),
+                    step_check=float(every.step_check_change.max()))
     return best
 
 
@@ -889,7 +935,7 @@ def stability_table(study: xr.Dataset, stab: xr.Dataset, defaults: dict) -> pd.D
     from .step_check import STEP_CHECK_THRESHOLD
 
     sep = {**chatter_separation(study),
-           **flag_summary(study, "step_check", "step_check_change", STEP_CHECK_THRESHOLD)}
+           **flag_summary(study, "flag", "flag_value", STEP_CHECK_THRESHOLD)}
     rows = []
     for kv in stab["kv"].values:
         kv = float(kv)
@@ -924,7 +970,7 @@ def stability_table(study: xr.Dataset, stab: xr.Dataset, defaults: dict) -> pd.D
             sf_fastest_stress_only=fastest["sf"], error_at_fastest=fastest["error"],
             chatter_at_fastest=fastest["chatter"],
             sf_recommended=rec["sf"], error_at_recommended=rec["error"],
-            chatter_at_recommended=rec["chatter"],
+            chatter_at_recommended=rec["chatter"], step_check_at_recommended=rec["step_check"],
             sf_config=d,
             error_at_config=float(at_d.rel_error.max()) if len(at_d) else math.nan,
             error_mean_at_config=float(at_d.rel_error_mean.max()) if len(at_d) else math.nan,

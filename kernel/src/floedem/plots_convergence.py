@@ -13,9 +13,10 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from . import convergence as cv
+from .step_check import STEP_CHECK_THRESHOLD
 
 DPI = 200
-FIGSIZE = (15.0, 4.8)
+FIGSIZE = (20.0, 4.8)
 _COLOURS = {25.0: "#1b6ca8", 100.0: "#d1495b", 2000.0: "#2e933c"}
 _MARKERS = {25.0: "^", 100.0: "s", 2000.0: "D"}  # as Figure 3 (SPEC 9)
 _N_STYLES = ("-", "--", ":", "-.")
@@ -36,15 +37,16 @@ def plot_runtime_vs_error(ds: xr.Dataset, path) -> Path:
     """(a) wall time per experiment against the error, one curve per kv, at the sweep's N:
     the largest error over the strain-rate ratios and the mean wall time at each safety
     factor (labelled), the reference drawn at its estimated error (open marker); (b) the
-    same in pure shear for each N against its own finest run; (c) the chatter statistic
-    against the error of every run, with :data:`floedem.convergence.CHATTER_THRESHOLD`."""
+    same in pure shear for each N against its own finest run; (c) the chatter statistic and
+    (d) the half-step check against the error of every judged run
+    (:func:`floedem.convergence.judged_runs`), with their thresholds."""
     df = cv.runs_frame(ds)
     cases = cv.cases_frame(ds)
     main_n = int(ds.attrs["main_N"])
     m0 = float(ds.attrs["neighbour_margin"])
     fig = Figure(figsize=FIGSIZE, dpi=DPI, layout="constrained")
     FigureCanvasAgg(fig)
-    ax_a, ax_b, ax_c = fig.subplots(1, 3)
+    ax_a, ax_b, ax_c, ax_d = fig.subplots(1, 4)
 
     sweep = df[(df.kind == "sweep") & (df.neighbour_margin == m0)]
     for kv in sorted(sweep.kv.unique()):
@@ -83,17 +85,20 @@ def plot_runtime_vs_error(ds: xr.Dataset, path) -> Path:
              ylabel="wall time per experiment (s)", title="(b) N, pure shear")
     ax_b.legend(fontsize=6, ncol=1)
 
-    runs = df[df.kind != "perturbed"]
-    for kv in sorted(runs.kv.unique()):
-        d = runs[runs.kv == kv]
-        ax_c.scatter(np.maximum(d.rel_error, _FLOOR), np.maximum(d.chatter, 1e-9), s=10,
-                     marker=_MARKERS.get(kv, "o"), color=_colour(kv), label=f"$k_v$ = {kv:g}")
-    _tolerances(ax_c)
-    ax_c.axhline(cv.CHATTER_THRESHOLD, color="r", lw=1,
-                 label=f"threshold {cv.CHATTER_THRESHOLD:.2g}")
-    ax_c.set(xscale="log", yscale="log", xlabel="error", ylabel="chatter fraction",
-             title="(c) chatter flags the inaccurate runs")
-    ax_c.legend(fontsize=7)
+    runs = cv.judged_runs(ds)
+    for ax, column, threshold, ylabel, title in (
+            (ax_c, "chatter", cv.CHATTER_THRESHOLD, "chatter fraction", "(c) chatter (old flag)"),
+            (ax_d, "step_check_change", STEP_CHECK_THRESHOLD,
+             "stress change at half the step", "(d) half-step check (the flag)")):
+        for kv in sorted(runs.kv.unique()):
+            d = runs[runs.kv == kv]
+            ax.scatter(np.maximum(d.rel_error, _FLOOR), np.maximum(d[column], 1e-9), s=10,
+                       marker=_MARKERS.get(kv, "o"), color=_colour(kv), label=f"$k_v$ = {kv:g}")
+        _tolerances(ax)
+        ax.axhline(threshold, color="r", lw=1, label=f"threshold {threshold:.2g}")
+        ax.set(xscale="log", yscale="log", xlabel="error (mean stress and $\\sigma_1'$, over the "
+               "mean stress)", ylabel=ylabel, title=title)
+        ax.legend(fontsize=7)
 
     return _save(fig, path)
 
@@ -111,14 +116,16 @@ def _save(fig, path) -> Path:
     return png
 
 
-_FAMILIES = (  # panel title, indicator name prefix
-    ("(a) chatter (the old flag)", "chatter"),
-    ("(b) half-step check (the experiments' flag)", "step_check"),
-    ("(c) stress change at half the step, by window", "step_change_w"),
-    ("(d) failing-fraction change at half the step", "failing_change_w"),
-    ("(e) kinetic-energy change at half the step", "kinetic_change_w"),
-    ("(f) safety factor", "safety_factor"),
+_FAMILIES = (  # panel title, indicator names (a trailing "_w": every window)
+    ("(a) chatter (the old flag)", ("chatter",)),
+    ("(b) the experiments' flag: half-step check", ("step_check", "flagged")),
+    ("(c) stress change at half the step, by window", ("step_change_w",)),
+    ("(d) failing-fraction change at half the step", ("failing_change_w",)),
+    ("(e) kinetic-energy change at half the step", ("kinetic_change_w",)),
+    ("(f) safety factor", ("safety_factor",)),
 )
+_LABELS = {"step_check": "step_check_change alone",
+           "flagged": "flagged: also above_stable_limit"}
 _WINDOW_COLOURS = ("#1b6ca8", "#d1495b", "#2e933c", "#6a4c93", "#e07a1f", "#555555")
 
 
@@ -130,29 +137,35 @@ def plot_flag_quality(table, path) -> Path:
     fig = Figure(figsize=(15.0, 8.0), dpi=DPI, layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(2, 3).ravel()
-    for ax, (title, prefix) in zip(axes, _FAMILIES):
+    for ax, (title, wanted) in zip(axes, _FAMILIES):
         names = [n for n in dict.fromkeys(table.indicator)
-                 if (n.startswith(prefix) if prefix.endswith("_w") else n == prefix)]
+                 if any(n.startswith(w) if w.endswith("_w") else n == w for w in wanted)]
+        active = []  # thresholds where the curves still change
         for k, name in enumerate(names):
             d = table[table.indicator == name].sort_values("threshold")
             colour = _WINDOW_COLOURS[k % len(_WINDOW_COLOURS)]
             n_high = max(int(d.n_high.iloc[0]), 1)
             n_quiet = max(int(d.n_quiet.iloc[0]), 1)
-            label = name[len(prefix):] if prefix.endswith("_w") else None
-            ax.plot(d.threshold, d.false_flags / n_quiet, color=colour,
-                    label=None if label is None else f"window {label}")
+            prefix = next((w for w in wanted if w.endswith("_w") and name.startswith(w)), None)
+            label = f"window {name[len(prefix):]}" if prefix else _LABELS.get(name)
+            ax.plot(d.threshold, d.false_flags / n_quiet, color=colour, label=label)
             ax.plot(d.threshold, d.missed / n_high, color=colour, ls="--")
-            own = d[d.own == 1]
-            for _, r in own.iterrows():
+            moving = d[(d.false_flags < d.n_quiet) & (d.missed < d.n_high)]
+            active += moving.threshold.tolist()
+            for j, (_, r) in enumerate(d[d.own == 1].iterrows()):
                 ax.plot([r.threshold] * 2, [r.false_flags / n_quiet, r.missed / n_high], "o",
                         color=colour, ms=4)
-                ax.annotate(f"{r.threshold:.2g}: {r.missed} missed of {r.n_high}, "
-                            f"{r.false_flags} false of {r.n_quiet}", (r.threshold, 0.55),
-                            fontsize=7, xytext=(4, 0), textcoords="offset points")
+                ax.annotate(f"{r.threshold:.2g}: missed {r.missed} of {r.n_high}, "
+                            f"false flags {r.false_flags} of {r.n_quiet}",
+                            (r.threshold, 0.6 - 0.08 * k), fontsize=7, xytext=(4, 0),
+                            textcoords="offset points", color=colour)
+        if active:
+            ax.set_xlim(min(active) / 10, max(active) * 10)
         ax.axhline(0.05, color="0.5", ls=":", lw=0.8)
         ax.set(xscale="log", ylim=(-0.02, 1.02), xlabel="threshold", ylabel="share of runs",
                title=title)
-        if prefix.endswith("_w") and names:
-            ax.legend(fontsize=7, title="solid: false flags (error < 0.5%)\n"
-                                        "dashed: missed (error > 1%)", title_fontsize=7)
+        if any(n in _LABELS or any(n.startswith(w) for w in wanted if w.endswith("_w"))
+               for n in names):
+            ax.legend(fontsize=7, loc="center left", title="solid: false flags (error < 0.5%)\n"
+                      "dashed: missed (error > 1%)", title_fontsize=7)
     return _save(fig, path)

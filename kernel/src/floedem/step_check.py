@@ -34,10 +34,39 @@ from .convergence import rel_errors
 from .kernel import InstabilityError, Phase, State, run_phase
 
 # Length of the check's window, as a fraction of the experiment's averaging interval.
+#
+# How it was chosen: the run-time-against-error study (config/config.yaml convergence:, 212
+# settings judged: N = 1000, 2000, 4000, mu = 0.5, kv = 25, 100, 2000, isotropic, uniaxial,
+# pure shear and divergence at e_v / e_c = -2.5, safety factors 0.02 ... 2 with bisections)
+# ran the check at windows of 1, 0.5, 0.2 and 0.1 of an interval on every run
+# (results/tables/flag_quality.csv). At safety factors up to 0.2 a window of 0.2 changes the
+# stresses by 1.2e-6 (median; at most 1.8e-5), a whole interval by 2.4e-6 (at most 2.6e-4:
+# the chaos grows); past the accuracy limit they change by 1e-2 ... 0.1 (10% to 90% of the
+# runs), within a factor of about 2 of the run's error against the converged reference. With
+# no run past 1% error missed (``above_stable_limit`` included), the windows 0.2 and 0.5
+# flag 10 of the 111 runs under 0.5% error, 1 flags 11 and 0.1 flags 13; 0.2 costs 3 x 0.2 /
+# 5 = 12% of the steps of a five-interval experiment (kv = 25 and 100) and 4% of a
+# fifteen-interval one (kv = 2000).
 STEP_CHECK_WINDOW: float = 0.2
 
 # step_check_change above which an experiment is flagged (``step_check_flagged``).
-STEP_CHECK_THRESHOLD: float = 3.0e-3
+#
+# How it was set: from the same study. Of the runs past 1% error, those at a safety factor
+# up to 1 (above it ``above_stable_limit`` flags them) changed by at least 7.0e-3 (kv = 100,
+# pure shear, safety factor 0.381, 1.3% error); the threshold sits under that with a margin.
+# An error from the time step builds up over the run, and far past the limit the end state
+# can be insensitive to the step: at kv = 2000 in isotropic convergence and safety factors of
+# 1.5 and 2 the change is 3e-3 and 2e-4 at errors of 1.6% and 1.5%; there
+# ``above_stable_limit`` is the flag. No threshold separates every run under 0.5% error: the
+# errors carry the chaos of a dense packing (at kv = 100 in pure shear, runs at safety
+# factors 0.05 ... 0.2 differ from the reference by 0.3% with changes of 1e-5), and past the
+# onset they cancel by coincidence at some settings (kv = 25, pure shear, safety factor 1: a
+# change of 1.5% at an error of 0.14%). With this threshold the study's flag
+# (``step_check_flagged`` or ``above_stable_limit``) misses none of the 69 runs past 1% and
+# flags 13 of the 111 under 0.5%, each with a failing fraction off by 4% or more (the chatter
+# flag misses 2 and flags 29). Measured by ``snakemake -j2 benchmarks``:
+# results/tables/flag_quality.csv and results/tables/stability.csv (columns flag_*).
+STEP_CHECK_THRESHOLD: float = 5.0e-3
 
 
 class StepCheckWarning(UserWarning):
