@@ -106,12 +106,14 @@ def run_experiment(sample: io.Sample, exp: Experiment,
     """Run ``exp`` from the relaxed ``sample`` (:func:`floedem.io.read_sample`) and return the
     experiment's dataset.
 
-    Flags (attributes, 0 or 1; each flagged one also warns): ``chatter_flagged``
-    (:func:`floedem.convergence.check_chatter`), ``step_check_flagged`` (the half-step check,
-    :mod:`floedem.step_check`, with its measured ``step_check_change``; 0 when the check is
-    off, ``step_check = 0``), ``above_stable_limit`` (safety factor above 1), and ``flagged``:
-    1 where ``step_check_flagged`` or ``above_stable_limit`` is set, or, with the check off,
-    ``chatter_flagged``."""
+    Flags (attributes, 0 or 1): ``chatter_flagged`` (:func:`floedem.convergence.check_chatter`,
+    with a :class:`~floedem.convergence.ChatterWarning`: past the onset, where the failing
+    fraction is wrong), ``step_check_flagged`` (the half-step check, :mod:`floedem.step_check`,
+    with its measured ``step_check_change`` and a :class:`~floedem.step_check.StepCheckWarning`;
+    0 when the check is off, ``step_check = 0``), ``above_stable_limit`` (safety factor above
+    1), and ``flagged``, the one a product should read: 1 where ``step_check_flagged`` or
+    ``above_stable_limit`` is set, or, with the check off, ``chatter_flagged`` or
+    ``above_stable_limit``."""
     return run_experiment_state(sample, exp, progress, sample_file)[0]
 
 
