@@ -53,7 +53,7 @@ def test_lattice_change_is_the_analytic_one(window, interval_steps):
     assert out["step_check_failing_change"] == 0.0  # failing throughout, at both steps
     assert out["step_check_unstable"] == 0 and out["step_check_wall_s"] >= 0
     np.testing.assert_array_equal(state.x, before.x)  # the check leaves its state alone
-    assert not sc.check_step(out["step_check_change"])
+    assert not sc.check_step(out["step_check_change"], chatter=1.0)
 
 
 def test_disks_apart_change_nothing():
@@ -97,6 +97,33 @@ def test_change_matches_a_numpy_reference(small_stages, orientation):
     assert out["step_check_change_dev"] == pytest.approx(dev, rel=1e-9, abs=1e-15)
 
 
+def test_experiment_changes_are_relative_to_its_yield_point_mean_stress(small_stages):
+    """The experiment's check divides the window's changes by the mean stress of its
+    yield-curve point (half the trace of the stress averaged over the intervals after the
+    first), not by the window's own: the NumPy reference times p_window / p_point."""
+    from floedem.experiment import run_experiment_state
+
+    sample = small_stages["relax"]
+    exp = Experiment(kv=KV, e_v=-0.05, duration=0.006, interval=0.002, safety_factor=0.6)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ds, end = run_experiment_state(sample, exp)
+    a = ds.attrs
+    stress = ds["stress"].values
+    p_point = 0.5 * (stress[1:, 0, 0].mean() + stress[1:, 1, 1].mean())
+    phase = exp.phase()
+    mean, dev = numpy_change(end, phase, a["dt"], a["dt_limit"], a["step_check_steps"], "x")
+    # the reference's own scale: the half-step window's mean stress
+    half = dataclasses.replace(phase, duration=a["step_check_steps"] * a["dt"],
+                               interval=a["step_check_steps"] * a["dt"],
+                               safety_factor=0.5 * a["dt"] / a["dt_limit"])
+    _, res = run_phase(end.copy(), half)
+    p_window = 0.5 * np.trace(res.intervals["stress"][-1])
+    assert a["step_check_change_mean"] == pytest.approx(mean * p_window / p_point, rel=1e-9)
+    assert a["step_check_change_dev"] == pytest.approx(dev * p_window / p_point, rel=1e-9)
+    assert a["step_check_change"] == max(a["step_check_change_mean"], a["step_check_change_dev"])
+
+
 def test_stable_run_is_not_flagged_and_far_past_its_limit_is(small_stages):
     """kv = 2000 at a safety factor of 0.05 (far inside the accuracy limit, about 0.35 in the
     study) flags nothing; at 3 (far past it, and above the oscillator limit) every flag is
@@ -132,12 +159,27 @@ def test_flagged_without_the_check_is_the_chatter_flag(small_stages):
     assert a["flagged"] == a["chatter_flagged"]
 
 
+@pytest.mark.parametrize("change,chatter,flagged", [
+    (1e-2, 1e-3, True), (1e-2, 1e-5, False), (1e-3, 1e-3, False), (1e-3, 1e-5, False),
+    (sc.STEP_CHECK_THRESHOLD, 1.0, False), (1.0, sc.STEP_CHECK_CHATTER, False), (math.inf, 1.0, True)])
+def test_a_change_flags_only_where_the_run_chatters(change, chatter, flagged):
+    assert sc.check_step(change, chatter) is flagged
+
+
 @pytest.mark.parametrize("window", [0.0, -0.1, 1.5, math.nan, math.inf])
 def test_bad_window_is_refused(window):
     state = samples.two_disks(0.06, 0.3)
     phase = Phase(duration=1.0, interval=1.0, kv=KV, pstar=PSTAR)
     with pytest.raises(ValueError, match="window"):
         sc.half_step_check(state, phase, 1e-5, 1e-4, 10, window=window)
+
+
+@pytest.mark.parametrize("scale", [math.nan, math.inf])
+def test_bad_mean_stress_is_refused(scale):
+    state = samples.two_disks(0.06, 0.3)
+    phase = Phase(duration=1.0, interval=1.0, kv=KV, pstar=PSTAR)
+    with pytest.raises(ValueError, match="mean_stress"):
+        sc.half_step_check(state, phase, 1e-5, 1e-4, 10, mean_stress=scale)
 
 
 @pytest.mark.parametrize("steps", [0, -3, 2.5])
@@ -199,6 +241,7 @@ def synthetic_case(kv, n, rows, windows=(1.0, 0.2)):
 def synthetic_study():
     a = synthetic_case(100.0, 1000, [
         ("sweep", 0.1, 0.0, 1e-8, 1e-6),
+        ("sweep", 0.2, 0.001, 1e-6, 0.05),     # quiet, a change without chatter: not the flag
         ("sweep", 0.3, 0.004, 1e-3, 1e-4),     # quiet, chatter flags it, the step check not
         ("sweep", 0.5, 0.02, 1e-2, 1e-2),      # high, both flag it
         ("margin", 0.5, 0.02, 1e-2, 1e-2),     # a repeat: not judged
@@ -216,17 +259,21 @@ def synthetic_study():
 def test_flag_quality_on_a_synthetic_study():
     study = synthetic_study()
     judged = cv.judged_runs(study)
-    assert len(judged) == 7 and set(judged.kind) == {"sweep", "bisection"}
+    assert len(judged) == 8 and set(judged.kind) == {"sweep", "bisection"}
     t = cv.flag_quality(study, thresholds=[1e-9, 1e-3])
     row = lambda name, thr: t[(t.indicator == name) & np.isclose(t.threshold, thr)].iloc[0]  # noqa: E731
     ch = row("chatter", cv.CHATTER_THRESHOLD)
-    assert (ch.missed, ch.false_flags, ch.n_high, ch.n_quiet, ch.own) == (1, 2, 2, 4, 1)
+    assert (ch.missed, ch.false_flags, ch.n_high, ch.n_quiet, ch.own) == (1, 2, 2, 5, 1)
     step = row("step_check", 1e-3)
-    assert (step.missed, step.false_flags, step.own) == (0, 1, 0)
-    assert row("step_check", 1e-9).false_flags == 4
+    assert (step.missed, step.false_flags, step.own) == (0, 2, 0)
+    assert row("step_check", 1e-9).false_flags == 5
+    # the flag: the change where the run chatters (above 1e-4), or a safety factor above 1
+    flag = row("flagged", 1e-3)
+    assert (flag.missed, flag.false_flags) == (0, 1)  # the change without chatter is left out
+    assert row("flagged", 1e-9).false_flags == 2      # the two quiet runs that chatter
     # the window columns are the step check times the window
     w = row("step_change_w0.2", 1e-3)
-    assert (w.missed, w.false_flags) == (1, 1)  # 4e-3 * 0.2 is under 1e-3
+    assert (w.missed, w.false_flags) == (1, 2)  # 4e-3 * 0.2 is under 1e-3
     sf = row("safety_factor", 1.0)
     assert (sf.missed, sf.false_flags, sf.own) == (2, 0, 1)
     assert list(t.columns) == ["indicator", "threshold", "missed", "false_flags", "n_high",
@@ -235,10 +282,10 @@ def test_flag_quality_on_a_synthetic_study():
 
 def test_flag_summary_of_a_synthetic_study():
     s = cv.flag_summary(synthetic_study(), "step_check", "step_check_change", 1e-3)
-    assert (s["step_check_missed"], s["step_check_false_flags"]) == (0, 1)
-    # the quiet run flagged lies past its case's accuracy limit (0.4): none below it
-    assert s["step_check_false_flags_below_limit"] == 0
-    assert s["step_check_quiet_max"] == pytest.approx(2e-2)
+    assert (s["step_check_missed"], s["step_check_false_flags"]) == (0, 2)
+    # of the quiet runs flagged, one lies below its case's accuracy limit (0.4)
+    assert s["step_check_false_flags_below_limit"] == 1
+    assert s["step_check_quiet_max"] == pytest.approx(5e-2)
     assert s["step_check_high_min"] == pytest.approx(4e-3)
     assert s["step_check_gap"] == 0
     assert s["step_check_unflagged_max_error"] == pytest.approx(0.004)

@@ -159,6 +159,21 @@ def check_chatter(ds: xr.Dataset, threshold: Optional[float] = None,
 # --------------------------------------------------------------------------------------
 
 
+def stress_differences(sigma_c, sigma_v, ref_c, ref_v) -> tuple:
+    """``(|p - p_ref|, |s - s_ref|)``: the differences of the mean stress
+    p = (sigma_c + sigma_v) / 2 and of the deviatoric stress s = sigma1' = (sigma_c - sigma_v) / 2."""
+    c, v = np.asarray(sigma_c, dtype=float), np.asarray(sigma_v, dtype=float)
+    rc, rv = np.asarray(ref_c, dtype=float), np.asarray(ref_v, dtype=float)
+    return 0.5 * np.abs((c + v) - (rc + rv)), 0.5 * np.abs((c - v) - (rc - rv))
+
+
+def relative_to(difference, scale):
+    """``difference / |scale|``, 0 where the difference is 0 (also where the scale is)."""
+    d = np.asarray(difference, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(d == 0, 0.0, d / np.abs(np.asarray(scale, dtype=float)))
+
+
 def rel_errors(sigma_c, sigma_v, ref_c, ref_v) -> tuple:
     """The errors of the mean stress p = (sigma_c + sigma_v) / 2 and of the deviatoric stress
     s = sigma1' = (sigma_c - sigma_v) / 2, both relative to the reference's mean stress:
@@ -167,14 +182,9 @@ def rel_errors(sigma_c, sigma_v, ref_c, ref_v) -> tuple:
     means nothing; not to the larger principal stress, which in pure shear is about three
     times sigma1' and so hides a third of its error. A difference of zero is an error of zero
     (also where p_ref is zero)."""
-    c, v = np.asarray(sigma_c, dtype=float), np.asarray(sigma_v, dtype=float)
-    rc, rv = np.asarray(ref_c, dtype=float), np.asarray(ref_v, dtype=float)
-    scale = np.abs(0.5 * (rc + rv))
-    out = []
-    for d in (0.5 * np.abs((c + v) - (rc + rv)), 0.5 * np.abs((c - v) - (rc - rv))):
-        with np.errstate(divide="ignore", invalid="ignore"):
-            out.append(np.where(d == 0, 0.0, d / scale))
-    return out[0], out[1]
+    scale = 0.5 * (np.asarray(ref_c, dtype=float) + np.asarray(ref_v, dtype=float))
+    d_mean, d_dev = stress_differences(sigma_c, sigma_v, ref_c, ref_v)
+    return relative_to(d_mean, scale), relative_to(d_dev, scale)
 
 
 def rel_error(sigma_c, sigma_v, ref_c, ref_v):
@@ -280,7 +290,8 @@ _RUN_VARS = {
                                "(floedem.step_check)"),
     "step_check_failing_change": ("1", "half-step check: relative change of the failing fraction"),
     "step_check_wall_s": ("s", "wall time of the half-step check"),
-    "step_check_flagged": ("1", "1 where step_check_change exceeds STEP_CHECK_THRESHOLD"),
+    "step_check_flagged": ("1", "1 where step_check_change exceeds STEP_CHECK_THRESHOLD and the "
+                                "chatter STEP_CHECK_CHATTER (floedem.step_check.check_step)"),
     "above_stable_limit": ("1", "1 where the safety factor exceeds 1, the limit of eq. (10)"),
     "flagged": ("1", "the experiment's flag: step_check_flagged or above_stable_limit "
                      "(floedem.experiment.run_experiment)"),
@@ -320,7 +331,7 @@ def run_one(sample: io.Sample, base: dict, safety_factor: float, margin: float,
     """One experiment of a case, its numbers as a dict (and its interval stresses), with
     the half-step check at each of ``windows`` (fractions of an interval) besides its own."""
     from .analysis import yield_point
-    from .experiment import Experiment, run_experiment_state
+    from .experiment import Experiment, point_mean_stress, run_experiment_state
     from .step_check import StepCheckWarning, half_step_check
 
     exp = Experiment(**dict(base, safety_factor=float(safety_factor), margin=float(margin)))
@@ -339,7 +350,8 @@ def run_one(sample: io.Sample, base: dict, safety_factor: float, margin: float,
             checks.append({k: a[k] for k in a if k.startswith("step_check_")})
         else:
             checks.append(half_step_check(end, exp.phase(), float(a["dt"]), float(a["dt_limit"]),
-                                          int(a["interval_steps"]), exp.orientation, window=w))
+                                          int(a["interval_steps"]), exp.orientation, window=w,
+                                          mean_stress=point_mean_stress(ds)))
     own = {k: float(a.get(k, math.nan)) for k in
            ("step_check_change", "step_check_failing_change", "step_check_wall_s")}
     return dict(
@@ -564,9 +576,12 @@ def judged_runs(ds: xr.Dataset) -> pd.DataFrame:
             if name in ds:
                 for k, w in enumerate(ds["window"].values):
                     df[f"{name}_w{float(w):g}"] = ds[name].values[:, k]
-    # the experiments' flag as one value: the half-step change, infinite above the limit
-    df["flag_value"] = np.where(df["safety_factor"].values > 1.0, math.inf,
-                                df["step_check_change"].values)
+    # the experiments' flag as one value: the half-step change where the run chatters
+    # (0 where not), infinite above the limit
+    from .step_check import STEP_CHECK_CHATTER
+
+    change = np.where(df["chatter"].values > STEP_CHECK_CHATTER, df["step_check_change"].values, 0.0)
+    df["flag_value"] = np.where(df["safety_factor"].values > 1.0, math.inf, change)
     return df[df["kind"].isin(JUDGED_KINDS)].reset_index(drop=True)
 
 
@@ -590,8 +605,8 @@ def indicators(ds: xr.Dataset) -> dict:
             out[f"kinetic_change_w{w:g}"] = (f"window_kinetic_change_w{w:g}",
                                              f"kinetic-energy change at half the step, window {w:g}")
     out["safety_factor"] = ("safety_factor", "safety factor (step over the limit of eq. 10)")
-    out["flagged"] = ("flag_value", "the experiments' flag: the half-step check, or a safety "
-                                    "factor above 1 (above_stable_limit)")
+    out["flagged"] = ("flag_value", "the experiments' flag: the half-step check where the run "
+                                    "chatters, or a safety factor above 1 (above_stable_limit)")
     return out
 
 
@@ -889,10 +904,11 @@ def recommend(df: pd.DataFrame, kv: float, main_n: int, margin: float,
     accuracy limit), whose chatter stays under ``chatter_limit`` (default: the threshold over
     :data:`RECOMMEND_MARGIN`: below the onset, where the failing fraction is still right;
     ``math.inf``: stresses only), which the half-step check does not flag (its change at or
-    under ``step_limit``, default :data:`floedem.step_check.STEP_CHECK_THRESHOLD`), and
+    under ``step_limit``, default :data:`floedem.step_check.STEP_CHECK_THRESHOLD`, or its
+    chatter at or under :data:`floedem.step_check.STEP_CHECK_CHATTER`), and
     which every other N's sweep confirms (all of its safety factors up to this one under the
     same limits)."""
-    from .step_check import STEP_CHECK_THRESHOLD
+    from .step_check import STEP_CHECK_CHATTER, STEP_CHECK_THRESHOLD
 
     if chatter_limit is None:
         chatter_limit = CHATTER_THRESHOLD / RECOMMEND_MARGIN
@@ -900,8 +916,9 @@ def recommend(df: pd.DataFrame, kv: float, main_n: int, margin: float,
         step_limit = STEP_CHECK_THRESHOLD if math.isfinite(chatter_limit) else math.inf
 
     def fails(g) -> bool:
+        checked = (g.step_check_change > step_limit) & (g.chatter > STEP_CHECK_CHATTER)
         return bool(g.rel_error.max() > TOLERANCE or g.chatter.max() > chatter_limit
-                    or g.step_check_change.max() > step_limit)
+                    or checked.any())
 
     d = df[(df.kv == kv) & (df.kind == "sweep") & (df.neighbour_margin == margin)]
     main = d[d.N == main_n]

@@ -15,7 +15,7 @@ import numpy as np
 import xarray as xr
 
 from . import io
-from .convergence import ChatterWarning, chatter_message, check_chatter
+from .convergence import ChatterWarning, chatter_message, chatter_statistic, check_chatter
 from .kernel import Phase, State, run_phase
 from .step_check import StepCheckWarning, check_step, half_step_check, step_check_message
 
@@ -109,7 +109,8 @@ def run_experiment(sample: io.Sample, exp: Experiment,
     Flags (attributes, 0 or 1): ``chatter_flagged`` (:func:`floedem.convergence.check_chatter`,
     with a :class:`~floedem.convergence.ChatterWarning`: past the onset, where the failing
     fraction is wrong), ``step_check_flagged`` (the half-step check, :mod:`floedem.step_check`,
-    with its measured ``step_check_change`` and a :class:`~floedem.step_check.StepCheckWarning`;
+    where its measured ``step_check_change`` exceeds its threshold in a run that chatters,
+    with a :class:`~floedem.step_check.StepCheckWarning`;
     0 when the check is off, ``step_check = 0``), ``above_stable_limit`` (safety factor above
     1), and ``flagged``, the one a product should read: 1 where ``step_check_flagged`` or
     ``above_stable_limit`` is set, or, with the check off, ``chatter_flagged`` or
@@ -164,9 +165,10 @@ def run_experiment_state(sample: io.Sample, exp: Experiment,
         warnings.warn(chatter_message(ds), ChatterWarning, stacklevel=3)
     if exp.step_check:
         check = half_step_check(out, phase, res.dt, res.dt_limit, res.interval_steps,
-                                exp.orientation)
+                                exp.orientation, mean_stress=point_mean_stress(ds))
         ds.attrs.update(check)
-        ds.attrs["step_check_flagged"] = int(check_step(check["step_check_change"]))
+        ds.attrs["step_check_flagged"] = int(check_step(check["step_check_change"],
+                                                        chatter_statistic(ds)))
         if ds.attrs["step_check_flagged"]:
             warnings.warn(step_check_message(ds.attrs), StepCheckWarning, stacklevel=3)
         flagged = ds.attrs["step_check_flagged"] or ds.attrs["above_stable_limit"]
@@ -180,6 +182,15 @@ def run_experiment_state(sample: io.Sample, exp: Experiment,
         ds["radius"] = xr.Variable(("disk",), state.radius, {"units": "m", "long_name": "disk radius"})
     io.assert_finite(ds)
     return ds, out
+
+
+def point_mean_stress(ds: xr.Dataset) -> float:
+    """The mean stress (sigma_c + sigma_v) / 2 of the yield-curve point: half the trace of
+    the stress averaged over the intervals after the first (all of them if only one); the
+    scale of the half-step check."""
+    s = np.asarray(ds["stress"].values, dtype=float)
+    s = s[1:] if s.shape[0] > 1 else s
+    return 0.5 * float(np.trace(s.mean(axis=0)))
 
 
 def _snapshot_vars(snap: dict, k: int) -> xr.Dataset:

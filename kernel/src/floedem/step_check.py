@@ -9,8 +9,11 @@ experiment's step dt and at dt / 2, and compares the stresses averaged over the 
     step_check_change = max(change_mean, change_dev),
 
 with p = (sigma_c + sigma_v) / 2 the mean stress and s = sigma1' = (sigma_c - sigma_v) / 2
-the deviatoric stress, both relative to the mean stress as the run-time-against-error study
-measures its errors (:func:`floedem.convergence.rel_errors`). Both runs start from the same
+the deviatoric stress, both relative to the experiment's mean stress p_exp over its
+yield-curve window (the intervals after the first), as the run-time-against-error study
+measures its errors (:func:`floedem.convergence.rel_errors`). Not relative to the window's
+own mean stress: in strong divergence that falls toward zero by the end of the run, and a
+change of a vanishing stress is no error of the experiment. Both runs start from the same
 state, so the chaos of a dense packing (two runs whose positions differ by 1e-6 relative end
 up 0.1 ... 1% apart after an interval) has no time to grow: within the accuracy limit the
 change stays near round-off, past it the step's own error shows at once.
@@ -30,7 +33,7 @@ from typing import Optional
 
 import numpy as np
 
-from .convergence import rel_errors
+from .convergence import relative_to, stress_differences
 from .kernel import InstabilityError, Phase, State, run_phase
 
 # Length of the check's window, as a fraction of the experiment's averaging interval.
@@ -68,10 +71,16 @@ STEP_CHECK_WINDOW: float = 0.2
 # results/tables/flag_quality.csv and results/tables/stability.csv (columns flag_*).
 STEP_CHECK_THRESHOLD: float = 5.0e-3
 
+# The chatter statistic (floedem.convergence.chatter_statistic) above which a change counts:
+# a step past its limit makes contacts flip between 0 and P* (see the module of the chatter
+# flag), while a change without chatter comes from elsewhere. How it was set: written above
+# STEP_CHECK_THRESHOLD.
+STEP_CHECK_CHATTER: float = 1.0e-4
+
 
 class StepCheckWarning(UserWarning):
     """An experiment's stresses changed by more than :data:`STEP_CHECK_THRESHOLD` at half
-    its step: its time step is past the accuracy limit."""
+    its step, and it chattered: its time step is past the accuracy limit."""
 
 
 def window_phase(phase: Phase, dt: float, dt_limit: float, steps: int,
@@ -104,9 +113,11 @@ def _relative(a: float, b: float) -> float:
 
 def half_step_check(state: State, phase: Phase, dt: float, dt_limit: float,
                     interval_steps: int, orientation: str = "x",
-                    window: Optional[float] = None) -> dict:
+                    window: Optional[float] = None, mean_stress: Optional[float] = None) -> dict:
     """Run ``window`` (default :data:`STEP_CHECK_WINDOW`) of an interval of ``phase`` from
-    ``state`` at ``dt`` and at ``dt / 2`` and compare them. ``state`` is not modified.
+    ``state`` at ``dt`` and at ``dt / 2`` and compare them. ``state`` is not modified. The
+    changes are relative to ``mean_stress`` (the experiment's mean stress over its yield-curve
+    window; None or 0: the window's own at dt / 2).
 
     Returns ``step_check_change`` (the larger of ``step_check_change_mean`` and
     ``step_check_change_dev``, see the module), ``step_check_failing_change`` (relative
@@ -121,6 +132,8 @@ def half_step_check(state: State, phase: Phase, dt: float, dt_limit: float,
         raise ValueError(f"the step check's window must lie in (0, 1] of an interval, got {window!r}")
     if not (isinstance(interval_steps, (int, np.integer)) and interval_steps >= 1):
         raise ValueError(f"interval_steps must be a positive integer, got {interval_steps!r}")
+    if mean_stress is not None and not math.isfinite(mean_stress):
+        raise ValueError(f"mean_stress must be finite, got {mean_stress!r}")
     steps = max(1, math.ceil(window * int(interval_steps) - 1e-9))
     out = dict(step_check_window=window, step_check_steps=int(steps), step_check_unstable=0)
     t0 = _time.perf_counter()
@@ -134,7 +147,9 @@ def half_step_check(state: State, phase: Phase, dt: float, dt_limit: float,
                                    f"expected {steps * (2 if half else 1)}")
             values.append(_window_values(res, orientation))
         a, b = values  # the half step is the reference
-        mean, dev = (float(e) for e in rel_errors(a["sigma_c"], a["sigma_v"], b["sigma_c"], b["sigma_v"]))
+        scale = mean_stress or 0.5 * (b["sigma_c"] + b["sigma_v"])
+        mean, dev = (float(relative_to(d, scale)) for d in
+                     stress_differences(a["sigma_c"], a["sigma_v"], b["sigma_c"], b["sigma_v"]))
         out.update(step_check_change=max(mean, dev), step_check_change_mean=mean,
                    step_check_change_dev=dev,
                    step_check_failing_change=_relative(a["failing"], b["failing"]),
@@ -149,11 +164,14 @@ def half_step_check(state: State, phase: Phase, dt: float, dt_limit: float,
     return out
 
 
-def check_step(change: float, threshold: Optional[float] = None) -> bool:
+def check_step(change: float, chatter: float, threshold: Optional[float] = None,
+               chatter_min: Optional[float] = None) -> bool:
     """True if a ``step_check_change`` exceeds ``threshold`` (default
-    :data:`STEP_CHECK_THRESHOLD`)."""
+    :data:`STEP_CHECK_THRESHOLD`) in an experiment whose chatter statistic exceeds
+    ``chatter_min`` (default :data:`STEP_CHECK_CHATTER`)."""
     threshold = STEP_CHECK_THRESHOLD if threshold is None else float(threshold)
-    return bool(change > threshold)
+    chatter_min = STEP_CHECK_CHATTER if chatter_min is None else float(chatter_min)
+    return bool(change > threshold and chatter > chatter_min)
 
 
 def step_check_message(attrs: dict, threshold: Optional[float] = None) -> str:
@@ -164,6 +182,7 @@ def step_check_message(attrs: dict, threshold: Optional[float] = None) -> str:
             f"mu = {a.get('mu')}, N = {a.get('n_disks')}, safety factor {a.get('safety_factor')}: "
             f"at half the time step the stresses change by {a.get('step_check_change'):.3g} of "
             f"the mean stress, more than the threshold {threshold:.3g} "
-            f"(floedem.step_check.STEP_CHECK_THRESHOLD). The time step is past the accuracy "
+            f"(floedem.step_check.STEP_CHECK_THRESHOLD), and its contacts chatter "
+            f"(floedem.step_check.STEP_CHECK_CHATTER). The time step is past the accuracy "
             f"limit: the results are finite but wrong. Lower the safety factor "
             f"(results/tables/stability.csv).")
