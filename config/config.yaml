@@ -109,8 +109,9 @@ convergence:                  # run time against error, stability: `snakemake -j
   seed: 1
   n_disks: [1000, 2000, 4000] # the first runs the full sweep, the others the size grid
   kv: [25, 100, 2000]
-  ratios: [1.0, 0.0, -1.0, -2.5, -5.0]  # e_v / e_c: isotropic, uniaxial convergence, pure
-                              #   shear, divergence (e_v = -0.05 and -0.1, Figure 4's runs)
+  ratios: [1.0, 0.0, -1.0, -2.5]  # e_v / e_c: isotropic, uniaxial convergence, pure shear,
+                              #   divergence (e_v = -0.05, a Figure 4 run; at -5 the sample loses
+                              #   nearly all its stress, and errors relative to it mean little)
   timing:                     # per kv: duration and averaging interval (docs/model.md section 7)
     - {kv: 25, duration: 0.1, interval: 0.02}
     - {kv: 100, duration: 0.1, interval: 0.02}

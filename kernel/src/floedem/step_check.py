@@ -52,19 +52,20 @@ from .kernel import InstabilityError, Phase, State, run_phase
 # fifteen-interval one (kv = 2000).
 STEP_CHECK_WINDOW: float = 0.2
 
-# step_check_change above which an experiment is flagged (``step_check_flagged``).
+# step_check_change above which an experiment is flagged (``step_check_flagged``), where it
+# also chatters (:data:`STEP_CHECK_CHATTER`).
 #
 # How it was set: from the same study. Of the runs past 1% error, those at a safety factor
 # up to 1 (above it ``above_stable_limit`` flags them) changed by at least 7.0e-3 (kv = 100,
 # pure shear, safety factor 0.381, 1.3% error); the threshold sits under that with a margin.
 # An error from the time step builds up over the run, and far past the limit the end state
 # can be insensitive to the step: at kv = 2000 in isotropic convergence and safety factors of
-# 1.5 and 2 the change is 3e-3 and 2e-4 at errors of 1.6% and 1.5%; there
+# 1.5 and 2 the change is 3e-3 and 2e-4 at errors of 1.7% and 1.5%; there
 # ``above_stable_limit`` is the flag. No threshold separates every run under 0.5% error: the
 # errors carry the chaos of a dense packing (at kv = 100 in pure shear, runs at safety
 # factors 0.05 ... 0.2 differ from the reference by 0.3% with changes of 1e-5), and past the
 # onset they cancel by coincidence at some settings (kv = 25, pure shear, safety factor 1: a
-# change of 1.5% at an error of 0.14%). With this threshold the study's flag
+# change of 1.4% at an error of 0.14%). With this threshold the study's flag
 # (``step_check_flagged`` or ``above_stable_limit``) misses none of the 69 runs past 1% and
 # flags 13 of the 111 under 0.5%, each with a failing fraction off by 4% or more (the chatter
 # flag misses 2 and flags 29). Measured by ``snakemake -j2 benchmarks``:
@@ -72,9 +73,18 @@ STEP_CHECK_WINDOW: float = 0.2
 STEP_CHECK_THRESHOLD: float = 5.0e-3
 
 # The chatter statistic (floedem.convergence.chatter_statistic) above which a change counts:
-# a step past its limit makes contacts flip between 0 and P* (see the module of the chatter
-# flag), while a change without chatter comes from elsewhere. How it was set: written above
-# STEP_CHECK_THRESHOLD.
+# a step past its limit makes contacts flip between 0 and P*. How it was set: every run of
+# the study past 1% error at a safety factor up to 1 chatters at 1.4e-4 or more, so the
+# condition changes none of the counts above; it keeps the flag off the programme's own runs
+# at the defaults whose end state changes without chatter. In divergence at e_v = -0.05 ...
+# -0.1 (kv = 2000, safety factor 0.3, N = 1000, seeds 2 and 3) three of the 66 kv = 2000 runs
+# change by 0.6 ... 2% of their mean stress at chatter 7.2e-5 or less, with errors of their
+# yield-curve points of 0.2 ... 0.6% against a run at 0.05; two of the quick programme's
+# (N = 200) change by just over 5e-3 without chatter. The price, measured at e_v / e_c = -5
+# (left out of the study: the sample loses nearly all its stress, to 0.1% and 0.06% of pure
+# shear's at kv = 25 and 100, 5% at kv = 2000): at kv = 2000 and a safety factor of 0.4 a
+# change of 1.1 at chatter 1.2e-5 and an error of 4.6% is not flagged; at 0.3 (error 1.3%)
+# the end state carries no stress and no check sees anything.
 STEP_CHECK_CHATTER: float = 1.0e-4
 
 
