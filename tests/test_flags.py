@@ -591,8 +591,10 @@ def test_the_study_tables_say_which_runs_are_flagged_and_never_refuse(small_stag
                            cv.CaseSettings(safety_factors=(0.05, 0.2, 2.0)), log=lambda m: None)
     ds = cv.combine([case], main_n=int(case.attrs["N"]))
     runs = cv.runs_frame(ds)
-    # independently of the recorded flags: the threshold and eq. (10)'s limit
-    expected = (runs["chatter"] > cv.CHATTER_THRESHOLD) | (runs["safety_factor"] > 1)
+    # independently of the recorded flags: the half-step check's thresholds and eq. (10)'s limit
+    from floedem.step_check import STEP_CHECK_CHATTER, STEP_CHECK_THRESHOLD
+    expected = (((runs["step_check_change"] > STEP_CHECK_THRESHOLD)
+                 & (runs["chatter"] > STEP_CHECK_CHATTER)) | (runs["safety_factor"] > 1))
     assert expected.any() and not expected.all()
     assert not expected[runs["safety_factor"] == 0.05].any()  # the reference
     t = cv.table(ds)
@@ -616,9 +618,11 @@ def test_the_study_tables_say_which_runs_are_flagged_and_never_refuse(small_stag
         assert row["flagged"] == bool(expected[runs["safety_factor"] == sf].any()), sf
         assert row["n_flagged_runs"] == int(expected.sum())
     # the figure marks the flagged runs in each panel: (a) and (b) at their error and wall
-    # time, (c) at their error and chatter
+    # time, (c) at their error and chatter, (d) at their error and half-step change
     plot_runtime_vs_error(ds, tmp_path / "runtime_vs_error.png")
     bad = runs[expected]
     want = [(max(e, _FLOOR), w) for e, w in zip(bad["rel_error"], bad["wall_s"])] * 2
     want += [(max(e, _FLOOR), max(c, 1e-9)) for e, c in zip(bad["rel_error"], bad["chatter"])]
+    want += [(max(e, _FLOOR), max(c, 1e-9)) for e, c in zip(bad["rel_error"],
+                                                             bad["step_check_change"])]
     assert same_points(marks(drawn[-1]), want)

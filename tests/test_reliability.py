@@ -417,7 +417,11 @@ def _rewrite(path, name, values=None, dtype=None, drop=False, attrs=None, checks
                 new.pop(k)
             else:
                 new[k] = value
+        # a writer of consistent files (checksums on) signs its attributes; an old one did not
+        new.pop(io.ATTRIBUTES_CHECKSUM, None)
         dst.setncatts(new)
+        if checksums:
+            dst.setncattr(io.ATTRIBUTES_CHECKSUM, io.attributes_checksum(dst))
     os.replace(tmp, out or path)
     return out or path
 
@@ -602,6 +606,37 @@ def test_an_experiment_file_with_flipped_bytes_is_refused_or_unchanged(tmp_path,
 def _without_checksums(path):
     """A copy of the file as an earlier floedem wrote it: no Fletcher-32 on any variable."""
     return _rewrite(path, None, checksums=False, out=path.with_suffix(".old"))
+
+
+@pytest.mark.parametrize("attrs", [{"seed": 2}, {"mu": 0.1}, {"n_disks": 99}])
+def test_a_sample_whose_attributes_changed_behind_their_checksum_is_refused(tmp_path,
+                                                                            small_stages, attrs):
+    import netCDF4
+
+    path = io.write_sample(small_stages["relax"], tmp_path / "s.nc")
+    with netCDF4.Dataset(path, "a") as nc:  # an edit in place: the checksum is not updated
+        nc.setncatts(attrs)
+    with pytest.raises(io.DamagedFileError, match=r"s\.nc: damaged file: its attributes do not "
+                                                  r"match their checksum"):
+        io.read_sample(path)
+
+
+@pytest.mark.parametrize("attrs", [{"kv": 25.0}, {"e_v": 0.01}, {"flagged": 0, "seed": 3},
+                                   {"stress/units": "kN m-1"}])
+def test_an_experiment_whose_attributes_changed_behind_their_checksum_is_refused(
+        tmp_path, experiment_file, attrs):
+    import netCDF4
+
+    ds, path = experiment_file
+    copy = tmp_path / "run.nc"
+    shutil.copy(path, copy)
+    assert io.open_dataset(copy).attrs == ds.attrs  # read back whole, the checksum not in it
+    with netCDF4.Dataset(copy, "a") as nc:
+        for key, value in attrs.items():
+            var, _, name = key.rpartition("/")
+            (nc.variables[var] if var else nc).setncattr(name, value)
+    with pytest.raises(io.DamagedFileError, match="its attributes do not match their checksum"):
+        io.open_dataset(copy)
 
 
 def test_a_sample_without_checksums_is_read_with_a_warning(tmp_path, small_stages):

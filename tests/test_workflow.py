@@ -321,14 +321,16 @@ def experiment_files(cwd):
 def run_flags(path) -> dict:
     """An experiment file's flags, read from the file itself."""
     with xr.open_dataset(path) as ds:
-        return {k: int(ds.attrs[k]) for k in ("chatter_flagged", "above_stable_limit")}
+        return {k: int(ds.attrs[k]) for k in ("step_check_flagged", "chatter_flagged",
+                                                "above_stable_limit", "flagged")}
 
 
 def test_no_run_of_the_quick_programme_is_flagged(quick_run):
     files = experiment_files(quick_run)
     assert len(files) == 36 + 4 + 1
     for path in files:
-        assert run_flags(path) == {"chatter_flagged": 0, "above_stable_limit": 0}, path
+        assert run_flags(path) == {"step_check_flagged": 0, "chatter_flagged": 0,
+                                   "above_stable_limit": 0, "flagged": 0}, path
     tables = sorted((quick_run / "results/tables").glob("*.csv"))
     assert {t.stem for t in tables} == {"table1", "yield_fits", "size_check", "point_vs_last",
                                         "divergence_intercepts", "claims", "kv2000_drift",
@@ -411,7 +413,7 @@ def expected_marks(cwd, set_name, curves) -> set:
     pattern, curve_of = SET_RUNS[set_name]
     out = set()
     for path in sorted((cwd / "results/experiments").glob(f"{pattern}/*.nc")):
-        if not any(run_flags(path).values()):
+        if not run_flags(path)["flagged"]:
             continue
         with xr.open_dataset(path) as ds:
             ratio = round(float(ds.attrs["e_v"]) / float(ds.attrs["e_c"]), 9)
@@ -425,7 +427,7 @@ def test_the_sf5_programme_stops_with_the_error_naming_the_flagged_runs(sf5_run)
     assert refused.returncode != 0
     assert "flagged experiment(s)" in refused.stdout + refused.stderr
     flagged = {str(p.relative_to(cwd)): run_flags(p) for p in experiment_files(cwd)
-               if any(run_flags(p).values())}
+               if run_flags(p)["flagged"]}
     assert flagged and all("_kv2000_" in f for f in flagged)
     failed = {name: text for name, text in logs.items() if "FlaggedRunsError" in text}
     assert failed and set(failed) <= {"damping", "divergence"}
@@ -437,8 +439,9 @@ def test_the_sf5_programme_stops_with_the_error_naming_the_flagged_runs(sf5_run)
         for f, line in listed.items():
             assert "kv = 2000" in line and "orientation" in line and "seed 1" in line
             assert "above_stable_limit = 1 (safety factor 5 > 1" in line
-            assert ("chatter_flagged = 1 (chatter fraction" in line) == \
-                bool(flagged[f]["chatter_flagged"])
+            assert ("step_check_flagged = 1 (the stresses changed" in line) == \
+                bool(flagged[f]["step_check_flagged"])
+            assert "chatter_flagged" not in line  # the half-step check ran: not a flag
         assert "experiments.timing[2].safety_factor (kv = 2000, now 5) under 1" in text
         assert "experiments.allow_flagged: true" in text
     # no product of a flagged set, and none of the tables that read them
@@ -496,7 +499,7 @@ def test_with_the_opt_in_the_sf5_programme_marks_every_flagged_point(sf5_run, mo
     assert not claims.loc[claims["number"] <= 4, "flagged"].any()  # the friction set
     assert claims.loc["kv2000_near_infinite_viscosity_limit", "flagged"]
     listed = pd.read_csv(tables / "experiment_flags.csv").set_index("file")["flagged"]
-    assert dict(listed) == {str(p.relative_to(cwd)): any(run_flags(p).values())
+    assert dict(listed) == {str(p.relative_to(cwd)): bool(run_flags(p)["flagged"])
                             for p in experiment_files(cwd)}
     for name in ("fig3", "fig4"):
         assert (cwd / f"results/figures/{name}.png").stat().st_size > 10_000

@@ -3,11 +3,20 @@
 The study (``snakemake -j2 benchmarks``) runs one *case* per job: one kv, one strain-rate
 ratio e_v / e_c and one N, from one relaxed sample. A case sweeps the time-step safety factor
 one setting at a time, everything else fixed; the reference is the case's smallest safety
-factor. The error of a run is
+factor. The errors of a run are those of the mean stress p = (sigma_c + sigma_v) / 2 and of
+the deviatoric stress s = sigma1' = (sigma_c - sigma_v) / 2, both relative to the reference's
+mean stress (:func:`rel_errors`):
 
-    rel_error = max(|d sigma_c|, |d sigma_v|) / max(|sigma_c|, |sigma_v|) of the reference,
+    rel_error_mean = |p - p_ref| / |p_ref|,   rel_error_dev = |s - s_ref| / |p_ref|,
+    rel_error = max(rel_error_mean, rel_error_dev)   (the error the tolerance applies to),
 
-on the yield-curve point (the mean of the interval averages after the first, SPEC 8). How far
+on the yield-curve point (the mean of the interval averages after the first, docs/model.md).
+Relative to p_ref because sigma1' is near zero in isotropic convergence, and because the
+larger principal stress (the scale of an earlier version) is about three times sigma1' in
+pure shear. In divergence the mean stress falls over the run; p_ref is the reference's mean
+stress over the same window as the compared stresses (the yield-curve point's window for
+``rel_error``, the last interval for ``rel_error_last``), never a value from another time.
+How far
 the reference itself is from converged is estimated twice: by Richardson extrapolation from
 the two smallest safety factors (first order assumed, and with the order observed from the
 three smallest where the differences resolve it), and by two floors: the same run repeated
@@ -31,14 +40,18 @@ kernel/cpp/Energy.h, or a disk jumping half its radius), on the half-radius chec
 kernel's only check before the energy balance), and on the growth of the kinetic energy,
 which the unilateral contacts also keep bounded for a while.
 
-Chatter (:data:`CHATTER_THRESHOLD`, :func:`check_chatter`): past the accuracy limit the
-normal force of many contacts flips between 0 and P* from one step to the next; the kernel
-counts those flips per contact and step (``chatter_fraction``). An experiment whose chatter
-exceeds the threshold is flagged by :func:`floedem.experiment.run_experiment` (a
-:class:`ChatterWarning` and the attribute ``chatter_flagged``). The stresses are not the only
-casualty: past the onset the failing fraction drifts first and furthest, which is why the
-recommended safety factors (:func:`recommend`) stay well below the onset, not just under 1%
-stress error.
+Flags. Past the accuracy limit the normal force of many contacts flips between 0 and P* from
+one step to the next; the kernel counts those flips per contact and step
+(``chatter_fraction``), and an experiment whose chatter exceeds :data:`CHATTER_THRESHOLD` gets
+``chatter_flagged`` (:func:`check_chatter`, a :class:`ChatterWarning`). The half-step check
+(:mod:`floedem.step_check`) measures the stress change at half the step directly and sets
+``step_check_flagged``. How well each separates the study's runs past the tolerance from
+those under :data:`QUIET`, against its threshold, is :func:`flag_quality`
+(results/tables/flag_quality.csv, together with the other candidates measured on every run:
+the half-step check at several windows, its failing-fraction and kinetic-energy changes, the
+safety factor). The stresses are not the only casualty: past the onset the failing fraction
+drifts first and furthest, which is why the recommended safety factors (:func:`recommend`)
+stay below the onset, not just under 1% stress error.
 
 Wall times are the kernel's own (``wall_time_s`` of each experiment) on whatever machine ran
 the study; ``steps`` is the machine-independent cost.
@@ -86,6 +99,12 @@ from .kernel import ENERGY_TOLERANCE, InstabilityError, Phase, State, run_phase,
 # all past the onset, with the failing fraction (SPEC 10, reported per interval) off by 2%
 # to 80% (nearly all by more than 3%): flagging them is right. ``rule stability`` re-checks
 # the threshold against every new study (results/tables/stability.csv, columns chatter_*).
+#
+# With the errors of the mean stress and of sigma1' relative to the mean stress, and the
+# divergent ratio e_v / e_c = -2.5 in the study, this threshold misses 2 of the 69 runs past 1%
+# error and flags 29 of the 111 under 0.5% (results/tables/flag_quality.csv). The experiments'
+# flag (``flagged``) is now the half-step check (floedem.step_check), which misses none and
+# flags 13; ``chatter_flagged`` stays as the sign that the failing fraction is wrong.
 CHATTER_THRESHOLD: float = 3.0e-4
 
 # A recommended safety factor keeps its chatter this many times under the threshold, so that
@@ -196,11 +215,40 @@ def slip_message(ds: xr.Dataset) -> str:
 # --------------------------------------------------------------------------------------
 
 
-def rel_error(sigma_c, sigma_v, ref_c: float, ref_v: float):
-    """max(|d sigma_c|, |d sigma_v|) / max(|sigma_c|, |sigma_v|) of the reference."""
-    scale = max(abs(ref_c), abs(ref_v))
-    return np.maximum(np.abs(np.asarray(sigma_c) - ref_c),
-                      np.abs(np.asarray(sigma_v) - ref_v)) / scale
+def stress_differences(sigma_c, sigma_v, ref_c, ref_v) -> tuple:
+    """``(|p - p_ref|, |s - s_ref|)``: the differences of the mean stress
+    p = (sigma_c + sigma_v) / 2 and of the deviatoric stress s = sigma1' = (sigma_c - sigma_v) / 2."""
+    c, v = np.asarray(sigma_c, dtype=float), np.asarray(sigma_v, dtype=float)
+    rc, rv = np.asarray(ref_c, dtype=float), np.asarray(ref_v, dtype=float)
+    return 0.5 * np.abs((c + v) - (rc + rv)), 0.5 * np.abs((c - v) - (rc - rv))
+
+
+def relative_to(difference, scale):
+    """``difference / |scale|``, 0 where the difference is 0 (also where the scale is)."""
+    d = np.asarray(difference, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(d == 0, 0.0, d / np.abs(np.asarray(scale, dtype=float)))
+
+
+def rel_errors(sigma_c, sigma_v, ref_c, ref_v) -> tuple:
+    """The errors of the mean stress p = (sigma_c + sigma_v) / 2 and of the deviatoric stress
+    s = sigma1' = (sigma_c - sigma_v) / 2, both relative to the reference's mean stress:
+    ``(|p - p_ref| / |p_ref|, |s - s_ref| / |p_ref|)``. Relative to p_ref, not to s_ref,
+    because sigma1' is near zero in isotropic convergence, where an error relative to it
+    means nothing; not to the larger principal stress, which in pure shear is about three
+    times sigma1' and so hides a third of its error. A difference of zero is an error of zero
+    (also where p_ref is zero)."""
+    scale = 0.5 * (np.asarray(ref_c, dtype=float) + np.asarray(ref_v, dtype=float))
+    d_mean, d_dev = stress_differences(sigma_c, sigma_v, ref_c, ref_v)
+    return relative_to(d_mean, scale), relative_to(d_dev, scale)
+
+
+def rel_error(sigma_c, sigma_v, ref_c, ref_v):
+    """The error the tolerance applies to: the larger of the two errors of
+    :func:`rel_errors` (mean stress and sigma1', both relative to the reference's mean
+    stress)."""
+    mean, dev = rel_errors(sigma_c, sigma_v, ref_c, ref_v)
+    return np.maximum(mean, dev)
 
 
 def richardson(h: Sequence[float], err: Sequence[float]) -> dict:
@@ -248,6 +296,7 @@ class CaseSettings:
     perturbation_safety_factor: float = 0.2
     bisection_steps: int = 0
     tolerance: float = TOLERANCE
+    step_check_windows: tuple = ()      # candidate windows of the half-step check (of an interval)
 
     def validate(self) -> None:
         sf = self.safety_factors
@@ -265,6 +314,9 @@ class CaseSettings:
             raise ValueError(f"bisection_steps must be a non-negative integer, got {self.bisection_steps!r}")
         if not 0 < self.tolerance < 1:
             raise ValueError(f"tolerance must lie in (0, 1), got {self.tolerance!r}")
+        w = self.step_check_windows
+        if len(set(w)) != len(w) or any(not (isinstance(x, (int, float)) and 0 < x <= 1) for x in w):
+            raise ValueError(f"step_check_windows must be distinct numbers in (0, 1], got {w!r}")
 
 
 _RUN_VARS = {
@@ -288,11 +340,23 @@ _RUN_VARS = {
     "coordination": ("1", "coordination number (intervals after the first)"),
     "chatter": ("1", "chatter statistic: largest chatter_fraction after the first interval"),
     "chatter_mean": ("1", "mean chatter_fraction after the first interval"),
-    "chatter_flagged": ("1", "1 where the run's chatter exceeds CHATTER_THRESHOLD (floedem.flags)"),
-    "above_stable_limit": ("1", "1 where the run's safety factor exceeds 1, eq. (10) (floedem.flags)"),
+    "kinetic_energy": ("J", "mean kinetic energy (intervals after the first)"),
+    "chatter_flagged": ("1", "1 where the chatter statistic exceeds CHATTER_THRESHOLD"),
+    "step_check_change": ("1", "half-step check: change of the stresses at half the step "
+                               "(floedem.step_check)"),
+    "step_check_failing_change": ("1", "half-step check: relative change of the failing fraction"),
+    "step_check_wall_s": ("s", "wall time of the half-step check"),
+    "step_check_flagged": ("1", "1 where step_check_change exceeds STEP_CHECK_THRESHOLD and the "
+                                "chatter STEP_CHECK_CHATTER (floedem.step_check.check_step)"),
+    "above_stable_limit": ("1", "1 where the safety factor exceeds 1, the limit of eq. (10)"),
     "slip_flagged": ("1", "1 where the run's slip reversals exceed the implicit scheme's threshold"),
-    "rel_error": ("1", "max(|d sigma_c|, |d sigma_v|) / max(|sigma_c|, |sigma_v|) of the reference"),
-    "rel_error_last": ("1", "rel_error of the last interval alone against the reference's"),
+    "flagged": ("1", "the experiment's flag (floedem.flags.is_flagged): step_check_flagged, "
+                     "above_stable_limit or slip_flagged"),
+    "rel_error_mean": ("1", "|p - p_ref| / |p_ref|, p = (sigma_c + sigma_v) / 2 (yield-curve point)"),
+    "rel_error_dev": ("1", "|s - s_ref| / |p_ref|, s = sigma1' = (sigma_c - sigma_v) / 2"),
+    "rel_error": ("1", "max(rel_error_mean, rel_error_dev): the error the tolerance applies to"),
+    "rel_error_last": ("1", "rel_error of the last interval alone against the reference's last "
+                            "interval (relative to its mean stress)"),
     "failing_error": ("1", "relative deviation of the failing fraction from the reference's"),
     "stress_deviation": ("1", "largest relative difference of the interval stress tensors from "
                               "the run it is compared with (margin: the sweep margin at the "
@@ -306,20 +370,47 @@ def _perturbed(sample: io.Sample, rel: float) -> io.Sample:
     return dataclasses.replace(sample, state=state)
 
 
+# the half-step check at each candidate window (dims run, window)
+_WINDOW_VARS = {
+    "window_change": ("1", "half-step check at this window: step_check_change"),
+    "window_change_mean": ("1", "half-step check at this window: change of the mean stress"),
+    "window_change_dev": ("1", "half-step check at this window: change of sigma1'"),
+    "window_failing_change": ("1", "half-step check at this window: change of the failing fraction"),
+    "window_chatter": ("1", "chatter fraction of the window at the experiment's step"),
+    "window_chatter_half": ("1", "chatter fraction of the window at half the step"),
+    "window_kinetic_change": ("1", "|KE(dt) / KE(dt / 2) - 1| over the window"),
+    "window_wall_s": ("s", "wall time of the half-step check at this window"),
+}
+
+
 def run_one(sample: io.Sample, base: dict, safety_factor: float, margin: float,
-            kind: str, perturbation: float = 0.0) -> dict:
-    """One experiment of a case, its numbers as a dict (and its interval stresses)."""
+            kind: str, perturbation: float = 0.0, windows: Sequence[float] = ()) -> dict:
+    """One experiment of a case, its numbers as a dict (and its interval stresses), with
+    the half-step check at each of ``windows`` (fractions of an interval) besides its own."""
     from .analysis import yield_point
-    from .experiment import Experiment, run_experiment
+    from .experiment import Experiment, point_mean_stress, run_experiment_state
+    from .step_check import StepCheckWarning, half_step_check
 
     exp = Experiment(**dict(base, safety_factor=float(safety_factor), margin=float(margin)))
     s = _perturbed(sample, perturbation) if perturbation else sample
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ChatterWarning)  # the study runs past the limit on purpose
-        ds = run_experiment(s, exp)
+    with warnings.catch_warnings():  # the study runs past the limit on purpose
+        warnings.simplefilter("ignore", ChatterWarning)
+        warnings.simplefilter("ignore", StepCheckWarning)
+        ds, end = run_experiment_state(s, exp)
     p = yield_point(ds)
     c = np.asarray(ds["chatter_fraction"].values, dtype=float)
+    ke = np.asarray(ds["kinetic_energy"].values, dtype=float)
     a = ds.attrs
+    checks = []
+    for w in windows:
+        if exp.step_check and float(w) == float(a["step_check_window"]):
+            checks.append({k: a[k] for k in a if k.startswith("step_check_")})
+        else:
+            checks.append(half_step_check(end, exp.phase(), float(a["dt"]), float(a["dt_limit"]),
+                                          int(a["interval_steps"]), exp.orientation, window=w,
+                                          mean_stress=point_mean_stress(ds)))
+    own = {k: float(a.get(k, math.nan)) for k in
+           ("step_check_change", "step_check_failing_change", "step_check_wall_s")}
     return dict(
         kind=kind, kv=float(exp.kv), ratio=exp.e_v / exp.e_c, N=int(a["n_disks"]),
         safety_factor=float(safety_factor), neighbour_margin=float(margin),
@@ -329,9 +420,13 @@ def run_one(sample: io.Sample, base: dict, safety_factor: float, margin: float,
         sigma_v_last=p["sigma_v_last"], failing_fraction=p["failing_fraction"],
         coordination=p["coordination"], chatter=chatter_statistic(ds),
         chatter_mean=float(np.mean(c[1:] if c.size > 1 else c)),
-        chatter_flagged=int(a["chatter_flagged"]), above_stable_limit=int(a["above_stable_limit"]),
-        slip_flagged=int(a.get("slip_flagged", 0)),
+        kinetic_energy=float(np.mean(ke[1:] if ke.size > 1 else ke)),
+        chatter_flagged=int(a["chatter_flagged"]), step_check_flagged=int(a["step_check_flagged"]),
+        above_stable_limit=int(a["above_stable_limit"]), slip_flagged=int(a.get("slip_flagged", 0)),
+        flagged=int(a["flagged"]), **own,
         _stress=np.asarray(ds["stress"].values, dtype=float),
+        _windows={name: [float(ch["step_check_" + name[len("window_"):]]) for ch in checks]
+                  for name in _WINDOW_VARS},
     )
 
 
@@ -351,13 +446,15 @@ def run_case(sample: io.Sample, base: dict, settings: CaseSettings,
         key = (round(float(sf), 12), round(float(margin), 12), perturbation)
         if key in done:
             return done[key]
-        r = run_one(sample, base, sf, margin, kind, perturbation)
+        r = run_one(sample, base, sf, margin, kind, perturbation,
+                    windows=settings.step_check_windows)
         runs.append(r)
         done[key] = r
         log(f"{kind}: safety factor {sf:.4g}, margin {margin:g}"
             + (f", perturbation {perturbation:g}" if perturbation else "")
             + f": {r['steps']} steps, {r['wall_s']:.2f} s, sigma_c {r['sigma_c']:.6g}, "
-              f"sigma_v {r['sigma_v']:.6g} N/m, chatter {r['chatter']:.3g}")
+              f"sigma_v {r['sigma_v']:.6g} N/m, chatter {r['chatter']:.3g}, step check "
+              f"{r['step_check_change']:.3g} ({r['step_check_wall_s']:.2f} s)")
         return r
 
     grid = sorted(float(s) for s in settings.safety_factors)
@@ -406,24 +503,37 @@ def run_case(sample: io.Sample, base: dict, settings: CaseSettings,
 
     rich = richardson(grid[:3], errs[:3])
     data = {}
+    derived = ("rel_error", "rel_error_mean", "rel_error_dev", "rel_error_last", "failing_error")
     for name, (units, long_name) in _RUN_VARS.items():
-        if name in ("rel_error", "rel_error_last", "failing_error"):
+        if name in derived:
             continue
         values = [r.get(name, 0.0) for r in runs]
         data[name] = xr.Variable(("run",), np.array(values, dtype=object if name == "kind" else None),
                                  {"units": units, "long_name": long_name})
     data["kind"] = data["kind"].astype(str)
-    data["rel_error"] = xr.Variable(("run",), np.array([err(r) for r in runs]),
-                                    {"units": "1", "long_name": _RUN_VARS["rel_error"][1]})
+    for name in ("step_check_change", "step_check_failing_change", "step_check_wall_s"):
+        data[name].attrs["missing"] = "allowed"  # NaN where the experiment ran without it
+    mean, dev = rel_errors([r["sigma_c"] for r in runs], [r["sigma_v"] for r in runs],
+                           ref["sigma_c"], ref["sigma_v"])
+    for name, values in (("rel_error_mean", mean), ("rel_error_dev", dev),
+                         ("rel_error", np.maximum(mean, dev))):
+        data[name] = xr.Variable(("run",), values, {"units": "1", "long_name": _RUN_VARS[name][1]})
     data["rel_error_last"] = xr.Variable(
         ("run",), rel_error([r["sigma_c_last"] for r in runs], [r["sigma_v_last"] for r in runs],
                             ref["sigma_c_last"], ref["sigma_v_last"]),
         {"units": "1", "long_name": _RUN_VARS["rel_error_last"][1]})
+    for name, (units, long_name) in _WINDOW_VARS.items():
+        data[name] = xr.Variable(("run", "window"),
+                                 np.array([r["_windows"][name] for r in runs], dtype=float).reshape(
+                                     len(runs), len(settings.step_check_windows)),
+                                 {"units": units, "long_name": long_name, "missing": "allowed"})
     ff = np.array([r["failing_fraction"] for r in runs])
     data["failing_error"] = xr.Variable(
         ("run",), np.abs(ff - ref["failing_fraction"]) / max(ref["failing_fraction"], 1e-300),
         {"units": "1", "long_name": _RUN_VARS["failing_error"][1]})
-    ds = xr.Dataset(data)
+    ds = xr.Dataset(data, coords={"window": ("window", np.array(settings.step_check_windows, dtype=float),
+                                             {"units": "1", "long_name": "window of the half-step "
+                                                                         "check, of an interval"})})
     order = np.lexsort((ds["neighbour_margin"].values, ds["safety_factor"].values,
                         ds["kind"].values == "perturbed"))
     ds = ds.isel(run=order)
@@ -439,6 +549,8 @@ def run_case(sample: io.Sample, base: dict, settings: CaseSettings,
         perturbations=np.array(sorted(settings.perturbations), dtype=float),
         perturbation_safety_factor=settings.perturbation_safety_factor, **rich,
         dt_limit=float(ref["dt_limit"]),
+        reference_mean_stress=0.5 * (ref["sigma_c"] + ref["sigma_v"]),
+        reference_sigma_dev=0.5 * (ref["sigma_c"] - ref["sigma_v"]),
     )
     return ds
 
@@ -451,10 +563,10 @@ CASE_ATTRS = ("kv", "ratio", "N", "reference_safety_factor", "accuracy_limit",
               "accuracy_limit_upper", "chaos_floor", "sensitivity_floor",
               "richardson_first_order", "observed_order",
               "richardson_observed", "margin_max_deviation", "margin_agrees_to_roundoff",
-              "dt_limit", "duration", "interval")
+              "dt_limit", "duration", "interval", "reference_mean_stress", "reference_sigma_dev")
 
 TABLE_COLUMNS = ["kv", "ratio", "N", "safety_factor", "neighbour_margin", "wall_s", "steps",
-                 "rel_error", "flagged"]
+                 "rel_error_mean", "rel_error_dev", "rel_error", "step_check_change", "flagged"]
 
 
 def combine(cases: Sequence[xr.Dataset], main_n: int) -> xr.Dataset:
@@ -484,8 +596,9 @@ def combine(cases: Sequence[xr.Dataset], main_n: int) -> xr.Dataset:
 
 
 def table(ds: xr.Dataset) -> pd.DataFrame:
-    """results/tables/runtime_vs_error.csv: one row per setting (perturbed runs left out);
-    ``flagged``: the run is flagged (floedem.flags.FLAGS)."""
+    """results/tables/runtime_vs_error.csv: one row per setting (perturbed runs left out):
+    the errors of :func:`rel_errors` (``rel_error`` their larger), the half-step check's
+    change and the experiment's ``flagged``."""
     df = pd.DataFrame({c: ds[c].values for c in TABLE_COLUMNS if c != "flagged"})
     df["flagged"] = run_flagged(ds)
     df = df[ds["kind"].values != "perturbed"]
@@ -496,13 +609,11 @@ def table(ds: xr.Dataset) -> pd.DataFrame:
 
 
 def run_flagged(ds: xr.Dataset) -> np.ndarray:
-    """Per run of the combined study: flagged (any of floedem.flags.FLAGS)."""
-    from .flags import FLAGS
-
-    if "chatter_flagged" not in ds:
+    """Per run of the combined study: the experiment's ``flagged`` (floedem.flags.is_flagged)."""
+    if "flagged" not in ds:
         raise ValueError("the study records no flags (made by an older floedem): rebuild it "
                          "(snakemake -j2 benchmarks)")
-    return np.any([ds[name].values.astype(bool) for name in FLAGS if name in ds], axis=0)
+    return ds["flagged"].values.astype(bool)
 
 
 def runs_frame(ds: xr.Dataset) -> pd.DataFrame:
@@ -519,43 +630,133 @@ def cases_frame(ds: xr.Dataset) -> pd.DataFrame:
     return pd.DataFrame({name: ds[f"case_{name}"].values for name in CASE_ATTRS})
 
 
-def chatter_separation(ds: xr.Dataset, threshold: Optional[float] = None) -> dict:
-    """How well a chatter threshold separates the study's runs: every run whose error is
-    above :data:`TOLERANCE` must be flagged, and no run under :data:`QUIET` below its case's
-    accuracy limit. Runs past the limit whose stresses agree by coincidence are counted apart
-    (``coincidental``); flagging them is right."""
-    threshold = CHATTER_THRESHOLD if threshold is None else threshold
+# The runs a flag is judged on: every setting of the study, not its repeats (a margin run
+# agrees with its sweep run to round-off; a perturbed run measures a floor).
+JUDGED_KINDS = ("sweep", "bisection")
+
+
+def judged_runs(ds: xr.Dataset) -> pd.DataFrame:
+    """The runs of the study that a flag is judged on (:data:`JUDGED_KINDS`), with the
+    half-step check at every candidate window as columns ``<name>_w<window>``."""
     df = runs_frame(ds)
-    df = df[df["kind"] != "perturbed"]
-    err, chat = df["rel_error"].values, df["chatter"].values
+    if "window" in ds.coords:
+        for name in _WINDOW_VARS:
+            if name in ds:
+                for k, w in enumerate(ds["window"].values):
+                    df[f"{name}_w{float(w):g}"] = ds[name].values[:, k]
+    # the experiments' flag as one value: the half-step change where the run chatters
+    # (0 where not), infinite above the limit
+    from .step_check import STEP_CHECK_CHATTER
+
+    change = np.where(df["chatter"].values > STEP_CHECK_CHATTER, df["step_check_change"].values, 0.0)
+    df["flag_value"] = np.where(df["safety_factor"].values > 1.0, math.inf, change)
+    return df[df["kind"].isin(JUDGED_KINDS)].reset_index(drop=True)
+
+
+def indicators(ds: xr.Dataset) -> dict:
+    """Candidate indicators of a step past its accuracy limit, each a column of
+    :func:`judged_runs` flagged where it exceeds a threshold: ``chatter`` (the statistic of
+    :func:`check_chatter`), ``step_check`` (the experiment's own half-step check,
+    ``step_check_change``), the half-step check's stress change (``step_change``), failing
+    fraction change (``failing_change``) and kinetic-energy change (``kinetic_change``) at
+    each candidate window (``_w<window>``, of an interval), and the ``safety_factor`` itself
+    (the step against the oscillator limit of eq. 10). Returns name -> (column, description)."""
+    out = {"chatter": ("chatter", "largest chatter fraction after the first interval"),
+           "step_check": ("step_check_change", "half-step check (the experiment's own window)")}
+    if "window" in ds.coords:
+        for w in ds["window"].values:
+            w = float(w)
+            out[f"step_change_w{w:g}"] = (f"window_change_w{w:g}",
+                                          f"stress change at half the step, window {w:g}")
+            out[f"failing_change_w{w:g}"] = (f"window_failing_change_w{w:g}",
+                                             f"failing-fraction change at half the step, window {w:g}")
+            out[f"kinetic_change_w{w:g}"] = (f"window_kinetic_change_w{w:g}",
+                                             f"kinetic-energy change at half the step, window {w:g}")
+    out["safety_factor"] = ("safety_factor", "safety factor (step over the limit of eq. 10)")
+    out["flagged"] = ("flag_value", "the experiments' flag: the half-step check where the run "
+                                    "chatters, or a safety factor above 1 (above_stable_limit)")
+    return out
+
+
+def separation(error, value, threshold: float, tolerance: float = TOLERANCE,
+               quiet: float = QUIET) -> dict:
+    """How a flag ``value > threshold`` separates runs by their ``error``: ``missed`` among
+    the ``n_high`` runs with an error above ``tolerance`` (must be none), ``false_flags``
+    among the ``n_quiet`` runs with an error under ``quiet``. A NaN value (no measurement)
+    counts as not flagged."""
+    err = np.asarray(error, dtype=float)
+    v = np.asarray(value, dtype=float)
+    flagged = np.where(np.isnan(v), False, v > threshold)
+    high, calm = err > tolerance, err < quiet
+    return dict(threshold=float(threshold), missed=int(np.sum(high & ~flagged)),
+                false_flags=int(np.sum(calm & flagged)), n_high=int(np.sum(high)),
+                n_quiet=int(np.sum(calm)))
+
+
+# thresholds of the flag-quality curves: 8 per decade, and each flag's own
+FLAG_QUALITY_THRESHOLDS = np.logspace(-8, 1, 73)
+
+
+def own_thresholds() -> dict:
+    """The thresholds the experiments apply: indicator -> threshold."""
+    from .step_check import STEP_CHECK_THRESHOLD
+
+    return {"chatter": CHATTER_THRESHOLD, "step_check": STEP_CHECK_THRESHOLD, "safety_factor": 1.0,
+            "flagged": STEP_CHECK_THRESHOLD}
+
+
+def flag_quality(ds: xr.Dataset, thresholds: Optional[Sequence[float]] = None) -> pd.DataFrame:
+    """results/tables/flag_quality.csv: for every candidate indicator (:func:`indicators`)
+    and threshold, the misses among the judged runs past the tolerance and the false flags
+    among those under :data:`QUIET` (:func:`separation`, on ``rel_error``: the mean and
+    deviatoric errors, both relative to the reference's mean stress). ``own`` marks the
+    thresholds the experiments apply (:func:`own_thresholds`)."""
+    df = judged_runs(ds)
+    grid = np.asarray(FLAG_QUALITY_THRESHOLDS if thresholds is None else thresholds, dtype=float)
+    own = own_thresholds()
+    rows = []
+    for name, (column, _) in indicators(ds).items():
+        values = df[column].values
+        ts = sorted(set(grid.tolist()) | ({own[name]} if name in own else set()))
+        for t in ts:
+            rows.append(dict(indicator=name, **separation(df["rel_error"].values, values, t),
+                             own=int(name in own and t == own[name])))
+    return pd.DataFrame(rows, columns=["indicator", "threshold", "missed", "false_flags", "n_high",
+                                       "n_quiet", "own"])
+
+
+def flag_summary(ds: xr.Dataset, name: str, column: str, threshold: float) -> dict:
+    """One flag on the judged runs, as columns ``<name>_*`` of the stability table: the
+    threshold, the misses and false flags (:func:`separation`), the false flags under
+    :data:`QUIET` among the runs below their case's accuracy limit (the bisected crossing of
+    the tolerance) alone (``false_flags_below_limit``), the largest value among the quiet
+    runs and the smallest among the runs past the tolerance (a gap where the first is the
+    smaller), the largest error of an unflagged run, and the smallest relative error of the
+    failing fraction among the false flags (``false_flags_failing_min``: above a few percent,
+    every false flag is past the onset, where the failing fraction is wrong)."""
+    df = judged_runs(ds)
+    err, v = df["rel_error"].values, df[column].values
     upper = df["case_accuracy_limit_upper"].values
-    past = np.isfinite(upper) & (df["safety_factor"].values >= upper * (1 - 1e-12))
-    high = err > TOLERANCE
-    quiet = (err < QUIET) & ~past
-    coincidental = (err < QUIET) & past
-    hi_min = float(np.min(chat[high])) if high.any() else math.inf
-    quiet_max = float(np.max(chat[quiet])) if quiet.any() else 0.0
-    missed = high & (chat <= threshold)
-    false_alarm = quiet & (chat > threshold)
-    failing = df["failing_error"].values
-    return dict(
-        chatter_threshold=threshold,
-        chatter_quiet_max=quiet_max,          # largest chatter of an error < 0.5% (below the limit)
-        chatter_high_min=hi_min,              # smallest chatter of an error > 1%
-        chatter_gap=int(quiet_max < hi_min),
-        chatter_suggested=(math.sqrt(quiet_max * hi_min)  # only where a gap exists
-                           if 0 < quiet_max < hi_min < math.inf else math.nan),
-        chatter_missed=int(np.sum(missed)),
-        chatter_false_alarms=int(np.sum(false_alarm)),
-        # flagged with a stress error under 0.5% although the failing fraction is within 2%
-        chatter_false_alarms_failing_ok=int(np.sum(false_alarm & (failing < 0.02))),
-        chatter_false_alarms_failing_min=(float(np.min(failing[false_alarm]))
-                                          if false_alarm.any() else math.nan),
-        chatter_unflagged_max_error=float(np.max(err[chat <= threshold])) if (chat <= threshold).any() else math.nan,
-        chatter_coincidental=int(np.sum(coincidental)),
-        chatter_coincidental_flagged=int(np.sum(coincidental & (chat > threshold))),
-        chatter_ok=int(not missed.any() and not false_alarm.any()),
-    )
+    below = ~(np.isfinite(upper) & (df["safety_factor"].values >= upper * (1 - 1e-12)))
+    sep = separation(err, v, threshold)
+    calm, high = err < QUIET, err > TOLERANCE
+    flagged = np.where(np.isnan(v), False, v > threshold)
+    out = dict(threshold=threshold, missed=sep["missed"], false_flags=sep["false_flags"],
+               n_high=sep["n_high"], n_quiet=sep["n_quiet"],
+               false_flags_below_limit=int(np.sum(calm & below & flagged)),
+               quiet_max=float(np.nanmax(v[calm])) if calm.any() else math.nan,
+               high_min=float(np.nanmin(v[high])) if high.any() else math.nan,
+               unflagged_max_error=float(np.max(err[~flagged])) if (~flagged).any() else math.nan,
+               # the false flags are past the onset when their failing fraction is off
+               false_flags_failing_min=(float(np.min(df["failing_error"].values[calm & flagged]))
+                                        if (calm & flagged).any() else math.nan))
+    out["gap"] = int(out["quiet_max"] < out["high_min"])
+    return {f"{name}_{k}": val for k, val in out.items()}
+
+
+def chatter_separation(ds: xr.Dataset, threshold: Optional[float] = None) -> dict:
+    """:func:`flag_summary` of the chatter flag (default :data:`CHATTER_THRESHOLD`)."""
+    return flag_summary(ds, "chatter", "chatter", CHATTER_THRESHOLD if threshold is None else threshold)
 
 
 # --------------------------------------------------------------------------------------
@@ -786,31 +987,45 @@ def _finite_or_nan(v):
 
 
 def recommend(df: pd.DataFrame, kv: float, main_n: int, margin: float,
-              chatter_limit: Optional[float] = None) -> dict:
-    """The fastest safety factor of the sweep grid whose stress error is under the tolerance
-    for every ratio at the sweep's N, with every smaller grid value under it too (so at or
-    under the accuracy limit), whose chatter stays under ``chatter_limit`` (default: the
-    threshold over :data:`RECOMMEND_MARGIN`; ``math.inf``: stresses only), and which every
-    other N's sweep confirms (all of its safety factors up to this one under the tolerance
-    and the chatter limit)."""
+              chatter_limit: Optional[float] = None, step_limit: Optional[float] = None) -> dict:
+    """The fastest safety factor of the sweep grid whose error (:func:`rel_error`: the mean
+    stress and sigma1', both relative to the mean stress) is under the tolerance for every
+    ratio at the sweep's N, with every smaller grid value under it too (so at or under the
+    accuracy limit), whose chatter stays under ``chatter_limit`` (default: the threshold over
+    :data:`RECOMMEND_MARGIN`: below the onset, where the failing fraction is still right;
+    ``math.inf``: stresses only), which the half-step check does not flag (its change at or
+    under ``step_limit``, default :data:`floedem.step_check.STEP_CHECK_THRESHOLD`, or its
+    chatter at or under :data:`floedem.step_check.STEP_CHECK_CHATTER`), and
+    which every other N's sweep confirms (all of its safety factors up to this one under the
+    same limits)."""
+    from .step_check import STEP_CHECK_CHATTER, STEP_CHECK_THRESHOLD
+
     if chatter_limit is None:
         chatter_limit = CHATTER_THRESHOLD / RECOMMEND_MARGIN
+    if step_limit is None:
+        step_limit = STEP_CHECK_THRESHOLD if math.isfinite(chatter_limit) else math.inf
+
+    def fails(g) -> bool:
+        checked = (g.step_check_change > step_limit) & (g.chatter > STEP_CHECK_CHATTER)
+        return bool(g.rel_error.max() > TOLERANCE or g.chatter.max() > chatter_limit
+                    or checked.any())
+
     d = df[(df.kv == kv) & (df.kind == "sweep") & (df.neighbour_margin == margin)]
     main = d[d.N == main_n]
     n_ratios = main.ratio.nunique()
-    best = dict(sf=math.nan, error=math.nan, chatter=math.nan)
+    best = dict(sf=math.nan, error=math.nan, chatter=math.nan, step_check=math.nan)
     for sf, g in main.groupby("safety_factor"):
         if g.ratio.nunique() < n_ratios:
             continue
-        if g.rel_error.max() > TOLERANCE or g.chatter.max() > chatter_limit:
+        if fails(g):
             break
         others = d[(d.N != main_n) & (d.safety_factor <= sf * (1 + 1e-12))]
-        if len(others) and (others.rel_error.max() > TOLERANCE
-                            or others.chatter.max() > chatter_limit):
+        if len(others) and fails(others):
             break
         every = d[np.isclose(d.safety_factor, sf)]
         best = dict(sf=float(sf), error=float(every.rel_error.max()),
-                    chatter=float(every.chatter.max()))
+                    chatter=float(every.chatter.max()),
+                    step_check=float(every.step_check_change.max()))
     return best
 
 
@@ -826,7 +1041,10 @@ def stability_table(study: xr.Dataset, stab: xr.Dataset, defaults: dict) -> pd.D
     cases = cases_frame(study)
     main_n = int(study.attrs["main_N"])
     margin = float(study.attrs["neighbour_margin"])
-    sep = chatter_separation(study)
+    from .step_check import STEP_CHECK_THRESHOLD
+
+    sep = {**chatter_separation(study),
+           **flag_summary(study, "flag", "flag_value", STEP_CHECK_THRESHOLD)}
     rows = []
     for kv in stab["kv"].values:
         kv = float(kv)
@@ -865,12 +1083,15 @@ def stability_table(study: xr.Dataset, stab: xr.Dataset, defaults: dict) -> pd.D
             sf_fastest_stress_only=fastest["sf"], error_at_fastest=fastest["error"],
             chatter_at_fastest=fastest["chatter"],
             sf_recommended=rec["sf"], error_at_recommended=rec["error"],
-            chatter_at_recommended=rec["chatter"],
+            chatter_at_recommended=rec["chatter"], step_check_at_recommended=rec["step_check"],
             sf_config=d,
             error_at_config=float(at_d.rel_error.max()) if len(at_d) else math.nan,
+            error_mean_at_config=float(at_d.rel_error_mean.max()) if len(at_d) else math.nan,
+            error_dev_at_config=float(at_d.rel_error_dev.max()) if len(at_d) else math.nan,
             chatter_at_config=float(at_d.chatter.max()) if len(at_d) else math.nan,
             flagged=bool(at_d.flagged.any()),
             n_flagged_runs=int(df[(df.kv == kv) & (df.kind != "perturbed")].flagged.sum()),
+            step_check_at_config=float(at_d.step_check_change.max()) if len(at_d) else math.nan,
             large_n=int(stab["large_N"].values[large_sel].max()) if large_sel.any() else 0,
             large_n_status="/".join(sorted(set(stab["large_status"].values[large_sel].tolist()))),
             **sep,

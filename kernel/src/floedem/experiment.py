@@ -15,9 +15,11 @@ import numpy as np
 import xarray as xr
 
 from . import io
-from .convergence import (ChatterWarning, SlipWarning, chatter_message, check_chatter,
-                          check_slip, slip_message)
-from .kernel import Phase, run_phase
+from .convergence import (ChatterWarning, SlipWarning, chatter_message, chatter_statistic,
+                          check_chatter, check_slip, slip_message)
+from .flags import is_flagged
+from .kernel import Phase, State, run_phase
+from .step_check import StepCheckWarning, check_step, half_step_check, step_check_message
 
 ORIENTATIONS = ("x", "y")
 
@@ -46,8 +48,13 @@ class Experiment:
     solver_max_sweeps: int = 200
     solver_relaxation: float = 1.4
     solver_fail_factor: float = 100.0
+    # the half-step check (floedem.step_check) of the final state: about 12% more steps
+    # with five intervals, 4% with fifteen; it sets step_check_flagged
+    step_check: bool = True
 
     def validate(self) -> None:
+        if not isinstance(self.step_check, (bool, np.bool_)):
+            raise ValueError(f"step_check must be True or False, got {self.step_check!r}")
         if self.orientation not in ORIENTATIONS:
             raise ValueError(f"orientation must be 'x' or 'y', got {self.orientation!r}")
         for name in ("e_c", "e_v"):
@@ -120,7 +127,25 @@ def run_experiment(sample: io.Sample, exp: Experiment,
                    progress: Optional[Callable[[str], None]] = None,
                    sample_file: str = "") -> xr.Dataset:
     """Run ``exp`` from the relaxed ``sample`` (:func:`floedem.io.read_sample`) and return the
-    experiment's dataset."""
+    experiment's dataset.
+
+    Flags (attributes, 0 or 1): ``chatter_flagged`` (:func:`floedem.convergence.check_chatter`,
+    with a :class:`~floedem.convergence.ChatterWarning`: past the onset, where the failing
+    fraction is wrong), ``step_check_flagged`` (the half-step check, :mod:`floedem.step_check`,
+    where its measured ``step_check_change`` exceeds its threshold in a run that chatters,
+    with a :class:`~floedem.step_check.StepCheckWarning`;
+    0 when the check is off, ``step_check = 0``), ``above_stable_limit`` (safety factor above
+    1), ``slip_flagged`` (the implicit scheme's, :func:`floedem.convergence.check_slip`), and
+    ``flagged``, the one a product should read (:func:`floedem.flags.is_flagged`): 1 where
+    ``step_check_flagged``, ``above_stable_limit`` or ``slip_flagged`` is set, or, with the
+    check off, ``chatter_flagged`` in their place."""
+    return run_experiment_state(sample, exp, progress, sample_file)[0]
+
+
+def run_experiment_state(sample: io.Sample, exp: Experiment,
+                         progress: Optional[Callable[[str], None]] = None,
+                         sample_file: str = "") -> tuple[xr.Dataset, State]:
+    """:func:`run_experiment`, and the final state (for further checks of the same run)."""
     exp.validate()
     if sample.attrs.get("stage") != "relax":
         raise ValueError(f"experiments start from a relaxed sample, got stage {sample.attrs.get('stage')!r}")
@@ -158,12 +183,14 @@ def run_experiment(sample: io.Sample, exp: Experiment,
         solver_sweeps_mean=res.solver_sweeps_mean, solver_sweeps_max=res.solver_sweeps_max,
         solver_residual_max=res.solver_residual_max,
     )
+    a["step_check"] = int(exp.step_check)
     ds.attrs.update(a)
     ds.attrs.update(io.provenance())
     if exp.scheme == "explicit":
+        # past the accuracy limit the scheme fails silently (docs/model.md, section 6)
         ds.attrs["chatter_flagged"] = int(check_chatter(ds))
-        if ds.attrs["chatter_flagged"]:  # SPEC 6: past the accuracy limit it fails silently
-            warnings.warn(chatter_message(ds), ChatterWarning, stacklevel=2)
+        if ds.attrs["chatter_flagged"]:
+            warnings.warn(chatter_message(ds), ChatterWarning, stacklevel=3)
     else:
         # The implicit normal force is stable at any step: a force that flips between 0 and P*
         # from one step to the next is no sign of instability there (it is still counted).
@@ -171,13 +198,32 @@ def run_experiment(sample: io.Sample, exp: Experiment,
         ds.attrs["chatter_flagged"] = 0
         ds.attrs["slip_flagged"] = int(check_slip(ds))
         if ds.attrs["slip_flagged"]:
-            warnings.warn(slip_message(ds), SlipWarning, stacklevel=2)
+            warnings.warn(slip_message(ds), SlipWarning, stacklevel=3)
+    ds.attrs["step_check_flagged"] = 0
+    if exp.step_check:
+        check = half_step_check(out, phase, res.dt, res.dt_limit, res.interval_steps,
+                                exp.orientation, mean_stress=point_mean_stress(ds))
+        ds.attrs.update(check)
+        ds.attrs["step_check_flagged"] = int(check_step(check["step_check_change"],
+                                                        chatter_statistic(ds)))
+        if ds.attrs["step_check_flagged"]:
+            warnings.warn(step_check_message(ds.attrs), StepCheckWarning, stacklevel=3)
+    ds.attrs["flagged"] = int(is_flagged(ds.attrs))
     for k, snap in enumerate(res.snapshots):
         ds = ds.merge(_snapshot_vars(snap, k))
     if res.snapshots:
         ds["radius"] = xr.Variable(("disk",), state.radius, {"units": "m", "long_name": "disk radius"})
     io.assert_finite(ds)
-    return ds
+    return ds, out
+
+
+def point_mean_stress(ds: xr.Dataset) -> float:
+    """The mean stress (sigma_c + sigma_v) / 2 of the yield-curve point: half the trace of
+    the stress averaged over the intervals after the first (all of them if only one); the
+    scale of the half-step check."""
+    s = np.asarray(ds["stress"].values, dtype=float)
+    s = s[1:] if s.shape[0] > 1 else s
+    return 0.5 * float(np.trace(s.mean(axis=0)))
 
 
 def _snapshot_vars(snap: dict, k: int) -> xr.Dataset:

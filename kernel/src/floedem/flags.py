@@ -1,15 +1,21 @@
 """Flagged experiments: runs whose time step is past its limit (docs/model.md section 6), and
 what every product does with them.
 
-An experiment is *flagged* when either attribute that :func:`floedem.experiment.run_experiment`
-sets on it is 1:
+An experiment is *flagged* (:func:`is_flagged`, its ``flagged`` attribute) when one of the
+flags that :func:`floedem.experiment.run_experiment` sets on it is 1:
 
-- ``chatter_flagged``: its chatter statistic (:func:`floedem.convergence.chatter_statistic`)
-  exceeds :data:`floedem.convergence.CHATTER_THRESHOLD`, past the accuracy limit, where the
-  explicit scheme fails silently (finite, plausible, wrong);
+- ``step_check_flagged``: the half-step check (:mod:`floedem.step_check`) changed its
+  stresses by more than :data:`floedem.step_check.STEP_CHECK_THRESHOLD` in a run that
+  chatters: its step is past the accuracy limit, where the explicit scheme fails silently
+  (finite, plausible, wrong);
 - ``above_stable_limit``: its safety factor exceeds 1, the oscillator limit of eq. (10);
 - ``slip_flagged``: the implicit scheme's own flag, where an experiment ran with it (slip
-  reversals above ``floedem.convergence.SLIP_THRESHOLD``); an absent flag is not set.
+  reversals above ``floedem.convergence.SLIP_THRESHOLD``); an absent flag is not set;
+- ``chatter_flagged`` (its chatter statistic, :func:`floedem.convergence.chatter_statistic`,
+  above :data:`floedem.convergence.CHATTER_THRESHOLD`) flags only an experiment that ran
+  without the half-step check (``step_check = 0``, and files written before it existed). It
+  is reported everywhere, since it says the failing fraction is off, but where the check ran
+  it cries wolf too often to stop a programme (docs/choices.md).
 
 By default every product refuses flagged experiments: :func:`check` raises one
 :class:`FlaggedRunsError` that lists them (file, kv, ratio, orientation, seed, each flag with
@@ -36,7 +42,7 @@ from typing import Iterable, Mapping, Optional, Sequence
 
 import numpy as np
 
-FLAGS = ("chatter_flagged", "above_stable_limit", "slip_flagged")
+FLAGS = ("step_check_flagged", "chatter_flagged", "above_stable_limit", "slip_flagged")
 LABEL = "flagged (time step past its limit)"
 ALLOW_KEY = "experiments.allow_flagged"
 STABILITY_TABLE = "results/tables/stability.csv"
@@ -50,11 +56,15 @@ RUN_VARS = {
     "safety_factor": ("1", "time-step safety factor of the run"),
     "chatter": ("1", "chatter statistic of the run: largest chatter_fraction after the first "
                      "interval"),
+    "step_check_flagged": ("1", "1 where the run's half-step check exceeds its threshold in a "
+                                "run that chatters (floedem.step_check)"),
     "chatter_flagged": ("1", "1 where the run's chatter exceeds the threshold "
                              "(floedem.convergence.CHATTER_THRESHOLD)"),
     "above_stable_limit": ("1", "1 where the run's safety factor exceeds 1 (eq. 10)"),
     "slip_flagged": ("1", "1 where the run's slip reversals exceed the implicit scheme's "
                           "threshold (floedem.convergence.SLIP_THRESHOLD)"),
+    "step_checked": ("1", "1 where the run had the half-step check (then chatter_flagged "
+                          "does not flag it)"),
 }
 
 
@@ -82,19 +92,25 @@ class FlaggedRun:
     seed: int
     safety_factor: float
     chatter: float
+    step_check_flagged: int = 0
     chatter_flagged: int = 0
     above_stable_limit: int = 0
     slip_flagged: int = 0
+    step_checked: int = 0
 
     @property
     def flagged(self) -> bool:
-        return bool(self.chatter_flagged or self.above_stable_limit or self.slip_flagged)
+        return _flagged(self.step_checked, self.step_check_flagged, self.chatter_flagged,
+                        self.above_stable_limit, self.slip_flagged)
 
     def describe(self) -> str:
         from .convergence import CHATTER_THRESHOLD
 
         why = []
-        if self.chatter_flagged:
+        if self.step_check_flagged:
+            why.append("step_check_flagged = 1 (the stresses changed at half the step, "
+                       "floedem.step_check.STEP_CHECK_THRESHOLD)")
+        if self.chatter_flagged and not self.step_checked:
             why.append(f"chatter_flagged = 1 (chatter fraction {self.chatter:.3g} > threshold "
                        f"{CHATTER_THRESHOLD:.3g})")
         if self.above_stable_limit:
@@ -107,9 +123,17 @@ class FlaggedRun:
                 f"{self.orientation}, seed {self.seed}: " + "; ".join(why))
 
 
+def _flagged(step_checked, step_check_flagged, chatter_flagged, above_stable_limit,
+             slip_flagged) -> bool:
+    """The one rule: the half-step check where it ran, the chatter flag where it did not."""
+    step = step_check_flagged if step_checked else chatter_flagged
+    return bool(step or above_stable_limit or slip_flagged)
+
+
 def is_flagged(attrs: Mapping) -> bool:
-    """True if either flag of an experiment's attributes is set (absent flags: not set)."""
-    return any(int(attrs.get(name, 0)) for name in FLAGS)
+    """True if an experiment's attributes carry a flag that flags it (absent flags: not set;
+    ``step_check`` says whether the half-step check ran)."""
+    return _flagged(*(int(attrs.get(name, 0)) for name in ("step_check", *FLAGS)))
 
 
 def _source(ds, source: Optional[str]) -> str:
@@ -134,7 +158,8 @@ def runs_of(ds, source: Optional[str] = None) -> list:
         return [FlaggedRun(src, float(v["kv"][k]), float(v["ratio"][k]),
                            str(v["orientation"][k]), int(v["seed"][k]),
                            float(v["safety_factor"][k]), float(v["chatter"][k]),
-                           *(int(v[name][k]) if name in v else 0 for name in FLAGS))
+                           *(int(v[name][k]) if name in v else 0
+                             for name in (*FLAGS, "step_checked")))
                 for k in range(ds.sizes["run"])]
     from .convergence import chatter_statistic
 
@@ -144,7 +169,8 @@ def runs_of(ds, source: Optional[str] = None) -> list:
     chatter = chatter_statistic(ds) if "chatter_fraction" in ds else math.nan
     return [FlaggedRun(src, float(a["kv"]), round(float(a["e_v"]) / float(a["e_c"]), 9),
                        str(a["orientation"]), int(a["seed"]), float(a["safety_factor"]),
-                       chatter, *(int(a.get(name, 0)) for name in FLAGS))]
+                       chatter, *(int(a.get(name, 0)) for name in FLAGS),
+                       step_checked=int(a.get("step_check", 0)))]
 
 
 def flagged_runs(datasets: Iterable, sources: Optional[Sequence[str]] = None) -> list:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import datetime as _dt
 import errno
+import hashlib
 import os
 import platform
 import secrets
@@ -178,6 +179,7 @@ def write_sample(sample: Sample, path) -> Path:
             var[...] = a
         nc.setncatts(dict(time=float(state.time), pressure_prev=float(state.pressure_prev),
                           **sample.attrs))
+        nc.setncattr(ATTRIBUTES_CHECKSUM, attributes_checksum(nc))
     return Path(path)
 
 
@@ -190,7 +192,8 @@ def read_sample(path) -> Sample:
 
     with _reading(path, "its header"), netCDF4.Dataset(path) as nc:
         nc.set_auto_mask(False)
-        attrs = {k: nc.getncattr(k) for k in nc.ncattrs()}
+        _check_attributes(path, nc)
+        attrs = {k: nc.getncattr(k) for k in nc.ncattrs() if k != ATTRIBUTES_CHECKSUM}
         for name in ("x", "radius", "cell", "time", "pressure_prev"):
             if name not in nc.variables and name not in attrs:
                 raise ValueError(f"{path}: not a floedem sample (no {name!r})")
@@ -308,9 +311,52 @@ SAMPLE_HISTORY = {
 _STATE_DTYPES = {"pairs": np.int32, "shifts": np.int32, "fstate": np.int8}
 
 
+# The global attribute that holds the checksum of every other attribute of a file, global
+# and per variable, as netCDF stores them (HDF5's Fletcher-32 covers the variables' data, not
+# the attributes: an experiment's kv, rates and seed, a variable's units or fill value).
+ATTRIBUTES_CHECKSUM = "attributes_checksum"
+
+
+def attributes_checksum(nc) -> str:
+    """The checksum of every attribute of the open netCDF4 file ``nc`` (all but
+    :data:`ATTRIBUTES_CHECKSUM`): numbers by their float64 bytes, text as text."""
+    h = hashlib.sha256()
+    items = [("", k, nc.getncattr(k)) for k in nc.ncattrs() if k != ATTRIBUTES_CHECKSUM]
+    items += [(name, k, var.getncattr(k)) for name, var in nc.variables.items()
+              for k in var.ncattrs()]
+    for owner, key, value in sorted(items, key=lambda t: (t[0], t[1])):
+        a = np.atleast_1d(np.asarray(value))
+        if a.dtype.kind in "biuf":
+            raw = np.ascontiguousarray(a, dtype=np.float64).tobytes()
+        else:
+            raw = "\x1f".join(str(x) for x in a.ravel()).encode()
+        h.update(f"{owner}/{key}\x1e".encode() + raw + b"\x1d")
+    return h.hexdigest()[:32]
+
+
+def sign_attributes(path) -> None:
+    """Store the checksum of the attributes of the netCDF file at ``path`` in it."""
+    import netCDF4
+
+    with netCDF4.Dataset(path, "a") as nc:
+        nc.setncattr(ATTRIBUTES_CHECKSUM, attributes_checksum(nc))
+
+
+def _check_attributes(path, nc) -> None:
+    """Refuse a file whose attributes do not match their checksum (files written before the
+    checksum existed have none: their variables' checksums are missing too, and
+    :func:`_warn_unchecked` says so)."""
+    if ATTRIBUTES_CHECKSUM not in nc.ncattrs():
+        return
+    if str(nc.getncattr(ATTRIBUTES_CHECKSUM)) != attributes_checksum(nc):
+        raise DamagedFileError(f"{path}: damaged file: its attributes do not match their "
+                               f"checksum ({ATTRIBUTES_CHECKSUM}); rebuild it")
+
+
 def write_atomic(ds: "xr.Dataset", path) -> Path:
     """Write ``ds`` as netCDF4 to ``path`` via a temporary file in the same folder, every
-    variable but the scalars with its Fletcher-32 checksum (HDF5 has none for scalars)."""
+    variable but the scalars with its Fletcher-32 checksum (HDF5 has none for scalars) and
+    the global attributes with theirs (:func:`attributes_checksum`)."""
     ds = ds.copy(deep=False)
     for var in ds.variables.values():
         if var.ndim:
@@ -319,16 +365,28 @@ def write_atomic(ds: "xr.Dataset", path) -> Path:
             var.encoding["fletcher32"] = True
     with _atomic(path) as tmp:
         ds.to_netcdf(tmp, format="NETCDF4", engine="netcdf4")
+        sign_attributes(tmp)
     return Path(path)
 
 
 def open_dataset(path) -> "xr.Dataset":
     """Load a floedem netCDF file fully into memory (the file is closed on return); a damaged
     one is a :class:`DamagedFileError` naming it."""
+    import netCDF4
     import xarray as xr
 
+    with _reading(path, "its header"), netCDF4.Dataset(path) as nc:
+        _check_attributes(path, nc)
     with _reading(path, "its header or data"), xr.open_dataset(path, engine="netcdf4") as ds:
         ds = ds.load()
+    ds.attrs.pop(ATTRIBUTES_CHECKSUM, None)
+    # A damaged chunk index reads as chunks never written, which HDF5 fills with the fill
+    # value (NaN) without any checksum to fail; floedem writes no NaN where it does not say so.
+    for name, var in ds.variables.items():
+        if (var.dtype.kind == "f" and var.attrs.get("missing") != "allowed"
+                and not np.all(np.isfinite(var.values))):
+            raise DamagedFileError(f"{path}: damaged file: variable {name!r} reads non-finite "
+                                   "values where none were written; rebuild it")
     # (xarray keeps no encoding for index coordinates: judged by the other variables)
     _warn_unchecked(path, [name for name, var in ds.variables.items()
                            if var.ndim and var.encoding.get("fletcher32") is False])
