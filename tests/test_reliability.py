@@ -16,7 +16,7 @@ import pytest
 import xarray as xr
 import yaml
 
-from floedem import io
+from floedem import io, variables
 
 
 # --- every output has the mode a plain open(path, "w") gives under the umask ---------------
@@ -323,7 +323,7 @@ def test_a_non_finite_sample_attribute_is_never_written(tmp_path, small_stages):
 
 def _state_arrays(sample):
     s = sample.state
-    out = {k: getattr(s, k) for k in io.STATE_VARS if getattr(s, k) is not None}
+    out = {k: getattr(s, k) for k in variables.STATE if getattr(s, k) is not None}
     out.update({f"compaction_{k}": v for k, v in sample.history.items()})
     out.update(time=np.float64(s.time), pressure_prev=np.float64(s.pressure_prev))
     return out

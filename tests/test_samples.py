@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from floedem import io, run_phase, samples
+from floedem import io, run_phase, samples, variables
 from floedem.experiment import Experiment
 
 
 def arrays_equal(a: io.Sample, b: io.Sample) -> bool:
     """Every array of two samples, bit for bit (state and compaction history)."""
     def arrays(s):
-        out = {k: getattr(s.state, k) for k in io.STATE_VARS if getattr(s.state, k) is not None}
+        out = {k: getattr(s.state, k) for k in variables.STATE if getattr(s.state, k) is not None}
         out.update({f"compaction_{k}": v for k, v in s.history.items()})
         return out
     a, b = arrays(a), arrays(b)
@@ -82,7 +82,7 @@ def test_relaxed_sample_is_at_rest(small_prep, small_stages):
     assert speed.max() <= small_prep.rest_speed
     # relaxation keeps the geometry: same area fraction as the compacted sample
     assert sample.attrs["area_fraction"] == pytest.approx(small_stages["compact"].attrs["area_fraction"])
-    assert set(sample.history) == set(io.SAMPLE_HISTORY)
+    assert set(sample.history) == set(variables.SAMPLE_HISTORY)
 
 
 @pytest.mark.parametrize("stage", samples.STAGES)

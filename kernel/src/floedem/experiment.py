@@ -14,7 +14,7 @@ from typing import Callable, Optional
 import numpy as np
 import xarray as xr
 
-from . import io
+from . import io, variables
 from .convergence import (ChatterWarning, SlipWarning, chatter_message, check_chatter,
                           check_slip, slip_message)
 from .kernel import Phase, run_phase
@@ -72,50 +72,6 @@ class Experiment:
         )
 
 
-_INTERVAL_VARS = {
-    "time": (("interval",), "s", "end of the averaging interval"),
-    "stress": (("interval", "i", "j"), "N m-1", "average stress tensor (compression positive)"),
-    "stress_normal": (("interval", "i", "j"), "N m-1", "average stress tensor, normal-force part"),
-    "stress_tangential": (("interval", "i", "j"), "N m-1",
-                          "average stress tensor, tangential-force part"),
-    "contacts": (("interval",), "1", "mean number of contacts"),
-    "coordination": (("interval",), "1", "mean coordination number 2 contacts / N"),
-    "failing_fraction": (("interval",), "1", "fraction of contacts at the plastic limit"),
-    "chatter": (("interval",), "1",
-                "mean number per step of contacts whose normal force flipped between 0 and P*"),
-    "chatter_fraction": (("interval",), "1", "chatter over the mean number of contacts"),
-    "kinetic_energy": (("interval",), "J", "mean kinetic energy (peculiar and rotational)"),
-    "area_fraction": (("interval",), "1", "area fraction at the interval end"),
-    "cell": (("interval", "axis"), "m", "cell side lengths at the interval end"),
-    # the contact network at the interval end (results/README.md)
-    "overlaps": (("interval",), "1",
-                 "overlapping pairs (centre distance below r_i + r_j) at the interval end"),
-    "unloaded_overlaps": (("interval",), "1",
-                          "overlapping pairs at the interval end with no normal force: "
-                          "separating, so eq. (4) gives none at the end state"),
-    "overlap_mean": (("interval",), "1",
-                     "mean overlap r_i + r_j - distance of the overlapping pairs at the "
-                     "interval end, over the sample's mean diameter (0 if none)"),
-    "open_area": (("interval",), "m2",
-                  "void area at the interval end: cell area minus disk areas plus the "
-                  "pairwise lens areas"),
-    "open_area_fraction": (("interval",), "1", "open_area over the cell area"),
-}
-
-# the implicit scheme's solver, per interval (floedem.kernel.Phase.scheme = "implicit")
-_IMPLICIT_VARS = {
-    "solver_sweeps": (("interval",), "1", "mean number of solver sweeps per step"),
-    "solver_sweeps_max": (("interval",), "1", "most solver sweeps in one step"),
-    "solver_residual": (("interval",), "1",
-                        "largest final solver residual of a step, in units of P*"),
-    "slip_reversal": (("interval",), "1",
-                      "mean number per step of contacts whose tangential force jumped from "
-                      "one Coulomb cap to the opposite one"),
-    "slip_reversal_fraction": (("interval",), "1",
-                               "slip_reversal over the mean number of contacts"),
-}
-
-
 def run_experiment(sample: io.Sample, exp: Experiment,
                    progress: Optional[Callable[[str], None]] = None,
                    sample_file: str = "") -> xr.Dataset:
@@ -138,7 +94,7 @@ def run_experiment(sample: io.Sample, exp: Experiment,
     out, res = run_phase(state, phase, report)
     wall = _time.perf_counter() - t0
     iv = res.intervals
-    names = {**_INTERVAL_VARS, **(_IMPLICIT_VARS if exp.scheme == "implicit" else {})}
+    names = {**variables.INTERVAL, **(variables.IMPLICIT if exp.scheme == "implicit" else {})}
     data = {name: xr.Variable(dims, iv[name], {"units": u, "long_name": ln})
             for name, (dims, u, ln) in names.items()}
     ds = xr.Dataset(data, coords={"i": ["x", "y"], "j": ["x", "y"], "axis": ["x", "y"]})

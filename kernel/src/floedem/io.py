@@ -25,28 +25,10 @@ import numpy as np
 
 from . import __version__
 from .kernel import KERNEL_HASH, BUILD_FLAGS, State, validate_state
+from .variables import SAMPLE_HISTORY, STATE
 
 if TYPE_CHECKING:
     import xarray as xr
-
-# variables of a stored state: name -> (dims, units, long_name)
-STATE_VARS = {
-    "x": (("disk", "axis"), "m", "disk centre position"),
-    "v": (("disk", "axis"), "m s-1", "peculiar velocity at the half step"),
-    "omega": (("disk",), "rad s-1", "angular velocity at the half step"),
-    "radius": (("disk",), "m", "disk radius"),
-    "mass": (("disk",), "kg", "disk mass (unit thickness)"),
-    "inertia": (("disk",), "kg m2", "moment of inertia about the disk centre"),
-    "cell": (("axis",), "m", "periodic cell side length"),
-    "pairs": (("pair", "pair_end"), "1", "near-neighbour pair (disk indices i < j)"),
-    "shifts": (("pair", "pair_end"), "1", "periodic image of disk j, in cell lengths"),
-    "ft": (("pair",), "N", "tangential contact force history (on j along t)"),
-    "fstate": (("pair",), "1", "normal force state: 0 none, 1 creeping, 2 failing"),
-    "disp": (("disk", "axis"), "m", "peculiar displacement since the last neighbour refresh"),
-    "growth": (("axis",), "1", "growth of space since the last neighbour refresh"),
-    "fn": (("pair",), "N", "normal contact force of the last implicit step (solver warm start)"),
-}
-
 
 def provenance() -> dict:
     """Attributes every output records: which kernel and package made it, and when."""
@@ -144,7 +126,7 @@ def write_sample(sample: Sample, path) -> Path:
     variable with its Fletcher-32 checksum (netCDF then refuses to read damaged data)."""
     import netCDF4
 
-    _check_finite({name: getattr(sample.state, name) for name in STATE_VARS}, "variable")
+    _check_finite({name: getattr(sample.state, name) for name in STATE}, "variable")
     _check_finite(sample.history, "compaction history")
     _check_finite({k: np.asarray(v) for k, v in sample.attrs.items()
                    if isinstance(v, (float, np.floating))}, "attribute")
@@ -166,8 +148,8 @@ def write_sample(sample: Sample, path) -> Path:
                 var = nc.createVariable(dim, str, (dim,), fletcher32=True)
                 var[:] = np.array(labels, dtype=object)
         variables = [(name, getattr(state, name), dims, units, long_name)
-                     for name, (dims, units, long_name) in STATE_VARS.items()]
-        variables += [(f"compaction_{name}", a, ("compaction_interval",)) + SAMPLE_HISTORY[name]
+                     for name, (dims, units, long_name) in STATE.items()]
+        variables += [(f"compaction_{name}", a, *SAMPLE_HISTORY[name])
                       for name, a in sample.history.items()]
         for name, a, dims, units, long_name in variables:
             if a is None:
@@ -201,7 +183,7 @@ def read_sample(path) -> Sample:
         unchecked = [name for name, var in nc.variables.items()
                      if var.ndim and not var.filters()["fletcher32"]]
     _warn_unchecked(path, unchecked)
-    kw = {name: _state_array(path, name, arrays[name]) for name in STATE_VARS if name in arrays}
+    kw = {name: _state_array(path, name, arrays[name]) for name in STATE if name in arrays}
     _check_sample_fields(path, kw, attrs)
     try:
         state = State(time=float(attrs.pop("time")), pressure_prev=float(attrs.pop("pressure_prev")),
@@ -295,15 +277,6 @@ def _check_sample_fields(path, arrays: dict, attrs: dict) -> None:
 def _is_integer(v) -> bool:
     return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
 
-
-# the compaction history of a sample: name -> (units, long_name) of compaction_<name>
-SAMPLE_HISTORY = {
-    "time": ("s", "end of compaction interval"),
-    "pressure": ("N m-1", "interval mean pressure (sigma_xx + sigma_yy) / 2 during compaction"),
-    "area_fraction": ("1", "area fraction at the interval end during compaction"),
-    "coordination": ("1", "interval mean coordination number during compaction"),
-    "kinetic_energy": ("J", "kinetic energy at the interval end during compaction"),
-}
 
 _STATE_DTYPES = {"pairs": np.int32, "shifts": np.int32, "fstate": np.int8}
 

@@ -1,0 +1,166 @@
+"""The registry of the netCDF variables floedem writes: per kind of file, name ->
+:class:`Var` (dims, units, long_name).
+
+Every writer takes the dimensions and the attributes ``units`` and ``long_name`` of its
+variables from here, so that a variable is described once and ``results/README.md`` can be
+checked against one table. The groups:
+
+- :data:`STATE`: a stored state (the disks and their contact history) in every sample file;
+- :data:`SAMPLE_HISTORY`: a sample's compaction history, stored as ``compaction_<name>``;
+- :data:`INTERVAL` and :data:`IMPLICIT`: the per-interval averages of an experiment (the
+  second only for the implicit scheme);
+- :data:`POINT`: the yield-curve point of an experiment, the variables of a yield-curve file
+  (:func:`floedem.analysis.assemble` adds ``_raw``, ``_std``, ... beside them);
+- :data:`SENSITIVITY_RUN` and :data:`SENSITIVITY_VARIANT`: the model-sensitivity study's
+  per-run scalars of a variant and its per-run deviatoric stresses.
+
+A new kind of file adds its own group (a module-level dict of :class:`Var`, named in
+:data:`GROUPS`); a name may appear in several groups, with the dims of each file.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+
+class Var(NamedTuple):
+    """One netCDF variable: its dimensions, ``units`` and ``long_name`` (unpacks as a tuple)."""
+
+    dims: tuple
+    units: str
+    long_name: str
+
+    @property
+    def attrs(self) -> dict:
+        """The attributes written with the variable."""
+        return {"units": self.units, "long_name": self.long_name}
+
+
+STATE = {
+    "x": Var(("disk", "axis"), "m", "disk centre position"),
+    "v": Var(("disk", "axis"), "m s-1", "peculiar velocity at the half step"),
+    "omega": Var(("disk",), "rad s-1", "angular velocity at the half step"),
+    "radius": Var(("disk",), "m", "disk radius"),
+    "mass": Var(("disk",), "kg", "disk mass (unit thickness)"),
+    "inertia": Var(("disk",), "kg m2", "moment of inertia about the disk centre"),
+    "cell": Var(("axis",), "m", "periodic cell side length"),
+    "pairs": Var(("pair", "pair_end"), "1", "near-neighbour pair (disk indices i < j)"),
+    "shifts": Var(("pair", "pair_end"), "1", "periodic image of disk j, in cell lengths"),
+    "ft": Var(("pair",), "N", "tangential contact force history (on j along t)"),
+    "fstate": Var(("pair",), "1", "normal force state: 0 none, 1 creeping, 2 failing"),
+    "disp": Var(("disk", "axis"), "m", "peculiar displacement since the last neighbour refresh"),
+    "growth": Var(("axis",), "1", "growth of space since the last neighbour refresh"),
+    "fn": Var(("pair",), "N", "normal contact force of the last implicit step (solver warm start)"),
+}
+
+# keyed by <name>; the file's variable is compaction_<name>
+_COMPACTION = ("compaction_interval",)
+SAMPLE_HISTORY = {
+    "time": Var(_COMPACTION, "s", "end of compaction interval"),
+    "pressure": Var(_COMPACTION, "N m-1",
+                    "interval mean pressure (sigma_xx + sigma_yy) / 2 during compaction"),
+    "area_fraction": Var(_COMPACTION, "1", "area fraction at the interval end during compaction"),
+    "coordination": Var(_COMPACTION, "1", "interval mean coordination number during compaction"),
+    "kinetic_energy": Var(_COMPACTION, "J", "kinetic energy at the interval end during compaction"),
+}
+
+INTERVAL = {
+    "time": Var(("interval",), "s", "end of the averaging interval"),
+    "stress": Var(("interval", "i", "j"), "N m-1", "average stress tensor (compression positive)"),
+    "stress_normal": Var(("interval", "i", "j"), "N m-1",
+                         "average stress tensor, normal-force part"),
+    "stress_tangential": Var(("interval", "i", "j"), "N m-1",
+                             "average stress tensor, tangential-force part"),
+    "contacts": Var(("interval",), "1", "mean number of contacts"),
+    "coordination": Var(("interval",), "1", "mean coordination number 2 contacts / N"),
+    "failing_fraction": Var(("interval",), "1", "fraction of contacts at the plastic limit"),
+    "chatter": Var(("interval",), "1",
+                   "mean number per step of contacts whose normal force flipped between 0 and P*"),
+    "chatter_fraction": Var(("interval",), "1", "chatter over the mean number of contacts"),
+    "kinetic_energy": Var(("interval",), "J", "mean kinetic energy (peculiar and rotational)"),
+    "area_fraction": Var(("interval",), "1", "area fraction at the interval end"),
+    "cell": Var(("interval", "axis"), "m", "cell side lengths at the interval end"),
+    # the contact network at the interval end (results/README.md)
+    "overlaps": Var(("interval",), "1",
+                    "overlapping pairs (centre distance below r_i + r_j) at the interval end"),
+    "unloaded_overlaps": Var(("interval",), "1",
+                             "overlapping pairs at the interval end with no normal force: "
+                             "separating, so eq. (4) gives none at the end state"),
+    "overlap_mean": Var(("interval",), "1",
+                        "mean overlap r_i + r_j - distance of the overlapping pairs at the "
+                        "interval end, over the sample's mean diameter (0 if none)"),
+    "open_area": Var(("interval",), "m2",
+                     "void area at the interval end: cell area minus disk areas plus the "
+                     "pairwise lens areas"),
+    "open_area_fraction": Var(("interval",), "1", "open_area over the cell area"),
+}
+
+# the implicit scheme's solver, per interval (floedem.kernel.Phase.scheme = "implicit")
+IMPLICIT = {
+    "solver_sweeps": Var(("interval",), "1", "mean number of solver sweeps per step"),
+    "solver_sweeps_max": Var(("interval",), "1", "most solver sweeps in one step"),
+    "solver_residual": Var(("interval",), "1",
+                           "largest final solver residual of a step, in units of P*"),
+    "slip_reversal": Var(("interval",), "1",
+                         "mean number per step of contacts whose tangential force jumped from "
+                         "one Coulomb cap to the opposite one"),
+    "slip_reversal_fraction": Var(("interval",), "1",
+                                  "slip_reversal over the mean number of contacts"),
+}
+
+# the yield-curve point (floedem.analysis.yield_point), as the mean over the runs of a
+# (curve, ratio) in a yield-curve file
+_CURVE_RATIO = ("curve", "ratio")
+POINT = {
+    "sigma_c": Var(_CURVE_RATIO, "N m-1", "principal stress on the constant-strain-rate axis"),
+    "sigma_v": Var(_CURVE_RATIO, "N m-1", "principal stress on the variable-strain-rate axis"),
+    "sigma_dev": Var(_CURVE_RATIO, "N m-1", "deviatoric principal stress (sigma_c - sigma_v)/2"),
+    "sigma_c_normal": Var(_CURVE_RATIO, "N m-1", "normal-force part of sigma_c"),
+    "sigma_v_normal": Var(_CURVE_RATIO, "N m-1", "normal-force part of sigma_v"),
+    "sigma_dev_normal": Var(_CURVE_RATIO, "N m-1",
+                            "normal-force part of the deviatoric principal stress"),
+    "sigma_c_tangential": Var(_CURVE_RATIO, "N m-1", "tangential-force part of sigma_c"),
+    "sigma_v_tangential": Var(_CURVE_RATIO, "N m-1", "tangential-force part of sigma_v"),
+    "sigma_dev_tangential": Var(_CURVE_RATIO, "N m-1",
+                                "tangential-force part of the deviatoric principal stress"),
+    "angle": Var(_CURVE_RATIO, "degree", "rotation of the principal stress axes from the x/y axes"),
+    "failing_fraction": Var(_CURVE_RATIO, "1", "fraction of contacts at the plastic limit P*"),
+    "coordination": Var(_CURVE_RATIO, "1", "coordination number 2 contacts / N"),
+    "sigma_c_last": Var(_CURVE_RATIO, "N m-1", "sigma_c of the last averaging interval alone"),
+    "sigma_v_last": Var(_CURVE_RATIO, "N m-1", "sigma_v of the last averaging interval alone"),
+    "sigma_dev_last": Var(_CURVE_RATIO, "N m-1",
+                          "deviatoric principal stress of the last interval alone"),
+    "e_c": Var(_CURVE_RATIO, "s-1", "constant principal strain rate (convergence positive)"),
+    "e_v": Var(_CURVE_RATIO, "s-1", "variable principal strain rate (convergence positive)"),
+}
+
+# the per-run scalars a sensitivity variant keeps from each experiment's attributes
+_SEED_ORIENTATION = ("seed", "orientation")
+SENSITIVITY_RUN = {
+    "dt": Var(_SEED_ORIENTATION, "s", "time step"),
+    "steps": Var(_SEED_ORIENTATION, "1", "time steps"),
+    "chatter_flagged": Var(_SEED_ORIENTATION, "1",
+                           "1 where the experiment flagged chatter (past the step limit)"),
+    "wall_time_s": Var(_SEED_ORIENTATION, "s", "kernel wall time of the experiment"),
+}
+
+# the sensitivity study's per-run deviatoric stress of every variant, sigma_dev_<part>
+_VARIANT_RUN = ("variant", "seed", "orientation")
+SENSITIVITY_VARIANT = {
+    "sigma_dev_normal": Var(_VARIANT_RUN, "N m-1", "normal-force part of the deviatoric "
+                            "principal stress (sigma_c - sigma_v)/2"),
+    "sigma_dev_tangential": Var(_VARIANT_RUN, "N m-1", "tangential-force part of the "
+                                "deviatoric principal stress (sigma_c - sigma_v)/2"),
+    "sigma_dev_total": Var(_VARIANT_RUN, "N m-1",
+                           "deviatoric principal stress (sigma_c - sigma_v)/2"),
+}
+
+GROUPS = {
+    "state": STATE,
+    "sample_history": SAMPLE_HISTORY,
+    "interval": INTERVAL,
+    "implicit": IMPLICIT,
+    "point": POINT,
+    "sensitivity_run": SENSITIVITY_RUN,
+    "sensitivity_variant": SENSITIVITY_VARIANT,
+}
