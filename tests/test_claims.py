@@ -11,7 +11,7 @@ import xarray as xr
 
 from floedem import analysis as an
 from floedem import claims as cl
-from test_analysis import make_experiment
+from yield_data import make_experiment
 
 PSTAR = 0.00625
 E_C = 0.02

@@ -12,7 +12,7 @@ import pytest
 
 from floedem import analysis as an
 from floedem import flags
-from test_analysis import PSTAR, ellipse_set, make_experiment
+from yield_data import PSTAR, ellipse_set, make_experiment
 
 TIMING = [{"kv": 25, "duration": 0.1, "interval": 0.02, "safety_factor": 0.3},
           {"kv": 100, "duration": 0.1, "interval": 0.02, "safety_factor": 0.2},
@@ -525,8 +525,8 @@ def test_the_sensitivity_study_refuses_flagged_runs_or_marks_them(small_stages):
     loud = Experiment(kv=100.0, duration=0.006, interval=0.002, safety_factor=2.0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ChatterWarning)
-        default = sens.run_variant({1: sample}, quiet, log=lambda m: None)
-        bad = sens.run_variant({1: sample}, loud, inertia_factor=2.0, log=lambda m: None)
+        default = sens.run_variant({1: sample}, quiet)
+        bad = sens.run_variant({1: sample}, loud, inertia_factor=2.0)
     assert list(bad["run_above_stable_limit"].values) == [1, 1]
     assert list(bad["run_orientation"].values) == ["x", "y"]
     assert not default["run_chatter_flagged"].values.any()

@@ -13,7 +13,7 @@ from floedem import analysis as an
 from floedem import plots
 
 sys.path.insert(0, str(Path(__file__).parent))
-from test_analysis import PSTAR, ellipse_set, make_experiment  # noqa: E402
+from yield_data import PSTAR, ellipse_set, make_experiment  # noqa: E402
 
 
 def check_figure(paths, name):

@@ -2,6 +2,7 @@
 stress arms, the averaging windows, the moment of inertia reaching the kernel, the table."""
 
 import dataclasses
+import logging
 import math
 from pathlib import Path
 
@@ -222,11 +223,14 @@ def test_bad_inertia_factor():
             sens.scaled_inertia(state, bad)
 
 
-def test_run_variant_scales_the_inertia_and_keeps_the_default(small_stages):
+def test_run_variant_scales_the_inertia_and_keeps_the_default(small_stages, caplog):
     sample = small_stages["relax"]
     exp = Experiment(e_v=-0.02, duration=0.006, interval=0.002)
-    base = sens.run_variant({1: sample}, exp, log=lambda m: None)
-    heavy = sens.run_variant({1: sample}, exp, inertia_factor=2.0, log=lambda m: None)
+    with caplog.at_level(logging.INFO, logger="floedem.sensitivity"):
+        base = sens.run_variant({1: sample}, exp)
+    assert [r.getMessage().split(":")[0] for r in caplog.records] == \
+        ["seed 1, orientation x", "seed 1, orientation y"]
+    heavy = sens.run_variant({1: sample}, exp, inertia_factor=2.0)
     for b, o in enumerate(("x", "y")):
         ref = run_experiment(sample, dataclasses.replace(exp, orientation=o))
         assert np.array_equal(base["stress"].values[0, b], ref["stress"].values)

@@ -13,7 +13,10 @@ with job_log(snakemake.log[0]) as log:
                   snakemake.params.curve_key, times=snakemake.params.times,
                   allow_flagged=policy["allow"],
                   advice=Advice.from_config(policy["timing"], policy["stability"]))
-    yc.attrs.update(io.provenance())
+    # kernel_hash stays the experiments' list (assemble); this process's own kernel beside it
+    own = io.provenance()
+    yc.attrs.update({k: v for k, v in own.items() if k != "kernel_hash"},
+                    aggregate_kernel_hash=own["kernel_hash"])
     io.write_atomic(yc, snakemake.output[0])
     log(f"{set_name}: curves {list(yc['curve'].values)}, ratios {list(yc['ratio'].values)}, "
         f"{yc.attrs['flagged_experiments']} flagged experiments")

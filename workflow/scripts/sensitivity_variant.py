@@ -15,6 +15,6 @@ with job_log(snakemake.log[0]) as log:
     ds = sensitivity.run_variant(by_seed, Experiment(**snakemake.params.experiment),
                                  orientations=v["orientations"],
                                  inertia_factor=v["inertia_factor"],
-                                 snapshots_per_interval=v["snapshots_per_interval"], log=log)
+                                 snapshots_per_interval=v["snapshots_per_interval"])
     ds.attrs["variant"] = snakemake.wildcards.variant
     io.write_atomic(ds, snakemake.output[0])

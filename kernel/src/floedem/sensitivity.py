@@ -30,6 +30,7 @@ rows ``flagged`` (the window and stress-arm rows are the default's runs: flagged
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 from dataclasses import dataclass
 from typing import Callable, Mapping, Optional, Sequence
@@ -38,11 +39,13 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from . import io, samples
+from . import io, samples, variables
 from .analysis import role_stresses, yield_point
 from .flags import Advice, run_records, variant_runs
 from .experiment import Experiment, run_experiment, snapshot
 from .kernel import State
+
+logger = logging.getLogger(__name__)
 
 ARMS = ("radius", "branch")
 PARTS = ("normal", "tangential", "total")
@@ -206,18 +209,9 @@ def snapshot_stress(snap: xr.Dataset, arm: str = "radius") -> tuple[np.ndarray, 
     return normal, tangential
 
 
-_RUN_VARS = {  # name -> (units, long_name) of the per-run scalars kept from each experiment
-    "dt": ("s", "time step"),
-    "steps": ("1", "time steps"),
-    "chatter_flagged": ("1", "1 where the experiment flagged chatter (past the step limit)"),
-    "wall_time_s": ("s", "kernel wall time of the experiment"),
-}
-
-
 def run_variant(samples_by_seed: Mapping[int, io.Sample], exp: Experiment,
                 orientations: Sequence[str] = ("x", "y"), inertia_factor: float = 1.0,
-                snapshots_per_interval: int = 0,
-                log: Callable[[str], None] = print) -> xr.Dataset:
+                snapshots_per_interval: int = 0) -> xr.Dataset:
     """Run ``exp`` (its orientation replaced) from every sample and orientation, with the
     moments of inertia times ``inertia_factor``, and keep the interval tensors; with
     ``snapshots_per_interval`` also the snapshot stresses of both arms
@@ -239,8 +233,8 @@ def run_variant(samples_by_seed: Mapping[int, io.Sample], exp: Experiment,
                                                            snapshot_times=times))
             runs[seed, o] = ds
             dev = yield_point(ds)["sigma_dev"] / exp.pstar
-            log(f"seed {seed}, orientation {o}: sigma1' {dev:.4f} P*/m^2, "
-                f"{ds.attrs['steps']} steps, kernel {ds.attrs['wall_time_s']:.2f} s")
+            logger.info("seed %s, orientation %s: sigma1' %.4f P*/m^2, %s steps, kernel %.2f s",
+                        seed, o, dev, ds.attrs["steps"], ds.attrs["wall_time_s"])
     first = runs[seeds[0], orientations[0]]
     dims = ("seed", "orientation")
     out = xr.Dataset(coords={"seed": seeds, "orientation": list(orientations),
@@ -252,15 +246,11 @@ def run_variant(samples_by_seed: Mapping[int, io.Sample], exp: Experiment,
                                          "orientation") for s in seeds],
                               "seed").transpose(*dims, ...)
         out[name].attrs = dict(first[name].attrs)
-    for name, (units, long_name) in _RUN_VARS.items():
+    for name, var in variables.SENSITIVITY_RUN.items():
         value = [[runs[s, o].attrs[name] for o in orientations] for s in seeds]
-        out[name] = (dims, np.array(value), {"units": units, "long_name": long_name})
-    for k, (name, units, long_name) in enumerate((
-            ("sample_area_fraction", "1", "area fraction of the relaxed sample"),
-            ("sample_coordination", "1", "coordination number of the relaxed sample"),
-            ("sample_overlap_mean", "1", "mean overlap of the relaxed sample over <d>"))):
-        out[name] = (("seed",), np.array([r[k] for r in sample_rows]),
-                     {"units": units, "long_name": long_name})
+        out[name] = (var.dims, np.array(value), var.attrs)
+    for k, (name, var) in enumerate(variables.SENSITIVITY_SAMPLE.items()):
+        out[name] = (var.dims, np.array([r[k] for r in sample_rows]), var.attrs)
     if times:
         out = out.merge(_snapshot_stresses(runs, seeds, orientations, times))
     out = out.merge(run_records([runs[s, o] for s in seeds for o in orientations]))
@@ -514,19 +504,12 @@ def summarize(variants: Mapping[str, xr.Dataset],
     return table, _per_run(values, table, base, variants, ratio if stress_arm else None)
 
 
-_LONG = {"normal": "normal-force part of the deviatoric principal stress (sigma_c - sigma_v)/2",
-         "tangential": "tangential-force part of the deviatoric principal stress "
-                       "(sigma_c - sigma_v)/2",
-         "total": "deviatoric principal stress (sigma_c - sigma_v)/2"}
-
-
 def _per_run(values, table, base, variants, ratio) -> xr.Dataset:
     out = xr.Dataset(coords={"variant": list(values), "seed": base["seed"].values,
                              "orientation": base["orientation"].values})
     for p in PARTS:
-        out[f"sigma_dev_{p}"] = (("variant", "seed", "orientation"),
-                                 np.stack([values[n][p] for n in values]),
-                                 {"units": "N m-1", "long_name": _LONG[p]})
+        var = variables.SENSITIVITY_VARIANT[f"sigma_dev_{p}"]
+        out[f"sigma_dev_{p}"] = (var.dims, np.stack([values[n][p] for n in values]), var.attrs)
     out.coords["method"] = (("variant",), table["method"].values.astype(str),
                             {"long_name": "how the variant was measured"})
     out.coords["setting"] = (("variant",), table["setting"].values.astype(str),

@@ -11,8 +11,9 @@ checked against one table. The groups:
   second only for the implicit scheme);
 - :data:`POINT`: the yield-curve point of an experiment, the variables of a yield-curve file
   (:func:`floedem.analysis.assemble` adds ``_raw``, ``_std``, ... beside them);
-- :data:`SENSITIVITY_RUN` and :data:`SENSITIVITY_VARIANT`: the model-sensitivity study's
-  per-run scalars of a variant and its per-run deviatoric stresses.
+- :data:`SENSITIVITY_RUN`, :data:`SENSITIVITY_SAMPLE` and :data:`SENSITIVITY_VARIANT`: the
+  model-sensitivity study's per-run scalars and per-seed samples of a variant, and the
+  per-run deviatoric stresses of every variant.
 
 A new kind of file adds its own group (a module-level dict of :class:`Var`, named in
 :data:`GROUPS`); a name may appear in several groups, with the dims of each file.
@@ -144,6 +145,13 @@ SENSITIVITY_RUN = {
     "wall_time_s": Var(_SEED_ORIENTATION, "s", "kernel wall time of the experiment"),
 }
 
+# the relaxed sample of each seed of a sensitivity variant
+SENSITIVITY_SAMPLE = {
+    "sample_area_fraction": Var(("seed",), "1", "area fraction of the relaxed sample"),
+    "sample_coordination": Var(("seed",), "1", "coordination number of the relaxed sample"),
+    "sample_overlap_mean": Var(("seed",), "1", "mean overlap of the relaxed sample over <d>"),
+}
+
 # the sensitivity study's per-run deviatoric stress of every variant, sigma_dev_<part>
 _VARIANT_RUN = ("variant", "seed", "orientation")
 SENSITIVITY_VARIANT = {
@@ -162,5 +170,6 @@ GROUPS = {
     "implicit": IMPLICIT,
     "point": POINT,
     "sensitivity_run": SENSITIVITY_RUN,
+    "sensitivity_sample": SENSITIVITY_SAMPLE,
     "sensitivity_variant": SENSITIVITY_VARIANT,
 }
