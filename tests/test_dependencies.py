@@ -34,8 +34,8 @@ def requirement_name(req: str) -> str:
 def test_every_imported_package_is_declared_and_pinned():
     project = tomllib.loads((ROOT / "kernel" / "pyproject.toml").read_text())["project"]
     declared = {requirement_name(r) for r in project["dependencies"]}
-    pinned = {requirement_name(line) for line in (ROOT / "requirements.lock").read_text().split("\n")
-              if line.strip() and not line.startswith("#")}
+    lock = (ROOT / "requirements.lock").read_text().splitlines()
+    pinned = {requirement_name(line) for line in lock if line.strip() and not line.startswith("#")}
     imported = imported_packages()
     assert {"numpy", "pandas", "scipy", "xarray"} <= imported
     assert sorted(imported - declared) == []
