@@ -115,10 +115,9 @@ convergence:                  # run time against error, stability: `snakemake -j
   ratios: [1.0, 0.0, -1.0, -2.5]  # e_v / e_c: isotropic, uniaxial convergence, pure shear,
                               #   divergence (e_v = -0.05, a Figure 4 run; at -5 the sample loses
                               #   nearly all its stress, and errors relative to it mean little)
-  timing:                     # per kv: duration and averaging interval (docs/model.md section 7)
-    - {kv: 25, duration: 0.1, interval: 0.02}
-    - {kv: 100, duration: 0.1, interval: 0.02}
-    - {kv: 2000, duration: 0.03, interval: 0.002}
+  timing_override: []        # per kv: the study's own duration and interval, replacing those of
+                              #   experiments.timing (rows {kv, duration, interval}); none: the
+                              #   experiments' timing
   safety_factors: [0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.7, 1.0, 1.5, 2.0]  # smallest: reference
   bisection_steps: 4          # accuracy limit: bisections inside the first step past tolerance
   tolerance: 0.01             # the error the defaults must stay under

@@ -64,7 +64,7 @@ convergence:
   n_disks: [200, 400]
   kv: [25, 100, 2000]
   ratios: [-1.0, -2.5]
-  timing:
+  timing_override:            # shorter runs than the experiments' (experiments.timing)
     - {kv: 25, duration: 0.01, interval: 0.005}
     - {kv: 100, duration: 0.01, interval: 0.005}
     - {kv: 2000, duration: 0.002, interval: 0.001}

@@ -17,8 +17,7 @@ def small_prep():
 def small_stages(small_prep):
     """fill, compact and relax stages (floedem.io.Sample) of one small sample (mu = 0.5,
     seed 1)."""
-    quiet = lambda msg: None  # noqa: E731
-    fill = samples.prepare_stage("fill", small_prep, 0.5, 1, log=quiet)
-    compact = samples.prepare_stage("compact", small_prep, 0.5, 1, fill, log=quiet)
-    relax = samples.prepare_stage("relax", small_prep, 0.5, 1, compact, log=quiet)
+    fill = samples.prepare_stage("fill", small_prep, 0.5, 1)
+    compact = samples.prepare_stage("compact", small_prep, 0.5, 1, fill)
+    relax = samples.prepare_stage("relax", small_prep, 0.5, 1, compact)
     return dict(fill=fill, compact=compact, relax=relax)

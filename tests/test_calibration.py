@@ -3,6 +3,7 @@ with known roots, the rounding, the confirmation's tolerance, the check against 
 and one small variant run against a direct run."""
 
 import dataclasses
+import logging
 import math
 
 import numpy as np
@@ -194,17 +195,17 @@ def test_the_calibration_table_has_scan_root_and_confirmation():
     assert cal.calibration_problems(table, 0.0407) == []
 
 
-def test_the_check_names_both_numbers_when_the_config_differs(tmp_path):
+def test_the_check_names_both_numbers_when_the_config_differs(tmp_path, caplog):
     summary, scan, confirmation, fit = synthetic_calibration([[6.85, 6.95]] * 3)
     table = cal.calibration_table(summary, scan, confirmation, fit, 0.02, 0.06)
     # as rule calibrate reads it: through the CSV file
     table = pd.read_csv(io.write_csv_atomic(table, tmp_path / "calibration.csv"))
     with pytest.raises(ValueError, match=r"stop_pressure = 0\.06, but the calibration chose 0\.0407"):
-        cal.check_calibration(table, 0.06, log=lambda m: None)
-    cal.check_calibration(table, 0.0407, log=lambda m: None)  # the chosen value passes
-    logged = []
-    cal.check_calibration(table, 0.06, enforce=False, log=logged.append)
-    assert any("not enforced" in m and "0.0407" in m and "0.06" in m for m in logged)
+        cal.check_calibration(table, 0.06)
+    cal.check_calibration(table, 0.0407)  # the chosen value passes
+    with caplog.at_level(logging.INFO, logger="floedem.calibration"):
+        cal.check_calibration(table, 0.06, enforce=False)
+    assert any("not enforced" in m and "0.0407" in m and "0.06" in m for m in caplog.messages)
 
 
 def test_the_check_fails_when_the_confirmation_misses_the_tolerance(tmp_path):
@@ -215,14 +216,14 @@ def test_the_check_fails_when_the_confirmation_misses_the_tolerance(tmp_path):
     c = table[table.role == "confirmation"].iloc[0]
     assert not c.meets_tolerance and c.misfit == pytest.approx(6.69 / 6.9 - 1, rel=1e-5)
     with pytest.raises(ValueError, match=r"misfit -3\.04%, outside the tolerance of \+-2\.00%"):
-        cal.check_calibration(table, 0.0407, log=lambda m: None)
+        cal.check_calibration(table, 0.0407)
 
 
 def test_the_check_fails_when_the_samples_are_not_sensible():
     summary, scan, confirmation, fit = synthetic_calibration([[6.85, 6.95]] * 3, overlap=0.07)
     table = cal.calibration_table(summary, scan, confirmation, fit, 0.02, 0.0407)
     with pytest.raises(ValueError, match="not physically sensible"):
-        cal.check_calibration(table, 0.0407, log=lambda m: None)
+        cal.check_calibration(table, 0.0407)
 
 
 def test_a_confirmation_at_another_value_is_refused():
@@ -235,7 +236,7 @@ def test_a_confirmation_at_another_value_is_refused():
 
 def test_a_variant_measures_what_a_direct_run_measures(small_prep, small_stages):
     exp = Experiment(mu=0.5, duration=0.006, interval=0.002)
-    ds = cal.run_variant(small_prep, 0.5, [1], exp, log=lambda m: None)
+    ds = cal.run_variant(small_prep, 0.5, [1], exp)
     assert ds["dev_pure_shear"].dims == ("seed", "orientation")
     for o in ("x", "y"):
         direct = yield_point(run_experiment(small_stages["relax"],

@@ -1,5 +1,7 @@
 """One experiment: the netCDF it writes, the command line, and its errors."""
 
+import dataclasses
+import math
 import subprocess
 import sys
 
@@ -120,11 +122,9 @@ def test_atomic_write_leaves_nothing_on_failure(tmp_path, pure_shear, monkeypatc
 
 def test_runs_of_different_samples_assemble_into_one_curve(small_prep, small_stages):
     from floedem import analysis, samples
-
-    quiet = lambda m: None  # noqa: E731
-    other = samples.prepare_stage("fill", small_prep, 0.5, 2, log=quiet)
+    other = samples.prepare_stage("fill", small_prep, 0.5, 2)
     for stage in ("compact", "relax"):
-        other = samples.prepare_stage(stage, small_prep, 0.5, 2, other, log=quiet)
+        other = samples.prepare_stage(stage, small_prep, 0.5, 2, other)
     runs = [run_experiment(s, Experiment(e_v=ev, **SHORT))
             for s in (small_stages["relax"], other) for ev in (0.02, -0.02)]
     # the nominal <d> is shared; each sample's own mean diameter differs
@@ -132,3 +132,51 @@ def test_runs_of_different_samples_assemble_into_one_curve(small_prep, small_sta
     assert runs[0].attrs["sample_mean_diameter"] != runs[2].attrs["sample_mean_diameter"]
     yc = analysis.assemble(runs, "friction", "mu")
     assert yc["n_runs"].values.tolist() == [[2, 2]]
+
+
+# --- the command line is generated from the Experiment fields --------------------------------
+
+def test_every_public_experiment_field_has_an_option():
+    from floedem import cli
+
+    ap = cli.parser()
+    sub = ap._subparsers._group_actions[0].choices["experiment"]
+    options = {o for a in sub._actions for o in a.option_strings}
+    for f in dataclasses.fields(Experiment):
+        if f.name not in cli.HIDDEN_FIELDS:
+            assert cli.option_name(f.name) in options, f.name
+    a = ap.parse_args(["experiment", "--sample", "s.nc", "--output", "o.nc"])
+    defaults = Experiment()
+    for f in dataclasses.fields(Experiment):
+        if f.name not in (*cli.HIDDEN_FIELDS, "mu", "snapshot_times"):
+            assert getattr(a, f.name) == getattr(defaults, f.name), f.name
+
+
+@pytest.mark.parametrize("argv", [
+    # today's invocations in tests/ and the README
+    ["experiment", "--sample", "s.nc", "--output", "o.nc", "--e-v", "-0.02", "--duration",
+     "0.006", "--interval", "0.002"],
+    ["experiment", "--sample", "s.nc", "--output", "o.nc", "--kv", "2000", "--scheme",
+     "implicit", "--solver-tolerance", "1e-4", "--solver-max-sweeps", "50",
+     "--solver-relaxation", "1.2", "--solver-fail-factor", "inf", "--safety-factor", "0.5",
+     "--margin", "0.2", "--ks", "2.5e5", "--pstar", "0.00625", "--mu", "0.5", "--e-c", "0.02",
+     "--orientation", "y", "--snapshot", "0.01", "--snapshot", "0.02"],
+    ["prepare", "relax", "--mu", "0.5", "--seed", "1", "--input", "c.nc", "--output", "r.nc",
+     "--config", "c.yaml", "--set", "kn=1e6"],
+    ["overhead", "."],
+])
+def test_todays_invocations_still_parse(argv):
+    from floedem import cli
+
+    a = cli.parser().parse_args(argv)
+    if argv[0] == "experiment" and "--snapshot" in argv:
+        assert a.snapshot_times == [0.01, 0.02] and a.orientation == "y"
+        assert math.isinf(a.solver_fail_factor) and a.solver_max_sweeps == 50
+
+
+def test_the_version_is_the_package_metadata():
+    from importlib.metadata import version
+
+    import floedem
+
+    assert floedem.__version__ == version("floedem")

@@ -453,7 +453,7 @@ def test_a_calibration_variant_records_the_flags_of_each_of_its_runs(small_prep)
     exp = Experiment(kv=100.0, duration=0.004, interval=0.002, safety_factor=2.0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ChatterWarning)
-        ds = cal.run_variant(small_prep, 0.5, [1], exp, log=lambda m: None)
+        ds = cal.run_variant(small_prep, 0.5, [1], exp)
     # per seed: pure shear in x and y, then isotropic convergence
     assert ds.sizes["run"] == 3
     assert list(ds["run_orientation"].values) == ["x", "y", "x"]

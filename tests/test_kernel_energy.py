@@ -266,7 +266,7 @@ def test_a_compressed_lattice_at_rest_does_not_trip():
 def relaxed():
     """A relaxed sample of 100 disks (mu = 0.5), prepared as the workflow does."""
     prep = prep_samples.Preparation(n_disks=100, stop_pressure=0.0399, compaction_mu=0)
-    return prep_samples.prepare(prep, 0.5, 1, log=lambda m: None).state
+    return prep_samples.prepare(prep, 0.5, 1).state
 
 
 GRID = tuple(round(0.15 + 0.025 * k, 3) for k in range(15))  # 0.15 ... 0.5

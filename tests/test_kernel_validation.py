@@ -197,3 +197,80 @@ def test_viscous_plastic_past_the_stable_step_chatters(seed):
     assert np.all(stable[1:] < 1e-3)  # after the start-up transient
     assert np.all(unstable > 0.02)
     assert np.mean(unstable) > 20 * np.mean(stable)
+
+
+# --- a Phase reaches C++ in one place, every field of it -----------------------------------
+
+def _bound_fields(obj, prefix=""):
+    """The attributes the binding exposes (pybind11 def_readwrite), nested structs by path."""
+    from floedem import _kernel
+
+    out = set()
+    for name in dir(obj):
+        if name.startswith("_"):
+            continue
+        value = getattr(obj, name)
+        if isinstance(value, (_kernel.StopCriteria, _kernel.SolverSettings)):
+            out |= _bound_fields(value, f"{prefix}{name}.")
+        elif not callable(value) or isinstance(value, (_kernel.ForceLaw, _kernel.Scheme)):
+            out.add(prefix + name)
+    return out
+
+
+def test_every_phase_field_crosses_to_the_kernel_and_every_kernel_field_is_set():
+    import dataclasses
+
+    from floedem import _kernel
+    from floedem.kernel import KERNEL_FIELDS
+
+    assert set(KERNEL_FIELDS) == {f.name for f in dataclasses.fields(Phase)}
+    targets = {t for ts in KERNEL_FIELDS.values() for t in ts}
+    assert targets == _bound_fields(_kernel.Params())
+
+
+def test_the_kernel_params_read_back_as_the_phase_gave_them():
+    import dataclasses
+
+    from floedem.kernel import KERNEL_FIELDS, Stop, kernel_params, margin_length, time_step
+
+    state = samples.dense(8, 8, seed=41)
+    # every field away from its default, each to a value of its own
+    phase = Phase(duration=0.2, interval=0.1, strain_rate=(0.011, -0.013), law="elastic",
+                  mu=0.31, kv=17.0, ks=3.1e5, pstar=0.007, kn=2.9e5, cn=0.37,
+                  safety_factor=0.41, margin=0.23, max_move_fraction=0.43,
+                  energy_tolerance=0.47, servo_pressure=0.53, drag=5.9,
+                  stop=Stop(pressure_min=0.61, pressure_max=0.67, coordination_min=0.71,
+                            kinetic_energy_max=0.73, speed_max=0.79),
+                  snapshot_times=(0.05,), scheme="implicit", solver_tolerance=2e-3,
+                  solver_max_sweeps=37, solver_relaxation=1.3, solver_fail_factor=41.0)
+    defaults = Phase(duration=1.0, interval=1.0)
+    unchanged = [f.name for f in dataclasses.fields(Phase)
+                 if getattr(phase, f.name) == getattr(defaults, f.name)]
+    assert unchanged == [], unchanged
+    p = kernel_params(state, phase)
+    dt, _, interval_steps, n_intervals = time_step(state, phase)
+    for name, targets in KERNEL_FIELDS.items():
+        if targets == (name,) and name not in ("law", "margin", "scheme"):
+            assert getattr(p, name) == getattr(phase, name), name
+    assert (p.ex, p.ey) == phase.strain_rate
+    assert (p.law.name, p.scheme.name) == (phase.law, phase.scheme)
+    assert (p.dt, p.interval_steps, p.n_intervals) == (dt, interval_steps, n_intervals)
+    assert p.margin == margin_length(state, phase)
+    assert p.snapshot_steps == [int(round(0.05 / dt))]
+    assert p.stop.enabled
+    for f in dataclasses.fields(Stop):
+        assert getattr(p.stop, f.name) == getattr(phase.stop, f.name), f.name
+    for name in ("tolerance", "max_sweeps", "relaxation", "fail_factor"):
+        assert getattr(p.solver, name) == getattr(phase, f"solver_{name}"), name
+
+
+def test_a_default_is_written_once():
+    from floedem import CONSTANTS
+    from floedem.experiment import Experiment
+    from floedem.samples import Preparation
+
+    for record in (Phase(duration=1.0, interval=1.0), Experiment(), Preparation()):
+        for name in ("ks", "pstar"):
+            assert getattr(record, name) == getattr(CONSTANTS, name)
+    assert Preparation().mean_diameter == CONSTANTS.mean_diameter
+    assert Preparation().rho == CONSTANTS.rho

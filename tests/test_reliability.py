@@ -235,9 +235,13 @@ MEANINGLESS = {
     "interval does not divide": (_timing((1, "interval", 0.03)), "experiments.timing[1].interval"),
     "interval longer than duration": (_timing((2, "interval", 0.05)),
                                       "experiments.timing[2].interval"),
-    "convergence interval": ({"convergence": {"timing": [
-        {"kv": 25, "duration": 0.1, "interval": 0.03}, {"kv": 100, "duration": 0.1, "interval": 0.02},
-        {"kv": 2000, "duration": 0.03, "interval": 0.002}]}}, "convergence.timing[0].interval"),
+    "convergence interval": ({"convergence": {"timing_override": [
+        {"kv": 25, "duration": 0.1, "interval": 0.03}]}}, "convergence.timing_override[0].interval"),
+    "convergence interval of the experiments' duration": (
+        {"convergence": {"timing_override": [{"kv": 2000, "interval": 0.007}]}},
+        "convergence.timing_override[0].interval"),
+    "convergence override kv not run": ({"convergence": {"timing_override": [
+        {"kv": 50, "duration": 0.1, "interval": 0.02}]}}, "convergence.timing_override[0].kv"),
     "figure1.time beyond": ({"figure1": {"time": 0.2}}, "figure1.time"),
     "divergence time beyond": ({"sets": {"divergence": {"times": [0.01, 0.02, 0.04]}}},
                                "sets.divergence.times[2]"),
@@ -256,10 +260,9 @@ MEANINGLESS = {
     "calibration kv without timing": ({"calibration": {"kv": 50}}, "calibration.kv"),
     "convergence kv without timing": ({"convergence": {"kv": [25, 100, 2000, 400]}},
                                       "convergence.kv[3]"),
-    "duplicate convergence kv": ({"convergence": {"timing": [
-        {"kv": 25, "duration": 0.1, "interval": 0.02}, {"kv": 100, "duration": 0.1, "interval": 0.02},
-        {"kv": 2000, "duration": 0.03, "interval": 0.002},
-        {"kv": 25, "duration": 0.04, "interval": 0.01}]}}, "convergence.timing[3].kv"),
+    "duplicate convergence kv": ({"convergence": {"timing_override": [
+        {"kv": 25, "duration": 0.1, "interval": 0.02},
+        {"kv": 25, "duration": 0.04, "interval": 0.01}]}}, "convergence.timing_override[1].kv"),
     "sensitivity value out of range": ({"calibration": {"sensitivity": {"stop_tolerance": [1.5]}}},
                                        "calibration.sensitivity.stop_tolerance[0]"),
     "calibration stop_pressure nan": ({"calibration": {"stop_pressure": [0.03, NAN]}},

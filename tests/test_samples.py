@@ -33,10 +33,9 @@ def test_diameters_follow_eq9():
 
 @pytest.mark.parametrize("stage", samples.STAGES)
 def test_same_seed_same_sample(small_prep, small_stages, stage):
-    quiet = lambda m: None  # noqa: E731
-    sample = samples.prepare_stage("fill", small_prep, 0.5, 1, log=quiet)
+    sample = samples.prepare_stage("fill", small_prep, 0.5, 1)
     for s in samples.STAGES[1: samples.STAGES.index(stage) + 1]:
-        sample = samples.prepare_stage(s, small_prep, 0.5, 1, sample, log=quiet)
+        sample = samples.prepare_stage(s, small_prep, 0.5, 1, sample)
     assert arrays_equal(sample, small_stages[stage])
     runtime = set(io.RUNTIME_ATTRS)
     assert {k: v for k, v in sample.attrs.items() if k not in runtime} == \
@@ -44,7 +43,7 @@ def test_same_seed_same_sample(small_prep, small_stages, stage):
 
 
 def test_different_seeds_differ(small_prep, small_stages):
-    other = samples.prepare_stage("fill", small_prep, 0.5, 2, log=lambda m: None)
+    other = samples.prepare_stage("fill", small_prep, 0.5, 2)
     assert not np.array_equal(other.state.x, small_stages["fill"].state.x)
     assert not np.array_equal(other.state.radius, small_stages["fill"].state.radius)
 
@@ -160,14 +159,14 @@ def test_unknown_key_is_an_error():
 def test_never_reaching_the_densest_state_is_an_error(small_stages):
     prep = samples.Preparation(n_disks=100, compaction_max_time=0.01, compaction_interval=0.005)
     with pytest.raises(RuntimeError, match="densest state"):
-        samples.prepare_stage("compact", prep, 0.5, 1, small_stages["fill"], log=lambda m: None)
+        samples.prepare_stage("compact", prep, 0.5, 1, small_stages["fill"])
 
 
 def test_never_coming_to_rest_is_an_error(small_stages):
     prep = samples.Preparation(n_disks=100, relax_max_time=0.005, relax_interval=0.005,
                                rest_speed=1e-12)
     with pytest.raises(RuntimeError, match="rest"):
-        samples.prepare_stage("relax", prep, 0.5, 1, small_stages["compact"], log=lambda m: None)
+        samples.prepare_stage("relax", prep, 0.5, 1, small_stages["compact"])
 
 
 def test_wrong_stage_is_an_error(small_prep, small_stages):
@@ -176,7 +175,7 @@ def test_wrong_stage_is_an_error(small_prep, small_stages):
 
 
 def test_doubled_sample_has_twice_n_and_area(small_prep, small_stages):
-    doubled = samples.prepare_stage("fill", small_prep.doubled(), 0.5, 1, log=lambda m: None)
+    doubled = samples.prepare_stage("fill", small_prep.doubled(), 0.5, 1)
     assert doubled.attrs["n_disks"] == 2 * small_stages["fill"].attrs["n_disks"]
     area = lambda s: float(np.prod(s.state.cell))  # noqa: E731
     ratio = area(doubled) / area(small_stages["fill"])
@@ -208,8 +207,7 @@ def test_frictionless_compaction_builds_no_tangential_force(small_stages):
 
 @pytest.mark.parametrize("mu", [None, 0.1, 1.0])
 def test_the_compaction_is_the_same_whatever_the_sample_mu(small_prep, small_stages, mu):
-    again = samples.prepare_stage("compact", small_prep, mu, 1, small_stages["fill"],
-                                  log=lambda m: None)
+    again = samples.prepare_stage("compact", small_prep, mu, 1, small_stages["fill"])
     assert arrays_equal(again, small_stages["compact"])
     runtime = set(io.RUNTIME_ATTRS)
     assert {k: v for k, v in again.attrs.items() if k not in runtime} == \
@@ -217,8 +215,7 @@ def test_the_compaction_is_the_same_whatever_the_sample_mu(small_prep, small_sta
 
 
 def test_every_mu_relaxes_from_the_same_compaction(small_prep, small_stages):
-    quiet = lambda m: None  # noqa: E731
-    relaxed = {mu: samples.prepare_stage("relax", small_prep, mu, 1, small_stages["compact"], log=quiet)
+    relaxed = {mu: samples.prepare_stage("relax", small_prep, mu, 1, small_stages["compact"])
                for mu in (0.1, 1.0)}
     for mu, s in relaxed.items():
         assert s.attrs["mu"] == mu and s.attrs["prep_compaction_mu"] == 0.0
@@ -230,22 +227,21 @@ def test_every_mu_relaxes_from_the_same_compaction(small_prep, small_stages):
 
 
 def test_compacting_with_the_sample_friction_is_a_departure_kept_as_an_option(small_prep, small_stages):
-    quiet = lambda m: None  # noqa: E731
     own = dataclasses.replace(small_prep, compaction_mu=None)
     with pytest.raises(ValueError, match="compaction_mu is null"):
-        samples.prepare_stage("compact", own, None, 1, small_stages["fill"], log=quiet)
-    frictional = samples.prepare_stage("compact", own, 0.5, 1, small_stages["fill"], log=quiet)
+        samples.prepare_stage("compact", own, None, 1, small_stages["fill"])
+    frictional = samples.prepare_stage("compact", own, 0.5, 1, small_stages["fill"])
     assert frictional.attrs["prep_compaction_mu"] == 0.5
     assert np.any(frictional.state.ft != 0.0)
     # the sample's own friction of 0 is the paper's compaction, bit for bit
-    assert arrays_equal(samples.prepare_stage("compact", own, 0.0, 1, small_stages["fill"], log=quiet),
+    assert arrays_equal(samples.prepare_stage("compact", own, 0.0, 1, small_stages["fill"]),
                         small_stages["compact"])
     # a relaxation of another friction cannot start from it
     samples.check_source(frictional, own, 0.5, 1, "compact")
     with pytest.raises(ValueError, match="compaction_mu = 0.5 in the sample, 0.1 requested"):
-        samples.prepare_stage("relax", own, 0.1, 1, frictional, log=quiet)
+        samples.prepare_stage("relax", own, 0.1, 1, frictional)
     with pytest.raises(ValueError, match="compaction_mu = 0.5 in the sample, 0 requested"):
-        samples.prepare_stage("relax", small_prep, 0.5, 1, frictional, log=quiet)
+        samples.prepare_stage("relax", small_prep, 0.5, 1, frictional)
 
 
 def test_a_source_of_another_preparation_or_seed_is_refused(small_prep, small_stages):

@@ -1,5 +1,7 @@
-// pybind11 bindings: arrays in, arrays out. The Python layer (floedem.kernel) validates every
-// input; here we check only what could corrupt memory (shapes and indices).
+// pybind11 bindings: arrays in, arrays out, and the phase parameters as the Params struct
+// itself (Params.h, bound field by field; floedem.kernel.kernel_params fills it). The Python
+// layer (floedem.kernel) validates every input; here we check only what could corrupt memory
+// (shapes and indices).
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -117,52 +119,6 @@ py::dict state_to_dict(const State& s) {
     return d;
 }
 
-Params params_from_dict(const py::dict& d) {
-    Params p;
-    const auto law = d["law"].cast<std::string>();
-    if (law == "viscous_plastic") p.law = ForceLaw::ViscousPlastic;
-    else if (law == "elastic") p.law = ForceLaw::Elastic;
-    else throw std::invalid_argument("law must be 'viscous_plastic' or 'elastic', got " + law);
-    auto rate = d["strain_rate"].cast<std::pair<double, double>>();
-    p.ex = rate.first;
-    p.ey = rate.second;
-    p.kv = d["kv"].cast<double>();
-    p.ks = d["ks"].cast<double>();
-    p.pstar = d["pstar"].cast<double>();
-    p.mu = d["mu"].cast<double>();
-    p.kn = d["kn"].cast<double>();
-    p.cn = d["cn"].cast<double>();
-    p.drag = d["drag"].cast<double>();
-    p.dt = d["dt"].cast<double>();
-    p.n_intervals = d["n_intervals"].cast<std::int64_t>();
-    p.interval_steps = d["interval_steps"].cast<std::int64_t>();
-    p.margin = d["margin"].cast<double>();
-    p.max_move_fraction = d["max_move_fraction"].cast<double>();
-    p.energy_tolerance = d["energy_tolerance"].cast<double>();
-    p.servo_pressure = d["servo_pressure"].cast<double>();
-    p.snapshot_steps = d["snapshot_steps"].cast<std::vector<std::int64_t>>();
-    if (d.contains("scheme")) {
-        const auto scheme = d["scheme"].cast<std::string>();
-        if (scheme == "explicit") p.scheme = Scheme::Explicit;
-        else if (scheme == "implicit") p.scheme = Scheme::Implicit;
-        else throw std::invalid_argument("scheme must be 'explicit' or 'implicit', got " + scheme);
-        p.solver.tolerance = d["solver_tolerance"].cast<double>();
-        p.solver.max_sweeps = d["solver_max_sweeps"].cast<std::int64_t>();
-        p.solver.relaxation = d["solver_relaxation"].cast<double>();
-        p.solver.fail_factor = d["solver_fail_factor"].cast<double>();
-    }
-    if (d.contains("stop") && !d["stop"].is_none()) {
-        py::dict c = d["stop"].cast<py::dict>();
-        p.stop.enabled = true;
-        p.stop.pressure_min = c["pressure_min"].cast<double>();
-        p.stop.pressure_max = c["pressure_max"].cast<double>();
-        p.stop.coordination_min = c["coordination_min"].cast<double>();
-        p.stop.kinetic_energy_max = c["kinetic_energy_max"].cast<double>();
-        p.stop.speed_max = c["speed_max"].cast<double>();
-    }
-    return p;
-}
-
 py::array_t<double> tensors(const std::vector<double>& flat) {
     py::array_t<double> out({flat.size() / 4, std::size_t(2), std::size_t(2)});
     std::copy(flat.begin(), flat.end(), out.mutable_data());
@@ -262,9 +218,8 @@ py::dict result_to_dict(const PhaseResult& r) {
     return d;
 }
 
-py::tuple run_phase_py(const py::dict& state, const py::dict& params, py::object progress) {
+py::tuple run_phase_py(const py::dict& state, Params p, py::object progress) {
     State s = state_from_dict(state);
-    const Params p = params_from_dict(params);
     std::optional<py::error_already_set> error;
     Hooks hooks;
     hooks.keep_going = [&error]() {
@@ -305,15 +260,65 @@ py::tuple run_phase_py(const py::dict& state, const py::dict& params, py::object
     return py::make_tuple(state_to_dict(s), result_to_dict(r));
 }
 
+// Params.h as Python classes, one attribute per field (floedem.kernel.KERNEL_FIELDS names
+// which Phase field sets each; tests/test_kernel_validation.py checks that every one is there).
+void bind_params(py::module_& m) {
+    py::enum_<ForceLaw>(m, "ForceLaw")
+        .value("viscous_plastic", ForceLaw::ViscousPlastic)
+        .value("elastic", ForceLaw::Elastic);
+    py::enum_<Scheme>(m, "Scheme")
+        .value("explicit", Scheme::Explicit)
+        .value("implicit", Scheme::Implicit);
+    py::class_<SolverSettings>(m, "SolverSettings")
+        .def(py::init<>())
+        .def_readwrite("tolerance", &SolverSettings::tolerance)
+        .def_readwrite("max_sweeps", &SolverSettings::max_sweeps)
+        .def_readwrite("relaxation", &SolverSettings::relaxation)
+        .def_readwrite("fail_factor", &SolverSettings::fail_factor);
+    py::class_<StopCriteria>(m, "StopCriteria")
+        .def(py::init<>())
+        .def_readwrite("enabled", &StopCriteria::enabled)
+        .def_readwrite("pressure_min", &StopCriteria::pressure_min)
+        .def_readwrite("pressure_max", &StopCriteria::pressure_max)
+        .def_readwrite("coordination_min", &StopCriteria::coordination_min)
+        .def_readwrite("kinetic_energy_max", &StopCriteria::kinetic_energy_max)
+        .def_readwrite("speed_max", &StopCriteria::speed_max);
+    py::class_<Params>(m, "Params")
+        .def(py::init<>())
+        .def_readwrite("law", &Params::law)
+        .def_readwrite("ex", &Params::ex)
+        .def_readwrite("ey", &Params::ey)
+        .def_readwrite("kv", &Params::kv)
+        .def_readwrite("ks", &Params::ks)
+        .def_readwrite("pstar", &Params::pstar)
+        .def_readwrite("mu", &Params::mu)
+        .def_readwrite("kn", &Params::kn)
+        .def_readwrite("cn", &Params::cn)
+        .def_readwrite("drag", &Params::drag)
+        .def_readwrite("dt", &Params::dt)
+        .def_readwrite("n_intervals", &Params::n_intervals)
+        .def_readwrite("interval_steps", &Params::interval_steps)
+        .def_readwrite("margin", &Params::margin)
+        .def_readwrite("max_move_fraction", &Params::max_move_fraction)
+        .def_readwrite("energy_tolerance", &Params::energy_tolerance)
+        .def_readwrite("servo_pressure", &Params::servo_pressure)
+        .def_readwrite("stop", &Params::stop)
+        .def_readwrite("scheme", &Params::scheme)
+        .def_readwrite("solver", &Params::solver)
+        .def_readwrite("snapshot_steps", &Params::snapshot_steps);
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_kernel, m) {
     m.doc() = "floedem C++ kernel: one phase of a granular viscous-plastic disk simulation";
     m.attr("KERNEL_HASH") = FLOEDEM_KERNEL_HASH;
     m.attr("BUILD_FLAGS") = FLOEDEM_BUILD_FLAGS;
+    bind_params(m);
     m.def("run_phase", &run_phase_py, py::arg("state"), py::arg("params"),
           py::arg("progress") = py::none(),
-          "Run one phase (validated inputs) and return (state, result) as dicts of arrays.");
+          "Run one phase (validated inputs: a Params) and return (state, result) as dicts of "
+          "arrays.");
     m.def(
         "simd_path", []() { return std::string(path_name(selected_path())); },
         "The instruction-set path a phase runs on now: FLOEDEM_SIMD (auto, scalar, avx2, "

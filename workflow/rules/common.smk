@@ -1,8 +1,8 @@
 # Helpers: the programme as file lists, and the parameters each job needs, all from config.
 import json
+from functools import partial
 
-from floedem.calibration import variant_name, variant_preparation
-from floedem.samples import Preparation, compaction_friction, sample_name, source_keys
+from floedem import programme
 from floedem.workflow_support import code_hash
 
 # Code versions as params: a job reruns when the kernel or the modules it runs change.
@@ -28,128 +28,24 @@ wildcard_constraints:
     set=r"friction|damping|divergence|size_check",
 
 
-def fmt(value):
-    """Numbers in file names: 0.5 -> '0.5', 100.0 -> '100', -0.02 -> '-0.02'."""
-    return f"{float(value):g}"
-
-
-def n_disks(size="normal"):
-    n = config["preparation"]["n_disks"]
-    return 2 * n if size == "doubled" else n
-
-
-def preparation_config(**changes):
-    """The preparation section with the SPEC constants it shares (mean diameter, rho, ks, P*)."""
-    return {**config["preparation"], **config["constants"], **changes}
-
-
-def preparation(stage, n):
-    """The preparation parameters of one stage and the stages before it (which the identity
-    check compares with its source; a changed parameter reruns only the stages from the first
-    that uses it)."""
-    prep = Preparation.from_config(preparation_config(n_disks=int(n)))
-    return {k: getattr(prep, k) for k in source_keys(stage)}
-
-
-def fill_parameters(wildcards):
-    return preparation("fill", wildcards.n)
-
-
-def compact_parameters(wildcards):
-    return preparation("compact", wildcards.n)
-
-
-def relax_parameters(wildcards):
-    return preparation("relax", wildcards.n)
-
-
-def sample_path(stage, mu, n, seed):
-    """A stage's file for the sample of friction mu: the fill carries no mu, the compaction
-    its own friction (compaction_friction), the relaxation the sample's mu."""
-    key = dict(fill=None, relax=float(mu),
-               compact=compaction_friction(Preparation.from_config(preparation_config()), float(mu)))
-    return f"results/samples/{stage}/{sample_name(key[stage], int(n), int(seed))}"
-
-
-def compacted_sample(wildcards):
-    return sample_path("compact", wildcards.mu, wildcards.n, wildcards.seed)
-
-
-def timing(kv):
-    for row in config["experiments"]["timing"]:
-        if float(row["kv"]) == float(kv):
-            return row
-    raise ValueError(f"experiments.timing has no entry for kv = {kv}")
-
-
-def flag_policy():
-    """What a product does with flagged experiments (floedem.flags): refuse them unless
-    experiments.allow_flagged; the timing and the stability table name the fix. The timing
-    rows in a fixed key order (a param compares by its text)."""
-    return dict(allow=bool(config["experiments"]["allow_flagged"]),
-                timing=[dict(sorted(row.items())) for row in config["experiments"]["timing"]],
-                stability="results/tables/stability.csv")
-
-
-def rates(kind):
-    """The variable rates of a kind of run, as they appear in file names."""
-    e_v = config["experiments"]["e_v"] if kind == "sweep" else config["sets"]["divergence"]["e_v"]
-    return [fmt(e) for e in e_v]
-
-
-def run_dir(kind, mu, kv, n, seed):
-    return f"results/experiments/{kind}/mu{fmt(mu)}_kv{fmt(kv)}_N{n}_seed{seed}"
-
-
-def run_files(kind, mu, kv, n, seed):
-    d = run_dir(kind, mu, kv, n, seed)
-    return [f"{d}/ev{ev}_{o}.nc" for ev in rates(kind) for o in config["experiments"]["orientations"]]
-
-
-def experiment_parameters(mu, kv, e_v, orientation, **extra):
-    """The parameters of one experiment (floedem.experiment.Experiment), timed by its kv."""
-    t = timing(kv)
-    return dict(mu=float(mu), kv=float(kv), e_c=float(config["experiments"]["e_c"]),
-                e_v=float(e_v), orientation=orientation, duration=float(t["duration"]),
-                interval=float(t["interval"]), safety_factor=float(t["safety_factor"]),
-                margin=float(config["experiments"]["margin"]), ks=float(config["constants"]["ks"]),
-                pstar=float(config["constants"]["pstar"]), **extra)
-
-
-def experiment_runs(kind, wildcards):
-    """One job runs every rate and orientation of one sample and kv (per-job overhead)."""
-    size = "doubled" if int(wildcards.n) == n_disks("doubled") else "normal"
-    return [experiment_parameters(wildcards.mu, wildcards.kv, ev, o, size=size)
-            for ev in rates(kind) for o in config["experiments"]["orientations"]]
-
-
-def sweep_runs(wildcards):
-    return experiment_runs("sweep", wildcards)
-
-
-def divergence_runs(wildcards):
-    return experiment_runs("divergence", wildcards)
-
-
-def set_experiments(set_name):
-    """Every experiment file a set's yield curves are assembled from."""
-    seeds = config["samples"]["seeds"]
-    s = config["sets"][set_name]
-    files = []
-    if set_name in ("friction", "damping"):
-        for mu in s["mu"]:
-            for kv in s["kv"]:
-                for seed in seeds:
-                    files += run_files("sweep", mu, kv, n_disks(), seed)
-    elif set_name == "divergence":
-        for seed in seeds:
-            files += run_files("sweep", s["mu"], s["kv"], n_disks(), seed)
-            files += run_files("divergence", s["mu"], s["kv"], n_disks(), seed)
-    else:  # size_check: the normal and the doubled cell
-        for size in ("normal", "doubled"):
-            for seed in seeds:
-                files += run_files("sweep", s["mu"], s["kv"], n_disks(size), seed)
-    return files
+# The config-to-job helpers live in floedem.programme, bound to this config here.
+fmt = programme.fmt
+n_disks = partial(programme.n_disks, config)
+preparation_config = partial(programme.preparation_config, config)
+fill_parameters = partial(programme.stage_preparation, config, "fill")
+compact_parameters = partial(programme.stage_preparation, config, "compact")
+relax_parameters = partial(programme.stage_preparation, config, "relax")
+sample_path = partial(programme.sample_path, config)
+compacted_sample = partial(programme.compacted_sample, config)
+flag_policy = partial(programme.flag_policy, config)
+rates = partial(programme.rates, config)
+run_files = partial(programme.run_files, config)
+experiment_parameters = partial(programme.experiment_job, config)
+sweep_runs = partial(programme.experiment_runs, config, "sweep")
+divergence_runs = partial(programme.experiment_runs, config, "divergence")
+set_experiments = partial(programme.set_experiments, config)
+figure1_sample = partial(programme.figure1_sample, config)
+figure1_run = partial(programme.figure1_run, config)
 
 
 SETS = ("friction", "damping", "divergence", "size_check")
@@ -173,46 +69,13 @@ def all_experiments():
     return sorted(files) + ["results/experiments/snapshot/figure1.nc"]
 
 
-def figure1_sample():
-    f = config["figure1"]
-    return sample_path("relax", f["mu"], n_disks(), f["seed"])
-
-
-def figure1_run():
-    f = config["figure1"]
-    return experiment_parameters(f["mu"], f["kv"], f["e_v"], f["orientation"],
-                                 snapshot_times=(float(f["time"]),))
-
-
-def calibration_scan():
-    return [variant_name("stop_pressure", v) for v in config["calibration"]["stop_pressure"]]
-
-
-def calibration_defaults():
-    """The variant of the defaults themselves: the config's own stop_pressure."""
-    return variant_name("stop_pressure", config["preparation"]["stop_pressure"])
-
-
-def calibration_sensitivity():
-    return [variant_name(k, v) for k, values in config["calibration"]["sensitivity"].items()
-            for v in values]
-
-
-def calibration_variants():
-    """Every variant the calibration runs before its fit (each once)."""
-    return list(dict.fromkeys([*calibration_scan(), calibration_defaults(),
-                               *calibration_sensitivity()]))
-
-
-def calibration_roles():
-    return dict(scan=calibration_scan(), defaults=[calibration_defaults()],
-                sensitivity=calibration_sensitivity())
-
-
-def calibration_variant(wildcards):
-    """The preparation of one calibration variant: the defaults with one parameter changed."""
-    return dict(prep=variant_preparation(preparation_config(), wildcards.variant),
-                mu=float(config["calibration"]["mu"]), seeds=config["samples"]["seeds"])
+calibration_scan = partial(programme.calibration_scan, config)
+calibration_defaults = partial(programme.calibration_defaults, config)
+calibration_variants = partial(programme.calibration_variants, config)
+calibration_roles = partial(programme.calibration_roles, config)
+calibration_variant = partial(programme.calibration_variant, config)
+calibration_defaults_values = partial(programme.calibration_defaults_values, config)
+calibration_experiment = partial(programme.calibration_experiment, config)
 
 
 def calibration_confirmation(wildcards):
@@ -225,18 +88,6 @@ def calibration_table_inputs(wildcards):
     return dict(variants=[f"results/calibration/variants/{v}.nc" for v in calibration_variants()],
                 fit="results/calibration/fit.json",
                 confirmation=f"results/calibration/variants/{calibration_confirmation(wildcards)}.nc")
-
-
-def calibration_defaults_values():
-    """Each varied parameter's default (None: the sample's own friction), for the figure."""
-    prep = Preparation.from_config(preparation_config())
-    return {k: getattr(prep, k) for k in config["calibration"]["sensitivity"]}
-
-
-def calibration_experiment(wildcards):
-    """Pure shear at the calibration's mu and kv (run_variant runs both orientations)."""
-    c = config["calibration"]
-    return experiment_parameters(c["mu"], c["kv"], -float(config["experiments"]["e_c"]), "x")
 
 
 FIGURE_SETS = {

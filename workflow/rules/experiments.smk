@@ -1,4 +1,4 @@
-# Strain-rate sweeps and divergence runs (SPEC 8 steps 2-4): one job per sample and kv runs
+# Strain-rate sweeps and divergence runs (docs/model.md section 8, steps 2-4): one job per sample and kv runs
 # every rate and orientation, so that the per-job overhead stays small.
 
 

@@ -173,7 +173,7 @@ properties:
   convergence:
     type: object
     additionalProperties: false
-    required: [mu, seed, n_disks, kv, ratios, timing, safety_factors, bisection_steps, tolerance,
+    required: [mu, seed, n_disks, kv, ratios, safety_factors, bisection_steps, tolerance,
                margin, margins, margin_safety_factor, perturbations, perturbation_safety_factor,
                size_ratios, size_safety_factors, step_check_windows, blowup]
     properties:
@@ -182,13 +182,12 @@ properties:
       n_disks: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 16}}
       kv: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/positive"}}
       ratios: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/rate"}}
-      timing:
+      timing_override:        # per kv: the study's own duration and interval
         type: array
-        minItems: 1
         items:
           type: object
           additionalProperties: false
-          required: [kv, duration, interval]
+          required: [kv]
           properties:
             kv: {$ref: "#/definitions/positive"}
             duration: {$ref: "#/definitions/positive"}

@@ -6,6 +6,6 @@ import pandas as pd
 from floedem.calibration import check_calibration
 from floedem.workflow_support import job_log
 
-with job_log(snakemake.log[0]) as log:
+with job_log(snakemake.log[0]):
     p = snakemake.params
-    check_calibration(pd.read_csv(snakemake.input[0]), p.configured, p.enforce, log)
+    check_calibration(pd.read_csv(snakemake.input[0]), p.configured, p.enforce)

@@ -9,6 +9,6 @@ with job_log(snakemake.log[0]) as log:
     v = snakemake.params.variant
     prep = Preparation.from_config(v["prep"])
     log(f"variant {snakemake.wildcards.variant}: mu {v['mu']}, seeds {v['seeds']}")
-    ds = run_variant(prep, v["mu"], v["seeds"], Experiment(**snakemake.params.experiment), log)
+    ds = run_variant(prep, v["mu"], v["seeds"], Experiment(**snakemake.params.experiment))
     ds.attrs["variant"] = snakemake.wildcards.variant
     io.write_atomic(ds, snakemake.output[0])

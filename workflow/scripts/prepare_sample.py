@@ -3,7 +3,7 @@
 from floedem import io, samples
 from floedem.workflow_support import job_log
 
-with job_log(snakemake.log[0]) as log:
+with job_log(snakemake.log[0]):
     w = snakemake.wildcards
     stage = snakemake.params.stage
     prep = samples.Preparation(**snakemake.params.prep)
@@ -17,5 +17,5 @@ with job_log(snakemake.log[0]) as log:
     else:
         mu = float(w.mu) if stage == "relax" else None
     source = io.read_sample(snakemake.input[0]) if snakemake.input else None
-    sample = samples.prepare_stage(stage, prep, mu, int(w.seed), source, log=log)
+    sample = samples.prepare_stage(stage, prep, mu, int(w.seed), source)
     io.write_sample(sample, snakemake.output[0])

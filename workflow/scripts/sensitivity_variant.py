@@ -11,7 +11,7 @@ with job_log(snakemake.log[0]) as log:
         by_seed = {s: io.read_sample(snakemake.input[f"seed{s}"]) for s in v["seeds"]}
     else:
         prep = samples.Preparation.from_config(v["prep"])
-        by_seed = {s: samples.prepare(prep, v["mu"], s, log) for s in v["seeds"]}
+        by_seed = {s: samples.prepare(prep, v["mu"], s) for s in v["seeds"]}
     ds = sensitivity.run_variant(by_seed, Experiment(**snakemake.params.experiment),
                                  orientations=v["orientations"],
                                  inertia_factor=v["inertia_factor"],

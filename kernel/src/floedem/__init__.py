@@ -1,8 +1,12 @@
 """floedem: yield curves of sea ice (and granular materials) from viscous-plastic disk
 simulations in a deforming periodic cell, after Hopkins & Hibler (1991)."""
 
+from importlib.metadata import version as _version
+
 from .kernel import (
     BUILD_FLAGS,
+    CONSTANTS,
+    Constants,
     KERNEL_HASH,
     InstabilityError,
     Phase,
@@ -15,9 +19,10 @@ from .kernel import (
     time_step,
 )
 
-__version__ = "0.1.0"
+__version__ = _version("floedem")  # one source: kernel/pyproject.toml
 
 __all__ = [
-    "BUILD_FLAGS", "KERNEL_HASH", "InstabilityError", "Phase", "PhaseResult", "SolverError", "State",
+    "BUILD_FLAGS", "CONSTANTS", "Constants", "KERNEL_HASH", "InstabilityError", "Phase",
+    "PhaseResult", "SolverError", "State",
     "Stop", "implicit_time_step", "run_phase", "time_step", "__version__",
 ]

@@ -90,7 +90,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--output", help="also write the JSON object to this file")
     a = ap.parse_args(argv)
     prep = samples.Preparation(n_disks=a.n)
-    sample = samples.prepare(prep, a.mu, a.seed, log=lambda m: None)
+    sample = samples.prepare(prep, a.mu, a.seed)
     implicit = dict(safety_factor=a.safety_factor, solver_tolerance=a.solver_tolerance,
                     solver_max_sweeps=a.solver_max_sweeps,
                     solver_relaxation=a.solver_relaxation,

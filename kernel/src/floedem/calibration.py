@@ -1,4 +1,4 @@
-"""Calibration of the densest state (SPEC 8): the one published value, the deviatoric
+"""Calibration of the densest state (docs/model.md section 8): the one published value, the deviatoric
 principal stress of mu = 0.5, kv = 100 in pure shear (6.9 P*/m^2), against the preparation's
 stop criterion ``stop_pressure`` (one for every mu); and the sensitivity of the experiment
 stresses to the preparation's choices.
@@ -24,9 +24,10 @@ allowed, and then marked ``flagged`` in both tables (the root where a scan varia
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 import time as _time
-from typing import Callable, Optional
+from typing import Optional
 
 import numpy as np
 import pandas as pd
@@ -42,6 +43,8 @@ from .experiment import Experiment, run_experiment
 OWN = "own"                         # variant value: compaction_mu null, the sample's own friction
 OWN_WORDS = (OWN, "none", "null")   # accepted spellings of it in a variant name
 ORIENTATIONS = ("x", "y")
+
+logger = logging.getLogger(__name__)
 
 
 # --------------------------------------------------------------------------------------
@@ -86,8 +89,7 @@ def variant_preparation(base: dict, name: str) -> dict:
     return {**base, parameter: value}
 
 
-def run_variant(prep: samples.Preparation, mu: float, seeds, exp: Experiment,
-                log: Callable[[str], None] = print) -> xr.Dataset:
+def run_variant(prep: samples.Preparation, mu: float, seeds, exp: Experiment) -> xr.Dataset:
     """Prepare each seed's sample and measure it: the pure-shear deviatoric principal stress
     per orientation (with its normal and tangential parts, as Table 1 measures them), the
     isotropic pressure, and the sample's density, contacts and overlaps; and the flags of each
@@ -97,7 +99,7 @@ def run_variant(prep: samples.Preparation, mu: float, seeds, exp: Experiment,
     experiments = []
     for seed in seeds:
         t0 = _time.perf_counter()
-        sample = samples.prepare(prep, mu, seed, log=lambda m: None)
+        sample = samples.prepare(prep, mu, seed)
         shear = [run_experiment(sample, dataclasses.replace(exp, e_v=-exp.e_c, orientation=o))
                  for o in ORIENTATIONS]
         points = [yield_point(ds) for ds in shear]
@@ -113,7 +115,7 @@ def run_variant(prep: samples.Preparation, mu: float, seeds, exp: Experiment,
             coordination_no_rattlers=float(a["coordination_no_rattlers"]),
             n_rattlers=int(a["n_rattlers"]), overlap_mean=a["overlap_mean"],
             overlap_max=a["overlap_max"], wall_time_s=_time.perf_counter() - t0))
-        log(f"seed {seed}: deviatoric stress {np.mean(dev[''][-1]):.3f} P*/m^2 (x {dev[''][-1][0]:.3f}, "
+        logger.info(f"seed {seed}: deviatoric stress {np.mean(dev[''][-1]):.3f} P*/m^2 (x {dev[''][-1][0]:.3f}, "
             f"y {dev[''][-1][1]:.3f}), area fraction {a['area_fraction']:.4f}, coordination "
             f"{float(a['coordination']):.3f}, mean overlap {a['overlap_mean']:.4f} d")
     out = xr.Dataset.from_dataframe(pd.DataFrame(per_seed, index=pd.Index(list(seeds), name="seed")))
@@ -292,18 +294,17 @@ def calibration_problems(table: pd.DataFrame, configured: float) -> list:
     return out
 
 
-def check_calibration(table: pd.DataFrame, configured: float, enforce: bool = True,
-                      log: Callable[[str], None] = print) -> None:
+def check_calibration(table: pd.DataFrame, configured: float, enforce: bool = True) -> None:
     """Raise a ValueError naming every problem of :func:`calibration_problems`; with
     ``enforce`` false (a programme too small to calibrate, like config/quick.yaml) log them
     instead."""
     problems = calibration_problems(table, configured)
     c = table[table.role == "confirmation"].iloc[0]
-    log(f"chosen stop_pressure {c.stop_pressure:g}: {c.dev_pure_shear:.3f} +- "
+    logger.info(f"chosen stop_pressure {c.stop_pressure:g}: {c.dev_pure_shear:.3f} +- "
         f"{c.dev_pure_shear_se:.3f} P*/m^2, misfit {100 * c.misfit:+.2f}% (tolerance "
         f"+-{100 * c.tolerance:.2f}%), mean overlap {c.overlap_mean:.4f} d; config has "
         f"{float(configured):g}")
     if problems and enforce:
         raise ValueError("calibration fails: " + "; ".join(problems))
     for p in problems:
-        log(f"not enforced (calibration.enforce is false): {p}")
+        logger.warning(f"not enforced (calibration.enforce is false): {p}")

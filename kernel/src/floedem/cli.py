@@ -1,9 +1,13 @@
-"""Command line: ``floedem prepare`` (one sample stage) and ``floedem experiment`` (one run),
-writing the same netCDF files as the workflow."""
+"""Command line: ``floedem prepare`` (one sample stage), ``floedem experiment`` (one run) and
+``floedem overhead``, writing the same netCDF files as the workflow. The options of
+``experiment`` are the fields of :class:`floedem.experiment.Experiment` (:func:`experiment_options`)."""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import dataclasses
+import logging
 import math
 import os
 import sys
@@ -14,6 +18,8 @@ from pathlib import Path
 import yaml
 
 from . import io, samples
+from .experiment import ORIENTATIONS, Experiment
+from .kernel import SCHEMES
 
 
 def _log(msg: str) -> None:
@@ -54,11 +60,11 @@ def parse_setting(setting: str) -> tuple:
     return key, value
 
 
-def prepare(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="floedem prepare", description=(
+def prepare_parser(ap: argparse.ArgumentParser) -> None:
+    ap.description = (
         "Make one stage of a sample: fill (loose), compact (elastic, to the densest state) or "
         "relax (viscous-plastic, to rest). Preparation parameters come from the 'preparation' "
-        "and 'constants' sections of a config file, overridden by --set key=value."))
+        "and 'constants' sections of a config file, overridden by --set key=value.")
     ap.add_argument("stage", choices=samples.STAGES)
     ap.add_argument("--mu", type=float, default=None, help=(
         "friction coefficient of the sample: needed by relax, and by compact only when "
@@ -70,90 +76,112 @@ def prepare(argv=None) -> int:
                     help="override one preparation parameter (repeatable)")
     ap.add_argument("--input", help="the previous stage's sample (compact, relax)")
     ap.add_argument("--output", required=True)
-    a = ap.parse_args(argv)
+
+
+def prepare(a: argparse.Namespace) -> int:
     _refuse_output_over_input(a.output, input=a.input, config=a.config)
     if a.mu is not None and not (math.isfinite(a.mu) and a.mu >= 0):
         raise ValueError(f"--mu (friction) must be a finite number >= 0, got {a.mu!r}")
     if a.seed < 0:
         raise ValueError(f"--seed must be a non-negative integer, got {a.seed!r}")
+    from .programme import preparation_config
+
     cfg = {}
     if a.config:
         with open(a.config) as f:
             doc = yaml.safe_load(f)
-        # as the workflow does: the preparation section with the SPEC constants it shares
-        cfg = {**doc.get("preparation", {}), **doc.get("constants", {})}
+        # as the workflow does: the preparation section with the constants it shares
+        cfg = preparation_config({"preparation": {}, "constants": {}, **doc})
     for setting in a.set:
         key, value = parse_setting(setting)
         cfg[key] = value
     prep = samples.Preparation.from_config(cfg)
     source = io.read_sample(a.input) if a.input else None
-    sample = samples.prepare_stage(a.stage, prep, a.mu, a.seed, source, log=_log)
+    sample = samples.prepare_stage(a.stage, prep, a.mu, a.seed, source)
     io.write_sample(sample, a.output)
     _log(f"wrote {a.output}")
     return 0
 
 
-def experiment(argv=None) -> int:
-    from .experiment import Experiment, run_experiment  # (xarray: not needed by prepare)
+# Experiment fields with no option: the workflow's labels of a run.
+HIDDEN_FIELDS = ("set", "size")
+# An option named otherwise than its field.
+OPTION_NAMES = {"snapshot_times": "--snapshot"}
+CHOICES = {"orientation": ORIENTATIONS, "scheme": SCHEMES}
+HELP = {
+    "mu": "friction (default: the sample's)",
+    "snapshot_times": "record the contact network at this time (s; repeatable)",
+    "scheme": ("time scheme of the normal force: explicit (the step bound by kv, eq. 10) or "
+               "implicit (the force at the velocity it produces; the step bound by the "
+               "tangential spring, floedem.implicit_time_step)"),
+    "solver_tolerance": "implicit solve: residual that ends the sweeps, in units of P*",
+    "solver_max_sweeps": "implicit solve: most projected Gauss-Seidel sweeps per step",
+    "solver_relaxation": "implicit solve: over-relaxation factor, in (0, 2)",
+    "solver_fail_factor": ("implicit solve: fail where the residual ends above this many "
+                           "tolerances (inf: never, for a fixed number of sweeps)"),
+    "step_check": "the half-step check of the final state (floedem.step_check)",
+}
 
-    d = Experiment()
-    ap = argparse.ArgumentParser(prog="floedem experiment", description=(
+
+def option_name(field: str) -> str:
+    return OPTION_NAMES.get(field, "--" + field.replace("_", "-"))
+
+
+def experiment_options(ap: argparse.ArgumentParser) -> None:
+    """One option per public field of :class:`~floedem.experiment.Experiment`, typed and
+    defaulted as the field (``--mu`` defaults to the sample's friction)."""
+    types = typing.get_type_hints(Experiment)
+    for f in dataclasses.fields(Experiment):
+        if f.name in HIDDEN_FIELDS:
+            continue
+        kw = dict(dest=f.name, help=HELP.get(f.name), choices=CHOICES.get(f.name))
+        if f.name == "snapshot_times":
+            kw.update(type=float, action="append", default=[])
+        elif types[f.name] is bool:
+            kw.update(action=argparse.BooleanOptionalAction, default=f.default)
+        else:
+            kw.update(type=types[f.name], default=None if f.name == "mu" else f.default)
+        ap.add_argument(option_name(f.name), **kw)
+
+
+def experiment_parser(ap: argparse.ArgumentParser) -> None:
+    ap.description = (
         "Run one experiment from a relaxed sample: constant rate e_c on one axis, e_v on the "
-        "other (1/s, convergence positive), viscous-plastic contacts."))
+        "other (1/s, convergence positive), viscous-plastic contacts.")
     ap.add_argument("--sample", required=True, help="relaxed sample (netCDF)")
     ap.add_argument("--output", required=True)
-    ap.add_argument("--mu", type=float, default=None, help="friction (default: the sample's)")
-    ap.add_argument("--kv", type=float, default=d.kv)
-    ap.add_argument("--e-c", type=float, default=d.e_c)
-    ap.add_argument("--e-v", type=float, default=d.e_v)
-    ap.add_argument("--orientation", choices=("x", "y"), default=d.orientation)
-    ap.add_argument("--duration", type=float, default=d.duration)
-    ap.add_argument("--interval", type=float, default=d.interval)
-    ap.add_argument("--safety-factor", type=float, default=d.safety_factor)
-    ap.add_argument("--margin", type=float, default=d.margin)
-    ap.add_argument("--ks", type=float, default=d.ks)
-    ap.add_argument("--pstar", type=float, default=d.pstar)
-    ap.add_argument("--snapshot", type=float, action="append", default=[],
-                    help="record the contact network at this time (s; repeatable)")
-    ap.add_argument("--scheme", choices=("explicit", "implicit"), default=d.scheme, help=(
-        "time scheme of the normal force: explicit (the step bound by kv, eq. 10) or implicit "
-        "(the force at the velocity it produces; the step bound by the tangential spring, "
-        "floedem.implicit_time_step)"))
-    ap.add_argument("--solver-tolerance", type=float, default=d.solver_tolerance,
-                    help="implicit solve: residual that ends the sweeps, in units of P*")
-    ap.add_argument("--solver-max-sweeps", type=int, default=d.solver_max_sweeps,
-                    help="implicit solve: most projected Gauss-Seidel sweeps per step")
-    ap.add_argument("--solver-relaxation", type=float, default=d.solver_relaxation,
-                    help="implicit solve: over-relaxation factor, in (0, 2)")
-    ap.add_argument("--solver-fail-factor", type=float, default=d.solver_fail_factor, help=(
-        "implicit solve: fail where the residual ends above this many tolerances "
-        "(inf: never, for a fixed number of sweeps)"))
-    a = ap.parse_args(argv)
+    experiment_options(ap)
+
+
+def experiment(a: argparse.Namespace) -> int:
+    from .experiment import run_experiment  # (xarray: not needed by prepare)
+
     _refuse_output_over_input(a.output, sample=a.sample)
     sample = io.read_sample(a.sample)
-    exp = Experiment(
-        mu=float(sample.attrs["mu"]) if a.mu is None else a.mu, kv=a.kv, e_c=a.e_c, e_v=a.e_v,
-        orientation=a.orientation, duration=a.duration, interval=a.interval,
-        safety_factor=a.safety_factor, margin=a.margin, ks=a.ks, pstar=a.pstar,
-        snapshot_times=tuple(a.snapshot), scheme=a.scheme, solver_tolerance=a.solver_tolerance,
-        solver_max_sweeps=a.solver_max_sweeps, solver_relaxation=a.solver_relaxation,
-        solver_fail_factor=a.solver_fail_factor)
+    fields = {f.name: getattr(a, f.name) for f in dataclasses.fields(Experiment)
+              if f.name not in HIDDEN_FIELDS}
+    fields["snapshot_times"] = tuple(fields["snapshot_times"])
+    if fields["mu"] is None:
+        fields["mu"] = float(sample.attrs["mu"])
+    exp = Experiment(**fields)
     ds = run_experiment(sample, exp, progress=_log, sample_file=a.sample)
     io.write_atomic(ds, a.output)
     solve = (f", {ds.attrs['solver_sweeps_mean']:.3g} sweeps per step (most "
              f"{ds.attrs['solver_sweeps_max']}), residual at most "
-             f"{ds.attrs['solver_residual_max']:.3g} P*" if a.scheme == "implicit" else "")
+             f"{ds.attrs['solver_residual_max']:.3g} P*" if exp.scheme == "implicit" else "")
     _log(f"wrote {a.output} ({ds.attrs['steps']} steps, dt = {ds.attrs['dt']:.4g} s{solve}) "
          f"in {ds.attrs['wall_time_s']:.2f} s")
     return 0
 
 
-def overhead(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="floedem overhead", description=(
+def overhead_parser(ap: argparse.ArgumentParser) -> None:
+    ap.description = (
         "Per-job overhead of a finished workflow run: job wall times (benchmarks/) against "
-        "the kernel time recorded in the results (results/)."))
+        "the kernel time recorded in the results (results/).")
     ap.add_argument("root", nargs="?", default=".", help="the workflow's working directory")
-    a = ap.parse_args(argv)
+
+
+def overhead(a: argparse.Namespace) -> int:
     from .workflow_support import overhead as measure
 
     for kind, v in measure(a.root).items():
@@ -162,7 +190,34 @@ def overhead(argv=None) -> int:
     return 0
 
 
-COMMANDS = {"prepare": prepare, "experiment": experiment, "overhead": overhead}
+COMMANDS = {"prepare": (prepare_parser, prepare), "experiment": (experiment_parser, experiment),
+            "overhead": (overhead_parser, overhead)}
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="floedem")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="{prepare,experiment,overhead}")
+    for name, (build, run) in COMMANDS.items():
+        p = sub.add_parser(name, prog=f"floedem {name}")
+        build(p)
+        p.set_defaults(run=run)
+    return ap
+
+
+@contextlib.contextmanager
+def _progress_to_stdout():
+    """The records of floedem's loggers (INFO and above) as time-stamped lines on stdout."""
+    handler = logging.StreamHandler(sys.stdout)
+    handler.setFormatter(logging.Formatter("%(asctime)s %(message)s", "%H:%M:%S"))
+    logger = logging.getLogger("floedem")
+    level = logger.level
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO)
+    try:
+        yield
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(level)
 
 
 def main(argv=None) -> int:
@@ -171,8 +226,10 @@ def main(argv=None) -> int:
         print("usage: floedem {prepare,experiment,overhead} ... (see floedem COMMAND --help)",
               file=sys.stderr)
         return 2
+    a = parser().parse_args(argv)
     try:
-        return COMMANDS[argv[0]](argv[1:])
+        with _progress_to_stdout():
+            return a.run(a)
     except (ValueError, RuntimeError, OSError) as e:  # bad input, a failed run, a bad file
         print(f"floedem {argv[0]}: error: {e}", file=sys.stderr)
         return 1

@@ -1,4 +1,4 @@
-"""One experiment (SPEC 8, steps 2-4): a relaxed sample deformed at constant principal strain
+"""One experiment (docs/model.md section 8, steps 2-4): a relaxed sample deformed at constant principal strain
 rates, e_c on one axis and e_v on the other, with the viscous-plastic force on. Writes one
 netCDF file of per-interval averages (layout: results/README.md)."""
 
@@ -18,7 +18,7 @@ from . import io
 from .convergence import (ChatterWarning, SlipWarning, chatter_message, chatter_statistic,
                           check_chatter, check_slip, slip_message)
 from .flags import is_flagged
-from .kernel import Phase, State, run_phase
+from .kernel import CONSTANTS, Phase, State, run_phase
 from .step_check import StepCheckWarning, check_step, half_step_check, step_check_message
 
 ORIENTATIONS = ("x", "y")
@@ -26,31 +26,48 @@ ORIENTATIONS = ("x", "y")
 
 @dataclass(frozen=True)
 class Experiment:
-    """Parameters of one experiment; rates in 1/s, convergence positive."""
+    """Parameters of one experiment; rates in 1/s, convergence positive. The defaults of the
+    fields it passes on to its :class:`~floedem.kernel.Phase` are the Phase's own."""
 
-    mu: float = 0.5
-    kv: float = 100.0
+    mu: float = Phase.mu
+    kv: float = Phase.kv
     e_c: float = 0.02
     e_v: float = -0.02
     orientation: str = "x"   # "x": e_c on the x axis; "y": e_c on y
     duration: float = 0.1
     interval: float = 0.02
     safety_factor: float = 0.2  # the measured default for kv = 100 (config experiments.timing)
-    margin: float = 0.1      # neighbour-list skin over the mean diameter
-    ks: float = 2.5e5
-    pstar: float = 0.00625
+    margin: float = Phase.margin  # neighbour-list skin over the mean diameter
+    ks: float = CONSTANTS.ks
+    pstar: float = CONSTANTS.pstar
     snapshot_times: tuple = ()
     set: str = ""
     size: str = "normal"
     # the time scheme and the implicit solver's settings (floedem.Phase)
-    scheme: str = "explicit"
-    solver_tolerance: float = 1e-3
-    solver_max_sweeps: int = 200
-    solver_relaxation: float = 1.4
-    solver_fail_factor: float = 100.0
+    scheme: str = Phase.scheme
+    solver_tolerance: float = Phase.solver_tolerance
+    solver_max_sweeps: int = Phase.solver_max_sweeps
+    solver_relaxation: float = Phase.solver_relaxation
+    solver_fail_factor: float = Phase.solver_fail_factor
     # the half-step check (floedem.step_check) of the final state: about 12% more steps
     # with five intervals, 4% with fifteen; it sets step_check_flagged
     step_check: bool = True
+
+    @classmethod
+    def from_config(cls, config: dict, mu, kv, e_v, orientation: str, **changes) -> "Experiment":
+        """The experiment of a workflow config at (mu, kv, e_v, orientation): e_c and the
+        margin of ``experiments``, the duration, interval and safety factor of kv's row of
+        ``experiments.timing``, ks and P* of ``constants``; ``changes`` replace any of them."""
+        from .programme import timing  # (programme reads the calibration, which runs experiments)
+
+        t = timing(config, kv)
+        constants = config["constants"]
+        fields = dict(mu=float(mu), kv=float(kv), e_c=float(config["experiments"]["e_c"]),
+                      e_v=float(e_v), orientation=orientation, duration=float(t["duration"]),
+                      interval=float(t["interval"]), safety_factor=float(t["safety_factor"]),
+                      margin=float(config["experiments"]["margin"]),
+                      ks=float(constants["ks"]), pstar=float(constants["pstar"]))
+        return cls(**{**fields, **changes})
 
     def validate(self) -> None:
         if not isinstance(self.step_check, (bool, np.bool_)):
@@ -173,7 +190,7 @@ def run_experiment_state(sample: io.Sample, exp: Experiment,
         ratio=exp.e_v / exp.e_c, strain_rate_x=exp.strain_rate[0], strain_rate_y=exp.strain_rate[1],
         seed=int(sample.attrs["seed"]), n_disks=int(sample.attrs["n_disks"]),
         sample_mu=float(sample.attrs["mu"]), sample_file=str(sample_file),
-        mean_diameter=float(sample.attrs["prep_mean_diameter"]),  # <d>, SPEC 7
+        mean_diameter=float(sample.attrs["prep_mean_diameter"]),  # <d>, docs/model.md section 7
         sample_mean_diameter=float(2 * np.mean(sample.state.radius)),
         sample_area_fraction=float(sample.attrs["area_fraction"]),
         dt=res.dt, dt_limit=res.dt_limit, steps=res.steps, interval_steps=res.interval_steps,

@@ -1,8 +1,9 @@
 """The Python face of the C++ kernel: typed parameters, validation, one call per phase.
 
 A phase (a compaction, a relaxation, an experiment) runs start to end inside C++ with the GIL
-released; Python only checks the inputs, picks the time step (SPEC eq. 10) and wraps the
-arrays that come back. Every bad input is a ``ValueError`` naming the parameter and its value,
+released; Python only checks the inputs, picks the time step (eq. 10) and wraps the
+arrays that come back. A :class:`Phase` reaches C++ in one place, :func:`kernel_params`, as
+the kernel's own parameter struct (``floedem._kernel.Params``, kernel/cpp/Params.h). Every bad input is a ``ValueError`` naming the parameter and its value,
 raised before any work.
 """
 
@@ -31,6 +32,30 @@ SCHEMES = ("explicit", "implicit")
 # stable step the scheme creates energy and the residual rises to 0.8 ... 1 within a few
 # hundred steps (README, "Run time against error, and stability").
 ENERGY_TOLERANCE = 0.2
+
+
+@dataclass(frozen=True)
+class Constants:
+    """The physical constants of the paper's programme (docs/model.md section 7), the one place
+    their defaults are written; config ``constants:``."""
+
+    mean_diameter: float = 0.05  # m, <d> of eq. (9)
+    pstar: float = 0.00625       # N, plastic limit P*
+    ks: float = 2.5e5            # N/m, tangential spring
+    rho: float = 1.0             # kg m-2 (unit thickness)
+
+    @classmethod
+    def from_config(cls, config: dict) -> "Constants":
+        """From a workflow config (its ``constants`` section)."""
+        section = config["constants"]
+        known = [f.name for f in dataclasses.fields(cls)]
+        unknown = sorted(set(section) - set(known))
+        if unknown:
+            raise ValueError(f"constants: unknown key {unknown[0]!r} (known: {known})")
+        return cls(**section)
+
+
+CONSTANTS = Constants()
 
 
 class InstabilityError(RuntimeError):
@@ -87,8 +112,8 @@ class State:
     OPTIONAL_FIELDS = ("fn",)  # of the neighbour block
 
     @classmethod
-    def from_disks(cls, x, radius, cell, rho: float = 1.0, v=None, omega=None) -> "State":
-        """Disks of unit thickness: m = rho pi r^2, I = m r^2 / 2 (SPEC 1)."""
+    def from_disks(cls, x, radius, cell, rho: float = CONSTANTS.rho, v=None, omega=None) -> "State":
+        """Disks of unit thickness: m = rho pi r^2, I = m r^2 / 2 (docs/model.md section 1)."""
         x = np.array(x, dtype=float)
         radius = np.array(radius, dtype=float)
         n = radius.shape[0] if radius.ndim == 1 else -1
@@ -160,8 +185,8 @@ class Phase:
     law: str = "viscous_plastic"
     mu: float = 0.5
     kv: float = 100.0
-    ks: float = 2.5e5
-    pstar: float = 0.00625
+    ks: float = CONSTANTS.ks
+    pstar: float = CONSTANTS.pstar
     kn: float = 0.0
     cn: float = 0.0
     safety_factor: float = 0.5
@@ -499,7 +524,7 @@ def time_step(state: State, phase: Phase) -> tuple[float, float, int, int]:
     whole number of steps fills each interval. Returns (dt, dt_limit, interval_steps,
     n_intervals).
 
-    Explicit scheme: SPEC eq. (10) for the lightest disk, the oscillator k = ks, c = kv in the
+    Explicit scheme: eq. (10) for the lightest disk, the oscillator k = ks, c = kv in the
     viscous-plastic phase and k = kn, c = cn while preparing (with friction, the stiffer of kn
     and ks, since the tangential spring also acts). Implicit scheme:
     :func:`implicit_time_step`.
@@ -532,6 +557,64 @@ def time_step(state: State, phase: Phase) -> tuple[float, float, int, int]:
     return dt, dt_limit, interval_steps, n_intervals
 
 
+# How each field of a Phase reaches the kernel's Params (kernel/cpp/Params.h): the Params
+# fields it sets, by name (``solver.tolerance``: a field of a nested struct). Fields copied as
+# they are have the same name on both sides; tests/test_kernel_validation.py checks that every
+# Phase field and every bound Params field is in this table.
+KERNEL_FIELDS = {
+    "duration": ("n_intervals",),
+    "interval": ("dt", "interval_steps"),
+    "safety_factor": ("dt",),
+    "strain_rate": ("ex", "ey"),
+    "law": ("law",),
+    "margin": ("margin",),
+    "snapshot_times": ("snapshot_steps",),
+    "stop": ("stop.enabled", "stop.pressure_min", "stop.pressure_max", "stop.coordination_min",
+             "stop.kinetic_energy_max", "stop.speed_max"),
+    "scheme": ("scheme",),
+    "solver_tolerance": ("solver.tolerance",),
+    "solver_max_sweeps": ("solver.max_sweeps",),
+    "solver_relaxation": ("solver.relaxation",),
+    "solver_fail_factor": ("solver.fail_factor",),
+    **{name: (name,) for name in ("mu", "kv", "ks", "pstar", "kn", "cn", "max_move_fraction",
+                                  "energy_tolerance", "servo_pressure", "drag")},
+}
+
+
+def kernel_params(state: State, phase: Phase, step: Optional[tuple] = None) -> "_kernel.Params":
+    """The kernel's parameters of ``phase`` from ``state`` (validated by the caller): the time
+    step of :func:`time_step` (``step``, its result, where the caller has it), the margin in
+    m, the snapshot times as step indices."""
+    dt, _, interval_steps, n_intervals = time_step(state, phase) if step is None else step
+    p = _kernel.Params()
+    p.law = getattr(_kernel.ForceLaw, phase.law)
+    p.ex, p.ey = (float(r) for r in phase.strain_rate)
+    for name in ("mu", "kv", "ks", "pstar", "kn", "cn", "max_move_fraction", "energy_tolerance",
+                 "servo_pressure", "drag"):
+        setattr(p, name, float(getattr(phase, name)))
+    p.dt, p.n_intervals, p.interval_steps = dt, n_intervals, interval_steps
+    p.margin = margin_length(state, phase)
+    p.snapshot_steps = sorted({min(int(round(t / dt)), n_intervals * interval_steps - 1)
+                               for t in phase.snapshot_times})
+    if phase.stop is not None:
+        p.stop.enabled = True
+        for f in dataclasses.fields(phase.stop):
+            setattr(p.stop, f.name, float(getattr(phase.stop, f.name)))
+    p.scheme = getattr(_kernel.Scheme, phase.scheme)
+    p.solver.tolerance = float(phase.solver_tolerance)
+    p.solver.max_sweeps = int(phase.solver_max_sweeps)
+    p.solver.relaxation = float(phase.solver_relaxation)
+    p.solver.fail_factor = float(phase.solver_fail_factor)
+    return p
+
+
+def step_limit(state: State, **fields) -> float:
+    """The stable step (s) of a phase with these :class:`Phase` fields before its safety
+    factor (the ``dt_limit`` of :func:`time_step`: eq. 10, or the implicit scheme's rule),
+    without writing out a whole phase."""
+    return time_step(state, Phase(duration=1.0, interval=1.0, **fields))[1]
+
+
 def run_phase(
     state: State, phase: Phase, progress: Optional[Callable[[dict], None]] = None
 ) -> tuple[State, PhaseResult]:
@@ -554,28 +637,9 @@ def run_phase(
         raise ValueError(
             f"cell {state.cell.tolist()} m holds {bins:.3g} neighbour-grid bins of the interaction "
             f"range {rng:.6g} m, more than {MAX_BINS:.0e}: the system is too dilute for the grid")
-    dt, dt_limit, interval_steps, n_intervals = time_step(state, phase)
-    snapshot_steps = sorted({min(int(round(t / dt)), n_intervals * interval_steps - 1)
-                             for t in phase.snapshot_times})
-    params = dict(
-        law=phase.law,
-        strain_rate=tuple(float(r) for r in phase.strain_rate),
-        kv=float(phase.kv), ks=float(phase.ks), pstar=float(phase.pstar), mu=float(phase.mu),
-        kn=float(phase.kn), cn=float(phase.cn), dt=dt,
-        n_intervals=n_intervals, interval_steps=interval_steps,
-        margin=margin_length(state, phase),
-        max_move_fraction=float(phase.max_move_fraction),
-        energy_tolerance=float(phase.energy_tolerance),
-        servo_pressure=float(phase.servo_pressure),
-        drag=float(phase.drag),
-        stop=None if phase.stop is None else dataclasses.asdict(phase.stop),
-        snapshot_steps=snapshot_steps,
-        scheme=phase.scheme,
-        solver_tolerance=float(phase.solver_tolerance),
-        solver_max_sweeps=int(phase.solver_max_sweeps),
-        solver_relaxation=float(phase.solver_relaxation),
-        solver_fail_factor=float(phase.solver_fail_factor),
-    )
+    step = time_step(state, phase)
+    dt, dt_limit, interval_steps, n_intervals = step
+    params = kernel_params(state, phase, step)
     try:
         out_state, res = _kernel.run_phase(state.to_kernel(), params, progress)
     except MemoryError as e:  # std::bad_alloc from C++, which knows neither N nor the phase

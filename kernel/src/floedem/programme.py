@@ -1,19 +1,24 @@
-"""The meaning of a workflow config (the programme), checked before the first job runs: what
-the schema (workflow/schemas/config.schema.yaml) checks is the types; this checks that the
-numbers are finite, that every interval divides its duration, that every time asked for lies
-at an interval end within its run, and that every kv a run uses has exactly one timing row.
+"""The meaning of a workflow config (the programme): its check, and the parameters and files
+of each job (the one home of the config-to-job helpers that workflow/rules/*.smk bind to the
+config).
 
-The Snakefile calls :func:`check_programme` right after validating the schema. Each error is
-one ``ValueError`` naming the key path, e.g. ``experiments.timing[1].interval``.
+The check runs before the first job: what the schema (workflow/schemas/config.schema.yaml)
+checks is the types; this checks that the numbers are finite, that every interval divides its
+duration, that every time asked for lies at an interval end within its run, and that every kv
+a run uses has exactly one timing row (``experiments.timing``, the one per-kv table; a study
+may override its rows' duration and interval with ``<study>.timing_override``). The Snakefile
+calls :func:`check_programme` right after validating the schema. Each error is one
+``ValueError`` naming the key path, e.g. ``experiments.timing[1].interval``.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Optional
 
 from .calibration import variant_name, variant_preparation
 from .kernel import whole_multiple
-from .samples import Preparation
+from .samples import Preparation, compaction_friction, sample_name, source_keys
 
 
 def check_programme(config: dict) -> None:
@@ -40,9 +45,22 @@ def check_programme(config: dict) -> None:
                          f"for figure1.kv = {fig['kv']!r} is {row['duration']!r} s")
 
     conv = config["convergence"]
-    conv_timing = _timing_rows(conv["timing"], "convergence.timing")
     for k, kv in enumerate(conv["kv"]):
-        _row(conv_timing, kv, f"convergence.kv[{k}]", "convergence.timing")
+        _row(timing, kv, f"convergence.kv[{k}]", "experiments.timing")
+    overrides = conv.get("timing_override", [])
+    for k, over in enumerate(overrides):
+        key = f"convergence.timing_override[{k}]"
+        if float(over["kv"]) not in {float(kv) for kv in conv["kv"]}:
+            raise ValueError(f"{key}.kv = {over['kv']!r} is not one of convergence.kv "
+                             f"{conv['kv']!r}")
+        if any(float(o["kv"]) == float(over["kv"]) for o in overrides[:k]):
+            raise ValueError(f"{key}.kv = {over['kv']!r} repeats the kv of an earlier row: "
+                             f"one row per kv")
+        row = timing_row(config, over["kv"], "convergence")
+        if not whole_multiple(row["duration"], row["interval"]):
+            raise ValueError(f"{key}.interval = {row['interval']!r} s does not divide the "
+                             f"duration {row['duration']!r} s of kv = {over['kv']!r} a whole "
+                             f"number of times")
 
 
 def _get(config: dict, dotted: str):
@@ -117,3 +135,187 @@ def _check_preparation(config: dict) -> None:
             Preparation.from_config(variant_preparation(base, variant_name(key, value)))
         except ValueError as e:
             raise ValueError(f"{path} = {value!r}: {e}") from None
+
+
+# --------------------------------------------------------------------------------------
+# the jobs: what each rule's params, inputs and outputs are, from the config
+# --------------------------------------------------------------------------------------
+
+def fmt(value) -> str:
+    """Numbers in file names: 0.5 -> '0.5', 100.0 -> '100', -0.02 -> '-0.02'."""
+    return f"{float(value):g}"
+
+
+def timing_row(config: dict, kv, study: Optional[str] = None) -> dict:
+    """kv's row of ``experiments.timing`` (duration, interval, safety_factor); for a study
+    (``convergence``), with the duration and interval of its ``timing_override`` row for kv
+    where it has one."""
+    row = next((r for r in config["experiments"]["timing"] if float(r["kv"]) == float(kv)), None)
+    if row is None:
+        raise ValueError(f"experiments.timing has no entry for kv = {kv}")
+    if study is not None:
+        for over in config[study].get("timing_override", []):
+            if float(over["kv"]) == float(kv):
+                row = {**row, **over}
+    return row
+
+
+def timing(config: dict, kv) -> dict:
+    """The experiments' timing of kv (:func:`timing_row`)."""
+    return timing_row(config, kv)
+
+
+def n_disks(config: dict, size: str = "normal") -> int:
+    n = config["preparation"]["n_disks"]
+    return 2 * n if size == "doubled" else n
+
+
+def preparation_config(config: dict, **changes) -> dict:
+    """The preparation section with the constants it shares (mean diameter, rho, ks, P*):
+    the keys of :class:`floedem.samples.Preparation`."""
+    return {**config["preparation"], **config["constants"], **changes}
+
+
+def preparation(config: dict, **changes) -> Preparation:
+    return Preparation.from_config(preparation_config(config, **changes))
+
+
+def stage_preparation(config: dict, stage: str, wildcards) -> dict:
+    """The preparation parameters of one stage and the stages before it (which the identity
+    check compares with its source; a changed parameter reruns only the stages from the first
+    that uses it)."""
+    prep = preparation(config, n_disks=int(wildcards.n))
+    return {k: getattr(prep, k) for k in source_keys(stage)}
+
+
+def sample_path(config: dict, stage: str, mu, n, seed) -> str:
+    """A stage's file for the sample of friction mu: the fill carries no mu, the compaction
+    its own friction (compaction_friction), the relaxation the sample's mu."""
+    key = dict(fill=None, relax=float(mu),
+               compact=compaction_friction(preparation(config), float(mu)))
+    return f"results/samples/{stage}/{sample_name(key[stage], int(n), int(seed))}"
+
+
+def compacted_sample(config: dict, wildcards) -> str:
+    return sample_path(config, "compact", wildcards.mu, wildcards.n, wildcards.seed)
+
+
+def flag_policy(config: dict) -> dict:
+    """What a product does with flagged experiments (floedem.flags): refuse them unless
+    experiments.allow_flagged; the timing and the stability table name the fix. The timing
+    rows in a fixed key order (a param compares by its text)."""
+    return dict(allow=bool(config["experiments"]["allow_flagged"]),
+                timing=[dict(sorted(row.items())) for row in config["experiments"]["timing"]],
+                stability="results/tables/stability.csv")
+
+
+def rates(config: dict, kind: str) -> list:
+    """The variable rates of a kind of run, as they appear in file names."""
+    e_v = config["experiments"]["e_v"] if kind == "sweep" else config["sets"]["divergence"]["e_v"]
+    return [fmt(e) for e in e_v]
+
+
+def run_dir(kind: str, mu, kv, n, seed) -> str:
+    return f"results/experiments/{kind}/mu{fmt(mu)}_kv{fmt(kv)}_N{n}_seed{seed}"
+
+
+def run_files(config: dict, kind: str, mu, kv, n, seed) -> list:
+    d = run_dir(kind, mu, kv, n, seed)
+    return [f"{d}/ev{ev}_{o}.nc" for ev in rates(config, kind)
+            for o in config["experiments"]["orientations"]]
+
+
+# The Experiment fields a job's params name (besides those it changes): the configured ones.
+EXPERIMENT_KEYS = ("mu", "kv", "e_c", "e_v", "orientation", "duration", "interval",
+                   "safety_factor", "margin", "ks", "pstar")
+
+
+def experiment_job(config: dict, mu, kv, e_v, orientation: str, **changes) -> dict:
+    """One experiment's params (:meth:`floedem.experiment.Experiment.from_config`): the
+    configured fields and the changed ones, as plain values (``Experiment(**job)``)."""
+    from .experiment import Experiment
+
+    exp = Experiment.from_config(config, mu, kv, e_v, orientation, **changes)
+    return {k: getattr(exp, k) for k in (*EXPERIMENT_KEYS, *changes)}
+
+
+def experiment_runs(config: dict, kind: str, wildcards) -> list:
+    """One job runs every rate and orientation of one sample and kv (per-job overhead)."""
+    size = "doubled" if int(wildcards.n) == n_disks(config, "doubled") else "normal"
+    return [experiment_job(config, wildcards.mu, wildcards.kv, ev, o, size=size)
+            for ev in rates(config, kind) for o in config["experiments"]["orientations"]]
+
+
+def set_experiments(config: dict, set_name: str) -> list:
+    """Every experiment file a set's yield curves are assembled from."""
+    seeds = config["samples"]["seeds"]
+    s = config["sets"][set_name]
+    files = []
+    if set_name in ("friction", "damping"):
+        for mu in s["mu"]:
+            for kv in s["kv"]:
+                for seed in seeds:
+                    files += run_files(config, "sweep", mu, kv, n_disks(config), seed)
+    elif set_name == "divergence":
+        for seed in seeds:
+            for kind in ("sweep", "divergence"):
+                files += run_files(config, kind, s["mu"], s["kv"], n_disks(config), seed)
+    else:  # size_check: the normal and the doubled cell
+        for size in ("normal", "doubled"):
+            for seed in seeds:
+                files += run_files(config, "sweep", s["mu"], s["kv"], n_disks(config, size), seed)
+    return files
+
+
+def figure1_sample(config: dict) -> str:
+    f = config["figure1"]
+    return sample_path(config, "relax", f["mu"], n_disks(config), f["seed"])
+
+
+def figure1_run(config: dict) -> dict:
+    f = config["figure1"]
+    return experiment_job(config, f["mu"], f["kv"], f["e_v"], f["orientation"],
+                          snapshot_times=(float(f["time"]),))
+
+
+def calibration_scan(config: dict) -> list:
+    return [variant_name("stop_pressure", v) for v in config["calibration"]["stop_pressure"]]
+
+
+def calibration_defaults(config: dict) -> str:
+    """The variant of the defaults themselves: the config's own stop_pressure."""
+    return variant_name("stop_pressure", config["preparation"]["stop_pressure"])
+
+
+def calibration_sensitivity(config: dict) -> list:
+    return [variant_name(k, v) for k, values in config["calibration"]["sensitivity"].items()
+            for v in values]
+
+
+def calibration_variants(config: dict) -> list:
+    """Every variant the calibration runs before its fit (each once)."""
+    return list(dict.fromkeys([*calibration_scan(config), calibration_defaults(config),
+                               *calibration_sensitivity(config)]))
+
+
+def calibration_roles(config: dict) -> dict:
+    return dict(scan=calibration_scan(config), defaults=[calibration_defaults(config)],
+                sensitivity=calibration_sensitivity(config))
+
+
+def calibration_variant(config: dict, wildcards) -> dict:
+    """The preparation of one calibration variant: the defaults with one parameter changed."""
+    return dict(prep=variant_preparation(preparation_config(config), wildcards.variant),
+                mu=float(config["calibration"]["mu"]), seeds=config["samples"]["seeds"])
+
+
+def calibration_defaults_values(config: dict) -> dict:
+    """Each varied parameter's default (None: the sample's own friction), for the figure."""
+    prep = preparation(config)
+    return {k: getattr(prep, k) for k in config["calibration"]["sensitivity"]}
+
+
+def calibration_experiment(config: dict, wildcards) -> dict:
+    """Pure shear at the calibration's mu and kv (run_variant runs both orientations)."""
+    c = config["calibration"]
+    return experiment_job(config, c["mu"], c["kv"], -float(config["experiments"]["e_c"]), "x")

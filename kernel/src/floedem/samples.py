@@ -1,4 +1,4 @@
-"""Sample preparation (SPEC 8, step 1): loose fill, elastic isotropic compaction to the
+"""Sample preparation (docs/model.md section 8, step 1): loose fill, elastic isotropic compaction to the
 densest state, viscous-plastic relaxation to rest. Each stage is a pure function of its input
 state and parameters, and each is stored in its own netCDF file.
 
@@ -24,6 +24,7 @@ viscous-plastic force on, whose end has every disk slower than ``rest_speed``.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 import time as _time
 from dataclasses import dataclass
@@ -32,12 +33,14 @@ from typing import Callable, Optional
 import numpy as np
 
 from . import io
-from .kernel import Phase, State, Stop, run_phase
+from .kernel import CONSTANTS, Phase, State, Stop, run_phase
+
+logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
 class Preparation:
-    """Every choice of the preparation (SPEC 8: the paper leaves them open).
+    """Every choice of the preparation (docs/model.md section 8: the paper leaves them open).
 
     ``compaction_mu``: the friction of the compaction. 0 (default) is the paper's elastic
     normal force alone (no tangential force); ``None`` compacts each sample with its own
@@ -45,11 +48,11 @@ class Preparation:
     """
 
     n_disks: int = 1000
-    mean_diameter: float = 0.05      # m (SPEC 7)
-    rho: float = 1.0                 # kg m-2 (unit thickness)
-    ks: float = 2.5e5                # N/m, tangential spring (SPEC 7)
-    pstar: float = 0.00625           # N, plastic limit, relaxation (SPEC 7)
-    kv: float = 100.0                # N s/m, relaxation
+    mean_diameter: float = CONSTANTS.mean_diameter  # m
+    rho: float = CONSTANTS.rho       # kg m-2 (unit thickness)
+    ks: float = CONSTANTS.ks         # N/m, tangential spring
+    pstar: float = CONSTANTS.pstar   # N, plastic limit, relaxation
+    kv: float = Phase.kv             # N s/m, relaxation
     fill_area_fraction: float = 0.4  # loose fill
     aspect_ratio: float = 1.0        # Ly / Lx
     fill_speed: float = 0.01         # m/s, rms random speed per component
@@ -69,7 +72,7 @@ class Preparation:
     relax_max_time: float = 1.0         # s
     rest_speed: float = 1e-5            # m/s
     safety_factor: float = 0.2
-    margin: float = 0.1
+    margin: float = Phase.margin
 
     @classmethod
     def from_config(cls, cfg: dict) -> "Preparation":
@@ -107,7 +110,7 @@ class Preparation:
 
 
 def draw_diameters(n: int, mean_diameter: float, rng: np.random.Generator) -> np.ndarray:
-    """SPEC eq. (9): d = <d> sqrt(1.5 - R), R uniform in [0, 1)."""
+    """Eq. (9): d = <d> sqrt(1.5 - R), R uniform in [0, 1)."""
     return mean_diameter * np.sqrt(1.5 - rng.random(n))
 
 
@@ -341,25 +344,24 @@ def stage_sample(state: State, prep: Preparation, mu: Optional[float], seed: int
     return io.Sample(state, attrs, history)
 
 
-def prepare(prep: Preparation, mu: float, seed: int,
-            log: Callable[[str], None] = print) -> io.Sample:
+def prepare(prep: Preparation, mu: float, seed: int) -> io.Sample:
     """Fill, compact and relax one sample in memory, as the workflow's three stages do."""
     sample = None
     for stage in STAGES:
-        sample = prepare_stage(stage, prep, mu, seed, sample, log=log)
+        sample = prepare_stage(stage, prep, mu, seed, sample)
     return sample
 
 
 def prepare_stage(stage: str, prep: Preparation, mu: Optional[float], seed: int,
-                  source: Optional[io.Sample] = None,
-                  log: Callable[[str], None] = print) -> io.Sample:
+                  source: Optional[io.Sample] = None) -> io.Sample:
     """Run one stage (``fill`` from nothing; ``compact`` and ``relax`` from the previous
     stage's sample) and return its sample, ready to write with :func:`floedem.io.write_sample`.
 
     ``mu`` is the sample's friction: the relaxation needs it; the compaction only when
     ``prep.compaction_mu`` is None; the fill never (None is accepted where it is not used).
     The source must have the same seed and have been made with the same preparation
-    (:func:`check_source`)."""
+    (:func:`check_source`). Progress goes to this module's logger (INFO), at most a line a
+    second."""
     if stage not in STAGES:
         raise ValueError(f"stage must be one of {STAGES}, got {stage!r}")
     if stage == "relax" and mu is None:
@@ -375,7 +377,7 @@ def prepare_stage(stage: str, prep: Preparation, mu: Optional[float], seed: int,
         if now - last[0] < 1.0:
             return
         last[0] = now
-        log(f"[{stage}] t = {info['time']:.4f} s  area fraction {info['area_fraction']:.4f}  "
+        logger.info(f"[{stage}] t = {info['time']:.4f} s  area fraction {info['area_fraction']:.4f}  "
             f"mean stress {info['pressure']:.4g} N/m  coordination {info['coordination']:.3f}")
 
     if stage == "fill":
@@ -398,7 +400,7 @@ def prepare_stage(stage: str, prep: Preparation, mu: Optional[float], seed: int,
     extra["wall_time_s"] = _time.perf_counter() - t0
     sample = stage_sample(state, prep, mu, seed, stage, extra, inherited)
     a = sample.attrs
-    log(f"[{stage}] done in {a['wall_time_s']:.2f} s: N = {a['n_disks']}, area fraction "
+    logger.info(f"[{stage}] done in {a['wall_time_s']:.2f} s: N = {a['n_disks']}, area fraction "
         f"{a['area_fraction']:.4f}" + (f", coordination {a['coordination']:.3f}, rattlers "
         f"{a['n_rattlers']}, mean overlap {a['overlap_mean']:.4f} d" if "coordination" in a else ""))
     return sample

@@ -1,14 +1,13 @@
 """The jobs of the run-time-against-error study and the stability runs, from the workflow's
-config (``convergence:``); used by workflow/rules/benchmarks.smk, where each function taking
-``wildcards`` is bound to the config with functools.partial."""
+config (``convergence:``, timed by ``experiments.timing`` with the study's
+``timing_override``); used by workflow/rules/benchmarks.smk, where each function taking
+``wildcards`` is bound to the config with functools.partial. Built on the programme's
+helpers (:mod:`floedem.programme`)."""
 
 from __future__ import annotations
 
+from .programme import experiment_job, fmt, timing_row
 from .samples import sample_name
-
-
-def _fmt(value) -> str:
-    return f"{float(value):g}"
 
 
 def cases(config: dict) -> list:
@@ -21,7 +20,7 @@ def cases(config: dict) -> list:
 
 
 def case_files(config: dict) -> list:
-    return [f"results/benchmarks/convergence/kv{_fmt(kv)}_ratio{_fmt(r)}_N{n}.nc"
+    return [f"results/benchmarks/convergence/kv{fmt(kv)}_ratio{fmt(r)}_N{n}.nc"
             for kv, r, n in cases(config)]
 
 
@@ -34,23 +33,16 @@ def case_sample(config: dict, wildcards) -> str:
     return sample_file(config, wildcards.n)
 
 
-def _timing(config: dict, kv) -> dict:
-    for row in config["convergence"]["timing"]:
-        if float(row["kv"]) == float(kv):
-            return row
-    raise ValueError(f"convergence.timing has no entry for kv = {kv}")
-
-
 def case_base(config: dict, wildcards) -> dict:
     """The experiment of one case (floedem.experiment.Experiment fields), before its safety
     factor and margin are varied."""
     c, e_c = config["convergence"], float(config["experiments"]["e_c"])
-    t = _timing(config, wildcards.kv)
-    return dict(mu=float(c["mu"]), kv=float(wildcards.kv), e_c=e_c,
-                e_v=float(wildcards.ratio) * e_c, orientation="x",
-                duration=float(t["duration"]), interval=float(t["interval"]),
-                margin=float(c["margin"]), ks=float(config["constants"]["ks"]),
-                pstar=float(config["constants"]["pstar"]))
+    t = timing_row(config, wildcards.kv, "convergence")
+    job = experiment_job(config, c["mu"], wildcards.kv, float(wildcards.ratio) * e_c, "x",
+                         duration=float(t["duration"]), interval=float(t["interval"]),
+                         margin=float(c["margin"]))
+    del job["safety_factor"]  # the case varies it
+    return job
 
 
 def case_settings(config: dict, wildcards) -> dict:
