@@ -41,7 +41,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from . import _kernel, samples
-from .kernel import BUILD_FLAGS, KERNEL_HASH, Phase, State, run_phase, time_step
+from .kernel import BUILD_FLAGS, KERNEL_HASH, Phase, State, run_phase, step_limit
 
 SIZES = (1000, 4000, 16000)
 STRAIN_RATE = (0.02, -0.01)  # convergence along x, extension along y (1/s)
@@ -75,9 +75,7 @@ def make_sample(n: int, seed: int = SEED, log: Callable[[str], None] = print) ->
 
 def bench_phase(state: State, steps: int) -> Phase:
     """A phase of exactly ``steps`` steps at the safety factor's step, four intervals."""
-    probe = Phase(duration=1.0, interval=1.0, strain_rate=STRAIN_RATE, kv=KV, mu=MU,
-                  safety_factor=SAFETY_FACTOR)
-    _, dt_limit, _, _ = time_step(state, probe)
+    dt_limit = step_limit(state, strain_rate=STRAIN_RATE, kv=KV, mu=MU)
     n_int = 4 if steps % 4 == 0 else 1
     interval = (steps // n_int) * SAFETY_FACTOR * dt_limit
     return Phase(duration=n_int * interval, interval=interval, strain_rate=STRAIN_RATE, kv=KV,

@@ -68,7 +68,7 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from . import bench, io, samples
-from .kernel import KERNEL_HASH, Phase, State, margin_length, time_step
+from .kernel import KERNEL_HASH, Phase, State, margin_length, step_limit
 
 SIZES = (4000, 16000)
 STEPS = bench.STEPS
@@ -358,7 +358,7 @@ def elastic_phase(state: State, law: Contacts, dt: float, steps: int) -> Phase:
     (the safety factor is set to give it), four intervals, the benchmark's strain rate."""
     common = dict(law="elastic", strain_rate=bench.STRAIN_RATE, mu=law.mu, ks=law.kt,
                   kn=law.kn, cn=law.cn)
-    _, dt_limit, _, _ = time_step(state, Phase(duration=1.0, interval=1.0, **common))
+    dt_limit = step_limit(state, **common)
     n_int = 4 if steps % 4 == 0 else 1
     interval = (steps // n_int) * dt
     return Phase(duration=n_int * interval, interval=interval,
