@@ -3,6 +3,7 @@ import json
 from functools import partial
 
 from floedem import programme
+from floedem.calibration import variant_name
 from floedem.workflow_support import code_hash
 
 # Code versions as params: a job reruns when the kernel or the modules it runs change.
