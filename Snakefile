@@ -18,6 +18,7 @@ except ValueError as e:
 
 include: "workflow/rules/common.smk"
 include: "workflow/rules/samples.smk"
+include: "workflow/rules/calibration.smk"
 include: "workflow/rules/experiments.smk"
 include: "workflow/rules/aggregation.smk"
 include: "workflow/rules/figures.smk"
