@@ -547,8 +547,8 @@ def test_the_sensitivity_study_refuses_flagged_runs_or_marks_them(small_stages):
 
 
 def test_the_calibration_and_sensitivity_figures_mark_flagged_variants(drawn, tmp_path):
-    from floedem.plots_calibration import plot_sensitivity
-    from floedem.plots_sensitivity import plot_model_sensitivity
+    from floedem.plots.calibration import plot_sensitivity
+    from floedem.plots.sensitivity import plot_model_sensitivity
 
     summary = pd.DataFrame({
         "variant": ["stop_pressure=0.03", "stop_pressure=0.04", "kn=1e+06"],
@@ -581,7 +581,7 @@ def test_the_calibration_and_sensitivity_figures_mark_flagged_variants(drawn, tm
 def test_the_study_tables_say_which_runs_are_flagged_and_never_refuse(small_stages, drawn,
                                                                       tmp_path):
     from floedem import convergence as cv
-    from floedem.plots_convergence import _FLOOR, plot_runtime_vs_error
+    from floedem.plots.convergence import _FLOOR, plot_runtime_vs_error
 
     base = dict(mu=0.5, kv=100.0, e_c=0.02, e_v=-0.02, orientation="x", duration=0.004,
                 interval=0.002, margin=0.1, ks=2.5e5, pstar=PSTAR)

@@ -1,5 +1,6 @@
 """Every figure function writes a non-empty PNG of the expected size and a PDF beside it,
-from synthetic data in the layouts of the experiment, snapshot and yield-curve files."""
+from synthetic data in the layouts of the experiment, snapshot and yield-curve files; the
+figure table (floedem.plots.figures) names every figure, and draws each as the workflow does."""
 
 import sys
 from pathlib import Path
@@ -11,6 +12,7 @@ from PIL import Image
 
 from floedem import analysis as an
 from floedem import plots
+from floedem.plots.figures import FIGURES, made_by
 
 sys.path.insert(0, str(Path(__file__).parent))
 from test_analysis import PSTAR, ellipse_set, make_experiment  # noqa: E402
@@ -137,3 +139,39 @@ def test_figures_from_stored_files(sets, tmp_path):
 def test_figure_path_must_be_png(sets, tmp_path):
     with pytest.raises(ValueError, match="png"):
         plots.fig4(sets["divergence"], tmp_path / "fig4.svg")
+
+
+# --- the figure table ------------------------------------------------------------------------
+
+def test_every_figure_of_the_table_is_drawn_by_an_exported_function():
+    for name, f in FIGURES.items():
+        assert f.name == name and f.path == f"results/figures/{name}.png"
+        assert getattr(plots, f.plot.__name__) is f.plot, name
+        assert f.caption.endswith(".") and "\n" not in f.caption, name
+        assert f.size is None or plots.FIGSIZE[name] == f.size
+
+
+def test_the_programme_figures_are_the_rules_figures():
+    assert made_by("fig1", "yield_curve_figure") == (
+        "fig1", "fig2", "fig3", "fig4", "normality", "failing_fraction", "size_check")
+    assert all(FIGURES[n].pdf and FIGURES[n].sets for n in made_by("yield_curve_figure"))
+    assert not FIGURES["fig1"].sets
+
+
+@pytest.mark.parametrize("name", made_by("fig1", "yield_curve_figure"))
+def test_the_table_draws_each_programme_figure(sets, tmp_path, name):
+    """As workflow/scripts/figure.py does: loaded sets, the snapshot and the series in."""
+    f = FIGURES[name]
+    paths = f.draw(tmp_path / f"{name}.png", curves={s: sets[s] for s in f.sets},
+                   snapshot=snapshot() if not f.sets else None,
+                   series=sets["experiments"] if f.series else ())
+    check_figure(paths, name)
+
+
+def test_save_writes_the_png_alone_unless_asked_for_the_pdf(tmp_path):
+    fig = plots.new_figure("flag_quality")
+    fig.add_subplot().plot([0, 1], [1, 0])
+    assert plots.save(fig, tmp_path / "a.png") == (tmp_path / "a.png",)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.png"]
+    with Image.open(tmp_path / "a.png") as im:
+        assert im.size == plots.pixel_size("flag_quality") and "Software" not in im.info

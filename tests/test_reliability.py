@@ -31,7 +31,7 @@ def umask(request):
 def _figure(path):
     from floedem import plots
 
-    return plots._save(plots._figure("fig1"), path)[0]
+    return plots.save(plots.new_figure("fig1"), path, pdf=True)[0]
 
 
 WRITERS = {

@@ -294,7 +294,7 @@ def test_flag_summary_of_a_synthetic_study():
 def test_flag_quality_figure_is_drawn(tmp_path):
     from PIL import Image
 
-    from floedem.plots_convergence import plot_flag_quality
+    from floedem.plots.convergence import plot_flag_quality
 
     table = cv.flag_quality(synthetic_study())
     png = plot_flag_quality(table, tmp_path / "flag_quality.png")

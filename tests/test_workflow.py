@@ -140,13 +140,11 @@ def quick_run(tmp_path_factory):
     return cwd
 
 
-FIGURES = ("fig1", "fig2", "fig3", "fig4", "normality", "failing_fraction", "size_check")
-
-
 def test_quick_programme_makes_every_product(quick_run):
     from floedem.plots import pixel_size
+    from floedem.plots.figures import made_by
 
-    for name in FIGURES:
+    for name in made_by("fig1", "yield_curve_figure"):
         png = quick_run / "results/figures" / f"{name}.png"
         with Image.open(png) as im:
             assert im.size == pixel_size(name), name
@@ -271,6 +269,11 @@ def test_report_is_built(quick_run):
     r = snakemake(quick_run, "--report", "results/report.html", *QUICK)
     assert "ERROR" not in r.stderr + r.stdout
     assert (quick_run / "results/report.html").stat().st_size > 100_000
+    from floedem.plots.figures import FIGURES, made_by
+
+    html = (quick_run / "results/report.html").read_text(errors="replace")
+    for name in made_by("fig1", "yield_curve_figure"):  # each figure's caption, from the table
+        assert FIGURES[name].caption[:30] in html, name
 
 
 def test_quick_calibration_runs_and_its_check_is_enforced_on_request(tmp_path):

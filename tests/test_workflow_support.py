@@ -50,3 +50,20 @@ def test_a_failing_job_logs_its_warnings_then_its_error(tmp_path):
     lines = path.read_text().splitlines()
     assert any("ChatterWarning: before the failure" in line for line in lines)
     assert "failed after" in lines[-1] and "ValueError: bad value" in lines[-1]
+
+
+def test_the_code_hash_of_a_package_sees_every_module(tmp_path, monkeypatch):
+    import sys
+    import types
+
+    from floedem.workflow_support import code_hash
+
+    (tmp_path / "__init__.py").write_text("from .part import x\n")
+    (tmp_path / "part.py").write_text("x = 1\n")
+    package = types.ModuleType("floedem.some_package")
+    package.__file__, package.__path__ = str(tmp_path / "__init__.py"), [str(tmp_path)]
+    monkeypatch.setitem(sys.modules, "floedem.some_package", package)
+    before = code_hash("some_package")
+    (tmp_path / "part.py").write_text("x = 2\n")
+    assert code_hash("some_package") != before
+    assert code_hash("analysis") != code_hash("analysis", "io")

@@ -2,6 +2,7 @@
 import json
 
 from floedem.calibration import variant_name, variant_preparation
+from floedem.plots.figures import FIGURES as FIGURE_TABLE, made_by
 from floedem.samples import Preparation, compaction_friction, sample_name, source_keys
 from floedem.workflow_support import code_hash
 
@@ -11,7 +12,7 @@ SAMPLES_CODE = code_hash("kernel", "io", "samples")
 EXPERIMENT_CODE = code_hash("kernel", "io", "experiment", "convergence", "step_check", "flags")
 CALIBRATION_CODE = code_hash("kernel", "io", "samples", "experiment", "convergence", "step_check",
                              "analysis", "calibration", "flags")
-CALIBRATION_TABLE_CODE = code_hash("calibration", "plots_calibration", "plots", "flags")
+CALIBRATION_TABLE_CODE = code_hash("calibration", "plots", "flags")
 ANALYSIS_CODE = code_hash("analysis", "plots", "experiment", "flags")
 CLAIMS_CODE = code_hash("analysis", "claims", "experiment", "flags")
 FLAGS_CODE = code_hash("flags", "io", "convergence")
@@ -153,7 +154,7 @@ def set_experiments(set_name):
 
 
 SETS = ("friction", "damping", "divergence", "size_check")
-FIGURES = ("fig1", "fig2", "fig3", "fig4", "normality", "failing_fraction", "size_check")
+FIGURES = made_by("fig1", "yield_curve_figure")  # the programme's, from floedem.plots.figures
 TABLES = ("table1", "yield_fits", "size_check", "point_vs_last", "divergence_intercepts")
 CLAIMS_TABLES = ("claims", "kv2000_drift")
 
@@ -239,26 +240,23 @@ def calibration_experiment(wildcards):
     return experiment_parameters(c["mu"], c["kv"], -float(config["experiments"]["e_c"]), "x")
 
 
-FIGURE_SETS = {
-    "fig2": ("friction",),
-    "fig3": ("damping",),
-    "fig4": ("divergence",),
-    "normality": SETS,
-    "failing_fraction": SETS,
-    "size_check": ("size_check",),
-}
+FIGURE_SETS = {name: FIGURE_TABLE[name].sets for name in made_by("yield_curve_figure")}
 
 
 def figure_inputs(wildcards):
     """The yield-curve files a figure reads (and, for the time series, a few experiments)."""
-    sets = FIGURE_SETS[wildcards.figure]
-    inputs = curves(*sets)
-    if wildcards.figure == "failing_fraction":
+    inputs = curves(*FIGURE_SETS[wildcards.figure])
+    if FIGURE_TABLE[wildcards.figure].series:
         seed = config["samples"]["seeds"][0]
         for kv in config["sets"]["damping"]["kv"]:
             inputs[f"series_kv{fmt(kv)}"] = run_files(
                 "sweep", config["sets"]["damping"]["mu"][0], kv, n_disks(), seed)[-2]
     return inputs
+
+
+def figure_caption(wildcards):
+    """The report's caption of a figure (workflow/report/figure.rst), from the figure table."""
+    return FIGURE_TABLE[wildcards.figure].caption
 
 
 CURVE_KEY = {"friction": "mu", "damping": "kv", "divergence": "time", "size_check": "size"}

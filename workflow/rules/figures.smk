@@ -1,15 +1,17 @@
-# Every figure of the paper (SPEC 9), and the analysis beyond it, from stored results.
+# Every figure of the paper (docs/model.md, section 10), and the analysis beyond it, from stored
+# results; which figures, their sets and captions: the figure table, floedem.plots.figures.
 
 
 rule fig1:
     input:
         snapshot="results/experiments/snapshot/figure1.nc",
     output:
-        png=report("results/figures/fig1.png", caption="../report/fig1.rst", category="Figures"),
+        png=report("results/figures/fig1.png", caption="../report/figure.rst", category="Figures"),
         pdf="results/figures/fig1.pdf",
     params:
         flags=flag_policy(),
         code=ANALYSIS_CODE,
+        caption=FIGURE_TABLE["fig1"].caption,
     log:
         "logs/figures/fig1.log",
     script:
@@ -20,14 +22,15 @@ rule yield_curve_figure:
     input:
         unpack(figure_inputs),
     output:
-        png=report("results/figures/{figure}.png", caption="../report/yield_curve_figure.rst",
+        png=report("results/figures/{figure}.png", caption="../report/figure.rst",
                    category="Figures"),
         pdf="results/figures/{figure}.pdf",
     wildcard_constraints:
-        figure="fig2|fig3|fig4|normality|failing_fraction|size_check",
+        figure="|".join(FIGURE_SETS),
     params:
         flags=flag_policy(),
         code=ANALYSIS_CODE,
+        caption=figure_caption,
     log:
         "logs/figures/{figure}.log",
     script:

@@ -11,7 +11,7 @@ SENSITIVITY = Sensitivity.from_config(config["sensitivity"])
 SENSITIVITY_VARIANTS = SENSITIVITY.variants()
 SENSITIVITY_CODE = code_hash("kernel", "io", "samples", "experiment", "convergence", "step_check",
                              "analysis", "sensitivity", "flags")
-SENSITIVITY_PLOT_CODE = code_hash("analysis", "sensitivity", "plots_sensitivity", "plots", "flags")
+SENSITIVITY_PLOT_CODE = code_hash("analysis", "sensitivity", "plots", "flags")
 
 
 def sensitivity_samples(wildcards):
@@ -69,13 +69,14 @@ rule model_sensitivity:
         table=report("results/tables/model_sensitivity.csv",
                      caption="../report/model_sensitivity.rst", category="Tables"),
         nc="results/sensitivity/model_sensitivity.nc",
-        figure=report("results/figures/model_sensitivity.png",
-                      caption="../report/model_sensitivity_figure.rst", category="Figures"),
+        figure=report("results/figures/model_sensitivity.png", caption="../report/figure.rst",
+                      category="Figures"),
     params:
         variants=SENSITIVITY_VARIANTS,
         windows=list(SENSITIVITY.window),
         flags=flag_policy(),
         code=SENSITIVITY_PLOT_CODE,
+        caption=FIGURE_TABLE["model_sensitivity"].caption,  # the figure's
     log:
         "logs/sensitivity/model_sensitivity.log",
     benchmark:
@@ -95,7 +96,7 @@ rule sensitivity:
 # config `convergence:`, products under results/benchmarks/, part of the `benchmarks` target.
 CONVERGENCE_CODE = code_hash("kernel", "io", "experiment", "analysis", "convergence", "step_check",
                              "flags")
-PLOT_CONVERGENCE_CODE = code_hash("convergence", "step_check", "plots_convergence", "plots", "flags")
+PLOT_CONVERGENCE_CODE = code_hash("convergence", "step_check", "plots", "flags")
 
 
 rule convergence_case:

@@ -5,7 +5,7 @@ import json
 from floedem import io
 from floedem.calibration import calibration_table, summarize
 from floedem.flags import Advice
-from floedem.plots_calibration import plot_sensitivity
+from floedem.plots.calibration import plot_sensitivity
 from floedem.workflow_support import job_log
 
 with job_log(snakemake.log[0]) as log:

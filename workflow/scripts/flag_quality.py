@@ -1,7 +1,7 @@
 """Misses and false flags of every candidate indicator against its threshold (rule
 flag_quality)."""
 from floedem import convergence, io
-from floedem.plots_convergence import plot_flag_quality
+from floedem.plots.convergence import plot_flag_quality
 from floedem.workflow_support import job_log
 
 with job_log(snakemake.log[0]) as log:

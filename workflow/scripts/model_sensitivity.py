@@ -2,7 +2,7 @@
 flagged runs are refused unless the config allows them (floedem.flags)."""
 from floedem import io, sensitivity
 from floedem.flags import Advice
-from floedem.plots_sensitivity import plot_model_sensitivity
+from floedem.plots.sensitivity import plot_model_sensitivity
 from floedem.workflow_support import job_log
 
 with job_log(snakemake.log[0]) as log:

@@ -1,6 +1,6 @@
 """Wall time per experiment against error (rule runtime_vs_error_figure)."""
 from floedem import io
-from floedem.plots_convergence import plot_runtime_vs_error
+from floedem.plots.convergence import plot_runtime_vs_error
 from floedem.workflow_support import job_log
 
 with job_log(snakemake.log[0]) as log:

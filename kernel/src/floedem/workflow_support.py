@@ -62,9 +62,9 @@ class _LogHandler(logging.Handler):
 
 
 def code_hash(*modules: str) -> str:
-    """The kernel hash combined with the sources of the named floedem modules: a workflow
-    param, so that a job reruns when the code it runs changes (Snakemake does not see the
-    modules a script imports)."""
+    """The kernel hash combined with the sources of the named floedem modules (every module
+    of a package): a workflow param, so that a job reruns when the code it runs changes
+    (Snakemake does not see the modules a script imports)."""
     import hashlib
     import importlib
 
@@ -74,7 +74,12 @@ def code_hash(*modules: str) -> str:
     for name in sorted(modules):
         mod = importlib.import_module(f"floedem.{name}")
         h.update(name.encode())
-        h.update(Path(mod.__file__).read_bytes())
+        if hasattr(mod, "__path__"):
+            for path in sorted(Path(mod.__file__).parent.rglob("*.py")):
+                h.update(path.name.encode())
+                h.update(path.read_bytes())
+        else:
+            h.update(Path(mod.__file__).read_bytes())
     return h.hexdigest()[:16]
 
 

@@ -1,19 +1,16 @@
 """The preparation-sensitivity figure: pure-shear and isotropic stresses against each
 preparation parameter varied alone, with the defaults' run in every panel; a variant with a
-flagged run is marked (floedem.plots.mark_flagged)."""
+flagged run is marked (floedem.plots.style.mark_flagged)."""
 
 from __future__ import annotations
 
 import math
 
-import matplotlib
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from .plots import mark_flagged  # noqa: E402
+from .canvas import new_figure, save
+from .style import mark_flagged
 
 
 def plot_sensitivity(table: pd.DataFrame, target: float, overlap_limit: float, path,
@@ -24,7 +21,9 @@ def plot_sensitivity(table: pd.DataFrame, target: float, overlap_limit: float, p
     positive numbers (compaction_mu: 0 and "own") has categorical x."""
     params = list(dict.fromkeys(table.parameter))
     base = table[table.variant == baseline]
-    fig, axes = plt.subplots(1, len(params), figsize=(4.2 * len(params), 3.6), squeeze=False)
+    # (tight layout on matplotlib's default canvas, as the figure has always been drawn)
+    fig = new_figure("preparation_sensitivity", (4.2 * len(params), 3.6), layout=None, dpi=None)
+    axes = fig.subplots(1, len(params), squeeze=False)
     for ax, param in zip(axes[0], params):
         t = table[table.parameter == param]
         if param != "stop_pressure":  # (the defaults' run is a stop_pressure variant)
@@ -62,8 +61,7 @@ def plot_sensitivity(table: pd.DataFrame, target: float, overlap_limit: float, p
     fig.suptitle(f"mu = {mu:g}, kv = {kv:g}; star: the defaults; red: mean overlap above "
                  f"{overlap_limit} d", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=200)
-    plt.close(fig)
+    save(fig, path)
 
 
 def _number(v) -> float:

@@ -1,25 +1,20 @@
-"""The run-time-against-error figure (results/figures/runtime_vs_error.png), from the stored
-study alone (:mod:`floedem.convergence`)."""
+"""The figures of the run-time-against-error study (:mod:`floedem.convergence`), from the
+stored study alone: run time against error, and the misses and false flags of every
+candidate flag."""
 
 from __future__ import annotations
 
-import contextlib
-import os
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
-from . import convergence as cv
-from .plots import mark_flagged
-from .step_check import STEP_CHECK_THRESHOLD
+from .. import convergence as cv
+from ..step_check import STEP_CHECK_THRESHOLD
+from .canvas import new_figure, save
+from .style import KV_MARKERS as _MARKERS, mark_flagged
 
-DPI = 200
-FIGSIZE = (20.0, 4.8)
 _COLOURS = {25.0: "#1b6ca8", 100.0: "#d1495b", 2000.0: "#2e933c"}
-_MARKERS = {25.0: "^", 100.0: "s", 2000.0: "D"}  # as Figure 3 (SPEC 9)
 _N_STYLES = ("-", "--", ":", "-.")
 _FLOOR = 1e-6  # errors below this are drawn on it
 
@@ -41,13 +36,12 @@ def plot_runtime_vs_error(ds: xr.Dataset, path) -> Path:
     same in pure shear for each N against its own finest run; (c) the chatter statistic and
     (d) the half-step check against the error of every judged run
     (:func:`floedem.convergence.judged_runs`), with their thresholds. Flagged runs (a setting
-    with one, in (a)) are marked (:func:`floedem.plots.mark_flagged`)."""
+    with one, in (a)) are marked (:func:`floedem.plots.style.mark_flagged`)."""
     df = cv.runs_frame(ds)
     cases = cv.cases_frame(ds)
     main_n = int(ds.attrs["main_N"])
     m0 = float(ds.attrs["neighbour_margin"])
-    fig = Figure(figsize=FIGSIZE, dpi=DPI, layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = new_figure("runtime_vs_error")
     ax_a, ax_b, ax_c, ax_d = fig.subplots(1, 4)
 
     sweep = df[(df.kind == "sweep") & (df.neighbour_margin == m0)]
@@ -109,20 +103,7 @@ def plot_runtime_vs_error(ds: xr.Dataset, path) -> Path:
                "mean stress)", ylabel=ylabel, title=title)
         ax.legend(fontsize=7)
 
-    return _save(fig, path)
-
-
-def _save(fig, path) -> Path:
-    png = Path(path)
-    png.parent.mkdir(parents=True, exist_ok=True)
-    tmp = png.with_name(f".{png.name}.part")
-    try:
-        fig.savefig(tmp, format="png", dpi=DPI, metadata={"Software": None})
-        os.replace(tmp, png)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-    return png
+    return save(fig, path)[0]
 
 
 _FAMILIES = (  # panel title, indicator names (a trailing "_w": every window)
@@ -143,8 +124,7 @@ def plot_flag_quality(table, path) -> Path:
     :func:`floedem.convergence.flag_quality`: for each candidate indicator, the share of the
     runs past the tolerance that it misses (dashed) and of the runs under 0.5% error that it
     flags (solid) against its threshold; the experiments' thresholds are marked (dots)."""
-    fig = Figure(figsize=(15.0, 8.0), dpi=DPI, layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = new_figure("flag_quality")
     axes = fig.subplots(2, 3).ravel()
     for ax, (title, wanted) in zip(axes, _FAMILIES):
         names = [n for n in dict.fromkeys(table.indicator)
@@ -177,4 +157,4 @@ def plot_flag_quality(table, path) -> Path:
                for n in names):
             ax.legend(fontsize=7, loc="center left", title="solid: false flags (error < 0.5%)\n"
                       "dashed: missed (error > 1%)", title_fontsize=7)
-    return _save(fig, path)
+    return save(fig, path)[0]

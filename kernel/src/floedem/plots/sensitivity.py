@@ -1,16 +1,14 @@
 """The model-sensitivity figure: the change of the pure-shear sigma1' parts for each choice
 changed alone (floedem.sensitivity); a variant with a flagged run is marked
-(floedem.plots.mark_flagged)."""
+(floedem.plots.style.mark_flagged)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
-from .io import _atomic
-from .plots import mark_flagged
+from .canvas import new_figure, save
+from .style import mark_flagged
 
 PARTS = ("normal", "tangential", "total")
 
@@ -20,8 +18,7 @@ def plot_model_sensitivity(table: pd.DataFrame, path) -> None:
     standard errors; hollow orange markers: not paired per seed (other samples)."""
     rows = table[table.variant != "default"].iloc[::-1]
     base = table[table.variant == "default"].iloc[0]
-    fig = Figure(figsize=(11, 0.35 * len(rows) + 1.8), dpi=200, layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = new_figure("model_sensitivity", (11, 0.35 * len(rows) + 1.8))
     axes = fig.subplots(1, len(PARTS), sharey=True)
     for ax, part in zip(axes, PARTS):
         for k, row in enumerate(rows.itertuples()):
@@ -42,5 +39,4 @@ def plot_model_sensitivity(table: pd.DataFrame, path) -> None:
         fig.legend(handles, labels, loc="outside lower center", fontsize=7, frameon=False)
     fig.suptitle("pure-shear $\\sigma_1'$, each choice changed alone (bars: 2 standard errors)",
                  fontsize=10)
-    with _atomic(path) as tmp:
-        fig.savefig(tmp, format="png", metadata={"Software": None})
+    save(fig, path)
