@@ -31,7 +31,7 @@ def umask(request):
 def _figure(path):
     from floedem import plots
 
-    return plots._save(plots._figure("fig1"), path)[0]
+    return plots.save(plots.new_figure("fig1"), path, pdf=True)[0]
 
 
 WRITERS = {
@@ -575,6 +575,22 @@ def experiment_file(small_stages, tmp_path_factory):
     ds = run_experiment(small_stages["relax"], Experiment(e_v=-0.02, duration=0.004,
                                                           interval=0.002, snapshot_times=(0.002,)))
     return ds, io.write_atomic(ds, tmp_path_factory.mktemp("exp") / "run.nc")
+
+
+def test_a_boolean_attribute_is_written_as_an_integer(tmp_path, small_stages):
+    """netCDF has no boolean: a parameter record's flag (Experiment.step_check, which the
+    sensitivity study stores with every field of its Experiment) is written as 0 or 1, not a
+    TypeError that loses the variant's runs."""
+    import dataclasses
+
+    from floedem.experiment import Experiment
+
+    ds = xr.Dataset({"x": ("i", np.arange(3.0))},
+                    attrs={**dataclasses.asdict(Experiment()), "flag": np.bool_(False)})
+    del ds.attrs["snapshot_times"]
+    back = io.open_dataset(io.write_atomic(ds, tmp_path / "b.nc"))
+    assert back.attrs["step_check"] == 1 and back.attrs["flag"] == 0
+    assert type(back.attrs["step_check"]) is not bool
 
 
 def test_experiment_variables_carry_checksums_and_read_back_identical(experiment_file):

@@ -331,6 +331,8 @@ def write_atomic(ds: "xr.Dataset", path) -> Path:
     variable but the scalars with its Fletcher-32 checksum (HDF5 has none for scalars) and
     the global attributes with theirs (:func:`attributes_checksum`)."""
     ds = ds.copy(deep=False)
+    # netCDF has no boolean type: a flag of a parameter record (Experiment.step_check) as 0 or 1
+    ds.attrs = {k: int(v) if isinstance(v, (bool, np.bool_)) else v for k, v in ds.attrs.items()}
     for var in ds.variables.values():
         if var.ndim:
             # a checksum is a filter, and filters need chunked storage
