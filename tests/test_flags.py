@@ -447,7 +447,7 @@ def test_figure1_of_a_flagged_snapshot_says_so(drawn, tmp_path):
 
 def test_a_calibration_variant_records_the_flags_of_each_of_its_runs(small_prep):
     from floedem import calibration as cal
-    from floedem.convergence import CHATTER_THRESHOLD, ChatterWarning
+    from floedem.checks import CHATTER_THRESHOLD, ChatterWarning
     from floedem.experiment import Experiment
 
     exp = Experiment(kv=100.0, duration=0.004, interval=0.002, safety_factor=2.0)
@@ -517,7 +517,7 @@ def test_the_calibration_refuses_flagged_variants_or_marks_them():
 
 def test_the_sensitivity_study_refuses_flagged_runs_or_marks_them(small_stages):
     from floedem import sensitivity as sens
-    from floedem.convergence import ChatterWarning
+    from floedem.checks import ChatterWarning
     from floedem.experiment import Experiment
 
     sample = small_stages["relax"]
@@ -580,15 +580,16 @@ def test_the_calibration_and_sensitivity_figures_mark_flagged_variants(drawn, tm
 
 def test_the_study_tables_say_which_runs_are_flagged_and_never_refuse(small_stages, drawn,
                                                                       tmp_path):
-    from floedem import convergence as cv
+    from floedem.checks import ChatterWarning
     from floedem.plots_convergence import _FLOOR, plot_runtime_vs_error
+    from floedem.studies import convergence as cv, stability as st
 
     base = dict(mu=0.5, kv=100.0, e_c=0.02, e_v=-0.02, orientation="x", duration=0.004,
                 interval=0.002, margin=0.1, ks=2.5e5, pstar=PSTAR)
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", cv.ChatterWarning)
+        warnings.simplefilter("ignore", ChatterWarning)
         case = cv.run_case(small_stages["relax"], base,
-                           cv.CaseSettings(safety_factors=(0.05, 0.2, 2.0)), log=lambda m: None)
+                           cv.CaseSettings(safety_factors=(0.05, 0.2, 2.0)))
     ds = cv.combine([case], main_n=int(case.attrs["N"]))
     runs = cv.runs_frame(ds)
     # independently of the recorded flags: the half-step check's thresholds and eq. (10)'s limit
@@ -612,9 +613,9 @@ def test_the_study_tables_say_which_runs_are_flagged_and_never_refuse(small_stag
     vp = {100.0: [dict(safety_factor=2.0, status="completed", finite=1, chatter=0.1)]}
     large = [dict(kv=100.0, N=1000, safety_factor=0.2, steps=10, wall_s=1.0,
                   particle_steps_per_s=1e7, status="completed")]
-    stab = cv.stability_dataset(limits, vp, large, {})
+    stab = st.stability_dataset(limits, vp, large, {})
     for sf in (0.05, 2.0):
-        row = cv.stability_table(ds, stab, {100.0: sf}).iloc[0]
+        row = st.stability_table(ds, stab, {100.0: sf}).iloc[0]
         assert row["flagged"] == bool(expected[runs["safety_factor"] == sf].any()), sf
         assert row["n_flagged_runs"] == int(expected.sum())
     # the figure marks the flagged runs in each panel: (a) and (b) at their error and wall

@@ -21,7 +21,7 @@ import pytest
 
 import kernel_samples as samples
 from floedem import InstabilityError, Phase, State, _kernel, run_phase, time_step
-from floedem import convergence as cv
+from floedem.studies import stability as cv
 from floedem import samples as prep_samples
 from floedem.kernel import ENERGY_TOLERANCE
 from reference import Law, Reference
@@ -328,11 +328,11 @@ def test_every_path_gives_the_same_balance_and_the_same_failure(path, monkeypatc
 
 
 def test_the_stability_study_bisects_the_three_limits(relaxed):
-    """convergence.blowup_limit: each limit brackets its criterion (a run just under it passes,
+    """studies.stability.blowup_limit: each limit brackets its criterion (a run just under it passes,
     one at its upper bound fails), the energy check fires first, and the dataset keeps every
     trial with and without the check."""
     d = cv.blowup_limit(relaxed, 25.0, [0.1, 0.2, 0.4, 0.8, 1.6], 3, 200, 100.0, 0.1,
-                        kn=KN, ks=KN, log=lambda m: None)
+                        kn=KN, ks=KN)
 
     def status(sf, tolerance):
         return cv.elastic_trial(relaxed, 25.0, sf, 200, KN, KN, 0.5,

@@ -18,7 +18,7 @@ import kernel_samples as samples
 import reference
 from floedem import (Phase, SolverError, State, _kernel, implicit_time_step, run_phase,
                      time_step)
-from floedem.convergence import SLIP_THRESHOLD, SlipWarning
+from floedem.checks import SLIP_THRESHOLD, SlipWarning
 
 PSTAR, D = 0.00625, samples.MEAN_D
 CONVERGED = dict(solver_tolerance=1e-13, solver_max_sweeps=100000)

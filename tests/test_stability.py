@@ -1,10 +1,11 @@
-"""Issue 6: numerical stability stress tests (the fast ones; the limits themselves are found
-by `snakemake -j2 benchmarks`, results/tables/stability.csv).
+"""Numerical stability stress tests (the fast ones; the limits themselves are found by
+`snakemake -j2 benchmarks`, results/tables/stability.csv), and the error estimates of the
+run-time-against-error study.
 
 - In the elastic phase the kernel's InstabilityError fires, on a finite state, before any
   non-finite value, across a sweep of large safety factors.
 - The viscous-plastic phase cannot blow up: far past its limit it stays finite, and the
-  chatter flag (floedem.convergence) marks it; run_experiment warns.
+  chatter flag (floedem.checks) marks it; run_experiment warns.
 - Extreme but valid parameters, in short runs, complete with finite output or raise
   InstabilityError; never a crash or NaN.
 - A long run (ten times the paper's duration) on a small sample keeps the kinetic energy
@@ -13,6 +14,8 @@ by `snakemake -j2 benchmarks`, results/tables/stability.csv).
 
 import dataclasses
 import math
+import subprocess
+import sys
 import warnings
 
 import numpy as np
@@ -20,7 +23,8 @@ import pytest
 
 import kernel_samples as samples
 from floedem import InstabilityError, Phase, State, run_phase, time_step
-from floedem import convergence as cv
+from floedem import checks, stress_error
+from floedem.studies import convergence as cv
 from floedem.experiment import Experiment, run_experiment
 
 KS = 2.5e5
@@ -92,15 +96,15 @@ def test_chatter_is_flagged_and_warned(small_stages):
     sample = small_stages["relax"]
     exp = Experiment(kv=100.0, duration=0.004, interval=0.002, safety_factor=0.05)
     with warnings.catch_warnings():
-        warnings.simplefilter("error", cv.ChatterWarning)
+        warnings.simplefilter("error", checks.ChatterWarning)
         calm = run_experiment(sample, exp)
-    assert calm.attrs["chatter_flagged"] == 0 and not cv.check_chatter(calm)
-    with pytest.warns(cv.ChatterWarning, match="CHATTER.*safety factor 2"):
+    assert calm.attrs["chatter_flagged"] == 0 and not checks.check_chatter(calm)
+    with pytest.warns(checks.ChatterWarning, match="CHATTER.*safety factor 2"):
         loud = run_experiment(sample, dataclasses.replace(exp, safety_factor=2.0))
     assert loud.attrs["chatter_flagged"] == 1
-    assert cv.check_chatter(loud) and cv.chatter_statistic(loud) > cv.CHATTER_THRESHOLD
-    with pytest.raises(cv.ChatterError, match="exceeds the threshold"):
-        cv.check_chatter(loud, strict=True)
+    assert checks.check_chatter(loud) and checks.chatter_statistic(loud) > checks.CHATTER_THRESHOLD
+    with pytest.raises(checks.ChatterError, match="exceeds the threshold"):
+        checks.check_chatter(loud, strict=True)
     assert np.all(np.isfinite(loud["stress"].values))
 
 
@@ -207,28 +211,43 @@ def test_pure_shear_error_relative_to_the_mean_stress():
     sigma1'; relative to the mean stress its deviatoric error is 0.03 / 2 = 1.5%, the old one
     times sigma_c / p = 1.5, and its mean stress is exact."""
     old = max(abs(3.03 - 3.0), abs(0.97 - 1.0)) / 3.0
-    mean, dev = cv.rel_errors(3.03, 0.97, 3.0, 1.0)
+    mean, dev = stress_error.rel_errors(3.03, 0.97, 3.0, 1.0)
     assert old == pytest.approx(0.01)
     assert mean == pytest.approx(0.0, abs=1e-15) and dev == pytest.approx(0.015)
-    assert cv.rel_error(3.03, 0.97, 3.0, 1.0) == pytest.approx(old * 1.5)
+    assert stress_error.rel_error(3.03, 0.97, 3.0, 1.0) == pytest.approx(old * 1.5)
     # an error of the mean stress alone: both principal stresses up by 0.02
-    mean, dev = cv.rel_errors(3.02, 1.02, 3.0, 1.0)
+    mean, dev = stress_error.rel_errors(3.02, 1.02, 3.0, 1.0)
     assert mean == pytest.approx(0.01) and dev == pytest.approx(0.0, abs=1e-15)
 
 
 def test_isotropic_error_is_finite_where_sigma1_prime_is_zero():
     """Isotropic convergence: sigma1' of the reference is 0, the error relative to the mean
     stress (2) is finite: 0.02 / 2."""
-    mean, dev = cv.rel_errors(2.02, 1.98, 2.0, 2.0)
+    mean, dev = stress_error.rel_errors(2.02, 1.98, 2.0, 2.0)
     assert mean == pytest.approx(0.0, abs=1e-15) and dev == pytest.approx(0.01)
-    assert cv.rel_errors(2.0, 2.0, 2.0, 2.0) == (0.0, 0.0)
+    assert stress_error.rel_errors(2.0, 2.0, 2.0, 2.0) == (0.0, 0.0)
 
 
 def test_errors_of_arrays_and_of_a_zero_reference():
     c, v = np.array([0.52, 0.5, 0.0]), np.array([0.1, 0.14, 0.0])
-    mean, dev = cv.rel_errors(c, v, 0.5, 0.1)  # divergence: p_ref = 0.3 of its own window
+    mean, dev = stress_error.rel_errors(c, v, 0.5, 0.1)  # divergence: p_ref = 0.3 of its own window
     np.testing.assert_allclose(mean, [0.01 / 0.3, 0.02 / 0.3, 1.0])
     np.testing.assert_allclose(dev, [0.01 / 0.3, 0.02 / 0.3, 0.2 / 0.3])
-    np.testing.assert_array_equal(cv.rel_error(c, v, 0.5, 0.1), np.maximum(mean, dev))
-    assert cv.rel_errors(0.0, 0.0, 0.0, 0.0) == (0.0, 0.0)  # no stress, no error
-    assert cv.rel_errors(1e-3, 0.0, 0.0, 0.0)[0] == math.inf
+    np.testing.assert_array_equal(stress_error.rel_error(c, v, 0.5, 0.1), np.maximum(mean, dev))
+    assert stress_error.rel_errors(0.0, 0.0, 0.0, 0.0) == (0.0, 0.0)  # no stress, no error
+    assert stress_error.rel_errors(1e-3, 0.0, 0.0, 0.0)[0] == math.inf
+
+
+def test_the_checks_import_neither_the_experiment_nor_the_studies():
+    """No import loop: the flags and the half-step check import no experiment and no study,
+    the experiment imports no study."""
+    def loaded(module):
+        code = f"import sys, {module}; print(' '.join(sorted(sys.modules)))"
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             check=True).stdout.split()
+        return {m for m in out if m.startswith("floedem.")}
+
+    for module in ("floedem.checks", "floedem.stress_error"):
+        assert not loaded(module) & {"floedem.experiment", "floedem.studies", "floedem.step_check"}
+    assert "floedem.experiment" not in loaded("floedem.step_check")
+    assert not {m for m in loaded("floedem.experiment") if m.startswith("floedem.studies")}

@@ -1,20 +1,30 @@
-"""Issue 14 (detection quality): the half-step check of floedem.step_check, the flags an
-experiment carries, and the separation statistics of the run-time-against-error study
-(floedem.convergence.separation, flag_quality) on synthetic studies with known counts."""
+"""The half-step check of floedem.step_check, the flags an experiment carries, the separation
+statistics of the run-time-against-error study (floedem.studies.flag_quality: separation,
+flag_quality) on synthetic studies with known counts, and the study's tables written whole
+or not at all."""
 
 import dataclasses
 import math
+import runpy
 import warnings
+from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
+import pandas as pd
 import pytest
 import xarray as xr
 
 import kernel_samples as samples
-from floedem import Phase, run_phase, time_step
-from floedem import convergence as cv
+from floedem import Phase, io, run_phase, time_step
 from floedem import step_check as sc
+from floedem.checks import CHATTER_THRESHOLD
 from floedem.experiment import Experiment, run_experiment
+from floedem.studies import convergence as cv
+from floedem.studies import flag_quality as fq
+from floedem.studies import stability as st
+
+SCRIPTS = Path(__file__).resolve().parents[1] / "workflow" / "scripts"
 
 PSTAR, KV, D = 0.00625, 100.0, samples.MEAN_D
 
@@ -205,20 +215,20 @@ def test_separation_counts_a_known_frame():
     err = np.array([0.0, 0.001, 0.004, 0.006, 0.009, 0.02, 0.05, 0.3])
     val = np.array([1e-6, 5e-3, 2e-3, 1.0, 1e-6, 4e-3, math.nan, 0.1])
     # high (> 1%): 0.02 (4e-3), 0.05 (NaN: unflagged), 0.3 (0.1); quiet (< 0.5%): the first 3
-    s = cv.separation(err, val, 3e-3)
+    s = fq.separation(err, val, 3e-3)
     assert s == dict(threshold=3e-3, missed=1, false_flags=1, n_high=3, n_quiet=3)
-    s = cv.separation(err, val, 1e-9)
+    s = fq.separation(err, val, 1e-9)
     assert (s["missed"], s["false_flags"]) == (1, 3)
-    s = cv.separation(err, val, 0.05)
+    s = fq.separation(err, val, 0.05)
     assert (s["missed"], s["false_flags"]) == (2, 0)
 
 
 def synthetic_case(kv, n, rows, windows=(1.0, 0.2)):
-    """One case dataset as convergence.run_case writes it, from rows of (kind, safety
-    factor, rel_error, chatter, step_check_change); the window changes are the step check's
-    times the window (known values)."""
+    """One case dataset as floedem.studies.convergence.run_case writes it, from rows of (kind,
+    safety factor, rel_error, chatter, step_check_change); the window changes are the step
+    check's times the window (known values)."""
     k = len(rows)
-    data = {name: ("run", np.zeros(k)) for name, _ in cv._RUN_VARS.items() if name != "kind"}
+    data = {name: ("run", np.zeros(k)) for name, _ in cv.RUN_VARS.items() if name != "kind"}
     data["kind"] = ("run", np.array([r[0] for r in rows]))
     data["safety_factor"] = ("run", np.array([r[1] for r in rows], dtype=float))
     data["rel_error"] = ("run", np.array([r[2] for r in rows], dtype=float))
@@ -226,7 +236,7 @@ def synthetic_case(kv, n, rows, windows=(1.0, 0.2)):
     data["step_check_change"] = ("run", np.array([r[4] for r in rows], dtype=float))
     data["kv"] = ("run", np.full(k, float(kv)))
     data["N"] = ("run", np.full(k, n))
-    for name in cv._WINDOW_VARS:
+    for name in cv.WINDOW_VARS:
         data[name] = (("run", "window"), np.outer([r[4] for r in rows], windows))
     ds = xr.Dataset(data, coords={"window": ("window", np.array(windows, dtype=float))})
     attrs = {name: 1.0 for name in cv.CASE_ATTRS}
@@ -258,11 +268,11 @@ def synthetic_study():
 
 def test_flag_quality_on_a_synthetic_study():
     study = synthetic_study()
-    judged = cv.judged_runs(study)
+    judged = fq.judged_runs(study)
     assert len(judged) == 8 and set(judged.kind) == {"sweep", "bisection"}
-    t = cv.flag_quality(study, thresholds=[1e-9, 1e-3])
+    t = fq.flag_quality(study, thresholds=[1e-9, 1e-3])
     row = lambda name, thr: t[(t.indicator == name) & np.isclose(t.threshold, thr)].iloc[0]  # noqa: E731
-    ch = row("chatter", cv.CHATTER_THRESHOLD)
+    ch = row("chatter", CHATTER_THRESHOLD)
     assert (ch.missed, ch.false_flags, ch.n_high, ch.n_quiet, ch.own) == (1, 2, 2, 5, 1)
     step = row("step_check", 1e-3)
     assert (step.missed, step.false_flags, step.own) == (0, 2, 0)
@@ -281,7 +291,7 @@ def test_flag_quality_on_a_synthetic_study():
 
 
 def test_flag_summary_of_a_synthetic_study():
-    s = cv.flag_summary(synthetic_study(), "step_check", "step_check_change", 1e-3)
+    s = fq.flag_summary(synthetic_study(), "step_check", "step_check_change", 1e-3)
     assert (s["step_check_missed"], s["step_check_false_flags"]) == (0, 2)
     # of the quiet runs flagged, one lies below its case's accuracy limit (0.4)
     assert s["step_check_false_flags_below_limit"] == 1
@@ -296,8 +306,84 @@ def test_flag_quality_figure_is_drawn(tmp_path):
 
     from floedem.plots_convergence import plot_flag_quality
 
-    table = cv.flag_quality(synthetic_study())
+    table = fq.flag_quality(synthetic_study())
     png = plot_flag_quality(table, tmp_path / "flag_quality.png")
     with Image.open(png) as im:
         assert im.size == (3000, 1600)  # 15 x 8 in at 200 dpi
     assert not list(tmp_path.glob(".*.part"))  # written atomically
+
+
+# --------------------------------------------------------------------------------------
+# the study's tables: a failed write leaves the table it would have replaced
+# --------------------------------------------------------------------------------------
+
+
+def synthetic_stability():
+    """A stability dataset with the kv of the synthetic study (stability.stability_dataset)."""
+    limits = [dict(kv=kv, sf_exception=0.7, sf_exception_upper=0.8,
+                   sf_exception_displacement=0.75, sf_exception_displacement_upper=0.85,
+                   energy_residual_stable_max=0.01, sf_energy=0.3, sf_energy_upper=0.4,
+                   dt_oscillator=1e-4, sf_two_disks=0.5, energy_reference=1.0,
+                   exception_before_nonfinite=1,
+                   trials=[dict(safety_factor=0.1, step=10, kinetic_energy=1.0, wall_s=0.1,
+                                finite_before=1, energy_check=1, energy_residual=0.01,
+                                status="completed", what="")])
+              for kv in (100.0, 2000.0)]
+    vp = {kv: [dict(safety_factor=2.0, status="completed", finite=1, chatter=0.1)]
+          for kv in (100.0, 2000.0)}
+    large = [dict(kv=100.0, N=1000, safety_factor=0.2, steps=10, wall_s=1.0,
+                  particle_steps_per_s=1e7, status="completed")]
+    return st.stability_dataset(limits, vp, large, {})
+
+
+def failing_to_csv(monkeypatch):
+    """Every DataFrame.to_csv writes a line of its table, then fails (a full disk)."""
+    def to_csv(self, path, *args, **kwargs):
+        Path(path).write_text("kv,ratio\n1,")
+        raise OSError("disk full (simulated)")
+
+    monkeypatch.setattr(pd.DataFrame, "to_csv", to_csv)
+
+
+def run_script(name, **snakemake):
+    runpy.run_path(str(SCRIPTS / name), init_globals={"snakemake": SimpleNamespace(**snakemake)})
+
+
+@pytest.mark.parametrize("script", ["runtime_vs_error.py", "stability_table.py"])
+def test_a_failed_table_write_leaves_the_old_table(tmp_path, monkeypatch, script):
+    """rule runtime_vs_error and rule stability: the table is written whole or not at all (via
+    a temporary file, io.write_csv_atomic): a write that fails half-way leaves the table of
+    the previous run as it was, and no partial file."""
+    study = synthetic_study()
+    cases = []
+    for k in range(study.sizes["case"]):
+        run = study.isel(run=study["case_index"].values == k).drop_vars(
+            [v for v in study.data_vars if v.startswith("case_")])
+        run.attrs.update({name: float(study[f"case_{name}"].values[k]) for name in cv.CASE_ATTRS})
+        run.attrs.update({a: study.attrs[a] for a in ("mu", "e_c", "orientation", "seed",
+                                                     "neighbour_margin", "tolerance",
+                                                     "perturbation_safety_factor",
+                                                     "bisection_steps", "perturbations")})
+        cases.append(io.write_atomic(run, tmp_path / f"case{k}.nc"))
+    io.write_atomic(study, tmp_path / "study.nc")
+    io.write_atomic(synthetic_stability(), tmp_path / "stability.nc")
+    table = tmp_path / "tables" / "table.csv"
+    table.parent.mkdir()
+    jobs = {
+        "runtime_vs_error.py": dict(input=cases, params=SimpleNamespace(main_n=1000),
+                                    output=SimpleNamespace(nc=str(tmp_path / "out.nc"),
+                                                           table=str(table))),
+        "stability_table.py": dict(input=SimpleNamespace(study=str(tmp_path / "study.nc"),
+                                                         stability=str(tmp_path / "stability.nc")),
+                                   params=SimpleNamespace(defaults={100.0: 0.2, 2000.0: 0.3}),
+                                   output=[str(table)]),
+    }
+    job = dict(jobs[script], log=[str(tmp_path / "job.log")])
+    run_script(script, **job)  # the previous run's table
+    old = table.read_text()
+    assert len(old.splitlines()) > 2
+    failing_to_csv(monkeypatch)
+    with pytest.raises(OSError, match="disk full"):
+        run_script(script, **job)
+    assert table.read_text() == old
+    assert sorted(p.name for p in table.parent.iterdir()) == ["table.csv"]

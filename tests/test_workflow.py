@@ -351,7 +351,7 @@ def test_no_run_of_the_full_programme_is_flagged(tmp_path):
     workflow's own table). The record must cover the experiments that config/config.yaml
     plans now, at the timing it sets now, with no run flagged: a changed setting fails here
     until a full run refreshes the record."""
-    from floedem.convergence import CHATTER_THRESHOLD
+    from floedem.checks import CHATTER_THRESHOLD
 
     copy_workflow(tmp_path)
     jobs = planned_files(tmp_path)

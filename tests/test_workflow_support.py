@@ -6,7 +6,7 @@ import warnings
 
 import pytest
 
-from floedem.convergence import ChatterWarning
+from floedem.checks import ChatterWarning
 from floedem.workflow_support import job_log
 
 
@@ -50,3 +50,20 @@ def test_a_failing_job_logs_its_warnings_then_its_error(tmp_path):
     lines = path.read_text().splitlines()
     assert any("ChatterWarning: before the failure" in line for line in lines)
     assert "failed after" in lines[-1] and "ValueError: bad value" in lines[-1]
+
+
+def test_code_hash_of_a_package_covers_every_module_in_it(tmp_path, monkeypatch):
+    import floedem
+    from floedem.workflow_support import code_hash
+
+    pkg = tmp_path / "hashedpkg"
+    (pkg / "sub").mkdir(parents=True)
+    for f in ("__init__.py", "a.py", "sub/__init__.py", "sub/b.py"):
+        (pkg / f).write_text(f"# {f}\n")
+    monkeypatch.setattr(floedem, "__path__", [*floedem.__path__, str(tmp_path)])
+    before = code_hash("hashedpkg")
+    assert code_hash("hashedpkg") == before and code_hash("hashedpkg.a") != before
+    (pkg / "sub" / "b.py").write_text("# changed\n")  # a module of a subpackage
+    assert code_hash("hashedpkg") != before
+    # a plain module hashes as it always did: its name and its source
+    assert code_hash("io") == code_hash("io")

@@ -5,9 +5,10 @@ from functools import partial
 
 from floedem import workflow_convergence as study
 
-CONVERGENCE_CODE = code_hash("kernel", "io", "experiment", "analysis", "convergence", "step_check",
-                             "flags")
-PLOT_CONVERGENCE_CODE = code_hash("convergence", "step_check", "plots_convergence", "plots", "flags")
+CONVERGENCE_CODE = code_hash("kernel", "io", "experiment", "analysis", "studies", "checks",
+                             "step_check", "stress_error", "flags")
+PLOT_CONVERGENCE_CODE = code_hash("studies", "checks", "step_check", "plots_convergence", "plots",
+                                  "flags")
 KERNEL_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench")
 LIGGGHTS_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench", "bench_liggghts")
 

@@ -8,13 +8,14 @@ from floedem.workflow_support import code_hash
 # Code versions as params: a job reruns when the kernel or the modules it runs change.
 KERNEL = code_hash("kernel")
 SAMPLES_CODE = code_hash("kernel", "io", "samples")
-EXPERIMENT_CODE = code_hash("kernel", "io", "experiment", "convergence", "step_check", "flags")
-CALIBRATION_CODE = code_hash("kernel", "io", "samples", "experiment", "convergence", "step_check",
-                             "analysis", "calibration", "flags")
+EXPERIMENT_CODE = code_hash("kernel", "io", "experiment", "checks", "step_check", "stress_error",
+                            "analysis", "flags")
+CALIBRATION_CODE = code_hash("kernel", "io", "samples", "experiment", "checks", "step_check",
+                             "stress_error", "analysis", "calibration", "flags")
 CALIBRATION_TABLE_CODE = code_hash("calibration", "plots_calibration", "plots", "flags")
 ANALYSIS_CODE = code_hash("analysis", "plots", "experiment", "flags")
 CLAIMS_CODE = code_hash("analysis", "claims", "experiment", "flags")
-FLAGS_CODE = code_hash("flags", "io", "convergence")
+FLAGS_CODE = code_hash("flags", "io", "checks")
 
 wildcard_constraints:
     mu=r"[0-9.]+",

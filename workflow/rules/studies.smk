@@ -7,8 +7,8 @@ from floedem.sensitivity import Sensitivity, parse_variant
 
 SENSITIVITY = Sensitivity.from_config(config["sensitivity"])
 SENSITIVITY_VARIANTS = SENSITIVITY.variants()
-SENSITIVITY_CODE = code_hash("kernel", "io", "samples", "experiment", "convergence", "step_check",
-                             "analysis", "sensitivity", "flags")
+SENSITIVITY_CODE = code_hash("kernel", "io", "samples", "experiment", "checks", "step_check",
+                             "stress_error", "analysis", "sensitivity", "flags")
 SENSITIVITY_PLOT_CODE = code_hash("analysis", "sensitivity", "plots_sensitivity", "plots", "flags")
 
 

@@ -1,12 +1,12 @@
 """One case of the run-time-against-error study: a safety-factor sweep at one kv, ratio and N
 (rule convergence_case)."""
 from floedem import io
-from floedem.convergence import CaseSettings, run_case
+from floedem.studies.convergence import CaseSettings, run_case
 from floedem.workflow_support import job_log
 
 with job_log(snakemake.log[0]) as log:
     sample = io.read_sample(snakemake.input.sample)
-    ds = run_case(sample, dict(snakemake.params.base), CaseSettings(**snakemake.params.settings), log=log)
+    ds = run_case(sample, dict(snakemake.params.base), CaseSettings(**snakemake.params.settings))
     ds.attrs["sample_file"] = str(snakemake.input.sample)
     ds.attrs.update(io.provenance())
     io.write_atomic(ds, snakemake.output[0])

@@ -1,12 +1,13 @@
 """Misses and false flags of every candidate indicator against its threshold (rule
 flag_quality)."""
-from floedem import convergence, io
+from floedem import io
 from floedem.plots_convergence import plot_flag_quality
+from floedem.studies.flag_quality import flag_quality
 from floedem.workflow_support import job_log
 
 with job_log(snakemake.log[0]) as log:
     study = io.open_dataset(snakemake.input[0])
-    table = convergence.flag_quality(study)
+    table = flag_quality(study)
     io.write_csv_atomic(table, snakemake.output.table)
     plot_flag_quality(table, snakemake.output.figure)
     for _, r in table[table.own == 1].iterrows():

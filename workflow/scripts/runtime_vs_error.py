@@ -1,5 +1,6 @@
 """Every case of the study in one file and its table (rule runtime_vs_error)."""
-from floedem import convergence, io
+from floedem import io
+from floedem.studies import convergence
 from floedem.workflow_support import job_log
 
 with job_log(snakemake.log[0]) as log:

@@ -1,12 +1,13 @@
 """The stability table: limits, recommended safety factors, chatter threshold (rule
 stability)."""
-from floedem import convergence, io
+from floedem import io
+from floedem.studies.stability import stability_table
 from floedem.workflow_support import job_log
 
 with job_log(snakemake.log[0]) as log:
     study = io.open_dataset(snakemake.input.study)
     stab = io.open_dataset(snakemake.input.stability)
-    t = convergence.stability_table(study, stab, dict(snakemake.params.defaults))
+    t = stability_table(study, stab, dict(snakemake.params.defaults))
     io.write_csv_atomic(t, snakemake.output[0])
     for _, r in t.iterrows():
         log(f"kv {r.kv:g}: accuracy limit {r.sf_accuracy:.4g}, fastest under the tolerance "

@@ -25,7 +25,7 @@ from typing import Sequence
 
 from . import io, samples
 from .analysis import yield_point
-from .convergence import ChatterWarning, SlipWarning, slip_statistic
+from .checks import ChatterWarning, SlipWarning, slip_statistic
 from .experiment import Experiment, run_experiment
 
 

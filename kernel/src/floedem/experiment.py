@@ -15,8 +15,8 @@ import numpy as np
 import xarray as xr
 
 from . import io
-from .convergence import (ChatterWarning, SlipWarning, chatter_message, chatter_statistic,
-                          check_chatter, check_slip, slip_message)
+from .checks import (ChatterWarning, SlipWarning, chatter_message, chatter_statistic, check_chatter,
+                     check_slip, slip_message)
 from .flags import is_flagged
 from .kernel import Phase, State, run_phase
 from .step_check import StepCheckWarning, check_step, half_step_check, step_check_message
@@ -129,13 +129,13 @@ def run_experiment(sample: io.Sample, exp: Experiment,
     """Run ``exp`` from the relaxed ``sample`` (:func:`floedem.io.read_sample`) and return the
     experiment's dataset.
 
-    Flags (attributes, 0 or 1): ``chatter_flagged`` (:func:`floedem.convergence.check_chatter`,
-    with a :class:`~floedem.convergence.ChatterWarning`: past the onset, where the failing
+    Flags (attributes, 0 or 1): ``chatter_flagged`` (:func:`floedem.checks.check_chatter`,
+    with a :class:`~floedem.checks.ChatterWarning`: past the onset, where the failing
     fraction is wrong), ``step_check_flagged`` (the half-step check, :mod:`floedem.step_check`,
     where its measured ``step_check_change`` exceeds its threshold in a run that chatters,
     with a :class:`~floedem.step_check.StepCheckWarning`;
     0 when the check is off, ``step_check = 0``), ``above_stable_limit`` (safety factor above
-    1), ``slip_flagged`` (the implicit scheme's, :func:`floedem.convergence.check_slip`), and
+    1), ``slip_flagged`` (the implicit scheme's, :func:`floedem.checks.check_slip`), and
     ``flagged``, the one a product should read (:func:`floedem.flags.is_flagged`): 1 where
     ``step_check_flagged``, ``above_stable_limit`` or ``slip_flagged`` is set, or, with the
     check off, ``chatter_flagged`` in their place."""

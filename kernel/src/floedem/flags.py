@@ -10,9 +10,9 @@ flags that :func:`floedem.experiment.run_experiment` sets on it is 1:
   (finite, plausible, wrong);
 - ``above_stable_limit``: its safety factor exceeds 1, the oscillator limit of eq. (10);
 - ``slip_flagged``: the implicit scheme's own flag, where an experiment ran with it (slip
-  reversals above ``floedem.convergence.SLIP_THRESHOLD``); an absent flag is not set;
-- ``chatter_flagged`` (its chatter statistic, :func:`floedem.convergence.chatter_statistic`,
-  above :data:`floedem.convergence.CHATTER_THRESHOLD`) flags only an experiment that ran
+  reversals above ``floedem.checks.SLIP_THRESHOLD``); an absent flag is not set;
+- ``chatter_flagged`` (its chatter statistic, :func:`floedem.checks.chatter_statistic`,
+  above :data:`floedem.checks.CHATTER_THRESHOLD`) flags only an experiment that ran
   without the half-step check (``step_check = 0``, and files written before it existed). It
   is reported everywhere, since it says the failing fraction is off, but where the check ran
   it cries wolf too often to stop a programme (docs/choices.md).
@@ -59,10 +59,10 @@ RUN_VARS = {
     "step_check_flagged": ("1", "1 where the run's half-step check exceeds its threshold in a "
                                 "run that chatters (floedem.step_check)"),
     "chatter_flagged": ("1", "1 where the run's chatter exceeds the threshold "
-                             "(floedem.convergence.CHATTER_THRESHOLD)"),
+                             "(floedem.checks.CHATTER_THRESHOLD)"),
     "above_stable_limit": ("1", "1 where the run's safety factor exceeds 1 (eq. 10)"),
     "slip_flagged": ("1", "1 where the run's slip reversals exceed the implicit scheme's "
-                          "threshold (floedem.convergence.SLIP_THRESHOLD)"),
+                          "threshold (floedem.checks.SLIP_THRESHOLD)"),
     "step_checked": ("1", "1 where the run had the half-step check (then chatter_flagged "
                           "does not flag it)"),
 }
@@ -104,7 +104,7 @@ class FlaggedRun:
                         self.above_stable_limit, self.slip_flagged)
 
     def describe(self) -> str:
-        from .convergence import CHATTER_THRESHOLD
+        from .checks import CHATTER_THRESHOLD
 
         why = []
         if self.step_check_flagged:
@@ -118,7 +118,7 @@ class FlaggedRun:
                        "eq. (10))")
         if self.slip_flagged:
             why.append("slip_flagged = 1 (slip reversals above the implicit scheme's threshold, "
-                       "floedem.convergence.SLIP_THRESHOLD)")
+                       "floedem.checks.SLIP_THRESHOLD)")
         return (f"{self.source}: kv = {self.kv:g}, ratio = {self.ratio:g}, orientation "
                 f"{self.orientation}, seed {self.seed}: " + "; ".join(why))
 
@@ -161,7 +161,7 @@ def runs_of(ds, source: Optional[str] = None) -> list:
                            *(int(v[name][k]) if name in v else 0
                              for name in (*FLAGS, "step_checked")))
                 for k in range(ds.sizes["run"])]
-    from .convergence import chatter_statistic
+    from .checks import chatter_statistic
 
     a = ds.attrs
     if "orientation" not in a:

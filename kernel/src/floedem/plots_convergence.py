@@ -1,5 +1,5 @@
 """The run-time-against-error figure (results/figures/runtime_vs_error.png), from the stored
-study alone (:mod:`floedem.convergence`)."""
+study alone (:mod:`floedem.studies.convergence`)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,8 @@ import xarray as xr
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from . import convergence as cv
+from .checks import CHATTER_THRESHOLD
+from .studies import convergence as cv, flag_quality as fq
 from .plots import mark_flagged
 from .step_check import STEP_CHECK_THRESHOLD
 
@@ -40,7 +41,7 @@ def plot_runtime_vs_error(ds: xr.Dataset, path) -> Path:
     factor (labelled), the reference drawn at its estimated error (open marker); (b) the
     same in pure shear for each N against its own finest run; (c) the chatter statistic and
     (d) the half-step check against the error of every judged run
-    (:func:`floedem.convergence.judged_runs`), with their thresholds. Flagged runs (a setting
+    (:func:`floedem.studies.flag_quality.judged_runs`), with their thresholds. Flagged runs (a setting
     with one, in (a)) are marked (:func:`floedem.plots.mark_flagged`)."""
     df = cv.runs_frame(ds)
     cases = cv.cases_frame(ds)
@@ -92,9 +93,9 @@ def plot_runtime_vs_error(ds: xr.Dataset, path) -> Path:
              ylabel="wall time per experiment (s)", title="(b) N, pure shear")
     ax_b.legend(fontsize=6, ncol=1)
 
-    runs = cv.judged_runs(ds)
+    runs = fq.judged_runs(ds)
     for ax, column, threshold, ylabel, title in (
-            (ax_c, "chatter", cv.CHATTER_THRESHOLD, "chatter fraction", "(c) chatter (old flag)"),
+            (ax_c, "chatter", CHATTER_THRESHOLD, "chatter fraction", "(c) chatter (old flag)"),
             (ax_d, "step_check_change", STEP_CHECK_THRESHOLD,
              "stress change at half the step", "(d) half-step check (the flag)")):
         for kv in sorted(runs.kv.unique()):
@@ -140,7 +141,7 @@ _WINDOW_COLOURS = ("#1b6ca8", "#d1495b", "#2e933c", "#6a4c93", "#e07a1f", "#5555
 
 def plot_flag_quality(table, path) -> Path:
     """results/figures/flag_quality.png from the table of
-    :func:`floedem.convergence.flag_quality`: for each candidate indicator, the share of the
+    :func:`floedem.studies.flag_quality.flag_quality`: for each candidate indicator, the share of the
     runs past the tolerance that it misses (dashed) and of the runs under 0.5% error that it
     flags (solid) against its threshold; the experiments' thresholds are marked (dots)."""
     fig = Figure(figsize=(15.0, 8.0), dpi=DPI, layout="constrained")

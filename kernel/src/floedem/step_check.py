@@ -11,7 +11,7 @@ experiment's step dt and at dt / 2, and compares the stresses averaged over the 
 with p = (sigma_c + sigma_v) / 2 the mean stress and s = sigma1' = (sigma_c - sigma_v) / 2
 the deviatoric stress, both relative to the experiment's mean stress p_exp over its
 yield-curve window (the intervals after the first), as the run-time-against-error study
-measures its errors (:func:`floedem.convergence.rel_errors`). Not relative to the window's
+measures its errors (:func:`floedem.stress_error.rel_errors`). Not relative to the window's
 own mean stress: in strong divergence that falls toward zero by the end of the run, and a
 change of a vanishing stress is no error of the experiment. Both runs start from the same
 state, so the chaos of a dense packing (two runs whose positions differ by 1e-6 relative end
@@ -33,7 +33,7 @@ from typing import Optional
 
 import numpy as np
 
-from .convergence import relative_to, stress_differences
+from .stress_error import relative_to, stress_differences
 from .kernel import InstabilityError, Phase, State, run_phase
 
 # Length of the check's window, as a fraction of the experiment's averaging interval.
@@ -72,7 +72,7 @@ STEP_CHECK_WINDOW: float = 0.2
 # results/tables/flag_quality.csv and results/tables/stability.csv (columns flag_*).
 STEP_CHECK_THRESHOLD: float = 5.0e-3
 
-# The chatter statistic (floedem.convergence.chatter_statistic) above which a change counts:
+# The chatter statistic (floedem.checks.chatter_statistic) above which a change counts:
 # a step past its limit makes contacts flip between 0 and P*. How it was set: every run of
 # the study past 1% error at a safety factor up to 1 chatters at 1.4e-4 or more, so the
 # condition changes none of the counts above; it keeps the flag off the programme's own runs

@@ -64,18 +64,31 @@ class _LogHandler(logging.Handler):
 def code_hash(*modules: str) -> str:
     """The kernel hash combined with the sources of the named floedem modules: a workflow
     param, so that a job reruns when the code it runs changes (Snakemake does not see the
-    modules a script imports)."""
+    modules a script imports). A name is a module (``"io"``, ``"studies.stability"``) or a
+    package (``"studies"``: every module in it, subpackages included)."""
     import hashlib
-    import importlib
 
     from .kernel import KERNEL_HASH
 
     h = hashlib.sha256(KERNEL_HASH.encode())
     for name in sorted(modules):
-        mod = importlib.import_module(f"floedem.{name}")
-        h.update(name.encode())
-        h.update(Path(mod.__file__).read_bytes())
+        for part, source in _sources(name):
+            h.update(part.encode())
+            h.update(source.read_bytes())
     return h.hexdigest()[:16]
+
+
+def _sources(name: str) -> list:
+    """(dotted name, source file) of the floedem module ``name``, or of every module of the
+    package ``name``, in a fixed order."""
+    import importlib
+
+    mod = importlib.import_module(f"floedem.{name}")
+    if not hasattr(mod, "__path__"):
+        return [(name, Path(mod.__file__))]
+    root = Path(mod.__file__).parent
+    return [(".".join((name, *f.relative_to(root).with_suffix("").parts)), f)
+            for f in sorted(root.rglob("*.py"))]
 
 
 def overhead(root=".") -> dict:

@@ -1,0 +1,453 @@
+"""Run time against error: how the stresses of one experiment depend on its time step
+(docs/model.md, section 6).
+
+The study (``snakemake -j2 benchmarks``) runs one *case* per job: one kv, one strain-rate
+ratio e_v / e_c and one N, from one relaxed sample. A case sweeps the time-step safety factor
+one setting at a time, everything else fixed; the reference is the case's smallest safety
+factor. The errors of a run are those of the mean stress p = (sigma_c + sigma_v) / 2 and of
+the deviatoric stress s = sigma1' = (sigma_c - sigma_v) / 2, both relative to the reference's
+mean stress (:func:`floedem.stress_error.rel_errors`):
+
+    rel_error_mean = |p - p_ref| / |p_ref|,   rel_error_dev = |s - s_ref| / |p_ref|,
+    rel_error = max(rel_error_mean, rel_error_dev)   (the error the tolerance applies to),
+
+on the yield-curve point (the mean of the interval averages after the first, docs/model.md).
+In divergence the mean stress falls over the run; p_ref is the reference's mean stress over
+the same window as the compared stresses (the yield-curve point's window for ``rel_error``,
+the last interval for ``rel_error_last``), never a value from another time. How far the
+reference itself is from converged is estimated twice: by Richardson extrapolation from the
+two smallest safety factors (first order assumed, and with the order observed from the three
+smallest where the differences resolve it, :func:`richardson`), and by two floors: the same
+run repeated from positions scaled by 1 + p, with p = 1e-12 (round-off: the *chaos floor*)
+and p = 1e-6 (a displacement of about 2e-5 diameters: the *sensitivity floor*). A dense
+packing amplifies such a perturbation by 10 ... 1e4 (the contact network rearranges a little
+differently), so any change of the time step moves the stresses of one experiment by about
+the sensitivity floor, whatever its accuracy; differences at that level are noise, which
+averages out over samples and orientations.
+
+In the case of the sweep's N the case also bisects the accuracy limit (the largest safety
+factor whose error stays under the tolerance, with every smaller one on the grid under it
+too), varies the neighbour margin (cost only: the stresses must agree to round-off) and
+measures the chaos floor. The other N sweep a shorter grid against their own finest run.
+
+Every run records the flags of its experiment (:mod:`floedem.checks`, the half-step check of
+:mod:`floedem.step_check`, :func:`floedem.flags.is_flagged`); how well each separates the
+runs past the tolerance is :mod:`floedem.studies.flag_quality`, the limits of the scheme and
+the recommended safety factors :mod:`floedem.studies.stability`.
+
+Wall times are the kernel's own (``wall_time_s`` of each experiment) on whatever machine ran
+the study; ``steps`` is the machine-independent cost.
+
+The study runs past the limits on purpose: its flagged runs (:mod:`floedem.flags`) are kept
+and marked (``flagged`` in both tables, a marker in the figure), never refused.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from .. import io
+from ..analysis import yield_point
+from ..checks import CHATTER_THRESHOLD, ChatterWarning, chatter_statistic
+from ..experiment import Experiment, point_mean_stress, run_experiment_state
+from ..step_check import StepCheckWarning, half_step_check
+from ..stress_error import rel_error, rel_errors
+
+logger = logging.getLogger(__name__)
+
+TOLERANCE = 0.01          # the accuracy the defaults must meet (1%)
+QUIET = 0.005             # errors under this must never be flagged (0.5%)
+ROUNDOFF = 1e-9           # relative stress difference that counts as "agrees to round-off"
+
+
+def richardson(h: Sequence[float], err: Sequence[float]) -> dict:
+    """Error of the finest run h[0] from the errors err[1], err[2] of the next two safety
+    factors against it (err[0] = 0). First order assumed: e(h0) ~ err1 h0 / (h1 - h0). The
+    observed order p solves err2 / err1 = (h2^p - h0^p) / (h1^p - h0^p) where the ratio
+    allows (else NaN: the differences are at the chaos floor, not a power law)."""
+    h0, h1 = float(h[0]), float(h[1])
+    e1 = float(err[1])
+    first = e1 * h0 / (h1 - h0)
+    p = math.nan
+    if len(h) > 2 and e1 > 0:
+        h2, e2 = float(h[2]), float(err[2])
+
+        def g(q):
+            return (h2**q - h0**q) / (h1**q - h0**q) - e2 / e1
+
+        lo, hi = 0.25, 4.0
+        if g(lo) * g(hi) < 0:
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                if g(lo) * g(mid) <= 0:
+                    hi = mid
+                else:
+                    lo = mid
+            p = 0.5 * (lo + hi)
+    observed = e1 * h0**p / (h1**p - h0**p) if math.isfinite(p) else math.nan
+    return dict(richardson_first_order=first, observed_order=p, richardson_observed=observed)
+
+
+def bisect_limit(lo: float, hi: float, bad: Callable[[float], bool], steps: int) -> tuple:
+    """``steps`` halvings of the bracket (lo, hi) of a limit, ``bad(lo)`` false and ``bad(hi)``
+    true: each runs the midpoint. A limit's criterion is a run that fails or not, so the
+    bisection (not a root finder) is the method, and its steps are the study's budget."""
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        if bad(mid):
+            hi = mid
+        else:
+            lo = mid
+    return lo, hi
+
+
+# --------------------------------------------------------------------------------------
+# one case: a safety-factor sweep at fixed kv, ratio and N
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class CaseSettings:
+    """What one case runs; the experiment itself is ``base`` (floedem.experiment.Experiment
+    fields) with the safety factor and margin varied."""
+
+    safety_factors: tuple
+    margins: tuple = ()                  # extra neighbour margins (over <d>), cost only
+    margin_safety_factor: float = 0.3
+    perturbations: tuple = ()            # relative perturbations of the positions
+    perturbation_safety_factor: float = 0.2
+    bisection_steps: int = 0
+    tolerance: float = TOLERANCE
+    step_check_windows: tuple = ()      # candidate windows of the half-step check (of an interval)
+
+    def validate(self) -> None:
+        sf = self.safety_factors
+        if len(sf) < 2 or any(not (isinstance(s, (int, float)) and s > 0) for s in sf):
+            raise ValueError(f"safety_factors must be two or more positive numbers, got {sf!r}")
+        if len(set(sf)) != len(sf):
+            raise ValueError(f"safety_factors must be distinct, got {sf!r}")
+        for m in self.margins:
+            if not (isinstance(m, (int, float)) and m > 0):
+                raise ValueError(f"margins must be positive, got {self.margins!r}")
+        for p in self.perturbations:
+            if not (isinstance(p, (int, float)) and 0 < p <= 1e-3):
+                raise ValueError(f"perturbations must lie in (0, 1e-3], got {self.perturbations!r}")
+        if not (isinstance(self.bisection_steps, int) and self.bisection_steps >= 0):
+            raise ValueError(f"bisection_steps must be a non-negative integer, got {self.bisection_steps!r}")
+        if not 0 < self.tolerance < 1:
+            raise ValueError(f"tolerance must lie in (0, 1), got {self.tolerance!r}")
+        w = self.step_check_windows
+        if len(set(w)) != len(w) or any(not (isinstance(x, (int, float)) and 0 < x <= 1) for x in w):
+            raise ValueError(f"step_check_windows must be distinct numbers in (0, 1], got {w!r}")
+
+
+RUN_VARS = {
+    "kind": ("1", "sweep, bisection, margin or perturbed"),
+    "kv": ("N s m-1", "viscous coefficient"),
+    "ratio": ("1", "strain-rate ratio e_v / e_c"),
+    "N": ("1", "number of disks"),
+    "safety_factor": ("1", "time-step safety factor"),
+    "neighbour_margin": ("1", "neighbour-list skin over the mean diameter"),
+    "perturbation": ("1", "relative perturbation of the initial positions"),
+    "wall_s": ("s", "kernel wall time of the experiment"),
+    "steps": ("1", "time steps"),
+    "dt": ("s", "time step"),
+    "dt_limit": ("s", "damped-oscillator limit of eq. (10) for the lightest disk"),
+    "refreshes": ("1", "neighbour-list refreshes"),
+    "sigma_c": ("N m-1", "principal stress on the constant-rate axis (yield-curve point)"),
+    "sigma_v": ("N m-1", "principal stress on the variable-rate axis (yield-curve point)"),
+    "sigma_c_last": ("N m-1", "sigma_c of the last interval alone"),
+    "sigma_v_last": ("N m-1", "sigma_v of the last interval alone"),
+    "failing_fraction": ("1", "fraction of contacts at P* (intervals after the first)"),
+    "coordination": ("1", "coordination number (intervals after the first)"),
+    "chatter": ("1", "chatter statistic: largest chatter_fraction after the first interval"),
+    "chatter_mean": ("1", "mean chatter_fraction after the first interval"),
+    "kinetic_energy": ("J", "mean kinetic energy (intervals after the first)"),
+    "chatter_flagged": ("1", "1 where the chatter statistic exceeds CHATTER_THRESHOLD"),
+    "step_check_change": ("1", "half-step check: change of the stresses at half the step "
+                               "(floedem.step_check)"),
+    "step_check_failing_change": ("1", "half-step check: relative change of the failing fraction"),
+    "step_check_wall_s": ("s", "wall time of the half-step check"),
+    "step_check_flagged": ("1", "1 where step_check_change exceeds STEP_CHECK_THRESHOLD and the "
+                                "chatter STEP_CHECK_CHATTER (floedem.step_check.check_step)"),
+    "above_stable_limit": ("1", "1 where the safety factor exceeds 1, the limit of eq. (10)"),
+    "slip_flagged": ("1", "1 where the run's slip reversals exceed the implicit scheme's threshold"),
+    "flagged": ("1", "the experiment's flag (floedem.flags.is_flagged): step_check_flagged, "
+                     "above_stable_limit or slip_flagged"),
+    "rel_error_mean": ("1", "|p - p_ref| / |p_ref|, p = (sigma_c + sigma_v) / 2 (yield-curve point)"),
+    "rel_error_dev": ("1", "|s - s_ref| / |p_ref|, s = sigma1' = (sigma_c - sigma_v) / 2"),
+    "rel_error": ("1", "max(rel_error_mean, rel_error_dev): the error the tolerance applies to"),
+    "rel_error_last": ("1", "rel_error of the last interval alone against the reference's last "
+                            "interval (relative to its mean stress)"),
+    "failing_error": ("1", "relative deviation of the failing fraction from the reference's"),
+    "stress_deviation": ("1", "largest relative difference of the interval stress tensors from "
+                              "the run it is compared with (margin: the sweep margin at the "
+                              "same safety factor; perturbed: the unperturbed run); 0 otherwise"),
+}
+
+
+def _perturbed(sample: io.Sample, rel: float) -> io.Sample:
+    state = sample.state.copy()
+    state.x = state.x * (1.0 + rel)
+    return dataclasses.replace(sample, state=state)
+
+
+# the half-step check at each candidate window (dims run, window)
+WINDOW_VARS = {
+    "window_change": ("1", "half-step check at this window: step_check_change"),
+    "window_change_mean": ("1", "half-step check at this window: change of the mean stress"),
+    "window_change_dev": ("1", "half-step check at this window: change of sigma1'"),
+    "window_failing_change": ("1", "half-step check at this window: change of the failing fraction"),
+    "window_chatter": ("1", "chatter fraction of the window at the experiment's step"),
+    "window_chatter_half": ("1", "chatter fraction of the window at half the step"),
+    "window_kinetic_change": ("1", "|KE(dt) / KE(dt / 2) - 1| over the window"),
+    "window_wall_s": ("s", "wall time of the half-step check at this window"),
+}
+
+
+def run_one(sample: io.Sample, base: dict, safety_factor: float, margin: float,
+            kind: str, perturbation: float = 0.0, windows: Sequence[float] = ()) -> dict:
+    """One experiment of a case, its numbers as a dict (and its interval stresses), with
+    the half-step check at each of ``windows`` (fractions of an interval) besides its own."""
+    exp = Experiment(**dict(base, safety_factor=float(safety_factor), margin=float(margin)))
+    s = _perturbed(sample, perturbation) if perturbation else sample
+    with warnings.catch_warnings():  # the study runs past the limit on purpose
+        warnings.simplefilter("ignore", ChatterWarning)
+        warnings.simplefilter("ignore", StepCheckWarning)
+        ds, end = run_experiment_state(s, exp)
+    p = yield_point(ds)
+    c = np.asarray(ds["chatter_fraction"].values, dtype=float)
+    ke = np.asarray(ds["kinetic_energy"].values, dtype=float)
+    a = ds.attrs
+    checks = []
+    for w in windows:
+        if exp.step_check and float(w) == float(a["step_check_window"]):
+            checks.append({k: a[k] for k in a if k.startswith("step_check_")})
+        else:
+            checks.append(half_step_check(end, exp.phase(), float(a["dt"]), float(a["dt_limit"]),
+                                          int(a["interval_steps"]), exp.orientation, window=w,
+                                          mean_stress=point_mean_stress(ds)))
+    own = {k: float(a.get(k, math.nan)) for k in
+           ("step_check_change", "step_check_failing_change", "step_check_wall_s")}
+    return dict(
+        kind=kind, kv=float(exp.kv), ratio=exp.e_v / exp.e_c, N=int(a["n_disks"]),
+        safety_factor=float(safety_factor), neighbour_margin=float(margin),
+        perturbation=float(perturbation), wall_s=float(a["wall_time_s"]), steps=int(a["steps"]),
+        dt=float(a["dt"]), dt_limit=float(a["dt_limit"]), refreshes=int(a["neighbour_refreshes"]),
+        sigma_c=p["sigma_c"], sigma_v=p["sigma_v"], sigma_c_last=p["sigma_c_last"],
+        sigma_v_last=p["sigma_v_last"], failing_fraction=p["failing_fraction"],
+        coordination=p["coordination"], chatter=chatter_statistic(ds),
+        chatter_mean=float(np.mean(c[1:] if c.size > 1 else c)),
+        kinetic_energy=float(np.mean(ke[1:] if ke.size > 1 else ke)),
+        chatter_flagged=int(a["chatter_flagged"]), step_check_flagged=int(a["step_check_flagged"]),
+        above_stable_limit=int(a["above_stable_limit"]), slip_flagged=int(a.get("slip_flagged", 0)),
+        flagged=int(a["flagged"]), **own,
+        _stress=np.asarray(ds["stress"].values, dtype=float),
+        _windows={name: [float(ch["step_check_" + name[len("window_"):]]) for ch in checks]
+                  for name in WINDOW_VARS},
+    )
+
+
+def _deviation(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
+
+
+def run_case(sample: io.Sample, base: dict, settings: CaseSettings) -> xr.Dataset:
+    """Every run of one case; returns the case dataset (dim ``run``, case numbers as attrs).
+    Each run is logged (``logging``, INFO)."""
+    settings.validate()
+    margin0 = float(base.get("margin", 0.1))
+    runs: list[dict] = []
+    done: dict = {}
+
+    def run(sf, margin=margin0, kind="sweep", perturbation=0.0):
+        key = (round(float(sf), 12), round(float(margin), 12), perturbation)
+        if key in done:
+            return done[key]
+        r = run_one(sample, base, sf, margin, kind, perturbation,
+                    windows=settings.step_check_windows)
+        runs.append(r)
+        done[key] = r
+        logger.info(f"{kind}: safety factor {sf:.4g}, margin {margin:g}"
+            + (f", perturbation {perturbation:g}" if perturbation else "")
+            + f": {r['steps']} steps, {r['wall_s']:.2f} s, sigma_c {r['sigma_c']:.6g}, "
+              f"sigma_v {r['sigma_v']:.6g} N/m, chatter {r['chatter']:.3g}, step check "
+              f"{r['step_check_change']:.3g} ({r['step_check_wall_s']:.2f} s)")
+        return r
+
+    grid = sorted(float(s) for s in settings.safety_factors)
+    for sf in grid:
+        run(sf)
+    ref = done[(round(grid[0], 12), round(margin0, 12), 0.0)]
+
+    def err(r):
+        return float(rel_error(r["sigma_c"], r["sigma_v"], ref["sigma_c"], ref["sigma_v"]))
+
+    # accuracy limit: the first grid step past the tolerance, then bisection inside it
+    errs = [err(done[(round(sf, 12), round(margin0, 12), 0.0)]) for sf in grid]
+    bad = [k for k in range(1, len(grid)) if errs[k] > settings.tolerance]
+    lo, hi = (grid[bad[0] - 1], grid[bad[0]]) if bad else (grid[-1], math.nan)
+    if bad:
+        lo, hi = bisect_limit(lo, hi, lambda sf: err(run(sf, kind="bisection")) > settings.tolerance,
+                              settings.bisection_steps)
+    # neighbour margins at one safety factor: cost only, stresses equal to round-off
+    margin_dev = 0.0
+    if settings.margins:
+        base_run = run(settings.margin_safety_factor)
+        for m in settings.margins:
+            if float(m) == margin0:
+                continue
+            r = run(settings.margin_safety_factor, margin=float(m), kind="margin")
+            r["stress_deviation"] = _deviation(r["_stress"], base_run["_stress"])
+            margin_dev = max(margin_dev, r["stress_deviation"])
+        if margin_dev > ROUNDOFF:
+            logger.warning(f"the neighbour margin changed the stresses by {margin_dev:.3g} "
+                f"(relative), more than round-off ({ROUNDOFF:g})")
+    # chaos floor and sensitivity floor: the same run from slightly perturbed positions
+    floors = []
+    for p in sorted(settings.perturbations):
+        sf = settings.perturbation_safety_factor
+        unperturbed = run(sf)
+        r = run(sf, kind="perturbed", perturbation=float(p))
+        r["stress_deviation"] = _deviation(r["_stress"], unperturbed["_stress"])
+        floors.append(float(rel_error(r["sigma_c"], r["sigma_v"], unperturbed["sigma_c"],
+                                      unperturbed["sigma_v"])))
+    chaos = floors[0] if floors else math.nan
+    sensitivity = floors[-1] if floors else math.nan
+
+    rich = richardson(grid[:3], errs[:3])
+    data = {}
+    derived = ("rel_error", "rel_error_mean", "rel_error_dev", "rel_error_last", "failing_error")
+    for name, (units, long_name) in RUN_VARS.items():
+        if name in derived:
+            continue
+        values = [r.get(name, 0.0) for r in runs]
+        data[name] = xr.Variable(("run",), np.array(values, dtype=object if name == "kind" else None),
+                                 {"units": units, "long_name": long_name})
+    data["kind"] = data["kind"].astype(str)
+    for name in ("step_check_change", "step_check_failing_change", "step_check_wall_s"):
+        data[name].attrs["missing"] = "allowed"  # NaN where the experiment ran without it
+    mean, dev = rel_errors([r["sigma_c"] for r in runs], [r["sigma_v"] for r in runs],
+                           ref["sigma_c"], ref["sigma_v"])
+    for name, values in (("rel_error_mean", mean), ("rel_error_dev", dev),
+                         ("rel_error", np.maximum(mean, dev))):
+        data[name] = xr.Variable(("run",), values, {"units": "1", "long_name": RUN_VARS[name][1]})
+    data["rel_error_last"] = xr.Variable(
+        ("run",), rel_error([r["sigma_c_last"] for r in runs], [r["sigma_v_last"] for r in runs],
+                            ref["sigma_c_last"], ref["sigma_v_last"]),
+        {"units": "1", "long_name": RUN_VARS["rel_error_last"][1]})
+    for name, (units, long_name) in WINDOW_VARS.items():
+        data[name] = xr.Variable(("run", "window"),
+                                 np.array([r["_windows"][name] for r in runs], dtype=float).reshape(
+                                     len(runs), len(settings.step_check_windows)),
+                                 {"units": units, "long_name": long_name, "missing": "allowed"})
+    ff = np.array([r["failing_fraction"] for r in runs])
+    data["failing_error"] = xr.Variable(
+        ("run",), np.abs(ff - ref["failing_fraction"]) / max(ref["failing_fraction"], 1e-300),
+        {"units": "1", "long_name": RUN_VARS["failing_error"][1]})
+    ds = xr.Dataset(data, coords={"window": ("window", np.array(settings.step_check_windows, dtype=float),
+                                             {"units": "1", "long_name": "window of the half-step "
+                                                                         "check, of an interval"})})
+    order = np.lexsort((ds["neighbour_margin"].values, ds["safety_factor"].values,
+                        ds["kind"].values == "perturbed"))
+    ds = ds.isel(run=order)
+    ds.attrs.update(
+        kv=float(base["kv"]), ratio=float(base["e_v"]) / float(base["e_c"]), N=int(sample.attrs["n_disks"]),
+        mu=float(base["mu"]), e_c=float(base["e_c"]), e_v=float(base["e_v"]),
+        orientation=str(base.get("orientation", "x")), duration=float(base["duration"]),
+        interval=float(base["interval"]), seed=int(sample.attrs["seed"]),
+        reference_safety_factor=grid[0], neighbour_margin=margin0, tolerance=settings.tolerance,
+        accuracy_limit=lo, accuracy_limit_upper=hi, bisection_steps=settings.bisection_steps,
+        margin_max_deviation=margin_dev, margin_agrees_to_roundoff=int(margin_dev <= ROUNDOFF),
+        chaos_floor=chaos, sensitivity_floor=sensitivity,
+        perturbations=np.array(sorted(settings.perturbations), dtype=float),
+        perturbation_safety_factor=settings.perturbation_safety_factor, **rich,
+        dt_limit=float(ref["dt_limit"]),
+        reference_mean_stress=0.5 * (ref["sigma_c"] + ref["sigma_v"]),
+        reference_sigma_dev=0.5 * (ref["sigma_c"] - ref["sigma_v"]),
+    )
+    return ds
+
+
+# --------------------------------------------------------------------------------------
+# the whole study: cases combined, the table
+# --------------------------------------------------------------------------------------
+
+CASE_ATTRS = ("kv", "ratio", "N", "reference_safety_factor", "accuracy_limit",
+              "accuracy_limit_upper", "chaos_floor", "sensitivity_floor",
+              "richardson_first_order", "observed_order",
+              "richardson_observed", "margin_max_deviation", "margin_agrees_to_roundoff",
+              "dt_limit", "duration", "interval", "reference_mean_stress", "reference_sigma_dev")
+
+TABLE_COLUMNS = ["kv", "ratio", "N", "safety_factor", "neighbour_margin", "wall_s", "steps",
+                 "rel_error_mean", "rel_error_dev", "rel_error", "step_check_change", "flagged"]
+
+
+def combine(cases: Sequence[xr.Dataset], main_n: int) -> xr.Dataset:
+    """Every case in one dataset: runs along ``run`` (with ``case`` the index of their case),
+    the case numbers along ``case``; ``main_n`` is the N of the full sweep."""
+    if not cases:
+        raise ValueError("no cases to combine")
+    parts = [c.assign(case_index=("run", np.full(c.sizes["run"], k))) for k, c in enumerate(cases)]
+    ds = xr.concat(parts, dim="run", data_vars="all", coords="minimal", compat="override",
+                   combine_attrs="drop")
+    ds["case_index"].attrs.update(units="1", long_name="index of the run's case (dim case)")
+    for name in CASE_ATTRS:
+        ds[f"case_{name}"] = xr.Variable(
+            ("case",), np.array([float(c.attrs[name]) for c in cases]),
+            {"units": "1", "long_name": f"case {name.replace('_', ' ')}", "missing": "allowed"})
+    keep = ("mu", "e_c", "orientation", "seed", "neighbour_margin", "tolerance",
+            "perturbation_safety_factor", "bisection_steps")
+    ds.attrs.update({k: cases[0].attrs[k] for k in keep})
+    ds.attrs["perturbations"] = max((c.attrs["perturbations"] for c in cases), key=np.size)
+    ds.attrs.update(chatter_threshold=CHATTER_THRESHOLD, roundoff=ROUNDOFF, main_N=int(main_n),
+                    quiet=QUIET)
+    ds.attrs.update(io.provenance())
+    for name in ("chaos_floor", "sensitivity_floor", "rel_error_last"):
+        if name in ds:
+            ds[name].attrs["missing"] = "allowed"
+    return ds
+
+
+def table(ds: xr.Dataset) -> pd.DataFrame:
+    """results/tables/runtime_vs_error.csv: one row per setting (perturbed runs left out):
+    the errors of :func:`rel_errors` (``rel_error`` their larger), the half-step check's
+    change and the experiment's ``flagged``."""
+    df = pd.DataFrame({c: ds[c].values for c in TABLE_COLUMNS if c != "flagged"})
+    df["flagged"] = run_flagged(ds)
+    df = df[ds["kind"].values != "perturbed"]
+    df["N"] = df["N"].astype(int)
+    df["steps"] = df["steps"].astype(int)
+    return df.sort_values(["kv", "ratio", "N", "safety_factor", "neighbour_margin"],
+                          ascending=[True, False, True, True, True]).reset_index(drop=True)
+
+
+def run_flagged(ds: xr.Dataset) -> np.ndarray:
+    """Per run of the combined study: the experiment's ``flagged`` (floedem.flags.is_flagged)."""
+    if "flagged" not in ds:
+        raise ValueError("the study records no flags (made by an older floedem): rebuild it "
+                         "(snakemake -j2 benchmarks)")
+    return ds["flagged"].values.astype(bool)
+
+
+def runs_frame(ds: xr.Dataset) -> pd.DataFrame:
+    """Every run of the combined study as a table, with its case's numbers beside it."""
+    df = pd.DataFrame({name: ds[name].values for name in ds.data_vars if ds[name].dims == ("run",)})
+    df["flagged"] = run_flagged(ds)
+    cases = cases_frame(ds)
+    for name in ("accuracy_limit", "accuracy_limit_upper", "reference_safety_factor"):
+        df[f"case_{name}"] = cases[name].values[df["case_index"].values]
+    return df
+
+
+def cases_frame(ds: xr.Dataset) -> pd.DataFrame:
+    return pd.DataFrame({name: ds[f"case_{name}"].values for name in CASE_ATTRS})

@@ -1,0 +1,151 @@
+"""How well each flag separates the study's runs past the tolerance from those under
+:data:`~floedem.studies.convergence.QUIET`, against its threshold
+(results/tables/flag_quality.csv).
+
+Past the accuracy limit the normal force of many contacts flips between 0 and P* from one
+step to the next (``chatter_fraction``, :func:`floedem.checks.check_chatter`); the half-step
+check (:mod:`floedem.step_check`) measures the stress change at half the step directly and
+sets ``step_check_flagged``. :func:`flag_quality` measures both, together with the other
+candidates measured on every run: the half-step check at several windows, its
+failing-fraction and kinetic-energy changes, the safety factor. The stresses are not the only
+casualty: past the onset the failing fraction drifts first and furthest, which is why the
+recommended safety factors (:func:`floedem.studies.stability.recommend`) stay below the
+onset, not just under 1% stress error.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Optional, Sequence
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from ..checks import CHATTER_THRESHOLD
+from ..step_check import STEP_CHECK_CHATTER, STEP_CHECK_THRESHOLD
+from .convergence import QUIET, TOLERANCE, WINDOW_VARS, runs_frame
+
+# The runs a flag is judged on: every setting of the study, not its repeats (a margin run
+# agrees with its sweep run to round-off; a perturbed run measures a floor).
+JUDGED_KINDS = ("sweep", "bisection")
+
+
+def judged_runs(ds: xr.Dataset) -> pd.DataFrame:
+    """The runs of the study that a flag is judged on (:data:`JUDGED_KINDS`), with the
+    half-step check at every candidate window as columns ``<name>_w<window>``."""
+    df = runs_frame(ds)
+    if "window" in ds.coords:
+        for name in WINDOW_VARS:
+            if name in ds:
+                for k, w in enumerate(ds["window"].values):
+                    df[f"{name}_w{float(w):g}"] = ds[name].values[:, k]
+    # the experiments' flag as one value: the half-step change where the run chatters
+    # (0 where not), infinite above the limit
+    change = np.where(df["chatter"].values > STEP_CHECK_CHATTER, df["step_check_change"].values, 0.0)
+    df["flag_value"] = np.where(df["safety_factor"].values > 1.0, math.inf, change)
+    return df[df["kind"].isin(JUDGED_KINDS)].reset_index(drop=True)
+
+
+def indicators(ds: xr.Dataset) -> dict:
+    """Candidate indicators of a step past its accuracy limit, each a column of
+    :func:`judged_runs` flagged where it exceeds a threshold: ``chatter`` (the statistic of
+    :func:`check_chatter`), ``step_check`` (the experiment's own half-step check,
+    ``step_check_change``), the half-step check's stress change (``step_change``), failing
+    fraction change (``failing_change``) and kinetic-energy change (``kinetic_change``) at
+    each candidate window (``_w<window>``, of an interval), and the ``safety_factor`` itself
+    (the step against the oscillator limit of eq. 10). Returns name -> (column, description)."""
+    out = {"chatter": ("chatter", "largest chatter fraction after the first interval"),
+           "step_check": ("step_check_change", "half-step check (the experiment's own window)")}
+    if "window" in ds.coords:
+        for w in ds["window"].values:
+            w = float(w)
+            out[f"step_change_w{w:g}"] = (f"window_change_w{w:g}",
+                                          f"stress change at half the step, window {w:g}")
+            out[f"failing_change_w{w:g}"] = (f"window_failing_change_w{w:g}",
+                                             f"failing-fraction change at half the step, window {w:g}")
+            out[f"kinetic_change_w{w:g}"] = (f"window_kinetic_change_w{w:g}",
+                                             f"kinetic-energy change at half the step, window {w:g}")
+    out["safety_factor"] = ("safety_factor", "safety factor (step over the limit of eq. 10)")
+    out["flagged"] = ("flag_value", "the experiments' flag: the half-step check where the run "
+                                    "chatters, or a safety factor above 1 (above_stable_limit)")
+    return out
+
+
+def separation(error, value, threshold: float, tolerance: float = TOLERANCE,
+               quiet: float = QUIET) -> dict:
+    """How a flag ``value > threshold`` separates runs by their ``error``: ``missed`` among
+    the ``n_high`` runs with an error above ``tolerance`` (must be none), ``false_flags``
+    among the ``n_quiet`` runs with an error under ``quiet``. A NaN value (no measurement)
+    counts as not flagged."""
+    err = np.asarray(error, dtype=float)
+    v = np.asarray(value, dtype=float)
+    flagged = np.where(np.isnan(v), False, v > threshold)
+    high, calm = err > tolerance, err < quiet
+    return dict(threshold=float(threshold), missed=int(np.sum(high & ~flagged)),
+                false_flags=int(np.sum(calm & flagged)), n_high=int(np.sum(high)),
+                n_quiet=int(np.sum(calm)))
+
+
+# thresholds of the flag-quality curves: 8 per decade, and each flag's own
+FLAG_QUALITY_THRESHOLDS = np.logspace(-8, 1, 73)
+
+
+def own_thresholds() -> dict:
+    """The thresholds the experiments apply: indicator -> threshold."""
+    return {"chatter": CHATTER_THRESHOLD, "step_check": STEP_CHECK_THRESHOLD, "safety_factor": 1.0,
+            "flagged": STEP_CHECK_THRESHOLD}
+
+
+def flag_quality(ds: xr.Dataset, thresholds: Optional[Sequence[float]] = None) -> pd.DataFrame:
+    """results/tables/flag_quality.csv: for every candidate indicator (:func:`indicators`)
+    and threshold, the misses among the judged runs past the tolerance and the false flags
+    among those under :data:`QUIET` (:func:`separation`, on ``rel_error``: the mean and
+    deviatoric errors, both relative to the reference's mean stress). ``own`` marks the
+    thresholds the experiments apply (:func:`own_thresholds`)."""
+    df = judged_runs(ds)
+    grid = np.asarray(FLAG_QUALITY_THRESHOLDS if thresholds is None else thresholds, dtype=float)
+    own = own_thresholds()
+    rows = []
+    for name, (column, _) in indicators(ds).items():
+        values = df[column].values
+        ts = sorted(set(grid.tolist()) | ({own[name]} if name in own else set()))
+        for t in ts:
+            rows.append(dict(indicator=name, **separation(df["rel_error"].values, values, t),
+                             own=int(name in own and t == own[name])))
+    return pd.DataFrame(rows, columns=["indicator", "threshold", "missed", "false_flags", "n_high",
+                                       "n_quiet", "own"])
+
+
+def flag_summary(ds: xr.Dataset, name: str, column: str, threshold: float) -> dict:
+    """One flag on the judged runs, as columns ``<name>_*`` of the stability table: the
+    threshold, the misses and false flags (:func:`separation`), the false flags under
+    :data:`QUIET` among the runs below their case's accuracy limit (the bisected crossing of
+    the tolerance) alone (``false_flags_below_limit``), the largest value among the quiet
+    runs and the smallest among the runs past the tolerance (a gap where the first is the
+    smaller), the largest error of an unflagged run, and the smallest relative error of the
+    failing fraction among the false flags (``false_flags_failing_min``: above a few percent,
+    every false flag is past the onset, where the failing fraction is wrong)."""
+    df = judged_runs(ds)
+    err, v = df["rel_error"].values, df[column].values
+    upper = df["case_accuracy_limit_upper"].values
+    below = ~(np.isfinite(upper) & (df["safety_factor"].values >= upper * (1 - 1e-12)))
+    sep = separation(err, v, threshold)
+    calm, high = err < QUIET, err > TOLERANCE
+    flagged = np.where(np.isnan(v), False, v > threshold)
+    out = dict(threshold=threshold, missed=sep["missed"], false_flags=sep["false_flags"],
+               n_high=sep["n_high"], n_quiet=sep["n_quiet"],
+               false_flags_below_limit=int(np.sum(calm & below & flagged)),
+               quiet_max=float(np.nanmax(v[calm])) if calm.any() else math.nan,
+               high_min=float(np.nanmin(v[high])) if high.any() else math.nan,
+               unflagged_max_error=float(np.max(err[~flagged])) if (~flagged).any() else math.nan,
+               # the false flags are past the onset when their failing fraction is off
+               false_flags_failing_min=(float(np.min(df["failing_error"].values[calm & flagged]))
+                                        if (calm & flagged).any() else math.nan))
+    out["gap"] = int(out["quiet_max"] < out["high_min"])
+    return {f"{name}_{k}": val for k, val in out.items()}
+
+
+def chatter_separation(ds: xr.Dataset, threshold: Optional[float] = None) -> dict:
+    """:func:`flag_summary` of the chatter flag (default :data:`CHATTER_THRESHOLD`)."""
+    return flag_summary(ds, "chatter", "chatter", CHATTER_THRESHOLD if threshold is None else threshold)
