@@ -54,6 +54,7 @@ from typing import Callable, Sequence
 import numpy as np
 import pandas as pd
 import xarray as xr
+from scipy.optimize import brentq
 
 from .. import io
 from ..analysis import yield_point
@@ -84,15 +85,9 @@ def richardson(h: Sequence[float], err: Sequence[float]) -> dict:
         def g(q):
             return (h2**q - h0**q) / (h1**q - h0**q) - e2 / e1
 
-        lo, hi = 0.25, 4.0
+        lo, hi = 0.25, 4.0  # the orders a time step's error can plausibly show
         if g(lo) * g(hi) < 0:
-            for _ in range(60):
-                mid = 0.5 * (lo + hi)
-                if g(lo) * g(mid) <= 0:
-                    hi = mid
-                else:
-                    lo = mid
-            p = 0.5 * (lo + hi)
+            p = float(brentq(g, lo, hi, xtol=1e-15))
     observed = e1 * h0**p / (h1**p - h0**p) if math.isfinite(p) else math.nan
     return dict(richardson_first_order=first, observed_order=p, richardson_observed=observed)
 
