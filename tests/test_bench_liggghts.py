@@ -1,15 +1,16 @@
-"""floedem.bench_liggghts: the LIGGGHTS data file and input script, the log and data-file
-readers on canned text, and (where ``liggghts`` is installed) a tiny real run of the case."""
+"""floedem.liggghts (the adapter) and floedem.bench_liggghts (the comparison): the LIGGGHTS
+data file and input script, the log and data-file readers on canned text, and (where
+``liggghts`` is installed) a tiny real run of the case."""
 
 import shutil
 
 import numpy as np
 import pytest
 
-from floedem import bench, bench_liggghts as bl, samples
+from floedem import bench, bench_liggghts, liggghts as lg, samples
 from floedem.kernel import State
 
-LAW = bl.Contacts(kn=2.5e5, kt=2.5e5, cn=9.5, mu=0.5, skin=0.005)
+LAW = lg.Contacts(kn=2.5e5, kt=2.5e5, cn=9.5, mu=0.5, skin=0.005)
 
 # trimmed from a real LIGGGHTS 3.8.0 log of the N = 4000 case
 LOG = """\
@@ -82,7 +83,7 @@ def sections(text: str) -> dict:
 def test_data_file_has_floedems_disks_in_the_plane(tmp_path):
     s = three_disks()
     rate = (0.02, -0.01)
-    bl.write_data(tmp_path / "d.data", s, bl.affine_velocity(s, rate))
+    lg.write_data(tmp_path / "d.data", s, lg.affine_velocity(s, rate))
     sec = sections((tmp_path / "d.data").read_text())
     header = [" ".join(w) for w in sec["header"]]
     assert "3 atoms" in header and "1 atom types" in header
@@ -107,11 +108,11 @@ def test_data_file_has_floedems_disks_in_the_plane(tmp_path):
 
 
 def test_input_script_states_the_case():
-    text = bl.input_script("d.data", LAW, 9.7e-06, 4000, (0.02, -0.01), "end.data")
+    text = lg.input_script("d.data", LAW, 9.7e-06, 4000, (0.02, -0.01), "end.data")
     lines = {" ".join(line.split()) for line in text.splitlines()}
     for line in ("dimension 2", "atom_style sphere", "boundary p p p", "read_data d.data",
                  "neighbor 0.005 bin", "neigh_modify delay 0 every 1 check yes",
-                 f"pair_style {bl.PAIR_STYLE}", "timestep 9.7e-06", "fix plane all enforce2d",
+                 f"pair_style {lg.PAIR_STYLE}", "timestep 9.7e-06", "fix plane all enforce2d",
                  "fix integrate all nve/sphere", "thermo 400", "run 4000",
                  "fix deform all deform 1 x trate -0.02 y trate 0.01 remap v",
                  "fix kn all property/global kn peratomtypepair 1 250000.0",
@@ -120,11 +121,11 @@ def test_input_script_states_the_case():
                  "fix mu all property/global coefficientFriction peratomtypepair 1 0.5",
                  "write_data end.data"):
         assert line in lines, line
-    assert "tangential history" in bl.PAIR_STYLE and "hooke/stiffness" in bl.PAIR_STYLE
+    assert "tangential history" in lg.PAIR_STYLE and "hooke/stiffness" in lg.PAIR_STYLE
 
 
 def test_parse_log_reads_the_loop_time_builds_and_contacts():
-    r = bl.parse_log(LOG)
+    r = lg.parse_log(LOG)
     assert r["loop_time_s"] == 2.88199
     assert (r["procs"], r["steps"], r["atoms"]) == (1, 4000, 4000)
     assert (r["neighbour_builds"], r["dangerous_builds"]) == (19, 0)
@@ -137,16 +138,16 @@ def test_parse_log_reads_the_loop_time_builds_and_contacts():
 def test_parse_log_reads_the_openmp_form_and_fails_on_an_unfinished_run():
     line = "Loop time of 1.5 on 2 procs (2 MPI x 1 OpenMP) for 10 steps with 7 atoms"
     text = LOG.split("Loop time")[0] + line + "\n"
-    r = bl.parse_log(text)
+    r = lg.parse_log(text)
     assert (r["loop_time_s"], r["procs"], r["steps"], r["atoms"]) == (1.5, 2, 10, 7)
     assert r["neighbour_builds"] is None
     with pytest.raises(ValueError, match="Loop time"):
-        bl.parse_log(LOG.split("Loop time")[0])
+        lg.parse_log(LOG.split("Loop time")[0])
 
 
 def test_read_final_orders_by_atom_id(tmp_path):
     (tmp_path / "f.data").write_text(FINAL)
-    end = bl.read_final(tmp_path / "f.data")
+    end = lg.read_final(tmp_path / "f.data")
     np.testing.assert_array_equal(end["lo"], [1e-3, -5e-4, -0.06])
     np.testing.assert_array_equal(end["hi"], [3.0, 2.0, 0.06])
     np.testing.assert_array_equal(end["x"], [[0.1, 0.3, 0.0], [0.2, 0.1, 0.0]])
@@ -156,21 +157,20 @@ def test_read_final_orders_by_atom_id(tmp_path):
 def test_a_missing_liggghts_says_how_to_install_it(monkeypatch):
     monkeypatch.setattr(shutil, "which", lambda name: None)
     with pytest.raises(RuntimeError, match="apt-get install liggghts"):
-        bl.executable()
+        lg.executable()
     with pytest.raises(RuntimeError, match="apt-get install liggghts"):
-        bl.run(log=lambda m: None, sizes=(100,), steps=4)
+        bench_liggghts.run(sizes=(100,), steps=4)
 
 
 @pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS is not installed")
 def test_tiny_run_is_the_same_case_in_both_codes(tmp_path):
-    quiet = lambda msg: None  # noqa: E731
-    state = bench.make_sample(100, log=quiet)
-    law = bl.contact_law(state, samples.Preparation(n_disks=100))
+    state = bench.make_sample(100)
+    law = bench_liggghts.contact_law(state, samples.Preparation(n_disks=100))
     steps = 200
     dt = bench.bench_phase(state, steps).interval / (steps // 4)
-    theirs = bl.run_liggghts(state, law, dt, steps, tmp_path, bl.executable(), repeats=1,
-                             log=quiet)
-    ours = bl.time_same_law(state, law, dt, steps, 1, log=quiet)
+    theirs = lg.run_liggghts(state, law, dt, steps, tmp_path, lg.executable(), repeats=1,
+                             strain_rate=bench.STRAIN_RATE)
+    ours = bench_liggghts.time_same_law(state, law, dt, steps, 1)
     assert theirs["steps"] == steps and theirs["dt"] == dt
     assert abs(theirs["mass_relative_error"]) < 1e-6  # LIGGGHTS's masses are floedem's
     assert theirs["out_of_plane"] == 0.0
@@ -180,4 +180,4 @@ def test_tiny_run_is_the_same_case_in_both_codes(tmp_path):
     # the same true strain rates: the same cell at the end
     np.testing.assert_allclose(theirs["cell_end"], ours["cell_end"], rtol=1e-9)
     assert (tmp_path / "N100.in").exists() and (tmp_path / "N100.log").exists()
-    assert bl.version(bl.executable()).startswith("LIGGGHTS")
+    assert lg.version(lg.executable()).startswith("LIGGGHTS")

@@ -10,7 +10,7 @@ CONVERGENCE_CODE = code_hash("kernel", "io", "experiment", "analysis", "studies"
 PLOT_CONVERGENCE_CODE = code_hash("studies", "checks", "step_check", "plots_convergence", "plots",
                                   "flags")
 KERNEL_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench")
-LIGGGHTS_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench", "bench_liggghts")
+LIGGGHTS_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench", "liggghts", "bench_liggghts")
 
 
 rule kernel_benchmark:

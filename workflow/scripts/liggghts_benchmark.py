@@ -3,5 +3,5 @@ the LIGGGHTS cases (input scripts, data files, logs) beside it (rule liggghts_be
 from floedem import bench_liggghts
 from floedem.workflow_support import job_log
 
-with job_log(snakemake.log[0]) as log:
-    bench_liggghts.store(snakemake.output.json, log=log, workdir=snakemake.output.cases)
+with job_log(snakemake.log[0]):
+    bench_liggghts.store(snakemake.output.json, workdir=snakemake.output.cases)

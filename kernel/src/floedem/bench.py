@@ -1,4 +1,4 @@
-"""The kernel benchmark (issue 2, "Benchmark"): ``python -m floedem.bench``.
+"""The kernel benchmark: ``python -m floedem.bench``.
 
 Dense, jammed, random periodic samples of N = 1000, 4000 and 16000 disks are made on the fly
 (loose fill, then the elastic servo compaction of ``floedem.samples`` with mu = 0.5 to its
@@ -30,18 +30,21 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import os
 import platform
 import resource
 import statistics
 import sys
 import time
-from typing import Callable, Sequence
+from typing import Sequence
 
 import numpy as np
 
 from . import _kernel, samples
 from .kernel import BUILD_FLAGS, KERNEL_HASH, Phase, State, run_phase, time_step
+
+logger = logging.getLogger(__name__)
 
 SIZES = (1000, 4000, 16000)
 STRAIN_RATE = (0.02, -0.01)  # convergence along x, extension along y (1/s)
@@ -54,7 +57,7 @@ SAFETY_FACTOR = 0.5
 SEED = 1
 
 
-def make_sample(n: int, seed: int = SEED, log: Callable[[str], None] = print) -> State:
+def make_sample(n: int, seed: int = SEED) -> State:
     """A jammed random sample of n disks: fill, frictional elastic servo compaction to the
     densest state (coordination about 4), velocities and spins set to zero. The compaction
     keeps the friction mu = 0.5 (not the programme's frictionless one), so that the benchmark
@@ -66,10 +69,10 @@ def make_sample(n: int, seed: int = SEED, log: Callable[[str], None] = print) ->
     state.v = np.zeros_like(state.v)
     state.omega = np.zeros_like(state.omega)
     s = samples.contact_summary(state)
-    log(f"N = {n}: sample in {time.perf_counter() - t0:.1f} s ({info['compact_steps']} compaction steps), "
-        f"area fraction {s['area_fraction']:.4f}, coordination {s['coordination']:.3f}, "
-        f"mean overlap {s['overlap_mean']:.4f} d, {2 * state.pairs.shape[0] / n:.3f} list "
-        f"entries per disk")
+    logger.info(f"N = {n}: sample in {time.perf_counter() - t0:.1f} s ({info['compact_steps']} "
+                f"compaction steps), area fraction {s['area_fraction']:.4f}, coordination "
+                f"{s['coordination']:.3f}, mean overlap {s['overlap_mean']:.4f} d, "
+                f"{2 * state.pairs.shape[0] / n:.3f} list entries per disk")
     return state
 
 
@@ -99,8 +102,17 @@ def time_repeats(state: State, phase: Phase, repeats: int) -> tuple:
     return (*first, min(walls), statistics.median(walls))
 
 
-def time_size(state: State, steps: int, min_particle_steps: float,
-              log: Callable[[str], None] = print) -> dict:
+def timing(n: int, steps: int, repeats: int, dt: float, best: float, median: float) -> dict:
+    """The timing numbers of ``repeats`` runs of ``steps`` steps of ``n`` disks: the fastest
+    wall time ``best`` and the median (s), and particle-steps per second from each."""
+    return dict(steps=steps, repeats=repeats, dt=dt, wall_s=best, wall_s_median=median,
+                particle_steps_per_s=n * steps / best,
+                particle_steps_per_s_median=n * steps / median)
+
+
+def time_size(state: State, steps: int, min_particle_steps: float, label: str = "") -> dict:
+    """The benchmark phase of ``steps`` steps from ``state``, repeated (:func:`time_repeats`)
+    until about ``min_particle_steps``; its numbers, logged with ``label`` in front."""
     n = state.n
     repeats = max(MIN_REPEATS, int(round(min_particle_steps / (n * steps))))
     out, res, best, median = time_repeats(state, bench_phase(state, steps), repeats)
@@ -109,9 +121,7 @@ def time_size(state: State, steps: int, min_particle_steps: float,
     contacts = float(np.mean(res.intervals["contacts"]))  # mean over every step
     pairs = 0.5 * (state.pairs.shape[0] + out.pairs.shape[0])
     row = dict(
-        steps=steps, repeats=repeats, dt=res.dt, wall_s=best, wall_s_median=median,
-        particle_steps_per_s=n * steps / best,
-        particle_steps_per_s_median=n * steps / median,
+        **timing(n, steps, repeats, res.dt, best, median),
         contact_updates_per_s=contacts * steps / best,
         pair_updates_per_s=pairs * steps / best,
         contacts_per_disk=2.0 * contacts / n,
@@ -120,25 +130,25 @@ def time_size(state: State, steps: int, min_particle_steps: float,
         failing_fraction=float(np.mean(res.intervals["failing_fraction"])),
     )
     row["final_state"] = out
-    log(f"N = {n}: {steps} steps x {repeats}, best {best:.3f} s, median {median:.3f} s: "
-        f"{row['particle_steps_per_s']:.3e} particle-steps/s, "
-        f"{row['contact_updates_per_s']:.3e} contact updates/s, "
-        f"{row['contacts_per_disk']:.3f} contacts and {row['neighbour_entries_per_disk']:.3f} "
-        f"list entries per disk, {row['neighbour_refreshes']} refreshes")
+    logger.info(f"{label}N = {n}: {steps} steps x {repeats}, best {best:.3f} s, median "
+                f"{median:.3f} s: {row['particle_steps_per_s']:.3e} particle-steps/s, "
+                f"{row['contact_updates_per_s']:.3e} contact updates/s, "
+                f"{row['contacts_per_disk']:.3f} contacts and "
+                f"{row['neighbour_entries_per_disk']:.3f} list entries per disk, "
+                f"{row['neighbour_refreshes']} refreshes")
     return row
 
 
-def time_paths(state: State, steps: int, row: dict, default_path: str,
-               log: Callable[[str], None] = print) -> dict:
+def time_paths(state: State, steps: int, row: dict, default_path: str) -> dict:
     """particle-steps/s of one size on every instruction-set path, each checked bitwise
     against the default path's result."""
     out = {default_path: row["particle_steps_per_s"]}
-    for path in _simd_paths():
+    for path in simd_paths():
         if path == default_path:
             continue
         os.environ["FLOEDEM_SIMD"] = path
         try:
-            r = time_size(state, steps, 0.0, log=lambda m: log(f"[{path}] {m}"))
+            r = time_size(state, steps, 0.0, label=f"[{path}] ")
         finally:
             del os.environ["FLOEDEM_SIMD"]
         other = r.pop("final_state")
@@ -150,15 +160,18 @@ def time_paths(state: State, steps: int, row: dict, default_path: str,
     return out
 
 
-def _simd_path() -> str:  # (a kernel from before the SIMD paths has only the scalar one)
+def simd_path() -> str:
+    """The kernel's instruction-set path (a kernel from before the SIMD paths: scalar)."""
     return _kernel.simd_path() if hasattr(_kernel, "simd_path") else "scalar"
 
 
-def _simd_paths() -> list:
+def simd_paths() -> list:
+    """Every instruction-set path this CPU and kernel have."""
     return list(_kernel.simd_paths()) if hasattr(_kernel, "simd_paths") else ["scalar"]
 
 
-def _cpu_model() -> str:
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``, else ``platform.processor()``)."""
     try:
         with open("/proc/cpuinfo") as f:
             for line in f:
@@ -169,17 +182,24 @@ def _cpu_model() -> str:
     return platform.processor()
 
 
-def run(log: Callable[[str], None] = print, sizes: Sequence[int] = SIZES, steps: int = STEPS,
+def log_to_stdout() -> None:
+    """A command-line run's progress on stdout, one plain line per message (the records of
+    ``logging`` at INFO), before its last line, the JSON result."""
+    logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stdout)
+
+
+def run(sizes: Sequence[int] = SIZES, steps: int = STEPS,
         min_particle_steps: float = MIN_PARTICLE_STEPS, seed: int = SEED) -> dict:
-    """Run the benchmark and return its numbers (also logged, one line per size)."""
+    """Run the benchmark and return its numbers (also logged, one line per size: ``logging``,
+    INFO)."""
     t_start = time.perf_counter()
     rows, by_path = {}, {}
-    default_path = _simd_path()
+    default_path = simd_path()
     for n in sizes:
-        state = make_sample(n, seed, log)
-        rows[str(n)] = time_size(state, steps, min_particle_steps, log)
+        state = make_sample(n, seed)
+        rows[str(n)] = time_size(state, steps, min_particle_steps)
         if n == PATH_SIZE and "FLOEDEM_SIMD" not in os.environ:
-            by_path = time_paths(state, steps, rows[str(n)], default_path, log)
+            by_path = time_paths(state, steps, rows[str(n)], default_path)
     for r in rows.values():
         r.pop("final_state")
     keys = ("particle_steps_per_s", "particle_steps_per_s_median", "contact_updates_per_s",
@@ -195,10 +215,10 @@ def run(log: Callable[[str], None] = print, sizes: Sequence[int] = SIZES, steps:
         kernel_hash=KERNEL_HASH,
         build_flags=BUILD_FLAGS,
         simd_path=default_path,
-        simd_paths=_simd_paths(),
+        simd_paths=simd_paths(),
         particle_steps_per_s_by_path=by_path,
         strain_rate=list(STRAIN_RATE), kv=KV, mu=MU, safety_factor=SAFETY_FACTOR, seed=seed,
-        threads=1, cpu=_cpu_model(), python=sys.version.split()[0],
+        threads=1, cpu=cpu_model(), python=sys.version.split()[0],
         total_wall_s=time.perf_counter() - t_start,
     )
     return result
@@ -212,7 +232,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=SEED)
     args = ap.parse_args(argv)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    result = run(print, args.sizes, args.steps, args.min_particle_steps, args.seed)
+    log_to_stdout()
+    result = run(args.sizes, args.steps, args.min_particle_steps, args.seed)
     print(json.dumps(result), flush=True)
     return 0
 
