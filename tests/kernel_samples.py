@@ -7,12 +7,12 @@ import numpy as np
 
 from floedem import State
 
-MEAN_D = 0.05  # SPEC 7: mean diameter <d> (m)
+MEAN_D = 0.05  # docs/model.md section 7: mean diameter <d> (m)
 SQRT3 = np.sqrt(3.0)
 
 
 def diameters(n: int, rng: np.random.Generator, mean_d: float = MEAN_D) -> np.ndarray:
-    """SPEC eq. (9): d = <d> sqrt(1.5 - R), R uniform in [0, 1)."""
+    """Eq. (9), docs/model.md section 2: d = <d> sqrt(1.5 - R), R uniform in [0, 1)."""
     return mean_d * np.sqrt(1.5 - rng.random(n))
 
 

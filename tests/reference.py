@@ -1,10 +1,10 @@
-"""A slow, readable NumPy reference of the floedem model (SPEC sections 1-6), for tests only.
+"""A slow, readable NumPy reference of the floedem model (docs/model.md, sections 1-6), for tests only.
 
-Written from SPEC.md, not from the C++: every pair of disks is examined at every step through
+Written from the paper's equations (docs/model.md), not from the C++: every pair of disks is examined at every step through
 the minimum image (no cell grid, no neighbour list), so it also checks that the kernel's list
 never misses a contact. Meant for tens of disks and hundreds of steps.
 
-Conventions (SPEC 3-5):
+Conventions (docs/model.md, sections 3-5):
 - n is the unit normal from disk i to disk j (i < j), t = (-n_y, n_x).
 - eps_s = diag(-ex, -ey); U = v_j - v_i + eps_s . (x_j - x_i); separating speed un = U . n.
 - viscous-plastic: Fn = clamp(-kv un, 0, P*); elastic: Fn = max(0, kn overlap - cn un).
@@ -32,7 +32,7 @@ import numpy as np
 
 
 def oscillator_dt(k: float, c: float, m: float) -> float:
-    """SPEC eq. (10): dt < (2 / w) (sqrt(1 + z^2) - z), w = sqrt(k/m), z = c / (2 sqrt(k m))."""
+    """Eq. (10), docs/model.md section 6: dt < (2 / w) (sqrt(1 + z^2) - z), w = sqrt(k/m), z = c / (2 sqrt(k m))."""
     w = math.sqrt(k / m)
     z = c / (2.0 * math.sqrt(k * m))
     return (2.0 / w) * (math.sqrt(1.0 + z * z) - z)
@@ -40,7 +40,7 @@ def oscillator_dt(k: float, c: float, m: float) -> float:
 
 @dataclass
 class Law:
-    """The parameters of one phase, in SI units (SPEC 3-4)."""
+    """The parameters of one phase, in SI units (docs/model.md, sections 3-4)."""
 
     law: str = "viscous_plastic"  # or "elastic"
     ex: float = 0.0

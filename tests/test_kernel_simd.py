@@ -1,4 +1,4 @@
-"""Issue 2 (Benchmark) and issue 6 (Speed): the kernel's instruction-set paths (scalar, AVX2,
+"""The kernel's instruction-set paths (scalar, AVX2,
 AVX-512, picked at run time; FLOEDEM_SIMD forces one) give bitwise the same results, for every
 force law, with and without friction, across neighbour refreshes, snapshots and failures."""
 

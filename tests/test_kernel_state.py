@@ -136,7 +136,7 @@ def test_split_run_reports_the_same_times(safety_factor):
 
 
 def test_disks_have_unit_thickness():
-    """SPEC 1: m = rho pi r^2, I = m r^2 / 2."""
+    """docs/model.md section 2: m = rho pi r^2, I = m r^2 / 2."""
     r = np.array([0.02, 0.025, 0.03])
     s = State.from_disks(np.full((3, 2), 0.1), r, [0.5, 0.5], rho=917.0)
     np.testing.assert_allclose(s.mass, 917.0 * np.pi * r**2, rtol=1e-15)

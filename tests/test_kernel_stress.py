@@ -16,7 +16,7 @@ PSTAR, KV, D = 0.00625, 100.0, samples.MEAN_D
 @pytest.mark.parametrize("mu", [0.0, 0.5])
 def test_hexagonal_packing_at_the_plastic_limit(nx, ny, spacing, mu):
     """Every disk has six neighbours closing at rate * a, kv * rate * a > P*: all 3N contacts
-    fail and sigma_xx = sigma_yy = sqrt(3) P* d / a^2, sigma_xy = sigma_yx = 0 (SPEC 5)."""
+    fail and sigma_xx = sigma_yy = sqrt(3) P* d / a^2, sigma_xy = sigma_yx = 0 (eq. 8, docs/model.md section 5)."""
     a, rate = spacing * D, 0.02
     assert KV * rate * a > PSTAR
     state = samples.hexagonal(nx, ny, a, D)

@@ -191,7 +191,7 @@ def chatter(safety_factor, seed):
 @pytest.mark.parametrize("seed", [45, 46])
 def test_viscous_plastic_past_the_stable_step_chatters(seed):
     """Past the stable step the capped viscous force flips between 0 and P* from step to step
-    (SPEC 6): bounded and finite, but loud in the chatter count of every interval."""
+    (docs/model.md, section 6): bounded and finite, but loud in the chatter count of every interval."""
     stable = chatter(0.2, seed)
     unstable = chatter(3.0, seed)
     assert np.all(stable[1:] < 1e-3)  # after the start-up transient

@@ -1,4 +1,4 @@
-"""Hostile input (issue 14, defects 2-7): corrupted and inconsistent sample files, an output
+"""Hostile input: corrupted and inconsistent sample files, an output
 over its input, misspelled or meaningless configs, file modes under the umask, and one-line
 errors instead of tracebacks. Each case either fails cleanly, naming what is wrong, or leaves
 the result bitwise as it was."""

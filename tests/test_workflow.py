@@ -182,7 +182,7 @@ def test_quick_netcdf_files_open_and_carry_units(quick_run):
 
 def test_quick_outputs_carry_checksums_and_the_umask_mode(quick_run):
     """Every netCDF variable but the scalars has its Fletcher-32 checksum, and every output
-    the mode open() gives under the umask of the run (issue 14)."""
+    the mode open() gives under the umask of the run."""
     import netCDF4
 
     umask = os.umask(0)
@@ -354,7 +354,7 @@ def test_no_run_of_the_full_programme_is_flagged(tmp_path):
     workflow's own table). The record must cover the experiments that config/config.yaml
     plans now, at the timing it sets now, with no run flagged: a changed setting fails here
     until a full run refreshes the record."""
-    from floedem.convergence import CHATTER_THRESHOLD
+    from floedem.checks import CHATTER_THRESHOLD
 
     copy_workflow(tmp_path)
     jobs = planned_files(tmp_path)

@@ -1,4 +1,4 @@
-// The implicit viscous-plastic scheme (issue 13): the normal force of eq. (4)-(5) taken at the
+// The implicit viscous-plastic scheme (docs/implicit.md): the normal force of eq. (4)-(5) taken at the
 // velocity it produces (backward Euler in velocity), so that the viscous force no longer
 // bounds the time step. The tangential spring (eq. 6), its Coulomb cap (eq. 7, against the new
 // normal force) and the rotation stay explicit; the disk update (eq. 1-2) is the explicit one.

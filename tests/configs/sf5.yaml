@@ -1,5 +1,5 @@
 # The quick programme with the kv = 2000 time step far past its limit (safety factor 5.0;
-# issue 14, defect 1), an overlay of config/quick.yaml:
+# a flagged programme), an overlay of config/quick.yaml:
 #   snakemake -j2 --configfile config/quick.yaml tests/configs/sf5.yaml
 # stops at the aggregation with one error naming the flagged runs; with
 # tests/configs/allow_flagged.yaml after it, every product marks them (tests/test_workflow.py).

@@ -3,7 +3,7 @@
 # stability limits.
 
 KERNEL_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench")
-LIGGGHTS_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench", "bench_liggghts")
+LIGGGHTS_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench", "liggghts", "bench_liggghts")
 
 
 rule kernel_benchmark:

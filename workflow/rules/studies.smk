@@ -9,8 +9,8 @@ from floedem.sensitivity import Sensitivity, parse_variant
 
 SENSITIVITY = Sensitivity.from_config(config["sensitivity"])
 SENSITIVITY_VARIANTS = SENSITIVITY.variants()
-SENSITIVITY_CODE = code_hash("kernel", "io", "samples", "experiment", "convergence", "step_check",
-                             "analysis", "sensitivity", "flags")
+SENSITIVITY_CODE = code_hash("kernel", "io", "variables", "samples", "experiment", "checks",
+                             "step_check", "stress_error", "analysis", "sensitivity", "flags")
 SENSITIVITY_PLOT_CODE = code_hash("analysis", "sensitivity", "plots", "flags")
 
 
@@ -94,9 +94,9 @@ rule sensitivity:
 
 # Run time against error and the stability limits (docs/choices.md, the safety factors):
 # config `convergence:`, products under results/benchmarks/, part of the `benchmarks` target.
-CONVERGENCE_CODE = code_hash("kernel", "io", "experiment", "analysis", "convergence", "step_check",
-                             "flags")
-PLOT_CONVERGENCE_CODE = code_hash("convergence", "step_check", "plots", "flags")
+CONVERGENCE_CODE = code_hash("kernel", "io", "variables", "experiment", "analysis", "studies",
+                             "checks", "step_check", "stress_error", "flags")
+PLOT_CONVERGENCE_CODE = code_hash("studies", "checks", "step_check", "plots", "flags")
 
 
 rule convergence_case:

@@ -10,9 +10,9 @@ flags that :func:`floedem.experiment.run_experiment` sets on it is 1:
   (finite, plausible, wrong);
 - ``above_stable_limit``: its safety factor exceeds 1, the oscillator limit of eq. (10);
 - ``slip_flagged``: the implicit scheme's own flag, where an experiment ran with it (slip
-  reversals above ``floedem.convergence.SLIP_THRESHOLD``); an absent flag is not set;
-- ``chatter_flagged`` (its chatter statistic, :func:`floedem.convergence.chatter_statistic`,
-  above :data:`floedem.convergence.CHATTER_THRESHOLD`) flags only an experiment that ran
+  reversals above ``floedem.checks.SLIP_THRESHOLD``); an absent flag is not set;
+- ``chatter_flagged`` (its chatter statistic, :func:`floedem.checks.chatter_statistic`,
+  above :data:`floedem.checks.CHATTER_THRESHOLD`) flags only an experiment that ran
   without the half-step check (``step_check = 0``, and files written before it existed). It
   is reported everywhere, since it says the failing fraction is off, but where the check ran
   it cries wolf too often to stop a programme (docs/choices.md).
@@ -42,30 +42,13 @@ from typing import Iterable, Mapping, Optional, Sequence
 
 import numpy as np
 
+from .variables import FLAG_RUN
+
 FLAGS = ("step_check_flagged", "chatter_flagged", "above_stable_limit", "slip_flagged")
 LABEL = "flagged (time step past its limit)"
 ALLOW_KEY = "experiments.allow_flagged"
 STABILITY_TABLE = "results/tables/stability.csv"
 
-# the per-run records of in-memory runs: name -> (units, long_name), variables run_<name>
-RUN_VARS = {
-    "kv": ("N s m-1", "viscous coefficient of the run"),
-    "ratio": ("1", "strain-rate ratio e_v / e_c of the run"),
-    "orientation": ("1", "axis of the constant strain rate of the run"),
-    "seed": ("1", "sample seed of the run"),
-    "safety_factor": ("1", "time-step safety factor of the run"),
-    "chatter": ("1", "chatter statistic of the run: largest chatter_fraction after the first "
-                     "interval"),
-    "step_check_flagged": ("1", "1 where the run's half-step check exceeds its threshold in a "
-                                "run that chatters (floedem.step_check)"),
-    "chatter_flagged": ("1", "1 where the run's chatter exceeds the threshold "
-                             "(floedem.convergence.CHATTER_THRESHOLD)"),
-    "above_stable_limit": ("1", "1 where the run's safety factor exceeds 1 (eq. 10)"),
-    "slip_flagged": ("1", "1 where the run's slip reversals exceed the implicit scheme's "
-                          "threshold (floedem.convergence.SLIP_THRESHOLD)"),
-    "step_checked": ("1", "1 where the run had the half-step check (then chatter_flagged "
-                          "does not flag it)"),
-}
 
 
 class FlaggedRunsError(ValueError):
@@ -104,7 +87,7 @@ class FlaggedRun:
                         self.above_stable_limit, self.slip_flagged)
 
     def describe(self) -> str:
-        from .convergence import CHATTER_THRESHOLD
+        from .checks import CHATTER_THRESHOLD
 
         why = []
         if self.step_check_flagged:
@@ -118,7 +101,7 @@ class FlaggedRun:
                        "eq. (10))")
         if self.slip_flagged:
             why.append("slip_flagged = 1 (slip reversals above the implicit scheme's threshold, "
-                       "floedem.convergence.SLIP_THRESHOLD)")
+                       "floedem.checks.SLIP_THRESHOLD)")
         return (f"{self.source}: kv = {self.kv:g}, ratio = {self.ratio:g}, orientation "
                 f"{self.orientation}, seed {self.seed}: " + "; ".join(why))
 
@@ -154,14 +137,14 @@ def runs_of(ds, source: Optional[str] = None) -> list:
     ``orientation``), none for a dataset with neither (it recorded no runs)."""
     src = _source(ds, source)
     if "run_chatter_flagged" in ds:
-        v = {name: ds[f"run_{name}"].values for name in RUN_VARS if f"run_{name}" in ds}
+        v = {name: ds[f"run_{name}"].values for name in FLAG_RUN if f"run_{name}" in ds}
         return [FlaggedRun(src, float(v["kv"][k]), float(v["ratio"][k]),
                            str(v["orientation"][k]), int(v["seed"][k]),
                            float(v["safety_factor"][k]), float(v["chatter"][k]),
                            *(int(v[name][k]) if name in v else 0
                              for name in (*FLAGS, "step_checked")))
                 for k in range(ds.sizes["run"])]
-    from .convergence import chatter_statistic
+    from .checks import chatter_statistic
 
     a = ds.attrs
     if "orientation" not in a:
@@ -207,16 +190,15 @@ def flag_table(paths: Iterable) -> "pd.DataFrame":  # noqa: F821
 
 def run_records(experiments: Sequence) -> "xr.Dataset":  # noqa: F821
     """One record per experiment dataset (dimension ``run``, variables ``run_<name>`` of
-    :data:`RUN_VARS`) for a product that keeps no experiment files."""
+    :data:`floedem.variables.FLAG_RUN`) for a product that keeps no experiment files."""
     import xarray as xr
 
     runs = [r for ds in experiments for r in runs_of(ds, "")]
     data = {}
-    for name, (units, long_name) in RUN_VARS.items():
+    for name, var in FLAG_RUN.items():
         values = [getattr(r, name) for r in runs]
-        data[f"run_{name}"] = xr.Variable(("run",), np.array(values, dtype=str if name ==
-                                                             "orientation" else None),
-                                          {"units": units, "long_name": long_name})
+        data[f"run_{name}"] = xr.Variable(var.dims, np.array(values, dtype=str if name ==
+                                                             "orientation" else None), var.attrs)
     data["run_chatter"].attrs["missing"] = "allowed"
     return xr.Dataset(data)
 

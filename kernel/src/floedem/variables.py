@@ -13,7 +13,9 @@ checked against one table. The groups:
   (:func:`floedem.analysis.assemble` adds ``_raw``, ``_std``, ... beside them);
 - :data:`SENSITIVITY_RUN`, :data:`SENSITIVITY_SAMPLE` and :data:`SENSITIVITY_VARIANT`: the
   model-sensitivity study's per-run scalars and per-seed samples of a variant, and the
-  per-run deviatoric stresses of every variant.
+  per-run deviatoric stresses of every variant;
+- :data:`FLAG_RUN`: the per-run flag records of in-memory runs (``run_<name>``);
+- :data:`STUDY_RUN` and :data:`STUDY_WINDOW`: the run-time-against-error study's runs.
 
 A new kind of file adds its own group (a module-level dict of :class:`Var`, named in
 :data:`GROUPS`); a name may appear in several groups, with the dims of each file.
@@ -163,6 +165,98 @@ SENSITIVITY_VARIANT = {
                            "deviatoric principal stress (sigma_c - sigma_v)/2"),
 }
 
+# the per-run records of in-memory runs (the calibration's and sensitivity's experiments):
+# variables run_<name>, read back by floedem.flags.runs_of
+_RUN = ("run",)
+FLAG_RUN = {
+    "kv": Var(_RUN, "N s m-1", "viscous coefficient of the run"),
+    "ratio": Var(_RUN, "1", "strain-rate ratio e_v / e_c of the run"),
+    "orientation": Var(_RUN, "1", "axis of the constant strain rate of the run"),
+    "seed": Var(_RUN, "1", "sample seed of the run"),
+    "safety_factor": Var(_RUN, "1", "time-step safety factor of the run"),
+    "chatter": Var(_RUN, "1", "chatter statistic of the run: largest chatter_fraction after the "
+                              "first interval"),
+    "step_check_flagged": Var(_RUN, "1", "1 where the run's half-step check exceeds its threshold "
+                                         "in a run that chatters (floedem.step_check)"),
+    "chatter_flagged": Var(_RUN, "1", "1 where the run's chatter exceeds the threshold "
+                                      "(floedem.checks.CHATTER_THRESHOLD)"),
+    "above_stable_limit": Var(_RUN, "1", "1 where the run's safety factor exceeds 1 (eq. 10)"),
+    "slip_flagged": Var(_RUN, "1", "1 where the run's slip reversals exceed the implicit scheme's "
+                                   "threshold (floedem.checks.SLIP_THRESHOLD)"),
+    "step_checked": Var(_RUN, "1", "1 where the run had the half-step check (then chatter_flagged "
+                                   "does not flag it)"),
+}
+
+# the run-time-against-error study (floedem.studies.convergence): per run, and the half-step
+# check at each candidate window
+_RUN_WINDOW = ("run", "window")
+STUDY_RUN = {
+    "kind": Var(_RUN, "1", "sweep, bisection, margin or perturbed"),
+    "kv": Var(_RUN, "N s m-1", "viscous coefficient"),
+    "ratio": Var(_RUN, "1", "strain-rate ratio e_v / e_c"),
+    "N": Var(_RUN, "1", "number of disks"),
+    "safety_factor": Var(_RUN, "1", "time-step safety factor"),
+    "neighbour_margin": Var(_RUN, "1", "neighbour-list skin over the mean diameter"),
+    "perturbation": Var(_RUN, "1", "relative perturbation of the initial positions"),
+    "wall_s": Var(_RUN, "s", "kernel wall time of the experiment"),
+    "steps": Var(_RUN, "1", "time steps"),
+    "dt": Var(_RUN, "s", "time step"),
+    "dt_limit": Var(_RUN, "s", "damped-oscillator limit of eq. (10) for the lightest disk"),
+    "refreshes": Var(_RUN, "1", "neighbour-list refreshes"),
+    "sigma_c": Var(_RUN, "N m-1", "principal stress on the constant-rate axis (yield-curve point)"),
+    "sigma_v": Var(_RUN, "N m-1", "principal stress on the variable-rate axis (yield-curve point)"),
+    "sigma_c_last": Var(_RUN, "N m-1", "sigma_c of the last interval alone"),
+    "sigma_v_last": Var(_RUN, "N m-1", "sigma_v of the last interval alone"),
+    "failing_fraction": Var(_RUN, "1", "fraction of contacts at P* (intervals after the first)"),
+    "coordination": Var(_RUN, "1", "coordination number (intervals after the first)"),
+    "chatter": Var(_RUN, "1", "chatter statistic: largest chatter_fraction after the first "
+                              "interval"),
+    "chatter_mean": Var(_RUN, "1", "mean chatter_fraction after the first interval"),
+    "kinetic_energy": Var(_RUN, "J", "mean kinetic energy (intervals after the first)"),
+    "chatter_flagged": Var(_RUN, "1", "1 where the chatter statistic exceeds CHATTER_THRESHOLD"),
+    "step_check_change": Var(_RUN, "1", "half-step check: change of the stresses at half the step "
+                                        "(floedem.step_check)"),
+    "step_check_failing_change": Var(_RUN, "1", "half-step check: relative change of the failing "
+                                                "fraction"),
+    "step_check_wall_s": Var(_RUN, "s", "wall time of the half-step check"),
+    "step_check_flagged": Var(_RUN, "1", "1 where step_check_change exceeds STEP_CHECK_THRESHOLD "
+                                         "and the chatter STEP_CHECK_CHATTER "
+                                         "(floedem.step_check.check_step)"),
+    "above_stable_limit": Var(_RUN, "1", "1 where the safety factor exceeds 1, the limit of eq. "
+                                         "(10)"),
+    "slip_flagged": Var(_RUN, "1", "1 where the run's slip reversals exceed the implicit scheme's "
+                                   "threshold"),
+    "flagged": Var(_RUN, "1", "the experiment's flag (floedem.flags.is_flagged): "
+                              "step_check_flagged, above_stable_limit or slip_flagged"),
+    "rel_error_mean": Var(_RUN, "1", "|p - p_ref| / |p_ref|, p = (sigma_c + sigma_v) / 2 "
+                                     "(yield-curve point)"),
+    "rel_error_dev": Var(_RUN, "1", "|s - s_ref| / |p_ref|, s = sigma1' = (sigma_c - sigma_v) / 2"),
+    "rel_error": Var(_RUN, "1", "max(rel_error_mean, rel_error_dev): the error the tolerance "
+                                "applies to"),
+    "rel_error_last": Var(_RUN, "1", "rel_error of the last interval alone against the "
+                                     "reference's last interval (relative to its mean stress)"),
+    "failing_error": Var(_RUN, "1", "relative deviation of the failing fraction from the "
+                                    "reference's"),
+    "stress_deviation": Var(_RUN, "1", "largest relative difference of the interval stress "
+                                       "tensors from the run it is compared with (margin: the "
+                                       "sweep margin at the same safety factor; perturbed: the "
+                                       "unperturbed run); 0 otherwise"),
+}
+
+STUDY_WINDOW = {
+    "window_change": Var(_RUN_WINDOW, "1", "half-step check at this window: step_check_change"),
+    "window_change_mean": Var(_RUN_WINDOW, "1", "half-step check at this window: change of the "
+                                                "mean stress"),
+    "window_change_dev": Var(_RUN_WINDOW, "1", "half-step check at this window: change of sigma1'"),
+    "window_failing_change": Var(_RUN_WINDOW, "1", "half-step check at this window: change of the "
+                                                   "failing fraction"),
+    "window_chatter": Var(_RUN_WINDOW, "1", "chatter fraction of the window at the experiment's "
+                                            "step"),
+    "window_chatter_half": Var(_RUN_WINDOW, "1", "chatter fraction of the window at half the step"),
+    "window_kinetic_change": Var(_RUN_WINDOW, "1", "|KE(dt) / KE(dt / 2) - 1| over the window"),
+    "window_wall_s": Var(_RUN_WINDOW, "s", "wall time of the half-step check at this window"),
+}
+
 GROUPS = {
     "state": STATE,
     "sample_history": SAMPLE_HISTORY,
@@ -172,4 +266,7 @@ GROUPS = {
     "sensitivity_run": SENSITIVITY_RUN,
     "sensitivity_sample": SENSITIVITY_SAMPLE,
     "sensitivity_variant": SENSITIVITY_VARIANT,
+    "flag_run": FLAG_RUN,
+    "study_run": STUDY_RUN,
+    "study_window": STUDY_WINDOW,
 }

@@ -46,7 +46,7 @@ def case_base(config: dict, wildcards) -> dict:
 
 
 def case_settings(config: dict, wildcards) -> dict:
-    """floedem.convergence.CaseSettings of one case: the full sweep at the first N, the size
+    """floedem.studies.convergence.CaseSettings of one case: the full sweep at the first N, the size
     grid against its own finest run at the others."""
     c = config["convergence"]
     common = dict(tolerance=float(c["tolerance"]),

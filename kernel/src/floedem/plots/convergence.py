@@ -1,6 +1,6 @@
-"""The figures of the run-time-against-error study (:mod:`floedem.convergence`), from the
-stored study alone: run time against error, and the misses and false flags of every
-candidate flag."""
+"""The figures of the run-time-against-error study (:mod:`floedem.studies.convergence`), from
+the stored study alone: run time against error, and the misses and false flags of every
+candidate flag (:mod:`floedem.studies.flag_quality`)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,9 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .. import convergence as cv
+from ..checks import CHATTER_THRESHOLD
 from ..step_check import STEP_CHECK_THRESHOLD
+from ..studies import convergence as cv, flag_quality as fq
 from .canvas import new_figure, save
 from .style import KV_MARKERS as _MARKERS, mark_flagged
 
@@ -35,8 +36,8 @@ def plot_runtime_vs_error(ds: xr.Dataset, path) -> Path:
     factor (labelled), the reference drawn at its estimated error (open marker); (b) the
     same in pure shear for each N against its own finest run; (c) the chatter statistic and
     (d) the half-step check against the error of every judged run
-    (:func:`floedem.convergence.judged_runs`), with their thresholds. Flagged runs (a setting
-    with one, in (a)) are marked (:func:`floedem.plots.style.mark_flagged`)."""
+    (:func:`floedem.studies.flag_quality.judged_runs`), with their thresholds. Flagged runs (a
+    setting with one, in (a)) are marked (:func:`floedem.plots.style.mark_flagged`)."""
     df = cv.runs_frame(ds)
     cases = cv.cases_frame(ds)
     main_n = int(ds.attrs["main_N"])
@@ -86,9 +87,9 @@ def plot_runtime_vs_error(ds: xr.Dataset, path) -> Path:
              ylabel="wall time per experiment (s)", title="(b) N, pure shear")
     ax_b.legend(fontsize=6, ncol=1)
 
-    runs = cv.judged_runs(ds)
+    runs = fq.judged_runs(ds)
     for ax, column, threshold, ylabel, title in (
-            (ax_c, "chatter", cv.CHATTER_THRESHOLD, "chatter fraction", "(c) chatter (old flag)"),
+            (ax_c, "chatter", CHATTER_THRESHOLD, "chatter fraction", "(c) chatter (old flag)"),
             (ax_d, "step_check_change", STEP_CHECK_THRESHOLD,
              "stress change at half the step", "(d) half-step check (the flag)")):
         for kv in sorted(runs.kv.unique()):
@@ -121,7 +122,7 @@ _WINDOW_COLOURS = ("#1b6ca8", "#d1495b", "#2e933c", "#6a4c93", "#e07a1f", "#5555
 
 def plot_flag_quality(table, path) -> Path:
     """results/figures/flag_quality.png from the table of
-    :func:`floedem.convergence.flag_quality`: for each candidate indicator, the share of the
+    :func:`floedem.studies.flag_quality.flag_quality`: for each candidate indicator, the share of the
     runs past the tolerance that it misses (dashed) and of the runs under 0.5% error that it
     flags (solid) against its threshold; the experiments' thresholds are marked (dots)."""
     fig = new_figure("flag_quality")
