@@ -140,3 +140,30 @@ convergence:                  # run time against error, stability: `snakemake -j
     vp_safety_factors: [2.0, 5.0, 10.0]   # viscous-plastic far past its limit: must complete
     large_n: 20000            # short runs of a large jittered lattice at the configured factors
     large_n_steps: 1000
+
+limit:                        # the infinite-viscosity limit: `snakemake -j2 limit`, not part of `all`
+                              #   (floedem.studies.limit, docs/implicit.md); the ratios are
+                              #   experiments.e_v / e_c, the samples the programme's relaxed ones
+  mu: 0.5
+  kv: [250, 500, 1000, 2000, 1.0e+4, 1.0e+5, 1.0e+6]   # implicit scheme, every kv at one step
+  reference_kv: 2000          # claim 8's curve; also run on to long_duration
+  orientation: x
+  seeds: [1, 2, 3]
+  duration: 0.03              # s, the kv = 2000 timing (experiments.timing)
+  interval: 0.002             # s
+  long_duration: 0.1          # s: a steady state at the duration?
+  implicit:                   # floedem.Phase's solver settings (docs/implicit.md)
+    safety_factor: 0.5        # of floedem.implicit_time_step
+    solver_tolerance: 1.0e-4  # P*: the kv steps of the limit are ~0.1%, 1e-3 moves sigma_v 0.5%
+    solver_max_sweeps: 1000
+    solver_relaxation: 1.5
+    solver_fail_factor: 100
+  explicit:                   # checks of the implicit runs where both schemes exist (all ratios
+    safety_factor: 0.3        #   unless given); safety factor of eq. (10)
+    runs:
+      - {kv: 2000, seeds: [1, 2, 3]}
+      - {kv: 1.0e+4, seeds: [1]}
+      - {kv: 1.0e+5, seeds: [1], ratios: [-1.0]}   # about 100 s of kernel time
+  noise_floor: 0.002          # relative to the mean stress: a smaller change of the sweep is noise
+  tolerance: 0.05             # claim 8: relative distance of the kv = 2000 curve from the limit
+  benchmark: {n: 1000, duration: 0.03, interval: 0.002}   # results/benchmarks/implicit.json

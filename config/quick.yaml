@@ -88,3 +88,25 @@ convergence:
     vp_safety_factors: [5.0]
     large_n: 2000
     large_n_steps: 100
+limit:
+  mu: 0.5
+  kv: [2000, 1.0e+4, 1.0e+5]
+  reference_kv: 2000
+  orientation: x
+  seeds: [1]
+  duration: 0.006
+  interval: 0.002
+  long_duration: 0.012
+  implicit:
+    safety_factor: 0.5
+    solver_tolerance: 1.0e-4
+    solver_max_sweeps: 1000
+    solver_relaxation: 1.5
+    solver_fail_factor: 100
+  explicit:
+    safety_factor: 0.3
+    runs:
+      - {kv: 2000, seeds: [1]}
+  noise_floor: 0.002
+  tolerance: 0.05
+  benchmark: {n: 200, duration: 0.006, interval: 0.002, reference_safety_factor: 0.1}

@@ -155,3 +155,4 @@ rule benchmarks:
         "results/tables/stability.csv",
         "results/tables/flag_quality.csv",
         "results/figures/flag_quality.png",
+        "results/benchmarks/implicit.json",

@@ -228,3 +228,56 @@ properties:
           vp_safety_factors: {type: array, items: {$ref: "#/definitions/positive"}}
           large_n: {type: integer, minimum: 16}
           large_n_steps: {type: integer, minimum: 1}
+  limit:
+    description: the infinite-viscosity limit, `snakemake -j2 limit` (floedem.studies.limit)
+    type: object
+    additionalProperties: false
+    required: [mu, kv, reference_kv, orientation, seeds, duration, interval, long_duration,
+               implicit, explicit, noise_floor, tolerance, benchmark]
+    properties:
+      mu: {type: number, minimum: 0}
+      kv: {type: array, minItems: 3, uniqueItems: true, items: {$ref: "#/definitions/positive"}}
+      reference_kv: {$ref: "#/definitions/positive"}
+      orientation: {enum: [x, y]}
+      seeds: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 0}}
+      duration: {$ref: "#/definitions/positive"}
+      interval: {$ref: "#/definitions/positive"}
+      long_duration: {$ref: "#/definitions/positive"}
+      implicit:
+        type: object
+        additionalProperties: false
+        required: [safety_factor, solver_tolerance, solver_max_sweeps, solver_relaxation,
+                   solver_fail_factor]
+        properties:
+          safety_factor: {$ref: "#/definitions/positive"}
+          solver_tolerance: {$ref: "#/definitions/positive"}
+          solver_max_sweeps: {type: integer, minimum: 1}
+          solver_relaxation: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 2}
+          solver_fail_factor: {type: number, minimum: 1}
+      explicit:
+        type: object
+        additionalProperties: false
+        required: [safety_factor, runs]
+        properties:
+          safety_factor: {$ref: "#/definitions/positive"}
+          runs:
+            type: array
+            items:
+              type: object
+              additionalProperties: false
+              required: [kv, seeds]
+              properties:
+                kv: {$ref: "#/definitions/positive"}
+                seeds: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 0}}
+                ratios: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/rate"}}
+      noise_floor: {type: number, minimum: 0}
+      tolerance: {$ref: "#/definitions/positive"}
+      benchmark:
+        type: object
+        additionalProperties: false
+        properties:
+          n: {type: integer, minimum: 2}
+          duration: {$ref: "#/definitions/positive"}
+          interval: {$ref: "#/definitions/positive"}
+          safety_factor: {$ref: "#/definitions/positive"}
+          reference_safety_factor: {$ref: "#/definitions/positive"}

@@ -1,0 +1,1 @@
+"""Studies beyond the paper's programme, one module each."""

@@ -1,0 +1,18 @@
+"""The runs of one sample in one scheme for the infinite-viscosity limit (rules
+limit_implicit, limit_explicit, limit_long; floedem.studies.limit)."""
+import json
+
+from floedem import io
+from floedem.studies.limit import from_programme, run_set
+from floedem.workflow_support import job_log
+
+with job_log(snakemake.log[0]) as log:
+    study = from_programme(json.loads(snakemake.params.study))
+    sample = io.read_sample(snakemake.input.sample)
+    runs = [tuple(r) for r in snakemake.params.runs]
+    log(f"{snakemake.output[0]}: {len(runs)} {snakemake.params.scheme} runs to "
+        f"{snakemake.params.duration:g} s")
+    ds = run_set(sample, study, runs, snakemake.params.scheme, snakemake.params.duration,
+                 sample_file=snakemake.input.sample)
+    io.write_atomic(ds, snakemake.output[0])
+    log(f"{snakemake.output[0]}: kernel {float(ds['kernel_s'].sum()):.2f} s in all")
