@@ -48,23 +48,73 @@ def run(sample: io.Sample, exp: Experiment) -> dict:
                 slip_flagged=int(a.get("slip_flagged", 0)))
 
 
+def errors(ref: dict, got: dict) -> dict:
+    """The error measures of a run against the reference (both relative to its mean stress)."""
+    p = ref["mean"]
+    return dict(rel_error_mean=abs(got["mean"] - p) / p, rel_error_dev=abs(got["dev"] - ref["dev"]) / p,
+                rel_error_failing=abs(got["failing_fraction"] - ref["failing_fraction"])
+                / ref["failing_fraction"] if ref["failing_fraction"] > 0 else math.nan)
+
+
 def compare(sample: io.Sample, kv: float, ratio: float, implicit: dict, reference_sf: float,
             duration: float, interval: float, mu: float) -> dict:
     base = dict(mu=mu, kv=kv, e_c=0.02, e_v=0.02 * ratio, duration=duration,
                 interval=interval)
     ref = run(sample, Experiment(**base, safety_factor=reference_sf))
     got = run(sample, Experiment(**base, scheme="implicit", **implicit))
-    p = ref["mean"]
     return dict(
         kv=kv, ratio=ratio, kernel_s=got["kernel_s"], cpu_s=got["cpu_s"], steps=got["steps"],
         dt=got["dt"], iterations_per_step=got["iterations_per_step"],
         iterations_max=got["iterations_max"], residual_max=got["residual_max"],
-        rel_error_mean=abs(got["mean"] - p) / p, rel_error_dev=abs(got["dev"] - ref["dev"]) / p,
-        rel_error_failing=abs(got["failing_fraction"] - ref["failing_fraction"])
-        / ref["failing_fraction"] if ref["failing_fraction"] > 0 else math.nan,
-        slip=got["slip"], slip_flagged=got["slip_flagged"],
+        **errors(ref, got), slip=got["slip"], slip_flagged=got["slip_flagged"],
         reference_kernel_s=ref["kernel_s"], reference_cpu_s=ref["cpu_s"],
         reference_steps=ref["steps"], reference_safety_factor=reference_sf)
+
+
+# the settings the scan tries (``--scan``): explicit at its safety factors (eq. 10), implicit
+# at safety factors of floedem.implicit_time_step with a fixed sweep count (omega 1) or a
+# tolerance (1e-3 P*, omega 1.4)
+SCAN_EXPLICIT = (0.2, 0.3, 0.5)
+SCAN_IMPLICIT = (0.5, 0.6, 0.8)
+SCAN_SOLVERS = {"3 sweeps": dict(solver_max_sweeps=3, solver_relaxation=1.0,
+                                 solver_fail_factor=math.inf),
+                "5 sweeps": dict(solver_max_sweeps=5, solver_relaxation=1.0,
+                                 solver_fail_factor=math.inf),
+                "tol 1e-3": dict(solver_tolerance=1e-3, solver_max_sweeps=200,
+                                 solver_relaxation=1.4, solver_fail_factor=100.0)}
+
+
+def scan(sample: io.Sample, kv: float, ratios, duration: float, interval: float, mu: float,
+         reference_sf: float, tolerance: float = 0.01) -> list:
+    """Every scheme, step and solver setting of the scan at one kv, against one explicit
+    reference per ratio: per setting the largest error over the ratios in each measure, the
+    summed process time, and whether it meets ``tolerance`` in both (and is unflagged)."""
+    refs = {}
+    for r in ratios:
+        refs[r] = run(sample, Experiment(mu=mu, kv=kv, e_c=0.02, e_v=0.02 * r, duration=duration,
+                                         interval=interval, safety_factor=reference_sf))
+    settings = [("explicit", f"sf {sf:g}", dict(safety_factor=sf)) for sf in SCAN_EXPLICIT]
+    settings += [("implicit", f"sf {sf:g}, {name}", dict(scheme="implicit", safety_factor=sf, **kw))
+                 for sf in SCAN_IMPLICIT for name, kw in SCAN_SOLVERS.items()]
+    rows = []
+    for scheme, label, kw in settings:
+        got = {r: run(sample, Experiment(mu=mu, kv=kv, e_c=0.02, e_v=0.02 * r, duration=duration,
+                                         interval=interval, **kw)) for r in ratios}
+        err = [errors(refs[r], got[r]) for r in ratios]
+        row = dict(kv=kv, scheme=scheme, setting=label, steps=got[ratios[0]]["steps"],
+                   cpu_s=sum(g["cpu_s"] for g in got.values()),
+                   kernel_s=sum(g["kernel_s"] for g in got.values()),
+                   rel_error_mean=max(e["rel_error_mean"] for e in err),
+                   rel_error_dev=max(e["rel_error_dev"] for e in err),
+                   flagged=int(any(g["slip_flagged"] for g in got.values())))
+        row["meets"] = int(row["rel_error_mean"] <= tolerance and row["rel_error_dev"] <= tolerance
+                           and not row["flagged"])
+        rows.append(row)
+        print(f"kv {kv:g} {scheme} {label}: {row['steps']} steps, cpu {row['cpu_s']:.3f} s, "
+              f"error mean {100 * row['rel_error_mean']:.3f}%, dev "
+              f"{100 * row['rel_error_dev']:.3f}%{'' if row['meets'] else ' (misses)'}",
+              file=sys.stderr, flush=True)
+    return rows
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -87,6 +137,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--solver-fail-factor", type=float, default=math.inf)
     ap.add_argument("--reference-safety-factor", type=float, default=0.05,
                     help="of eq. (10), the explicit reference")
+    ap.add_argument("--scan", action="store_true",
+                    help="instead: every scheme, step and solver setting of SCAN_* per kv, "
+                         "the fastest meeting 1%% on both measures")
     ap.add_argument("--output", help="also write the JSON object to this file")
     a = ap.parse_args(argv)
     prep = samples.Preparation(n_disks=a.n)
@@ -95,6 +148,16 @@ def main(argv: Sequence[str] | None = None) -> int:
                     solver_max_sweeps=a.solver_max_sweeps,
                     solver_relaxation=a.solver_relaxation,
                     solver_fail_factor=a.solver_fail_factor)
+    if a.scan:
+        rows = [r for kv in a.kv or [2000.0]
+                for r in scan(sample, kv, a.ratio or [-1.0, 1.0], a.duration, a.interval, a.mu,
+                              a.reference_safety_factor)]
+        out = dict(n_disks=a.n, mu=a.mu, seed=a.seed, duration=a.duration, interval=a.interval,
+                   scan=rows)
+        if a.output:
+            io.write_json_atomic(out, a.output)
+        print(json.dumps(out))
+        return 0
     rows = []
     for kv in a.kv or [2000.0]:
         for ratio in a.ratio or [-1.0, 1.0]:
