@@ -4,6 +4,15 @@
 
 KERNEL_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench")
 LIGGGHTS_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench", "liggghts", "bench_liggghts")
+IMPLICIT_BENCHMARK_CODE = code_hash("kernel", "io", "variables", "samples", "experiment", "checks",
+                                    "step_check", "stress_error", "flags", "analysis",
+                                    "bench_implicit")
+
+
+def implicit_benchmark_args():
+    """The options of `python -m floedem.bench_implicit` from config `limit: benchmark:`."""
+    return [a for k, v in sorted(config["limit"]["benchmark"].items())
+            for a in (f"--{k.replace('_', '-')}", str(v))]
 
 
 rule kernel_benchmark:
@@ -37,6 +46,21 @@ rule liggghts_benchmark:
         "../scripts/liggghts_benchmark.py"
 
 
+rule implicit_benchmark:
+    output:
+        "results/benchmarks/implicit.json",
+    params:
+        args=implicit_benchmark_args(),
+        code=IMPLICIT_BENCHMARK_CODE,
+    log:
+        "logs/benchmarks/implicit.log",
+    benchmark:
+        "benchmarks/benchmarks/implicit.tsv"
+    threads: 1
+    script:
+        "../scripts/limit_benchmark.py"
+
+
 rule benchmarks:
     input:
         "results/benchmarks/kernel.json",
@@ -47,3 +71,4 @@ rule benchmarks:
         "results/tables/stability.csv",
         "results/tables/flag_quality.csv",
         "results/figures/flag_quality.png",
+        "results/benchmarks/implicit.json",

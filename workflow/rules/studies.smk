@@ -1,11 +1,16 @@
-# Studies beyond the paper's programme. The sensitivity of the pure-shear stresses to each
-# choice the model or the paper leaves open, one change at a time (config `sensitivity:`):
-# `snakemake -j2 sensitivity`, not part of `all` (about 2 CPU-minutes at the defaults).
+# Studies beyond the paper's programme, none of them part of `all`: the sensitivity of the
+# pure-shear stresses to each choice the model or the paper leaves open, one change at a time
+# (config `sensitivity:`; `snakemake -j2 sensitivity`, about 2 CPU-minutes at the defaults);
+# run time against error and the stability limits (config `convergence:`; in `snakemake -j2
+# benchmarks`); the infinite-viscosity limit (config `limit:`; `snakemake -j2 limit`).
 import re
 from functools import partial
 
+from snakemake.exceptions import WorkflowError
+
 from floedem import workflow_convergence as study
 from floedem.sensitivity import Sensitivity, parse_variant
+from floedem.studies.limit import from_programme, programme_section
 
 SENSITIVITY = Sensitivity.from_config(config["sensitivity"])
 SENSITIVITY_VARIANTS = SENSITIVITY.variants()
@@ -199,3 +204,137 @@ rule flag_quality:
         "benchmarks/benchmarks/flag_quality.tsv"
     script:
         "../scripts/flag_quality.py"
+
+
+# The infinite-viscosity limit (docs/implicit.md, "The infinite-viscosity limit"):
+# `snakemake -j2 limit`, not part of `all` (config `limit:`; about 5 CPU-minutes at the
+# defaults, measured in docs/implicit.md).
+
+
+def limit_study():
+    try:
+        return from_programme(config)
+    except (KeyError, TypeError, ValueError) as e:
+        raise WorkflowError(f"config: {e}") from None
+
+
+LIMIT = limit_study()
+LIMIT_CODE = code_hash("kernel", "io", "variables", "experiment", "checks", "step_check",
+                       "stress_error", "flags", "analysis", "studies.limit", "plots")
+
+
+def limit_kv_name(kv):
+    """kv in file names without an exponent: 1e+05 -> '100000'."""
+    return f"{float(kv):.0f}" if float(kv) == int(float(kv)) else fmt(kv)
+
+
+def limit_sample(wildcards):
+    return sample_path("relax", LIMIT.mu, n_disks(), wildcards.seed)
+
+
+def limit_explicit_runs(wildcards):
+    kv = next(k for k, s in LIMIT.explicit_jobs()
+              if limit_kv_name(k) == wildcards.kv and s == int(wildcards.seed))
+    return [list(r) for r in LIMIT.explicit_runs(kv, int(wildcards.seed))]
+
+
+def limit_files(kind):
+    if kind == "explicit":
+        return [f"results/limit/explicit_kv{limit_kv_name(k)}_seed{s}.nc" for k, s in LIMIT.explicit_jobs()]
+    return [f"results/limit/{kind}_seed{s}.nc" for s in LIMIT.seeds]
+
+
+def limit_config():
+    """What the study reads of the config, in a fixed key order (a param compares by its
+    text)."""
+    return json.dumps(programme_section(config), sort_keys=True)
+
+
+rule limit_implicit:
+    input:
+        sample=limit_sample,
+    output:
+        "results/limit/implicit_seed{seed}.nc",
+    params:
+        scheme="implicit",
+        runs=[list(r) for r in LIMIT.implicit_runs()],
+        duration=LIMIT.duration,
+        study=limit_config(),
+        code=LIMIT_CODE,
+    log:
+        "logs/limit/implicit_seed{seed}.log",
+    benchmark:
+        "benchmarks/limit/implicit_seed{seed}.tsv"
+    threads: 1
+    script:
+        "../scripts/limit_runs.py"
+
+
+rule limit_explicit:
+    input:
+        sample=limit_sample,
+    output:
+        "results/limit/explicit_kv{kv}_seed{seed}.nc",
+    wildcard_constraints:
+        kv=r"[0-9.]+",
+    params:
+        scheme="explicit",
+        runs=limit_explicit_runs,
+        duration=LIMIT.duration,
+        study=limit_config(),
+        code=LIMIT_CODE,
+    log:
+        "logs/limit/explicit_kv{kv}_seed{seed}.log",
+    benchmark:
+        "benchmarks/limit/explicit_kv{kv}_seed{seed}.tsv"
+    threads: 1
+    script:
+        "../scripts/limit_runs.py"
+
+
+rule limit_long:
+    input:
+        sample=limit_sample,
+    output:
+        "results/limit/long_seed{seed}.nc",
+    params:
+        scheme="implicit",
+        runs=[[LIMIT.reference_kv, r] for r in LIMIT.ratios],
+        duration=LIMIT.long_duration,
+        study=limit_config(),
+        code=LIMIT_CODE,
+    log:
+        "logs/limit/long_seed{seed}.log",
+    benchmark:
+        "benchmarks/limit/long_seed{seed}.tsv"
+    threads: 1
+    script:
+        "../scripts/limit_runs.py"
+
+
+rule limit_products:
+    input:
+        implicit=limit_files("implicit"),
+        explicit=limit_files("explicit"),
+        long=limit_files("long"),
+    output:
+        table="results/tables/kv_limit.csv",
+        fits="results/tables/kv_limit_fit.csv",
+        checks="results/tables/kv_limit_checks.csv",
+        long="results/tables/kv2000_long.csv",
+        nc="results/limit/kv_limit.nc",
+        figure="results/figures/kv_limit.png",
+    params:
+        study=limit_config(),
+        code=LIMIT_CODE,
+    log:
+        "logs/limit/products.log",
+    benchmark:
+        "benchmarks/limit/products.tsv"
+    script:
+        "../scripts/limit_products.py"
+
+
+rule limit:
+    input:
+        rules.limit_products.output,

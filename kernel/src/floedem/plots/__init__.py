@@ -19,6 +19,7 @@ from .control_area import fig1
 from .convergence import plot_flag_quality, plot_runtime_vs_error
 from .curve_checks import fig_failing_fraction, fig_normality, fig_size_check
 from .figures import FIGURES, FigureSpec
+from .limit import plot_kv_limit
 from .sensitivity import plot_model_sensitivity
 from .style import STRESS_LABEL, mark_flagged
 from .yield_curves import fig2, fig3, fig4
@@ -27,5 +28,5 @@ FIGSIZE = {name: f.size for name, f in FIGURES.items() if f.size is not None}
 
 __all__ = ["DPI", "FIGSIZE", "FIGURES", "FigureSpec", "STRESS_LABEL", "fig1", "fig2", "fig3",
            "fig4", "fig_failing_fraction", "fig_normality", "fig_size_check", "mark_flagged",
-           "new_figure", "pixel_size", "plot_flag_quality", "plot_model_sensitivity",
+           "new_figure", "pixel_size", "plot_flag_quality", "plot_kv_limit", "plot_model_sensitivity",
            "plot_runtime_vs_error", "plot_sensitivity", "save"]

@@ -111,6 +111,12 @@ FIGURES = {f.name: f for f in (
                 "misses and of the runs under 0.5% error that it flags, against its threshold; "
                 "the experiments' own thresholds marked."),
     FigureSpec(
+        "kv_limit", "limit_products", "limit.plot_kv_limit", size=(10.0, 4.4),
+        caption="The implicit scheme's yield points (sigma_c, sigma_v) in pure and mixed "
+                "strain-rate ratios at increasing kv, with the explicit checks and the "
+                "extrapolated infinite-viscosity limit, and the approach of sigma1' over the mean "
+                "stress to its limit against 1/kv, the seeds' noise dotted."),
+    FigureSpec(
         "preparation_sensitivity", "calibration_table", "calibration.plot_sensitivity",
         caption="Pure-shear and isotropic stresses against each preparation parameter varied "
                 "alone, in P*/m^2, with the defaults' run in every panel and the published "

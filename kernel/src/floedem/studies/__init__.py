@@ -1,4 +1,5 @@
-"""The studies of the scheme beyond the paper's programme (``snakemake -j2 benchmarks``):
-run time against error (:mod:`.convergence`), how well each flag separates its runs
-(:mod:`.flag_quality`), and where the scheme breaks with the safety factors to use
-(:mod:`.stability`)."""
+"""The studies beyond the paper's programme, one module each: run time against error
+(:mod:`.convergence`), how well each flag separates its runs (:mod:`.flag_quality`), where
+the scheme breaks with the safety factors to use (:mod:`.stability`), all in
+``snakemake -j2 benchmarks``; and the infinite-viscosity limit of the implicit scheme
+(:mod:`.limit`, ``snakemake -j2 limit``)."""
