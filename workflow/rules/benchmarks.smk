@@ -58,7 +58,7 @@ rule implicit_benchmark:
         "benchmarks/benchmarks/implicit.tsv"
     threads: 1
     script:
-        "../scripts/limit_benchmark.py"
+        "../scripts/implicit_benchmark.py"
 
 
 rule benchmarks:
