@@ -94,6 +94,11 @@ def test_the_claim_row_holds_near_the_limit_and_fails_far_from_it():
     far = limit.claim_row(synthetic_table(5.0, 0.05), tolerance=0.05)
     assert far.verdict == "fails"
     assert far.verdict == verdict(far.value, far.uncertainty, "within", 0.0, 0.05)
+    assert not near.flagged
+    t = synthetic_table(0.03, 0.05)
+    t.loc[(t["scheme"] == "implicit") & (t["ratio"] == 0.0), "flagged"] = 1
+    assert limit.claim_row(t, tolerance=0.05).flagged
+    assert limit.claim_row(t, tolerance=0.2).tolerance == 0.2
 
 
 def test_the_verdict_needs_the_kv_and_the_limit_rows():
@@ -251,8 +256,13 @@ def test_the_limit_target_runs_on_the_quick_config(tmp_path):
     for f in ("results/tables/kv2000_long.csv", "results/tables/kv_limit_fit.csv",
               "results/limit/kv_limit.nc", "results/figures/kv_limit.png"):
         assert (cwd / f).stat().st_size > 0, f
+    claim = pd.read_csv(cwd / "results/tables/kv_limit_claim.csv")
+    from floedem.claims import CLAIMS_COLUMNS
+    assert list(claim.columns) == list(CLAIMS_COLUMNS) and len(claim) == 1
+    assert claim["number"].iloc[0] == 8
+    assert claim["tolerance"].iloc[0] == pytest.approx(0.05)   # quick.yaml's limit.tolerance
     log = (cwd / "logs/limit/products.log").read_text()
-    assert "from the limit" in log and "done: wall time" in log
+    assert "from the limit" in log and "claim 8" in log and "done: wall time" in log
     assert "INFO floedem.studies.limit: implicit kv 2000" in (
         cwd / "logs/limit/implicit_seed1.log").read_text()
 

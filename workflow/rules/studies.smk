@@ -324,6 +324,7 @@ rule limit_products:
         long="results/tables/kv2000_long.csv",
         nc="results/limit/kv_limit.nc",
         figure="results/figures/kv_limit.png",
+        claim="results/tables/kv_limit_claim.csv",
     params:
         study=limit_config(),
         code=LIMIT_CODE,

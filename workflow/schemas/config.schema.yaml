@@ -74,6 +74,13 @@ properties:
             duration: {$ref: "#/definitions/positive"}
             interval: {$ref: "#/definitions/positive"}
             safety_factor: {$ref: "#/definitions/positive"}
+            # the scheme and the implicit solver's setting (floedem.Phase; defaults Phase's,
+            # the solver keys on implicit rows only: floedem.programme.check_programme)
+            scheme: {enum: [explicit, implicit]}
+            solver_tolerance: {$ref: "#/definitions/positive"}
+            solver_max_sweeps: {type: integer, minimum: 1}
+            solver_relaxation: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 2}
+            solver_fail_factor: {type: number, minimum: 1}   # .inf: never fail
   sets:
     type: object
     additionalProperties: false

@@ -1,8 +1,12 @@
 """The tables, the netCDF and the figure of the infinite-viscosity limit, and claim 8's
-verdict in the log (rule limit_products; floedem.studies.limit)."""
+direct test (results/tables/kv_limit_claim.csv, the claims table's columns) with its verdict
+in the log (rule limit_products; floedem.studies.limit)."""
 import json
 
+import pandas as pd
+
 from floedem import io
+from floedem.claims import CLAIMS_COLUMNS
 from floedem.plots import plot_kv_limit
 from floedem.studies import limit
 from floedem.workflow_support import job_log
@@ -21,10 +25,14 @@ with job_log(snakemake.log[0]) as log:
     io.write_csv_atomic(long, snakemake.output.long)
     io.write_atomic(limit.combined(runs, study), snakemake.output.nc)
     plot_kv_limit(table, fits, study, snakemake.output.figure)
+    row = limit.claim_row(table, study.reference_kv, tolerance=study.tolerance)
+    io.write_csv_atomic(pd.DataFrame([row.as_dict()], columns=list(CLAIMS_COLUMNS)),
+                        snakemake.output.claim)
     v = limit.limit_verdict(table, study.reference_kv)
     log(f"kv {v.kv:g} from the limit: {v.distance:.4g} P*/m^2 rms ({100 * v.relative:.3g}% of "
         f"the mean stress) = {v.z:.3g} standard errors of the seeds "
-        f"({v.standard_error:.4g} P*/m^2): {v.verdict}")
+        f"({v.standard_error:.4g} P*/m^2): {v.verdict}; claim 8 {row.verdict} (within "
+        f"{study.tolerance:g} of the mean stress)")
     for _, f in fits.iterrows():
         log(f"ratio {f['ratio']:+g} {f['quantity']}: limit {f['limit']:.5g} ({f['method']}), "
             f"rate {f['rate']:.3g}, kv {f['reference_kv']:g} off by "

@@ -56,9 +56,11 @@ class Experiment:
     @classmethod
     def from_config(cls, config: dict, mu, kv, e_v, orientation: str, **changes) -> "Experiment":
         """The experiment of a workflow config at (mu, kv, e_v, orientation): e_c and the
-        margin of ``experiments``, the duration, interval and safety factor of kv's row of
-        ``experiments.timing``, ks and P* of ``constants``; ``changes`` replace any of them."""
-        from .programme import timing  # (programme reads the calibration, which runs experiments)
+        margin of ``experiments``, the duration, interval, safety factor, scheme and solver
+        setting of kv's row of ``experiments.timing`` (:func:`floedem.programme.scheme_settings`),
+        ks and P* of ``constants``; ``changes`` replace any of them."""
+        # (programme reads the calibration, which runs experiments)
+        from .programme import scheme_settings, timing
 
         t = timing(config, kv)
         constants = config["constants"]
@@ -66,7 +68,8 @@ class Experiment:
                       e_v=float(e_v), orientation=orientation, duration=float(t["duration"]),
                       interval=float(t["interval"]), safety_factor=float(t["safety_factor"]),
                       margin=float(config["experiments"]["margin"]),
-                      ks=float(constants["ks"]), pstar=float(constants["pstar"]))
+                      ks=float(constants["ks"]), pstar=float(constants["pstar"]),
+                      **scheme_settings(t))
         return cls(**{**fields, **changes})
 
     def validate(self) -> None:

@@ -6,7 +6,9 @@ The check runs before the first job: what the schema (workflow/schemas/config.sc
 checks is the types; this checks that the numbers are finite, that every interval divides its
 duration, that every time asked for lies at an interval end within its run, and that every kv
 a run uses has exactly one timing row (``experiments.timing``, the one per-kv table; a study
-may override its rows' duration and interval with ``<study>.timing_override``). The Snakefile
+may override its rows' duration and interval with ``<study>.timing_override``), and that each
+row's scheme and solver setting (:data:`SCHEME_KEYS`) makes sense: the implicit solver's keys
+on implicit rows only, an explicit row's kv at a number of steps a run can take. The Snakefile
 calls :func:`check_programme` right after validating the schema. Each error is one
 ``ValueError`` naming the key path, e.g. ``experiments.timing[1].interval``.
 """
@@ -17,8 +19,19 @@ import math
 from typing import Optional
 
 from .calibration import variant_name, variant_preparation
-from .kernel import whole_multiple
+from .kernel import CONSTANTS, Phase, State, time_step, validate_solver, whole_multiple
 from .samples import Preparation, compaction_friction, sample_name, source_keys
+
+# A timing row's optional scheme and implicit solver setting (floedem.kernel.Phase; defaults
+# Phase's own, docs/implicit.md): the keys an experiment takes from its kv's row besides the
+# duration, interval and safety factor.
+SOLVER_KEYS = ("solver_tolerance", "solver_max_sweeps", "solver_relaxation", "solver_fail_factor")
+SCHEME_KEYS = ("scheme", *SOLVER_KEYS)
+EXPLICIT, IMPLICIT = "explicit", "implicit"
+
+# Most steps one explicit experiment of a programme may take: a kv past it belongs to the
+# implicit scheme (at 5.7e7 particle-steps/s, 1e9 steps of 1000 disks are about 5 hours).
+MAX_EXPLICIT_STEPS = 10**9
 
 
 def check_programme(config: dict) -> None:
@@ -26,6 +39,8 @@ def check_programme(config: dict) -> None:
     _check_finite(config, "")
     _check_preparation(config)
     timing = _timing_rows(config["experiments"]["timing"], "experiments.timing")
+    for k, row in enumerate(config["experiments"]["timing"]):
+        _check_scheme(row, f"experiments.timing[{k}]", config["constants"])
     sets = config["sets"]
     for name in ("friction", "damping"):
         for k, kv in enumerate(sets[name]["kv"]):
@@ -75,7 +90,11 @@ def _is_number(v) -> bool:
 
 def _check_finite(node, path: str) -> None:
     """Every number finite: NaN passes the schema's bounds (every comparison with NaN is
-    false), and an infinite kv would need an implicit scheme."""
+    false), and an infinite kv would need an implicit scheme. The one exception: an infinite
+    ``solver_fail_factor`` (``.inf``, the solver never fails: a fixed number of sweeps)."""
+    if _is_number(node) and math.isinf(node) and node > 0 \
+            and path.rpartition(".")[2] == "solver_fail_factor":
+        return
     if isinstance(node, dict):
         for key, value in node.items():
             _check_finite(value, f"{path}.{key}" if path else str(key))
@@ -85,8 +104,9 @@ def _check_finite(node, path: str) -> None:
     elif _is_number(node) and not math.isfinite(node):
         why = ""
         if math.isinf(node) and path.rpartition(".")[2].startswith("kv"):
-            why = (": the explicit scheme needs a finite kv (its time step shrinks as kv grows; "
-                   "the infinite-viscosity limit needs an implicit scheme)")
+            why = (": kv = inf is a limit, not a run (the explicit step shrinks as kv grows; "
+                   "the implicit scheme's problem becomes singular, docs/implicit.md): run a "
+                   "large finite kv with scheme: implicit")
         raise ValueError(f"{path} must be a finite number, got {node!r}{why}")
 
 
@@ -103,6 +123,46 @@ def _timing_rows(rows: list, path: str) -> dict:
                              f"{path}[{k}].duration = {row['duration']!r} s a whole number of times")
         out[kv] = row
     return out
+
+
+def _check_scheme(row: dict, path: str, constants: dict) -> None:
+    """A row's scheme and solver setting: the solver's keys only on an implicit row, each
+    value as :class:`floedem.kernel.Phase` takes it (Phase's own check, naming the key);
+    an explicit row's kv at a step count a run can take (eq. 10 for the smallest disk of
+    eq. 9, d = <d> / sqrt(2))."""
+    scheme = row.get("scheme", EXPLICIT)
+    if scheme not in (EXPLICIT, IMPLICIT):
+        raise ValueError(f"{path}.scheme must be {EXPLICIT!r} or {IMPLICIT!r}, got {scheme!r}")
+    if scheme == EXPLICIT:
+        for key in SOLVER_KEYS:
+            if key in row:
+                raise ValueError(f"{path}.{key} = {row[key]!r} is a setting of the implicit "
+                                 f"solver, but the row's scheme is explicit: remove it or set "
+                                 f"{path}.scheme: implicit")
+    for key in SCHEME_KEYS:
+        if key in row:
+            try:
+                validate_solver(Phase(duration=1.0, interval=1.0, **{key: row[key]}))
+            except ValueError as e:
+                raise ValueError(f"{path}.{key} = {row[key]!r}: {e}") from None
+    mean_d = float(constants.get("mean_diameter", CONSTANTS.mean_diameter))
+    r = 0.5 * mean_d / math.sqrt(2.0)
+    state = State.from_disks([[0.0, 0.0], [4 * r, 4 * r]], [r, r], [8 * r, 8 * r],
+                             rho=float(constants.get("rho", CONSTANTS.rho)))
+    fields = dict(duration=float(row["duration"]), interval=float(row["interval"]),
+                  kv=float(row["kv"]), safety_factor=float(row["safety_factor"]),
+                  ks=float(constants.get("ks", CONSTANTS.ks)),
+                  pstar=float(constants.get("pstar", CONSTANTS.pstar)),
+                  **scheme_settings(row))
+    try:
+        dt, _, per_interval, n_intervals = time_step(state, Phase(**fields))
+    except ValueError as e:
+        raise ValueError(f"{path}.kv = {row['kv']!r}: {e}") from None
+    if scheme == EXPLICIT and per_interval * n_intervals > MAX_EXPLICIT_STEPS:
+        raise ValueError(f"{path}.kv = {row['kv']!r} needs about {per_interval * n_intervals:.3g} "
+                         f"explicit steps of {dt:.3g} s (eq. 10) for the duration "
+                         f"{row['duration']!r} s, more than {MAX_EXPLICIT_STEPS:.0e}: set "
+                         f"{path}.scheme: implicit (its step does not shrink with kv)")
 
 
 def _row(timing: dict, kv, key: str, table: str) -> dict:
@@ -147,7 +207,8 @@ def fmt(value) -> str:
 
 
 def timing_row(config: dict, kv, study: Optional[str] = None) -> dict:
-    """kv's row of ``experiments.timing`` (duration, interval, safety_factor); for a study
+    """kv's row of ``experiments.timing`` (duration, interval, safety_factor, and optionally
+    the scheme and solver setting, :func:`scheme_settings`); for a study
     (``convergence``), with the duration and interval of its ``timing_override`` row for kv
     where it has one."""
     row = next((r for r in config["experiments"]["timing"] if float(r["kv"]) == float(kv)), None)
@@ -158,6 +219,20 @@ def timing_row(config: dict, kv, study: Optional[str] = None) -> dict:
             if float(over["kv"]) == float(kv):
                 row = {**row, **over}
     return row
+
+
+def scheme_settings(row: dict) -> dict:
+    """The scheme and solver fields (:data:`SCHEME_KEYS`) an experiment takes from its
+    timing row: none for an explicit row (the Experiment's defaults are the explicit scheme,
+    so an explicit job's params stay as they were); for an implicit row the scheme and every
+    solver setting, the row's or :class:`floedem.kernel.Phase`'s default."""
+    if row.get("scheme", EXPLICIT) == EXPLICIT:
+        return {}
+    out = dict(scheme=IMPLICIT)
+    for key in SOLVER_KEYS:
+        value = row.get(key, getattr(Phase, key))
+        out[key] = int(value) if key == "solver_max_sweeps" else float(value)
+    return out
 
 
 def timing(config: dict, kv) -> dict:
@@ -225,7 +300,9 @@ def run_files(config: dict, kind: str, mu, kv, n, seed) -> list:
             for o in config["experiments"]["orientations"]]
 
 
-# The Experiment fields a job's params name (besides those it changes): the configured ones.
+# The Experiment fields a job's params name (besides those it changes): the configured ones;
+# the scheme and solver setting (SCHEME_KEYS) only where the scheme is implicit, so that an
+# explicit job's params (and whether it reruns) do not depend on them.
 EXPERIMENT_KEYS = ("mu", "kv", "e_c", "e_v", "orientation", "duration", "interval",
                    "safety_factor", "margin", "ks", "pstar")
 
@@ -236,7 +313,8 @@ def experiment_job(config: dict, mu, kv, e_v, orientation: str, **changes) -> di
     from .experiment import Experiment
 
     exp = Experiment.from_config(config, mu, kv, e_v, orientation, **changes)
-    return {k: getattr(exp, k) for k in (*EXPERIMENT_KEYS, *changes)}
+    scheme = SCHEME_KEYS if exp.scheme != EXPLICIT else ()
+    return {k: getattr(exp, k) for k in (*EXPERIMENT_KEYS, *scheme, *changes)}
 
 
 def experiment_runs(config: dict, kind: str, wildcards) -> list:

@@ -510,11 +510,16 @@ def limit_verdict(table: pd.DataFrame, kv: float = 2000.0) -> LimitVerdict:
 
 def claim_row(table: pd.DataFrame, kv: float = 2000.0, tolerance: float = 0.05):
     """Claim 8 as a row of the claims table (:class:`floedem.claims.Row`): the relative
-    distance of the kv curve from the limit, within ``tolerance``, its uncertainty the
-    seeds' relative standard error; the detail gives the distance in standard errors."""
+    distance of the kv curve from the limit, within ``tolerance`` (config
+    ``limit.tolerance``), its uncertainty the seeds' relative standard error; the detail
+    gives the distance in standard errors; flagged where a flagged run made a kv point.
+    The limit target writes it to ``results/tables/kv_limit_claim.csv``, the direct test of
+    the claim beside the claims table's (docs/claims.md)."""
     from ..claims import SEEDS, Row
 
     v = limit_verdict(table, kv)
+    at = table[(table["scheme"] == IMPLICIT) & np.isclose(table["kv"].astype(float), kv)]
+    flagged = bool(at["flagged"].astype(bool).any()) if "flagged" in at else False
     return Row(f"kv{kv:g}_at_infinite_viscosity_limit", 8,
                "the yield curve for kv = 2000 is approaching the limit for infinite viscosity",
                f"rms distance of the kv = {kv:g} points from the extrapolated kv -> infinity "
@@ -522,7 +527,8 @@ def claim_row(table: pd.DataFrame, kv: float = 2000.0, tolerance: float = 0.05):
                value=v.relative, uncertainty=v.relative_se, direction="within",
                tolerance=tolerance, n=v.n_ratios, uncertainty_from=SEEDS,
                detail=(f"distance {v.distance:.3g} P*/m^2 = {v.z:.2g} standard errors of the "
-                       f"seeds ({v.standard_error:.3g} P*/m^2): {v.verdict}"))
+                       f"seeds ({v.standard_error:.3g} P*/m^2): {v.verdict}"),
+               flagged=flagged)
 
 
 # --------------------------------------------------------------------------------------
