@@ -375,10 +375,19 @@ def test_no_run_of_the_full_programme_is_flagged(tmp_path):
 
 
 def test_the_sf5_overlay_changes_only_the_kv2000_safety_factor():
+    """... and pins the explicit scheme there (the quick programme's kv = 2000 row is
+    implicit): eq. (10) at 5 times its limit."""
+    from floedem.programme import SCHEME_KEYS
+
     quick = yaml.safe_load((ROOT / "config/quick.yaml").read_text())["experiments"]["timing"]
     sf5 = yaml.safe_load((ROOT / "tests/configs/sf5.yaml").read_text())
     assert list(sf5) == ["experiments"] and list(sf5["experiments"]) == ["timing"]
-    assert sf5["experiments"]["timing"] == [dict(t, safety_factor=5.0) if t["kv"] == 2000 else t
+
+    def explicit_at_5(t):
+        kept = {k: v for k, v in t.items() if k not in SCHEME_KEYS}
+        return dict(kept, safety_factor=5.0, scheme="explicit")
+
+    assert sf5["experiments"]["timing"] == [explicit_at_5(t) if t["kv"] == 2000 else t
                                             for t in quick]
     allowed = yaml.safe_load((ROOT / "tests/configs/allow_flagged.yaml").read_text())
     assert allowed == {"experiments": {"allow_flagged": True}}
