@@ -50,14 +50,12 @@ experiments:
   # the flag threshold, results/tables/runtime_vs_error.csv, results/tables/stability.csv),
   # and the scheme (explicit unless given) with the implicit solver's setting (floedem.Phase's
   # defaults unless given; on implicit rows only). kv = 2000 is implicit (docs/implicit.md,
-  # "The programme's defaults": 5x less kernel time than explicit at 0.3, no run flagged, its
-  # safety factor of floedem.implicit_time_step; 5 sweeps per step, no failure: .inf)
+  # "The programme's defaults": 3x less kernel time than explicit at 0.3, no run flagged; its
+  # safety factor of floedem.implicit_time_step, the solver to its tolerance 1e-3 P*)
   timing:
     - {kv: 25, duration: 0.1, interval: 0.02, safety_factor: 0.3}
     - {kv: 100, duration: 0.1, interval: 0.02, safety_factor: 0.2}
-    - {kv: 2000, duration: 0.03, interval: 0.002, safety_factor: 0.3, scheme: implicit,
-       solver_tolerance: 1.0e-3, solver_max_sweeps: 5, solver_relaxation: 1.0,
-       solver_fail_factor: .inf}
+    - {kv: 2000, duration: 0.03, interval: 0.002, safety_factor: 0.3, scheme: implicit}
 
 sets:
   friction: {kv: [100], mu: [0.1, 0.5, 1.0]}        # Figure 2

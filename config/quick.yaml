@@ -14,9 +14,8 @@ experiments:
   timing:
     - {kv: 25, duration: 0.04, interval: 0.01, safety_factor: 0.3}
     - {kv: 100, duration: 0.04, interval: 0.01, safety_factor: 0.2}
-    - {kv: 2000, duration: 0.006, interval: 0.002, safety_factor: 0.3, scheme: implicit,
-       solver_tolerance: 1.0e-3, solver_max_sweeps: 5, solver_relaxation: 1.0,
-       solver_fail_factor: .inf}    # the full programme's scheme (config/config.yaml)
+    - {kv: 2000, duration: 0.006, interval: 0.002, safety_factor: 0.3,
+       scheme: implicit}    # the full programme's scheme (config/config.yaml)
 sets:
   friction: {kv: [100], mu: [0.1, 0.5, 1.0]}
   damping: {kv: [25, 100, 2000], mu: [0.5]}
