@@ -130,6 +130,14 @@ convergence:                  # run time against error, stability: `snakemake -j
   size_safety_factors: [0.1, 0.2, 0.3, 0.4, 0.5, 1.0]
   step_check_windows: [1.0, 0.5, 0.2, 0.1]  # half-step check: candidate windows (of an
                               #   interval) measured on every run, besides the experiment's own
+  implicit:                   # the implicit scheme at the sweep's N and every ratio, against the
+    kv: [25, 100, 2000]       #   explicit case's reference (so each kv is one of convergence.kv)
+    safety_factors: [0.2, 0.3, 0.5, 0.7, 1.0, 1.5]  # of floedem.implicit_time_step
+    solvers:                  # each runs the whole sweep; a step's sweeps end at solver_tolerance
+      - {max_sweeps: 3, relaxation: 1.0}    #   or max_sweeps, and never fail (the study measures
+      - {max_sweeps: 5, relaxation: 1.0}    #   the error; the final residual is recorded)
+      - {max_sweeps: 200, relaxation: 1.4}
+    solver_tolerance: 1.0e-3  # units of P*
   blowup:                     # elastic phase with kn = ks, cn = kv (the oscillator of eq. 10)
     scan: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.5, 2.0]
     bisection_steps: 6

@@ -79,6 +79,12 @@ convergence:
   size_ratios: [-1.0]
   size_safety_factors: [0.2, 0.5]
   step_check_windows: [1.0, 0.2]
+  implicit:
+    kv: [2000]
+    safety_factors: [0.5, 1.5]
+    solvers:
+      - {max_sweeps: 5, relaxation: 1.0}
+    solver_tolerance: 1.0e-3
   blowup:
     scan: [0.2, 0.5, 1.0, 2.0]
     bisection_steps: 2

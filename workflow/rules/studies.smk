@@ -124,9 +124,31 @@ rule convergence_case:
         "../scripts/convergence_case.py"
 
 
+rule convergence_implicit_case:
+    input:
+        sample=partial(study.case_sample, config),
+        reference=partial(study.implicit_reference, config),
+    output:
+        "results/benchmarks/convergence/implicit_kv{kv}_ratio{ratio}_N{n}_solver{solver}.nc",
+    wildcard_constraints:
+        ratio=r"-?[0-9.]+",
+        solver=r"[0-9]+",
+    params:
+        base=partial(study.case_base, config),
+        settings=partial(study.implicit_settings, config),
+        code=CONVERGENCE_CODE,
+    log:
+        "logs/benchmarks/convergence/implicit_kv{kv}_ratio{ratio}_N{n}_solver{solver}.log",
+    benchmark:
+        "benchmarks/benchmarks/convergence/implicit_kv{kv}_ratio{ratio}_N{n}_solver{solver}.tsv"
+    threads: 1
+    script:
+        "../scripts/convergence_implicit_case.py"
+
+
 rule runtime_vs_error:
     input:
-        study.case_files(config),
+        study.case_files(config) + study.implicit_case_files(config),
     output:
         nc="results/benchmarks/runtime_vs_error.nc",
         table="results/tables/runtime_vs_error.csv",

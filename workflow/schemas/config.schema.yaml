@@ -213,6 +213,24 @@ properties:
         type: array
         uniqueItems: true
         items: {type: number, exclusiveMinimum: 0, maximum: 1}
+      implicit:               # the implicit scheme against the explicit cases' references
+        type: object
+        additionalProperties: false
+        required: [kv, safety_factors, solvers, solver_tolerance]
+        properties:
+          kv: {type: array, uniqueItems: true, items: {$ref: "#/definitions/positive"}}
+          safety_factors: *factors
+          solvers:
+            type: array
+            minItems: 1
+            items:
+              type: object
+              additionalProperties: false
+              required: [max_sweeps, relaxation]
+              properties:
+                max_sweeps: {type: integer, minimum: 1}
+                relaxation: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 2}
+          solver_tolerance: {$ref: "#/definitions/positive"}
       blowup:
         type: object
         additionalProperties: false

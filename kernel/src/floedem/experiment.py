@@ -178,7 +178,7 @@ def run_experiment_state(sample: io.Sample, exp: Experiment,
                                 exp.orientation, mean_stress=point_mean_stress(ds))
         ds.attrs.update(check)
         ds.attrs["step_check_flagged"] = int(check_step(check["step_check_change"],
-                                                        chatter_statistic(ds)))
+                                                        chatter_statistic(ds), scheme=exp.scheme))
         if ds.attrs["step_check_flagged"]:
             warnings.warn(step_check_message(ds.attrs), StepCheckWarning, stacklevel=3)
     ds.attrs["flagged"] = int(is_flagged(ds.attrs))

@@ -47,6 +47,17 @@ def check_programme(config: dict) -> None:
     conv = config["convergence"]
     for k, kv in enumerate(conv["kv"]):
         _row(timing, kv, f"convergence.kv[{k}]", "experiments.timing")
+    implicit = conv.get("implicit") or {}
+    for k, kv in enumerate(implicit.get("kv", [])):
+        if float(kv) not in {float(v) for v in conv["kv"]}:
+            raise ValueError(f"convergence.implicit.kv[{k}] = {kv!r} is not one of convergence.kv "
+                             f"{conv['kv']!r}: an implicit case is measured against the explicit "
+                             f"case of its kv")
+    solvers = [(int(s["max_sweeps"]), float(s["relaxation"])) for s in implicit.get("solvers", [])]
+    for k, s in enumerate(solvers):
+        if s in solvers[:k]:
+            raise ValueError(f"convergence.implicit.solvers[{k}] = {implicit['solvers'][k]!r} "
+                             f"repeats an earlier setting")
     overrides = conv.get("timing_override", [])
     for k, over in enumerate(overrides):
         key = f"convergence.timing_override[{k}]"

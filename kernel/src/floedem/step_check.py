@@ -174,14 +174,30 @@ def half_step_check(state: State, phase: Phase, dt: float, dt_limit: float,
     return out
 
 
-def check_step(change: float, chatter: float, threshold: Optional[float] = None,
-               chatter_min: Optional[float] = None) -> bool:
-    """True if a ``step_check_change`` exceeds ``threshold`` (default
-    :data:`STEP_CHECK_THRESHOLD`) in an experiment whose chatter statistic exceeds
-    ``chatter_min`` (default :data:`STEP_CHECK_CHATTER`)."""
-    threshold = STEP_CHECK_THRESHOLD if threshold is None else float(threshold)
+def step_flag_value(change, chatter, scheme: str = "explicit", chatter_min: Optional[float] = None):
+    """The half-step change as the scheme's rule judges it (elementwise on arrays): the flag
+    is this value above :data:`STEP_CHECK_THRESHOLD`.
+
+    Explicit scheme: the change where the chatter statistic exceeds ``chatter_min`` (default
+    :data:`STEP_CHECK_CHATTER`), 0 elsewhere. Implicit scheme: IMPLICIT_RULE."""
+    if scheme not in ("explicit", "implicit"):
+        raise ValueError(f"scheme must be 'explicit' or 'implicit', got {scheme!r}")
+    change = np.asarray(change, dtype=float)
+    if scheme == "implicit":
+        return change
     chatter_min = STEP_CHECK_CHATTER if chatter_min is None else float(chatter_min)
-    return bool(change > threshold and chatter > chatter_min)
+    return np.where(np.asarray(chatter, dtype=float) > chatter_min, change, 0.0)
+
+
+def check_step(change: float, chatter: float, threshold: Optional[float] = None,
+               chatter_min: Optional[float] = None, scheme: str = "explicit") -> bool:
+    """True if the half-step check flags an experiment (:func:`step_flag_value` above
+    ``threshold``, default :data:`STEP_CHECK_THRESHOLD`): for the explicit scheme, a
+    ``step_check_change`` above it in an experiment whose chatter statistic exceeds
+    ``chatter_min`` (default :data:`STEP_CHECK_CHATTER`); for the implicit scheme
+    IMPLICIT_RULE_SHORT."""
+    threshold = STEP_CHECK_THRESHOLD if threshold is None else float(threshold)
+    return bool(step_flag_value(change, chatter, scheme, chatter_min) > threshold)
 
 
 def step_check_message(attrs: dict, threshold: Optional[float] = None) -> str:

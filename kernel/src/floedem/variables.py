@@ -192,6 +192,16 @@ FLAG_RUN = {
 _RUN_WINDOW = ("run", "window")
 STUDY_RUN = {
     "kind": Var(_RUN, "1", "sweep, bisection, margin or perturbed"),
+    "scheme": Var(_RUN, "1", "time scheme: explicit or implicit (floedem.Phase.scheme)"),
+    "solver_max_sweeps": Var(_RUN, "1", "implicit solver: most sweeps per step (0 for explicit)"),
+    "solver_relaxation": Var(_RUN, "1", "implicit solver: over-relaxation omega (NaN for explicit)"),
+    "solver_tolerance": Var(_RUN, "1", "implicit solver: residual that ends a step's sweeps, "
+                                       "units of P* (NaN for explicit)"),
+    "solver_sweeps_mean": Var(_RUN, "1", "implicit solver: mean sweeps per step (NaN for explicit)"),
+    "solver_residual_max": Var(_RUN, "1", "implicit solver: largest final residual of a step, "
+                                          "units of P* (NaN for explicit)"),
+    "slip": Var(_RUN, "1", "slip statistic: largest slip_reversal_fraction after the first "
+                           "interval (floedem.checks.slip_statistic; 0 for explicit)"),
     "kv": Var(_RUN, "N s m-1", "viscous coefficient"),
     "ratio": Var(_RUN, "1", "strain-rate ratio e_v / e_c"),
     "N": Var(_RUN, "1", "number of disks"),
@@ -201,7 +211,8 @@ STUDY_RUN = {
     "wall_s": Var(_RUN, "s", "kernel wall time of the experiment"),
     "steps": Var(_RUN, "1", "time steps"),
     "dt": Var(_RUN, "s", "time step"),
-    "dt_limit": Var(_RUN, "s", "damped-oscillator limit of eq. (10) for the lightest disk"),
+    "dt_limit": Var(_RUN, "s", "stable step of the scheme: eq. (10) for the lightest disk "
+                               "(explicit), floedem.implicit_time_step (implicit)"),
     "refreshes": Var(_RUN, "1", "neighbour-list refreshes"),
     "sigma_c": Var(_RUN, "N m-1", "principal stress on the constant-rate axis (yield-curve point)"),
     "sigma_v": Var(_RUN, "N m-1", "principal stress on the variable-rate axis (yield-curve point)"),
@@ -219,11 +230,10 @@ STUDY_RUN = {
     "step_check_failing_change": Var(_RUN, "1", "half-step check: relative change of the failing "
                                                 "fraction"),
     "step_check_wall_s": Var(_RUN, "s", "wall time of the half-step check"),
-    "step_check_flagged": Var(_RUN, "1", "1 where step_check_change exceeds STEP_CHECK_THRESHOLD "
-                                         "and the chatter STEP_CHECK_CHATTER "
-                                         "(floedem.step_check.check_step)"),
+    "step_check_flagged": Var(_RUN, "1", "1 where the half-step check flags the run "
+                                         "(floedem.step_check.check_step, per scheme)"),
     "above_stable_limit": Var(_RUN, "1", "1 where the safety factor exceeds 1, the limit of eq. "
-                                         "(10)"),
+                                         "(10) or of floedem.implicit_time_step"),
     "slip_flagged": Var(_RUN, "1", "1 where the run's slip reversals exceed the implicit scheme's "
                                    "threshold"),
     "flagged": Var(_RUN, "1", "the experiment's flag (floedem.flags.is_flagged): "

@@ -40,7 +40,7 @@ def case_base(config: dict, wildcards) -> dict:
     t = timing_row(config, wildcards.kv, "convergence")
     job = experiment_job(config, c["mu"], wildcards.kv, float(wildcards.ratio) * e_c, "x",
                          duration=float(t["duration"]), interval=float(t["interval"]),
-                         margin=float(c["margin"]))
+                         margin=float(c["margin"]), scheme="explicit")
     del job["safety_factor"]  # the case varies it
     return job
 
@@ -58,6 +58,40 @@ def case_settings(config: dict, wildcards) -> dict:
                     perturbation_safety_factor=float(c["perturbation_safety_factor"]),
                     bisection_steps=int(c["bisection_steps"]), **common)
     return dict(safety_factors=tuple(c["size_safety_factors"]), **common)
+
+
+def implicit_section(config: dict) -> dict:
+    """``convergence.implicit`` (none: no implicit cases)."""
+    return config["convergence"].get("implicit") or {}
+
+
+def implicit_cases(config: dict) -> list:
+    """(kv, ratio, N, solver index): the implicit scheme at every ratio of the sweep's N, once
+    per solver setting of ``convergence.implicit.solvers``."""
+    c, imp = config["convergence"], implicit_section(config)
+    main = c["n_disks"][0]
+    return [(kv, r, main, k) for kv in imp.get("kv", []) for r in c["ratios"]
+            for k in range(len(imp.get("solvers", [])))]
+
+
+def implicit_case_files(config: dict) -> list:
+    return [f"results/benchmarks/convergence/implicit_kv{fmt(kv)}_ratio{fmt(r)}_N{n}_solver{k}.nc"
+            for kv, r, n, k in implicit_cases(config)]
+
+
+def implicit_reference(config: dict, wildcards) -> str:
+    """The explicit case whose reference run an implicit case is measured against."""
+    return f"results/benchmarks/convergence/kv{wildcards.kv}_ratio{wildcards.ratio}_N{wildcards.n}.nc"
+
+
+def implicit_settings(config: dict, wildcards) -> dict:
+    """floedem.studies.convergence.ImplicitSettings of one implicit case."""
+    c, imp = config["convergence"], implicit_section(config)
+    solver = imp["solvers"][int(wildcards.solver)]
+    return dict(safety_factors=tuple(float(s) for s in imp["safety_factors"]),
+                max_sweeps=int(solver["max_sweeps"]), relaxation=float(solver["relaxation"]),
+                solver_tolerance=float(imp["solver_tolerance"]), tolerance=float(c["tolerance"]),
+                step_check_windows=tuple(float(w) for w in c["step_check_windows"]))
 
 
 def configured_safety_factors(config: dict) -> dict:

@@ -49,7 +49,7 @@ import logging
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import Callable, Optional, Sequence
 
 import numpy as np
 import pandas as pd
@@ -58,7 +58,7 @@ from scipy.optimize import brentq
 
 from .. import io
 from ..analysis import yield_point
-from ..checks import CHATTER_THRESHOLD, ChatterWarning, chatter_statistic
+from ..checks import CHATTER_THRESHOLD, ChatterWarning, SlipWarning, chatter_statistic, slip_statistic
 from ..experiment import Experiment, point_mean_stress, run_experiment_state
 from ..step_check import StepCheckWarning, half_step_check
 from ..stress_error import rel_error, rel_errors
@@ -69,6 +69,10 @@ logger = logging.getLogger(__name__)
 TOLERANCE = 0.01          # the accuracy the defaults must meet (1%)
 QUIET = 0.005             # errors under this must never be flagged (0.5%)
 ROUNDOFF = 1e-9           # relative stress difference that counts as "agrees to round-off"
+
+TEXT = ("kind", "scheme")  # the run variables that are strings
+SOLVER_NUMBERS = ("solver_relaxation", "solver_tolerance", "solver_sweeps_mean",
+                  "solver_residual_max")  # NaN for the explicit scheme
 
 
 def richardson(h: Sequence[float], err: Sequence[float]) -> dict:
@@ -165,6 +169,7 @@ def run_one(sample: io.Sample, base: dict, safety_factor: float, margin: float,
     with warnings.catch_warnings():  # the study runs past the limit on purpose
         warnings.simplefilter("ignore", ChatterWarning)
         warnings.simplefilter("ignore", StepCheckWarning)
+        warnings.simplefilter("ignore", SlipWarning)
         ds, end = run_experiment_state(s, exp)
     p = yield_point(ds)
     c = np.asarray(ds["chatter_fraction"].values, dtype=float)
@@ -180,8 +185,14 @@ def run_one(sample: io.Sample, base: dict, safety_factor: float, margin: float,
                                           mean_stress=point_mean_stress(ds)))
     own = {k: float(a.get(k, math.nan)) for k in
            ("step_check_change", "step_check_failing_change", "step_check_wall_s")}
+    implicit = exp.scheme == "implicit"
+    solver = dict(solver_max_sweeps=int(exp.solver_max_sweeps) if implicit else 0,
+                  **{f"solver_{k}": float(getattr(exp, f"solver_{k}")) if implicit else math.nan
+                     for k in ("relaxation", "tolerance")},
+                  **{k: float(a[k]) if implicit else math.nan
+                     for k in ("solver_sweeps_mean", "solver_residual_max")})
     return dict(
-        kind=kind, kv=float(exp.kv), ratio=exp.e_v / exp.e_c, N=int(a["n_disks"]),
+        kind=kind, scheme=str(exp.scheme), **solver, slip=slip_statistic(ds), kv=float(exp.kv), ratio=exp.e_v / exp.e_c, N=int(a["n_disks"]),
         safety_factor=float(safety_factor), neighbour_margin=float(margin),
         perturbation=float(perturbation), wall_s=float(a["wall_time_s"]), steps=int(a["steps"]),
         dt=float(a["dt"]), dt_limit=float(a["dt_limit"]), refreshes=int(a["neighbour_refreshes"]),
@@ -201,6 +212,45 @@ def run_one(sample: io.Sample, base: dict, safety_factor: float, margin: float,
 
 def _deviation(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
+
+
+def case_dataset(runs: Sequence[dict], ref: dict, windows: Sequence[float]) -> xr.Dataset:
+    """The runs of a case (:func:`run_one`'s dicts) as its dataset (dim ``run``), with their
+    errors against ``ref`` (a run's dict, or the same numbers of another case's reference)."""
+    data = {}
+    derived = ("rel_error", "rel_error_mean", "rel_error_dev", "rel_error_last", "failing_error")
+    for name, var in STUDY_RUN.items():
+        if name in derived:
+            continue
+        values = [r.get(name, 0.0) for r in runs]
+        data[name] = xr.Variable(var.dims, np.array(values, dtype=object if name in TEXT else None),
+                                 var.attrs)
+    for name in TEXT:
+        data[name] = data[name].astype(str)
+    for name in ("step_check_change", "step_check_failing_change", "step_check_wall_s",
+                 *SOLVER_NUMBERS):
+        data[name].attrs["missing"] = "allowed"  # NaN where the experiment ran without it
+    mean, dev = rel_errors([r["sigma_c"] for r in runs], [r["sigma_v"] for r in runs],
+                           ref["sigma_c"], ref["sigma_v"])
+    for name, values in (("rel_error_mean", mean), ("rel_error_dev", dev),
+                         ("rel_error", np.maximum(mean, dev))):
+        data[name] = xr.Variable(("run",), values, {"units": "1", "long_name": STUDY_RUN[name].long_name})
+    data["rel_error_last"] = xr.Variable(
+        ("run",), rel_error([r["sigma_c_last"] for r in runs], [r["sigma_v_last"] for r in runs],
+                            ref["sigma_c_last"], ref["sigma_v_last"]),
+        {"units": "1", "long_name": STUDY_RUN["rel_error_last"].long_name})
+    for name, var in STUDY_WINDOW.items():
+        data[name] = xr.Variable(var.dims,
+                                 np.array([r["_windows"][name] for r in runs], dtype=float).reshape(
+                                     len(runs), len(windows)),
+                                 {**var.attrs, "missing": "allowed"})
+    ff = np.array([r["failing_fraction"] for r in runs])
+    data["failing_error"] = xr.Variable(
+        ("run",), np.abs(ff - ref["failing_fraction"]) / max(ref["failing_fraction"], 1e-300),
+        {"units": "1", "long_name": STUDY_RUN["failing_error"].long_name})
+    return xr.Dataset(data, coords={"window": ("window", np.array(windows, dtype=float),
+                                               {"units": "1", "long_name": "window of the half-step "
+                                                                           "check, of an interval"})})
 
 
 def run_case(sample: io.Sample, base: dict, settings: CaseSettings) -> xr.Dataset:
@@ -267,38 +317,7 @@ def run_case(sample: io.Sample, base: dict, settings: CaseSettings) -> xr.Datase
     sensitivity = floors[-1] if floors else math.nan
 
     rich = richardson(grid[:3], errs[:3])
-    data = {}
-    derived = ("rel_error", "rel_error_mean", "rel_error_dev", "rel_error_last", "failing_error")
-    for name, var in STUDY_RUN.items():
-        if name in derived:
-            continue
-        values = [r.get(name, 0.0) for r in runs]
-        data[name] = xr.Variable(var.dims, np.array(values, dtype=object if name == "kind" else None),
-                                 var.attrs)
-    data["kind"] = data["kind"].astype(str)
-    for name in ("step_check_change", "step_check_failing_change", "step_check_wall_s"):
-        data[name].attrs["missing"] = "allowed"  # NaN where the experiment ran without it
-    mean, dev = rel_errors([r["sigma_c"] for r in runs], [r["sigma_v"] for r in runs],
-                           ref["sigma_c"], ref["sigma_v"])
-    for name, values in (("rel_error_mean", mean), ("rel_error_dev", dev),
-                         ("rel_error", np.maximum(mean, dev))):
-        data[name] = xr.Variable(("run",), values, {"units": "1", "long_name": STUDY_RUN[name].long_name})
-    data["rel_error_last"] = xr.Variable(
-        ("run",), rel_error([r["sigma_c_last"] for r in runs], [r["sigma_v_last"] for r in runs],
-                            ref["sigma_c_last"], ref["sigma_v_last"]),
-        {"units": "1", "long_name": STUDY_RUN["rel_error_last"].long_name})
-    for name, var in STUDY_WINDOW.items():
-        data[name] = xr.Variable(var.dims,
-                                 np.array([r["_windows"][name] for r in runs], dtype=float).reshape(
-                                     len(runs), len(settings.step_check_windows)),
-                                 {**var.attrs, "missing": "allowed"})
-    ff = np.array([r["failing_fraction"] for r in runs])
-    data["failing_error"] = xr.Variable(
-        ("run",), np.abs(ff - ref["failing_fraction"]) / max(ref["failing_fraction"], 1e-300),
-        {"units": "1", "long_name": STUDY_RUN["failing_error"].long_name})
-    ds = xr.Dataset(data, coords={"window": ("window", np.array(settings.step_check_windows, dtype=float),
-                                             {"units": "1", "long_name": "window of the half-step "
-                                                                         "check, of an interval"})})
+    ds = case_dataset(runs, ref, settings.step_check_windows)
     order = np.lexsort((ds["neighbour_margin"].values, ds["safety_factor"].values,
                         ds["kind"].values == "perturbed"))
     ds = ds.isel(run=order)
@@ -316,7 +335,114 @@ def run_case(sample: io.Sample, base: dict, settings: CaseSettings) -> xr.Datase
         dt_limit=float(ref["dt_limit"]),
         reference_mean_stress=0.5 * (ref["sigma_c"] + ref["sigma_v"]),
         reference_sigma_dev=0.5 * (ref["sigma_c"] - ref["sigma_v"]),
+        scheme="explicit", solver="",
     )
+    return ds
+
+
+# --------------------------------------------------------------------------------------
+# the implicit scheme: a safety-factor sweep at one solver setting, against the explicit
+# case's reference
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ImplicitSettings:
+    """What one implicit case runs: the safety factors (of floedem.implicit_time_step) at one
+    solver setting. The solver never fails here (``solver_fail_factor`` infinite): the study
+    measures the error a setting gives, and a run's final residual is recorded with it."""
+
+    safety_factors: tuple
+    max_sweeps: int
+    relaxation: float
+    solver_tolerance: float = 1e-3
+    tolerance: float = TOLERANCE
+    step_check_windows: tuple = ()
+
+    def validate(self) -> None:
+        CaseSettings(safety_factors=tuple(self.safety_factors), tolerance=self.tolerance,
+                     step_check_windows=tuple(self.step_check_windows)).validate()
+        if not (isinstance(self.max_sweeps, int) and self.max_sweeps >= 1):
+            raise ValueError(f"max_sweeps must be a positive integer, got {self.max_sweeps!r}")
+        if not (isinstance(self.relaxation, (int, float)) and 0 < self.relaxation < 2):
+            raise ValueError(f"relaxation must lie in (0, 2), got {self.relaxation!r}")
+        if not (isinstance(self.solver_tolerance, (int, float)) and self.solver_tolerance > 0):
+            raise ValueError(f"solver_tolerance must be positive, got {self.solver_tolerance!r}")
+
+    @property
+    def label(self) -> str:
+        """The solver setting in words, as the table and figure name it."""
+        return f"{self.max_sweeps} sweeps, omega {self.relaxation:g}"
+
+    def experiment(self) -> dict:
+        """The Experiment fields of the implicit scheme at this setting."""
+        return dict(scheme="implicit", solver_max_sweeps=int(self.max_sweeps),
+                    solver_relaxation=float(self.relaxation),
+                    solver_tolerance=float(self.solver_tolerance), solver_fail_factor=math.inf)
+
+
+def reference_run(case: xr.Dataset) -> dict:
+    """The numbers of an explicit case's reference run (its smallest safety factor, at the
+    sweep's margin, unperturbed) that the errors of another run are measured against."""
+    sel = ((case["kind"].values == "sweep")
+           & np.isclose(case["safety_factor"].values, float(case.attrs["reference_safety_factor"]))
+           & np.isclose(case["neighbour_margin"].values, float(case.attrs["neighbour_margin"])))
+    if int(sel.sum()) != 1:
+        raise ValueError(f"the explicit case has {int(sel.sum())} reference runs, expected one")
+    k = int(np.flatnonzero(sel)[0])
+    return {name: float(case[name].values[k]) for name in
+            ("sigma_c", "sigma_v", "sigma_c_last", "sigma_v_last", "failing_fraction")}
+
+
+def run_implicit_case(sample: io.Sample, base: dict, settings: ImplicitSettings,
+                      reference: xr.Dataset) -> xr.Dataset:
+    """The implicit scheme's sweep of one case (``base``: the explicit case's experiment),
+    its errors against the explicit case ``reference`` (:func:`run_case`'s dataset of the same
+    kv, ratio, N, duration and interval: its converged reference run). The accuracy limit is
+    the largest grid safety factor with it and every smaller one under the tolerance (no
+    bisection); the floors are the explicit case's. Returns a case dataset like
+    :func:`run_case`'s, with ``scheme = "implicit"`` and ``solver`` its setting in words."""
+    settings.validate()
+    a = reference.attrs
+    want = dict(kv=float(base["kv"]), ratio=float(base["e_v"]) / float(base["e_c"]),
+                N=int(sample.attrs["n_disks"]), duration=float(base["duration"]),
+                interval=float(base["interval"]))
+    for key, value in want.items():
+        if not math.isclose(float(a[key]), value, rel_tol=1e-12):
+            raise ValueError(f"the explicit reference case has {key} = {a[key]!r}, the implicit "
+                             f"case {value!r}")
+    if a.get("scheme", "explicit") != "explicit":
+        raise ValueError("the reference case of an implicit case must be explicit")
+    ref = reference_run(reference)
+    margin0 = float(base.get("margin", 0.1))
+    exp = {**base, **settings.experiment()}
+    runs = []
+    grid = sorted(float(sf) for sf in settings.safety_factors)
+    for sf in grid:
+        r = run_one(sample, exp, sf, margin0, "sweep", windows=settings.step_check_windows)
+        runs.append(r)
+        logger.info(f"implicit ({settings.label}): safety factor {sf:.4g}: {r['steps']} steps, "
+                    f"{r['wall_s']:.2f} s, {r['solver_sweeps_mean']:.3g} sweeps per step "
+                    f"(residual {r['solver_residual_max']:.3g} P*), sigma_c {r['sigma_c']:.6g}, "
+                    f"sigma_v {r['sigma_v']:.6g} N/m, slip {r['slip']:.3g}, step check "
+                    f"{r['step_check_change']:.3g}")
+    ds = case_dataset(runs, ref, settings.step_check_windows)
+    errs = ds["rel_error"].values
+    bad = [k for k in range(len(grid)) if errs[k] > settings.tolerance]
+    lo = grid[bad[0] - 1] if bad and bad[0] > 0 else (math.nan if bad else grid[-1])
+    hi = grid[bad[0]] if bad else math.nan
+    ds.attrs.update(
+        {k: a[k] for k in ("mu", "e_c", "e_v", "orientation", "seed", "chaos_floor",
+                           "sensitivity_floor", "perturbations", "perturbation_safety_factor",
+                           "reference_safety_factor", "reference_mean_stress",
+                           "reference_sigma_dev")},
+        **want, neighbour_margin=margin0, tolerance=settings.tolerance, accuracy_limit=lo,
+        accuracy_limit_upper=hi, bisection_steps=0, margin_max_deviation=0.0,
+        margin_agrees_to_roundoff=1, richardson_first_order=math.nan, observed_order=math.nan,
+        richardson_observed=math.nan, dt_limit=float(runs[0]["dt_limit"]), scheme="implicit",
+        solver=settings.label, solver_max_sweeps=int(settings.max_sweeps),
+        solver_relaxation=float(settings.relaxation),
+        solver_tolerance=float(settings.solver_tolerance))
     return ds
 
 
@@ -331,7 +457,26 @@ CASE_ATTRS = ("kv", "ratio", "N", "reference_safety_factor", "accuracy_limit",
               "dt_limit", "duration", "interval", "reference_mean_stress", "reference_sigma_dev")
 
 TABLE_COLUMNS = ["kv", "ratio", "N", "safety_factor", "neighbour_margin", "wall_s", "steps",
-                 "rel_error_mean", "rel_error_dev", "rel_error", "step_check_change", "flagged"]
+                 "rel_error_mean", "rel_error_dev", "rel_error", "step_check_change", "flagged",
+                 "scheme", "solver_max_sweeps", "solver_relaxation", "solver_tolerance",
+                 "solver_sweeps_mean", "solver_residual_max"]
+
+SCHEMES = ("explicit", "implicit")  # the order of the table's rows
+
+
+def _scheme_of(case: xr.Dataset) -> str:
+    return str(case.attrs.get("scheme", "explicit"))
+
+
+def _with_scheme(case: xr.Dataset) -> xr.Dataset:
+    """A case written before the study had a scheme (explicit, no solver, no slip count)."""
+    if "scheme" in case:
+        return case
+    n = case.sizes["run"]
+    new = {"scheme": np.full(n, "explicit"), "solver_max_sweeps": np.zeros(n, dtype=int),
+           "slip": np.zeros(n), **{name: np.full(n, math.nan) for name in SOLVER_NUMBERS}}
+    return case.assign({name: xr.Variable(("run",), v, {**STUDY_RUN[name].attrs, "missing": "allowed"})
+                        for name, v in new.items()})
 
 
 def combine(cases: Sequence[xr.Dataset], main_n: int) -> xr.Dataset:
@@ -339,7 +484,8 @@ def combine(cases: Sequence[xr.Dataset], main_n: int) -> xr.Dataset:
     the case numbers along ``case``; ``main_n`` is the N of the full sweep."""
     if not cases:
         raise ValueError("no cases to combine")
-    parts = [c.assign(case_index=("run", np.full(c.sizes["run"], k))) for k, c in enumerate(cases)]
+    parts = [_with_scheme(c).assign(case_index=("run", np.full(c.sizes["run"], k)))
+             for k, c in enumerate(cases)]
     ds = xr.concat(parts, dim="run", data_vars="all", coords="minimal", compat="override",
                    combine_attrs="drop")
     ds["case_index"].attrs.update(units="1", long_name="index of the run's case (dim case)")
@@ -347,14 +493,20 @@ def combine(cases: Sequence[xr.Dataset], main_n: int) -> xr.Dataset:
         ds[f"case_{name}"] = xr.Variable(
             ("case",), np.array([float(c.attrs[name]) for c in cases]),
             {"units": "1", "long_name": f"case {name.replace('_', ' ')}", "missing": "allowed"})
+    ds["case_scheme"] = xr.Variable(("case",), np.array([_scheme_of(c) for c in cases], dtype=str),
+                                    {"units": "1", "long_name": "case time scheme"})
+    ds["case_solver"] = xr.Variable(("case",), np.array([str(c.attrs.get("solver", ""))
+                                                         for c in cases], dtype=str),
+                                    {"units": "1", "long_name": "case solver setting (implicit)"})
     keep = ("mu", "e_c", "orientation", "seed", "neighbour_margin", "tolerance",
             "perturbation_safety_factor", "bisection_steps")
-    ds.attrs.update({k: cases[0].attrs[k] for k in keep})
+    first = next((c for c in cases if _scheme_of(c) == "explicit"), cases[0])
+    ds.attrs.update({k: first.attrs[k] for k in keep})
     ds.attrs["perturbations"] = max((c.attrs["perturbations"] for c in cases), key=np.size)
     ds.attrs.update(chatter_threshold=CHATTER_THRESHOLD, roundoff=ROUNDOFF, main_N=int(main_n),
                     quiet=QUIET)
     ds.attrs.update(io.provenance())
-    for name in ("chaos_floor", "sensitivity_floor", "rel_error_last"):
+    for name in ("chaos_floor", "sensitivity_floor", "rel_error_last", *SOLVER_NUMBERS):
         if name in ds:
             ds[name].attrs["missing"] = "allowed"
     return ds
@@ -364,13 +516,20 @@ def table(ds: xr.Dataset) -> pd.DataFrame:
     """results/tables/runtime_vs_error.csv: one row per setting (perturbed runs left out):
     the errors of :func:`rel_errors` (``rel_error`` their larger), the half-step check's
     change and the experiment's ``flagged``."""
+    ds = _with_scheme(ds)
     df = pd.DataFrame({c: ds[c].values for c in TABLE_COLUMNS if c != "flagged"})
     df["flagged"] = run_flagged(ds)
     df = df[ds["kind"].values != "perturbed"]
     df["N"] = df["N"].astype(int)
     df["steps"] = df["steps"].astype(int)
-    return df.sort_values(["kv", "ratio", "N", "safety_factor", "neighbour_margin"],
-                          ascending=[True, False, True, True, True]).reset_index(drop=True)
+    df["solver_max_sweeps"] = pd.array([int(n) if s == "implicit" else pd.NA for n, s in
+                                        zip(df["solver_max_sweeps"], df["scheme"])], dtype="Int64")
+    df["_scheme"] = [SCHEMES.index(s) for s in df["scheme"]]
+    keys = ["_scheme", "kv", "ratio", "N", "solver_max_sweeps", "solver_relaxation",
+            "safety_factor", "neighbour_margin"]
+    df = df.sort_values(keys, ascending=[True, True, False, True, True, True, True, True],
+                        kind="stable")
+    return df[TABLE_COLUMNS].reset_index(drop=True)
 
 
 def run_flagged(ds: xr.Dataset) -> np.ndarray:
@@ -381,15 +540,23 @@ def run_flagged(ds: xr.Dataset) -> np.ndarray:
     return ds["flagged"].values.astype(bool)
 
 
-def runs_frame(ds: xr.Dataset) -> pd.DataFrame:
-    """Every run of the combined study as a table, with its case's numbers beside it."""
+def runs_frame(ds: xr.Dataset, scheme: Optional[str] = None) -> pd.DataFrame:
+    """Every run of the combined study as a table, with its case's numbers beside it; only
+    the runs of ``scheme`` where given."""
+    ds = _with_scheme(ds)
     df = pd.DataFrame({name: ds[name].values for name in ds.data_vars if ds[name].dims == ("run",)})
     df["flagged"] = run_flagged(ds)
     cases = cases_frame(ds)
-    for name in ("accuracy_limit", "accuracy_limit_upper", "reference_safety_factor"):
+    for name in ("accuracy_limit", "accuracy_limit_upper", "reference_safety_factor", "solver"):
         df[f"case_{name}"] = cases[name].values[df["case_index"].values]
-    return df
+    return df if scheme is None else df[df["scheme"] == scheme].reset_index(drop=True)
 
 
-def cases_frame(ds: xr.Dataset) -> pd.DataFrame:
-    return pd.DataFrame({name: ds[f"case_{name}"].values for name in CASE_ATTRS})
+def cases_frame(ds: xr.Dataset, scheme: Optional[str] = None) -> pd.DataFrame:
+    """The case numbers (:data:`CASE_ATTRS`, ``scheme`` and ``solver``), one row per case;
+    only the cases of ``scheme`` where given."""
+    df = pd.DataFrame({name: ds[f"case_{name}"].values for name in CASE_ATTRS})
+    n = len(df)
+    df["scheme"] = ds["case_scheme"].values if "case_scheme" in ds else np.full(n, "explicit")
+    df["solver"] = ds["case_solver"].values if "case_solver" in ds else np.full(n, "")
+    return df if scheme is None else df[df["scheme"] == scheme].reset_index(drop=True)

@@ -22,42 +22,65 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from ..checks import CHATTER_THRESHOLD
-from ..step_check import STEP_CHECK_CHATTER, STEP_CHECK_THRESHOLD
+from ..checks import CHATTER_THRESHOLD, SLIP_THRESHOLD
+from ..step_check import STEP_CHECK_CHATTER, STEP_CHECK_THRESHOLD, step_flag_value
 from ..variables import STUDY_WINDOW
-from .convergence import QUIET, TOLERANCE, runs_frame
+from .convergence import QUIET, SCHEMES, TOLERANCE, runs_frame
 
 # The runs a flag is judged on: every setting of the study, not its repeats (a margin run
 # agrees with its sweep run to round-off; a perturbed run measures a floor).
 JUDGED_KINDS = ("sweep", "bisection")
 
 
-def judged_runs(ds: xr.Dataset) -> pd.DataFrame:
-    """The runs of the study that a flag is judged on (:data:`JUDGED_KINDS`), with the
-    half-step check at every candidate window as columns ``<name>_w<window>``."""
+def judged_runs(ds: xr.Dataset, scheme: Optional[str] = None) -> pd.DataFrame:
+    """The runs of the study that a flag is judged on (:data:`JUDGED_KINDS`; only those of
+    ``scheme`` where given), with the half-step check at every candidate window as columns
+    ``<name>_w<window>`` and the experiments' flag as one value, ``flag_value``
+    (:func:`flag_values`)."""
     df = runs_frame(ds)
     if "window" in ds.coords:
         for name in STUDY_WINDOW:
             if name in ds:
                 for k, w in enumerate(ds["window"].values):
                     df[f"{name}_w{float(w):g}"] = ds[name].values[:, k]
-    # the experiments' flag as one value: the half-step change where the run chatters
-    # (0 where not), infinite above the limit
-    change = np.where(df["chatter"].values > STEP_CHECK_CHATTER, df["step_check_change"].values, 0.0)
-    df["flag_value"] = np.where(df["safety_factor"].values > 1.0, math.inf, change)
-    return df[df["kind"].isin(JUDGED_KINDS)].reset_index(drop=True)
+    df["flag_value"] = flag_values(df)
+    # the explicit rule applied to every run: what the implicit scheme's rule replaces
+    df["chattering_change"] = step_flag_value(df["step_check_change"].values, df["chatter"].values)
+    judged = df["kind"].isin(JUDGED_KINDS) & (True if scheme is None else df["scheme"] == scheme)
+    return df[judged].reset_index(drop=True)
 
 
-def indicators(ds: xr.Dataset) -> dict:
+def flag_values(df: pd.DataFrame) -> np.ndarray:
+    """The experiments' flag (floedem.flags.is_flagged) of each run as one value, flagged
+    above :data:`STEP_CHECK_THRESHOLD`: the half-step change as its scheme's rule judges it
+    (:func:`floedem.step_check.step_flag_value`), infinite above the stable limit (safety
+    factor above 1) and, for the implicit scheme, where its slip reversals flag it
+    (:data:`floedem.checks.SLIP_THRESHOLD`)."""
+    out = np.zeros(len(df))
+    for scheme in SCHEMES:
+        at = df["scheme"].values == scheme
+        out[at] = step_flag_value(df["step_check_change"].values[at], df["chatter"].values[at],
+                                  scheme)
+    slipping = (df["scheme"].values == "implicit") & (df["slip"].values > SLIP_THRESHOLD)
+    return np.where((df["safety_factor"].values > 1.0) | slipping, math.inf, out)
+
+
+def indicators(ds: xr.Dataset, scheme: Optional[str] = None) -> dict:
     """Candidate indicators of a step past its accuracy limit, each a column of
     :func:`judged_runs` flagged where it exceeds a threshold: ``chatter`` (the statistic of
     :func:`check_chatter`), ``step_check`` (the experiment's own half-step check,
     ``step_check_change``), the half-step check's stress change (``step_change``), failing
     fraction change (``failing_change``) and kinetic-energy change (``kinetic_change``) at
     each candidate window (``_w<window>``, of an interval), and the ``safety_factor`` itself
-    (the step against the oscillator limit of eq. 10). Returns name -> (column, description)."""
+    (the step against the oscillator limit of eq. 10), and for the implicit scheme ``slip``
+    (its slip statistic, :func:`floedem.checks.slip_statistic`) and the explicit scheme's
+    rule applied to it (``chattering_step_check``). Returns name -> (column, description)."""
     out = {"chatter": ("chatter", "largest chatter fraction after the first interval"),
-           "step_check": ("step_check_change", "half-step check (the experiment's own window)")}
+           "step_check": ("step_check_change", "half-step check (the experiment's own window)"),
+           "chattering_step_check": ("chattering_change", "half-step check where the run "
+                                     "chatters (the explicit scheme's rule)"),
+           "slip": ("slip", "largest slip-reversal fraction after the first interval "
+                            "(implicit scheme)")}
     if "window" in ds.coords:
         for w in ds["window"].values:
             w = float(w)
@@ -67,9 +90,12 @@ def indicators(ds: xr.Dataset) -> dict:
                                              f"failing-fraction change at half the step, window {w:g}")
             out[f"kinetic_change_w{w:g}"] = (f"window_kinetic_change_w{w:g}",
                                              f"kinetic-energy change at half the step, window {w:g}")
+    if scheme == "explicit":  # no slip count, and the rule is its own ("flagged")
+        del out["slip"], out["chattering_step_check"]
     out["safety_factor"] = ("safety_factor", "safety factor (step over the limit of eq. 10)")
-    out["flagged"] = ("flag_value", "the experiments' flag: the half-step check where the run "
-                                    "chatters, or a safety factor above 1 (above_stable_limit)")
+    out["flagged"] = ("flag_value", "the experiments' flag (floedem.flags.is_flagged): the "
+                                    "half-step check by its scheme's rule, a safety factor above "
+                                    "1 (above_stable_limit) or, implicit, slip_flagged")
     return out
 
 
@@ -94,31 +120,39 @@ FLAG_QUALITY_THRESHOLDS = np.logspace(-8, 1, 73)
 
 def own_thresholds() -> dict:
     """The thresholds the experiments apply: indicator -> threshold."""
-    return {"chatter": CHATTER_THRESHOLD, "step_check": STEP_CHECK_THRESHOLD, "safety_factor": 1.0,
-            "flagged": STEP_CHECK_THRESHOLD}
+    return {"chatter": CHATTER_THRESHOLD, "step_check": STEP_CHECK_THRESHOLD,
+            "chattering_step_check": STEP_CHECK_THRESHOLD, "slip": SLIP_THRESHOLD,
+            "safety_factor": 1.0, "flagged": STEP_CHECK_THRESHOLD}
+
+
+FLAG_QUALITY_COLUMNS = ["indicator", "threshold", "missed", "false_flags", "n_high", "n_quiet",
+                        "own", "scheme"]
 
 
 def flag_quality(ds: xr.Dataset, thresholds: Optional[Sequence[float]] = None) -> pd.DataFrame:
-    """results/tables/flag_quality.csv: for every candidate indicator (:func:`indicators`)
-    and threshold, the misses among the judged runs past the tolerance and the false flags
-    among those under :data:`QUIET` (:func:`separation`, on ``rel_error``: the mean and
-    deviatoric errors, both relative to the reference's mean stress). ``own`` marks the
-    thresholds the experiments apply (:func:`own_thresholds`)."""
-    df = judged_runs(ds)
+    """results/tables/flag_quality.csv: per scheme of the study (``scheme``), for every
+    candidate indicator (:func:`indicators`) and threshold, the misses among the judged runs
+    past the tolerance and the false flags among those under :data:`QUIET`
+    (:func:`separation`, on ``rel_error``: the mean and deviatoric errors, both relative to
+    the reference's mean stress). ``own`` marks the thresholds the experiments apply
+    (:func:`own_thresholds`)."""
+    runs = judged_runs(ds)
     grid = np.asarray(FLAG_QUALITY_THRESHOLDS if thresholds is None else thresholds, dtype=float)
     own = own_thresholds()
     rows = []
-    for name, (column, _) in indicators(ds).items():
-        values = df[column].values
-        ts = sorted(set(grid.tolist()) | ({own[name]} if name in own else set()))
-        for t in ts:
-            rows.append(dict(indicator=name, **separation(df["rel_error"].values, values, t),
-                             own=int(name in own and t == own[name])))
-    return pd.DataFrame(rows, columns=["indicator", "threshold", "missed", "false_flags", "n_high",
-                                       "n_quiet", "own"])
+    for scheme in (s for s in SCHEMES if (runs["scheme"] == s).any()):
+        df = runs[runs["scheme"] == scheme]
+        for name, (column, _) in indicators(ds, scheme).items():
+            values = df[column].values
+            ts = sorted(set(grid.tolist()) | ({own[name]} if name in own else set()))
+            for t in ts:
+                rows.append(dict(indicator=name, **separation(df["rel_error"].values, values, t),
+                                 own=int(name in own and t == own[name]), scheme=scheme))
+    return pd.DataFrame(rows, columns=FLAG_QUALITY_COLUMNS)
 
 
-def flag_summary(ds: xr.Dataset, name: str, column: str, threshold: float) -> dict:
+def flag_summary(ds: xr.Dataset, name: str, column: str, threshold: float,
+                 scheme: str = "explicit") -> dict:
     """One flag on the judged runs, as columns ``<name>_*`` of the stability table: the
     threshold, the misses and false flags (:func:`separation`), the false flags under
     :data:`QUIET` among the runs below their case's accuracy limit (the bisected crossing of
@@ -126,8 +160,9 @@ def flag_summary(ds: xr.Dataset, name: str, column: str, threshold: float) -> di
     runs and the smallest among the runs past the tolerance (a gap where the first is the
     smaller), the largest error of an unflagged run, and the smallest relative error of the
     failing fraction among the false flags (``false_flags_failing_min``: above a few percent,
-    every false flag is past the onset, where the failing fraction is wrong)."""
-    df = judged_runs(ds)
+    every false flag is past the onset, where the failing fraction is wrong). On the runs of
+    ``scheme``."""
+    df = judged_runs(ds, scheme)
     err, v = df["rel_error"].values, df[column].values
     upper = df["case_accuracy_limit_upper"].values
     below = ~(np.isfinite(upper) & (df["safety_factor"].values >= upper * (1 - 1e-12)))

@@ -303,8 +303,8 @@ def stability_table(study: xr.Dataset, stab: xr.Dataset, defaults: dict) -> pd.D
     (experiments.timing). Every kv's study runs past the limits on purpose: ``flagged`` says
     whether a run at the configured safety factor is flagged, ``n_flagged_runs`` how many of
     the kv's runs are (perturbed runs left out)."""
-    df = runs_frame(study)
-    cases = cases_frame(study)
+    df = runs_frame(study, "explicit")  # the explicit scheme's limits (eq. 10)
+    cases = cases_frame(study, "explicit")
     main_n = int(study.attrs["main_N"])
     margin = float(study.attrs["neighbour_margin"])
     sep = {**chatter_separation(study),
