@@ -67,6 +67,28 @@ def write(runs, folder):
     return paths
 
 
+def test_the_implicit_rule_reads_the_half_step_check_not_the_slip_flag():
+    implicit = dict(scheme="implicit", step_check=1, chatter_flagged=0, above_stable_limit=0)
+    # the half-step check ran: it decides, and slip reversals alone do not flag
+    assert not flags.is_flagged({**implicit, "slip_flagged": 1, "step_check_flagged": 0})
+    assert flags.is_flagged({**implicit, "slip_flagged": 0, "step_check_flagged": 1})
+    assert flags.is_flagged({**implicit, "above_stable_limit": 1, "step_check_flagged": 0})
+    # without the check, the slip flag is the implicit scheme's sign (as chatter is the
+    # explicit one's)
+    assert flags.is_flagged({**implicit, "step_check": 0, "slip_flagged": 1})
+    assert not flags.is_flagged({**implicit, "step_check": 0, "slip_flagged": 0})
+    # the explicit rule is unchanged
+    explicit = dict(step_check=1, step_check_flagged=0, chatter_flagged=1, above_stable_limit=0)
+    assert not flags.is_flagged(explicit)
+    assert flags.is_flagged({**explicit, "step_check": 0})
+    assert flags.is_flagged({**explicit, "step_check_flagged": 1})
+    run = flags.FlaggedRun("x.nc", 2000.0, -1.0, "x", 1, 0.8, 0.0, slip_flagged=1,
+                           step_checked=1)
+    assert not run.flagged and "slip" not in run.describe()
+    run = flags.FlaggedRun("x.nc", 2000.0, -1.0, "x", 1, 0.8, 0.0, slip_flagged=1)
+    assert run.flagged and "slip_flagged = 1" in run.describe()
+
+
 def test_an_experiment_is_flagged_by_either_flag():
     ds = make_experiment(1.0, 0.5)
     assert not flags.is_flagged(ds.attrs)  # files without the flags: not flagged
@@ -627,3 +649,51 @@ def test_the_study_tables_say_which_runs_are_flagged_and_never_refuse(small_stag
     want += [(max(e, _FLOOR), max(c, 1e-9)) for e, c in zip(bad["rel_error"],
                                                              bad["step_check_change"])]
     assert same_points(marks(drawn[-1]), want)
+
+
+def test_the_implicit_scheme_in_the_study_against_the_explicit_reference(small_stages, drawn,
+                                                                        tmp_path):
+    """A tiny real study: the explicit case, then the implicit scheme at two safety factors
+    against its reference; the table keeps the explicit rows and marks the scheme."""
+    from floedem.checks import ChatterWarning
+    from floedem.plots.convergence import plot_runtime_vs_error
+    from floedem.step_check import STEP_CHECK_THRESHOLD
+    from floedem.studies import convergence as cv, flag_quality as fq
+
+    base = dict(mu=0.5, kv=100.0, e_c=0.02, e_v=-0.02, orientation="x", duration=0.004,
+                interval=0.002, margin=0.1, ks=2.5e5, pstar=PSTAR)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ChatterWarning)
+        case = cv.run_case(small_stages["relax"], base,
+                           cv.CaseSettings(safety_factors=(0.05, 0.2, 2.0)))
+    settings = cv.ImplicitSettings(safety_factors=(0.5, 1.5), max_sweeps=5, relaxation=1.0)
+    imp = cv.run_implicit_case(small_stages["relax"], base, settings, case)
+    assert imp.attrs["scheme"] == "implicit" and imp.attrs["solver"] == "5 sweeps, omega 1"
+    assert set(imp["scheme"].values) == {"implicit"}
+    assert (imp["solver_max_sweeps"].values == 5).all()
+    assert (imp["solver_sweeps_mean"].values <= 5).all()
+    # measured against the explicit case's reference run (safety factor 0.05)
+    ref = cv.reference_run(case)
+    p_ref = 0.5 * (ref["sigma_c"] + ref["sigma_v"])
+    p = 0.5 * (imp["sigma_c"].values + imp["sigma_v"].values)
+    np.testing.assert_allclose(imp["rel_error_mean"].values, np.abs(p - p_ref) / abs(p_ref))
+    assert imp.attrs["reference_safety_factor"] == 0.05
+    # its flags by the implicit rule: the half-step change alone, or above the stable limit
+    change, sf = imp["step_check_change"].values, imp["safety_factor"].values
+    np.testing.assert_array_equal(imp["step_check_flagged"].values, change > STEP_CHECK_THRESHOLD)
+    np.testing.assert_array_equal(imp["flagged"].values.astype(bool),
+                                  (change > STEP_CHECK_THRESHOLD) | (sf > 1))
+    assert imp["flagged"].values[sf == 1.5].all()
+    with pytest.raises(ValueError, match="ratio"):
+        cv.run_implicit_case(small_stages["relax"], dict(base, e_v=0.0), settings, case)
+    alone = cv.table(cv.combine([case], int(case.attrs["N"])))
+    both = cv.combine([case, imp], int(case.attrs["N"]))
+    t = cv.table(both)
+    pd.testing.assert_frame_equal(t[t.scheme == "explicit"].reset_index(drop=True), alone)
+    assert list(t[t.scheme == "implicit"].safety_factor) == [0.5, 1.5]
+    q = fq.flag_quality(both)
+    assert set(q.scheme) == {"explicit", "implicit"}
+    drawn.clear()
+    plot_runtime_vs_error(both, tmp_path / "runtime_vs_error.png")
+    labels = [line.get_label() for line in drawn[-1].axes[0].get_lines()]
+    assert "implicit $k_v$ = 100, 5 sweeps, omega 1" in labels

@@ -224,13 +224,24 @@ def test_separation_counts_a_known_frame():
     assert (s["missed"], s["false_flags"]) == (2, 0)
 
 
-def synthetic_case(kv, n, rows, windows=(1.0, 0.2)):
-    """One case dataset as floedem.studies.convergence.run_case writes it, from rows of (kind,
-    safety factor, rel_error, chatter, step_check_change); the window changes are the step
-    check's times the window (known values)."""
+def synthetic_case(kv, n, rows, windows=(1.0, 0.2), scheme="explicit", slip=None):
+    """One case dataset as floedem.studies.convergence.run_case (or, ``scheme="implicit"``,
+    run_implicit_case) writes it, from rows of (kind, safety factor, rel_error, chatter,
+    step_check_change), with ``slip`` the slip statistic of each row (default 0); the window
+    changes are the step check's times the window (known values)."""
     k = len(rows)
-    data = {name: ("run", np.zeros(k)) for name in variables.STUDY_RUN if name != "kind"}
+    data = {name: ("run", np.zeros(k)) for name in variables.STUDY_RUN if name not in cv.TEXT}
     data["kind"] = ("run", np.array([r[0] for r in rows]))
+    data["scheme"] = ("run", np.full(k, scheme))
+    solver = dict(solver_max_sweeps=5, solver_relaxation=1.0, solver_tolerance=1e-3,
+                  solver_sweeps_mean=5.0, solver_residual_max=0.1)
+    for name, value in solver.items():
+        if scheme == "implicit" or name == "solver_max_sweeps":
+            data[name] = ("run", np.full(k, value if scheme == "implicit" else 0))
+        else:
+            data[name] = ("run", np.full(k, math.nan))
+    if slip is not None:
+        data["slip"] = ("run", np.array(slip, dtype=float))
     data["safety_factor"] = ("run", np.array([r[1] for r in rows], dtype=float))
     data["rel_error"] = ("run", np.array([r[2] for r in rows], dtype=float))
     data["chatter"] = ("run", np.array([r[3] for r in rows], dtype=float))
@@ -244,12 +255,17 @@ def synthetic_case(kv, n, rows, windows=(1.0, 0.2)):
     attrs.update(kv=kv, N=n, accuracy_limit=0.3, accuracy_limit_upper=0.4, mu=0.5, e_c=0.02,
                  orientation="x", seed=1, neighbour_margin=0.1, tolerance=0.01,
                  perturbation_safety_factor=0.2, bisection_steps=0,
-                 perturbations=np.array([1e-6]))
+                 perturbations=np.array([1e-6]), scheme=scheme,
+                 solver="5 sweeps, omega 1" if scheme == "implicit" else "")
     ds.attrs.update(attrs)
     return ds
 
 
 def synthetic_study():
+    return cv.combine(synthetic_study_cases(), 1000)
+
+
+def synthetic_study_cases():
     a = synthetic_case(100.0, 1000, [
         ("sweep", 0.1, 0.0, 1e-8, 1e-6),
         ("sweep", 0.2, 0.001, 1e-6, 0.05),     # quiet, a change without chatter: not the flag
@@ -264,7 +280,7 @@ def synthetic_study():
         ("sweep", 1.0, 0.003, 0.2, 2e-2),        # quiet past the limit: both flag it
         ("sweep", 2.0, 0.007, 0.3, 3e-2),        # neither quiet nor high
     ])
-    return cv.combine([a, b], 1000)
+    return [a, b]
 
 
 def test_flag_quality_on_a_synthetic_study():
@@ -288,7 +304,8 @@ def test_flag_quality_on_a_synthetic_study():
     sf = row("safety_factor", 1.0)
     assert (sf.missed, sf.false_flags, sf.own) == (2, 0, 1)
     assert list(t.columns) == ["indicator", "threshold", "missed", "false_flags", "n_high",
-                               "n_quiet", "own"]
+                               "n_quiet", "own", "scheme"]
+    assert set(t.scheme) == {"explicit"} and "slip" not in set(t.indicator)
 
 
 def test_flag_summary_of_a_synthetic_study():
@@ -300,6 +317,98 @@ def test_flag_summary_of_a_synthetic_study():
     assert s["step_check_high_min"] == pytest.approx(4e-3)
     assert s["step_check_gap"] == 0
     assert s["step_check_unflagged_max_error"] == pytest.approx(0.004)
+
+
+def synthetic_implicit_case(ratio=-1.0):
+    """An implicit case of kv = 2000 with known errors, changes and slip statistics (rows of
+    synthetic_case): quiet runs that chatter with changes around the explicit threshold, and
+    runs past the tolerance that slip."""
+    ds = synthetic_case(2000.0, 1000, [
+        ("sweep", 0.2, 0.0005, 1e-3, 6e-3),   # quiet, chatters, change above 5e-3
+        ("sweep", 0.5, 0.002, 1e-3, 2e-3),    # quiet
+        ("sweep", 0.7, 0.004, 2e-3, 8e-3),    # quiet, change above 5e-3
+        ("sweep", 1.0, 0.02, 3e-3, 4e-3),     # high: slips
+        ("sweep", 1.5, 0.05, 1e-2, 1e-2),     # high, above the stable limit
+    ], scheme="implicit", slip=[0.0, 1e-5, 2e-4, 5e-3, 0.1])
+    ds.attrs["ratio"] = ratio
+    return ds
+
+
+def test_the_table_gains_the_scheme_and_keeps_the_explicit_rows():
+    a = synthetic_case(100.0, 1000, [("sweep", 0.1, 0.0, 0.0, 1e-6), ("sweep", 0.5, 0.02, 1e-2, 1e-2)])
+    b = synthetic_case(2000.0, 1000, [("sweep", 0.1, 0.0, 0.0, 1e-7), ("sweep", 1.0, 0.003, 0.2, 2e-2)])
+    explicit = cv.table(cv.combine([a, b], 1000))
+    both = cv.table(cv.combine([a, b, synthetic_implicit_case()], 1000))
+    assert list(both.columns) == cv.TABLE_COLUMNS
+    assert list(both.columns[:12]) == ["kv", "ratio", "N", "safety_factor", "neighbour_margin",
+                                       "wall_s", "steps", "rel_error_mean", "rel_error_dev",
+                                       "rel_error", "step_check_change", "flagged"]
+    assert list(both.scheme) == ["explicit"] * 4 + ["implicit"] * 5  # the explicit rows first
+    pd.testing.assert_frame_equal(both.iloc[:4], explicit)           # and unchanged
+    assert both.solver_max_sweeps.iloc[:4].isna().all()
+    assert both.solver_relaxation.iloc[:4].isna().all()
+    imp = both.iloc[4:]
+    assert list(imp.safety_factor) == [0.2, 0.5, 0.7, 1.0, 1.5]
+    # an older case file (before the scheme) reads as explicit
+    old = a.drop_vars(["scheme", "slip", "solver_max_sweeps", *cv.SOLVER_NUMBERS])
+    old.attrs.pop("scheme")
+    pd.testing.assert_frame_equal(cv.table(cv.combine([old], 1000)), cv.table(cv.combine([a], 1000)))
+
+
+def test_runs_and_cases_of_one_scheme():
+    ds = cv.combine([synthetic_case(100.0, 1000, [("sweep", 0.1, 0.0, 0.0, 1e-6)]),
+                     synthetic_implicit_case()], 1000)
+    assert set(cv.runs_frame(ds).scheme) == {"explicit", "implicit"}
+    assert len(cv.runs_frame(ds, "implicit")) == 5 and len(cv.runs_frame(ds, "explicit")) == 1
+    cases = cv.cases_frame(ds)
+    assert list(cases.scheme) == ["explicit", "implicit"]
+    assert list(cases.solver) == ["", "5 sweeps, omega 1"]
+    assert list(cv.cases_frame(ds, "implicit").kv) == [2000.0]
+
+
+def test_flag_quality_per_scheme():
+    study = cv.combine([*(synthetic_study_cases()), synthetic_implicit_case()], 1000)
+    t = fq.flag_quality(study, thresholds=[1e-9, 1e-3])
+    assert list(dict.fromkeys(t.scheme)) == ["explicit", "implicit"]
+    # the explicit rows are those of the explicit study alone
+    alone = fq.flag_quality(synthetic_study(), thresholds=[1e-9, 1e-3])
+    pd.testing.assert_frame_equal(t[t.scheme == "explicit"].reset_index(drop=True), alone)
+    imp = t[t.scheme == "implicit"]
+    row = lambda name, thr: imp[(imp.indicator == name) & np.isclose(imp.threshold, thr)].iloc[0]  # noqa: E731
+    # judged on the implicit runs alone: 2 past 1%, 3 under 0.5%
+    for name in ("chatter", "slip", "step_check", "chattering_step_check", "flagged"):
+        assert (row(name, 1e-9).n_high, row(name, 1e-9).n_quiet) == (2, 3), name
+    # the explicit rule applied to the implicit runs: 2 false flags (0.2 and 0.7), and 1.0
+    # (a change of 4e-3) missed
+    r = row("chattering_step_check", sc.STEP_CHECK_THRESHOLD)
+    assert (r.missed, r.false_flags, r.own) == (1, 2, 1)
+    # slip reversals at their threshold (1e-3): no miss, no false flag
+    r = row("slip", 1e-3)
+    assert (r.missed, r.false_flags, r.own) == (0, 0, 1)
+    r = row("slip", 1e-9)
+    assert (r.missed, r.false_flags) == (0, 2)
+    # the experiments' flag, by the implicit rule: the change alone above 5e-3 (0.2, 0.7
+    # flagged while quiet; 1.0 missed at a change of 4e-3), or above the stable limit (1.5)
+    r = row("flagged", sc.STEP_CHECK_THRESHOLD)
+    assert (r.missed, r.false_flags, r.own) == (1, 2, 1)
+    judged = fq.judged_runs(study, "implicit")
+    assert list(judged.flag_value) == [6e-3, 2e-3, 8e-3, 4e-3, math.inf]
+
+
+def test_the_half_step_rule_per_scheme():
+    # explicit: the change counts only where the run chatters (unchanged)
+    assert sc.check_step(6e-3, 2e-4) and not sc.check_step(6e-3, 5e-5)
+    assert not sc.check_step(4e-3, 1.0)
+    # implicit: the change alone, whatever the chatter
+    assert sc.check_step(6e-3, 0.0, scheme="implicit")
+    assert sc.check_step(6e-3, 1.0, scheme="implicit")
+    assert not sc.check_step(4e-3, 1.0, scheme="implicit")
+    assert sc.check_step(math.inf, 0.0, scheme="implicit")  # a window that blew up
+    np.testing.assert_array_equal(sc.step_flag_value([1e-2, 1e-2], [0.0, 1.0]), [0.0, 1e-2])
+    np.testing.assert_array_equal(sc.step_flag_value([1e-2, 1e-2], [0.0, 1.0], "implicit"),
+                                  [1e-2, 1e-2])
+    with pytest.raises(ValueError, match="scheme"):
+        sc.check_step(1.0, 1.0, scheme="semi-implicit")
 
 
 def test_flag_quality_figure_is_drawn(tmp_path):
@@ -388,3 +497,62 @@ def test_a_failed_table_write_leaves_the_old_table(tmp_path, monkeypatch, script
         run_script(script, **job)
     assert table.read_text() == old
     assert sorted(p.name for p in table.parent.iterdir()) == ["table.csv"]
+
+
+# --------------------------------------------------------------------------------------
+# the config of the implicit cases (convergence.implicit)
+# --------------------------------------------------------------------------------------
+
+
+def _programme():
+    import yaml
+
+    root = Path(__file__).resolve().parents[1]
+    config = yaml.safe_load((root / "config" / "config.yaml").read_text())
+    schema = yaml.safe_load((root / "workflow" / "schemas" / "config.schema.yaml").read_text())
+    return config, schema
+
+
+def test_the_implicit_cases_of_the_config():
+    import jsonschema
+
+    from floedem import workflow_convergence as wc
+    from floedem.programme import check_programme
+
+    config, schema = _programme()
+    jsonschema.validate(config, schema)
+    check_programme(config)
+    imp = config["convergence"]["implicit"]
+    files = wc.implicit_case_files(config)
+    assert len(files) == len(imp["kv"]) * len(config["convergence"]["ratios"]) * len(imp["solvers"])
+    assert "results/benchmarks/convergence/implicit_kv2000_ratio-2.5_N1000_solver0.nc" in files
+    w = SimpleNamespace(kv="2000", ratio="-2.5", n="1000", solver="1")
+    assert wc.implicit_reference(config, w) == "results/benchmarks/convergence/kv2000_ratio-2.5_N1000.nc"
+    s = wc.implicit_settings(config, w)
+    assert (s["max_sweeps"], s["relaxation"]) == (5, 1.0)
+    cv.ImplicitSettings(**s).validate()
+    assert wc.case_base(config, w)["scheme"] == "explicit"  # the reference stays explicit
+    # an implicit kv without an explicit case to measure it against
+    bad = {**config, "convergence": {**config["convergence"], "implicit": {**imp, "kv": [25, 500]}}}
+    with pytest.raises(ValueError, match=r"convergence\.implicit\.kv\[1\]"):
+        check_programme(bad)
+    twice = {**imp, "solvers": [imp["solvers"][0], dict(imp["solvers"][0])]}
+    with pytest.raises(ValueError, match=r"convergence\.implicit\.solvers\[1\]"):
+        check_programme({**config, "convergence": {**config["convergence"], "implicit": twice}})
+    # a misspelled key is refused by the schema
+    typo = {**imp, "solver": imp["solvers"]}
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate({**config, "convergence": {**config["convergence"], "implicit": typo}},
+                            schema)
+    without = {k: v for k, v in config["convergence"].items() if k != "implicit"}
+    assert wc.implicit_case_files({**config, "convergence": without}) == []
+
+
+def test_implicit_settings_refuse_bad_values():
+    good = dict(safety_factors=(0.5, 1.0), max_sweeps=5, relaxation=1.0)
+    cv.ImplicitSettings(**good).validate()
+    for change, match in ((dict(max_sweeps=0), "max_sweeps"), (dict(relaxation=2.0), "relaxation"),
+                          (dict(solver_tolerance=-1.0), "solver_tolerance"),
+                          (dict(safety_factors=(0.5,)), "safety_factors")):
+        with pytest.raises(ValueError, match=match):
+            cv.ImplicitSettings(**{**good, **change}).validate()

@@ -5,17 +5,21 @@ An experiment is *flagged* (:func:`is_flagged`, its ``flagged`` attribute) when 
 flags that :func:`floedem.experiment.run_experiment` sets on it is 1:
 
 - ``step_check_flagged``: the half-step check (:mod:`floedem.step_check`) changed its
-  stresses by more than :data:`floedem.step_check.STEP_CHECK_THRESHOLD` in a run that
-  chatters: its step is past the accuracy limit, where the explicit scheme fails silently
-  (finite, plausible, wrong);
-- ``above_stable_limit``: its safety factor exceeds 1, the oscillator limit of eq. (10);
-- ``slip_flagged``: the implicit scheme's own flag, where an experiment ran with it (slip
-  reversals above ``floedem.checks.SLIP_THRESHOLD``); an absent flag is not set;
-- ``chatter_flagged`` (its chatter statistic, :func:`floedem.checks.chatter_statistic`,
-  above :data:`floedem.checks.CHATTER_THRESHOLD`) flags only an experiment that ran
-  without the half-step check (``step_check = 0``, and files written before it existed). It
-  is reported everywhere, since it says the failing fraction is off, but where the check ran
-  it cries wolf too often to stop a programme (docs/choices.md).
+  stresses by more than :data:`floedem.step_check.STEP_CHECK_THRESHOLD`, in a run that
+  chatters for the explicit scheme (:func:`floedem.step_check.check_step`, per scheme): its
+  step is past the accuracy limit, where the scheme fails silently (finite, plausible,
+  wrong);
+- ``above_stable_limit``: its safety factor exceeds 1, the oscillator limit of eq. (10)
+  (explicit) or of ``floedem.implicit_time_step`` (implicit);
+- ``chatter_flagged`` (explicit: its chatter statistic,
+  :func:`floedem.checks.chatter_statistic`, above :data:`floedem.checks.CHATTER_THRESHOLD`)
+  and ``slip_flagged`` (implicit: slip reversals above ``floedem.checks.SLIP_THRESHOLD``; an
+  absent flag is not set) flag only an experiment that ran without the half-step check
+  (``step_check = 0``, and files written before it existed). Both are reported everywhere,
+  since they say the failing fraction or the tangential forces are off, but where the check
+  ran they cry wolf too often to stop a programme: in the run-time-against-error study the
+  slip flag marks implicit runs at safety factors 0.7 to 1 whose errors are under 0.5%
+  (docs/implicit.md, "Run time against error"; docs/choices.md).
 
 By default every product refuses flagged experiments: :func:`check` raises one
 :class:`FlaggedRunsError` that lists them (file, kv, ratio, orientation, seed, each flag with
@@ -99,7 +103,7 @@ class FlaggedRun:
         if self.above_stable_limit:
             why.append(f"above_stable_limit = 1 (safety factor {self.safety_factor:g} > 1, "
                        "eq. (10))")
-        if self.slip_flagged:
+        if self.slip_flagged and not self.step_checked:
             why.append("slip_flagged = 1 (slip reversals above the implicit scheme's threshold, "
                        "floedem.checks.SLIP_THRESHOLD)")
         return (f"{self.source}: kv = {self.kv:g}, ratio = {self.ratio:g}, orientation "
@@ -108,9 +112,12 @@ class FlaggedRun:
 
 def _flagged(step_checked, step_check_flagged, chatter_flagged, above_stable_limit,
              slip_flagged) -> bool:
-    """The one rule: the half-step check where it ran, the chatter flag where it did not."""
-    step = step_check_flagged if step_checked else chatter_flagged
-    return bool(step or above_stable_limit or slip_flagged)
+    """The one rule, for both schemes: the half-step check where it ran (its rule per scheme,
+    :func:`floedem.step_check.check_step`), the chatter or slip flag where it did not (an
+    explicit experiment has no slip flag, an implicit one no chatter flag); and the stable
+    limit."""
+    step = step_check_flagged if step_checked else (chatter_flagged or slip_flagged)
+    return bool(step or above_stable_limit)
 
 
 def is_flagged(attrs: Mapping) -> bool:

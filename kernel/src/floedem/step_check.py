@@ -179,7 +179,9 @@ def step_flag_value(change, chatter, scheme: str = "explicit", chatter_min: Opti
     is this value above :data:`STEP_CHECK_THRESHOLD`.
 
     Explicit scheme: the change where the chatter statistic exceeds ``chatter_min`` (default
-    :data:`STEP_CHECK_CHATTER`), 0 elsewhere. Implicit scheme: IMPLICIT_RULE."""
+    :data:`STEP_CHECK_CHATTER`), 0 elsewhere. Implicit scheme: the change alone (its normal
+    force is stable at any step, so chatter says nothing there; see
+    :data:`STEP_CHECK_CHATTER`)."""
     if scheme not in ("explicit", "implicit"):
         raise ValueError(f"scheme must be 'explicit' or 'implicit', got {scheme!r}")
     change = np.asarray(change, dtype=float)
@@ -194,8 +196,8 @@ def check_step(change: float, chatter: float, threshold: Optional[float] = None,
     """True if the half-step check flags an experiment (:func:`step_flag_value` above
     ``threshold``, default :data:`STEP_CHECK_THRESHOLD`): for the explicit scheme, a
     ``step_check_change`` above it in an experiment whose chatter statistic exceeds
-    ``chatter_min`` (default :data:`STEP_CHECK_CHATTER`); for the implicit scheme
-    IMPLICIT_RULE_SHORT."""
+    ``chatter_min`` (default :data:`STEP_CHECK_CHATTER`); for the implicit scheme a
+    ``step_check_change`` above it, whatever the chatter."""
     threshold = STEP_CHECK_THRESHOLD if threshold is None else float(threshold)
     return bool(step_flag_value(change, chatter, scheme, chatter_min) > threshold)
 

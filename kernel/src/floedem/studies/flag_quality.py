@@ -54,15 +54,14 @@ def flag_values(df: pd.DataFrame) -> np.ndarray:
     """The experiments' flag (floedem.flags.is_flagged) of each run as one value, flagged
     above :data:`STEP_CHECK_THRESHOLD`: the half-step change as its scheme's rule judges it
     (:func:`floedem.step_check.step_flag_value`), infinite above the stable limit (safety
-    factor above 1) and, for the implicit scheme, where its slip reversals flag it
-    (:data:`floedem.checks.SLIP_THRESHOLD`)."""
+    factor above 1). Every run of the study has the half-step check, so neither the chatter
+    nor the slip flag counts (:func:`floedem.flags.is_flagged`)."""
     out = np.zeros(len(df))
     for scheme in SCHEMES:
         at = df["scheme"].values == scheme
         out[at] = step_flag_value(df["step_check_change"].values[at], df["chatter"].values[at],
                                   scheme)
-    slipping = (df["scheme"].values == "implicit") & (df["slip"].values > SLIP_THRESHOLD)
-    return np.where((df["safety_factor"].values > 1.0) | slipping, math.inf, out)
+    return np.where(df["safety_factor"].values > 1.0, math.inf, out)
 
 
 def indicators(ds: xr.Dataset, scheme: Optional[str] = None) -> dict:
