@@ -11,5 +11,5 @@ with job_log(snakemake.log[0]) as log:
     io.write_csv_atomic(table, snakemake.output.table)
     plot_flag_quality(table, snakemake.output.figure)
     for _, r in table[table.own == 1].iterrows():
-        log(f"{r.indicator} at {r.threshold:.3g}: missed {r.missed} of {r.n_high} runs past 1% "
+        log(f"{r.scheme}: {r.indicator} at {r.threshold:.3g}: missed {r.missed} of {r.n_high} runs past 1% "
             f"error, false flags on {r.false_flags} of {r.n_quiet} under 0.5%")

@@ -85,12 +85,31 @@ STEP_CHECK_THRESHOLD: float = 5.0e-3
 # shear's at kv = 25 and 100, 5% at kv = 2000): at kv = 2000 and a safety factor of 0.4 a
 # change of 1.1 at chatter 1.2e-5 and an error of 4.6% is not flagged; at 0.3 (error 1.3%)
 # the end state carries no stress and no check sees anything.
+#
+# The implicit scheme has no chatter condition (step_flag_value): its normal force is stable
+# at any step, and at its steps (25 us) a contact can open and close in one step, so chatter
+# is no sign of its limit. How its rule was chosen: the study's implicit cases (config
+# convergence.implicit: kv = 25, 100, 2000, the four ratios, safety factors 0.2 ... 1.5 of
+# floedem.implicit_time_step, 3 and 5 sweeps at omega 1 and up to 200 at omega 1.4; 216 runs,
+# 32 past 1% error, 153 under 0.5%, against the explicit references). The change alone
+# (with above_stable_limit) misses 2 and flags 5 (3.3%); the explicit rule, with the
+# chatter condition, misses 20 (at kv = 25 and 100 most implicit runs past 1% chatter
+# under 1e-4); slip reversals (floedem.checks.SLIP_THRESHOLD) miss the same 2 and flag
+# 32 (21%), since runs at 0.7 and 1 reverse slip at 1e-3 ... 3e-2 with errors under 0.5%; the
+# change or the slip reversals flag the same 32. Up to a safety factor of 0.7 the quiet runs
+# change by at most 4.4e-3 (kv = 2000, divergence, 3 sweeps, 0.2). The 5 false flags are
+# at 1 and 1.5, where the slip reversals (0.15 to 0.23) and the failing fraction (off by 2 to
+# 18%) say the run is past the limit and the stress error is small by coincidence; the 2
+# misses are kv = 100 in divergence at 0.2 (errors 1.7% and 2.0%, changes 2e-6 and 3e-5),
+# the chaos of that case: the explicit run from positions scaled by 1 + 1e-6 differs from
+# its twin by 1.1%, no step indicator can see it. Measured by `snakemake -j2 benchmarks`:
+# results/tables/flag_quality.csv (scheme implicit).
 STEP_CHECK_CHATTER: float = 1.0e-4
 
 
 class StepCheckWarning(UserWarning):
     """An experiment's stresses changed by more than :data:`STEP_CHECK_THRESHOLD` at half
-    its step, and it chattered: its time step is past the accuracy limit."""
+    its step (and, explicit, it chattered): its time step is past the accuracy limit."""
 
 
 def window_phase(phase: Phase, dt: float, dt_limit: float, steps: int,
@@ -210,7 +229,9 @@ def step_check_message(attrs: dict, threshold: Optional[float] = None) -> str:
             f"mu = {a.get('mu')}, N = {a.get('n_disks')}, safety factor {a.get('safety_factor')}: "
             f"at half the time step the stresses change by {a.get('step_check_change'):.3g} of "
             f"the mean stress, more than the threshold {threshold:.3g} "
-            f"(floedem.step_check.STEP_CHECK_THRESHOLD), and its contacts chatter "
-            f"(floedem.step_check.STEP_CHECK_CHATTER). The time step is past the accuracy "
+            f"(floedem.step_check.STEP_CHECK_THRESHOLD)"
+            + ("" if a.get("scheme") == "implicit" else ", and its contacts chatter "
+               "(floedem.step_check.STEP_CHECK_CHATTER)")
+            + f". The time step is past the accuracy "
             f"limit: the results are finite but wrong. Lower the safety factor "
             f"(results/tables/stability.csv).")

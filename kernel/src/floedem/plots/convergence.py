@@ -201,6 +201,7 @@ def plot_flag_quality(table, path) -> Path:
                title=title)
         if any(n in _LABELS or any(n.startswith(w) for w in wanted if w.endswith("_w"))
                for n in names):
-            ax.legend(fontsize=7, loc="center left", title="solid: false flags (error < 0.5%)\n"
-                      "dashed: missed (error > 1%)", title_fontsize=7)
+            ax.legend(fontsize=6, loc="lower left" if len(schemes) > 1 else "center left",
+                      title="solid: false flags (error < 0.5%)\ndashed: missed (error > 1%)"
+                      + ("\nthick, pale: implicit" if len(schemes) > 1 else ""), title_fontsize=6)
     return save(fig, path)[0]
