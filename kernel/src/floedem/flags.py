@@ -18,8 +18,9 @@ flags that :func:`floedem.experiment.run_experiment` sets on it is 1:
   (``step_check = 0``, and files written before it existed). Both are reported everywhere,
   since they say the failing fraction or the tangential forces are off, but where the check
   ran they cry wolf too often to stop a programme: in the run-time-against-error study the
-  slip flag marks implicit runs at safety factors 0.7 to 1 whose errors are under 0.5%
-  (docs/implicit.md, "Run time against error"; docs/choices.md).
+  slip flag marks 32 of the 153 implicit runs under 0.5% error, at safety factors 0.7 to 1.5
+  (docs/implicit.md, "The implicit scheme in the run-time-against-error study";
+  docs/choices.md).
 
 By default every product refuses flagged experiments: :func:`check` raises one
 :class:`FlaggedRunsError` that lists them (file, kv, ratio, orientation, seed, each flag with

@@ -93,8 +93,8 @@ STEP_CHECK_THRESHOLD: float = 5.0e-3
 # floedem.implicit_time_step, 3 and 5 sweeps at omega 1 and up to 200 at omega 1.4; 216 runs,
 # 32 past 1% error, 153 under 0.5%, against the explicit references). The change alone
 # (with above_stable_limit) misses 2 and flags 5 (3.3%); the explicit rule, with the
-# chatter condition, misses 20 (at kv = 25 and 100 most implicit runs past 1% chatter
-# under 1e-4); slip reversals (floedem.checks.SLIP_THRESHOLD) miss the same 2 and flag
+# chatter condition, misses 20 (20 of the 26 runs past 1% at kv = 25 and 100 chatter under
+# 1e-4); slip reversals (floedem.checks.SLIP_THRESHOLD) miss the same 2 and flag
 # 32 (21%), since runs at 0.7 and 1 reverse slip at 1e-3 ... 3e-2 with errors under 0.5%; the
 # change or the slip reversals flag the same 32. Up to a safety factor of 0.7 the quiet runs
 # change by at most 4.4e-3 (kv = 2000, divergence, 3 sweeps, 0.2). The 5 false flags are
