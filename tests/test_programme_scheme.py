@@ -196,6 +196,7 @@ def test_a_huge_kv_runs_with_the_implicit_scheme():
         config["sets"][section]["kv"] = [25, 100, 1e12]
     config["sets"]["divergence"]["kv"] = 1e12
     config["convergence"]["kv"] = [25, 100, 1e12]
+    config["convergence"]["implicit"]["kv"] = [25, 100, 1e12]
     programme.check_programme(config)
 
 
