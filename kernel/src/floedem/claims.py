@@ -532,8 +532,9 @@ def near_infinite_viscosity(dm: Optional[xr.Dataset]) -> list:
     return [_stat_row(f"kv{_fmt(k[-1])}_near_infinite_viscosity_limit", 8, says, quantity,
                       paired(last, first), unit="P*/m^2", uncertainty_from=PAIRED,
                       detail=(f"mean change kv {_fmt(k[0])} -> {_fmt(k[1])}: {first.mean():.4g}, "
-                              f"kv {_fmt(k[-2])} -> {_fmt(k[-1])}: {last.mean():.4g}; direct test "
-                              "needs a kv = infinity run (implicit solver), not yet available"),
+                              f"kv {_fmt(k[-2])} -> {_fmt(k[-1])}: {last.mean():.4g}; the direct test "
+                              "against the kv -> infinity limit: results/tables/"
+                              "kv_limit_claim.csv (snakemake -j2 limit)"),
                       flagged=_flagged(dm, (kv[k[0]], kv[k[1]], kv[k[-2]], kv[k[-1]])))]
 
 
