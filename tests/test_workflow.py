@@ -369,7 +369,10 @@ def test_no_run_of_the_full_programme_is_flagged(tmp_path):
         assert (row.duration, row.interval, row.safety_factor) == \
             (t["duration"], t["interval"], t["safety_factor"]), row.file
     assert all(t["safety_factor"] <= 1 for t in timing.values())  # never above_stable_limit
-    assert (record["chatter"] <= CHATTER_THRESHOLD).all()
+    # chatter is the explicit scheme's sign of a step past its limit, not the implicit one's
+    explicit = [timing[kv].get("scheme", "explicit") == "explicit" for kv in record["kv"]]
+    assert any(explicit) and (record["chatter"][explicit] <= CHATTER_THRESHOLD).all()
+    assert not record["step_check_flagged"].any()
     assert not (record["chatter_flagged"].any() or record["above_stable_limit"].any()
                 or record["flagged"].any())
 
