@@ -600,11 +600,12 @@ def test_the_calibration_and_sensitivity_figures_mark_flagged_variants(drawn, tm
 # the run-time-against-error and stability study: flagged runs are its point, never refused
 # --------------------------------------------------------------------------------------
 
-def test_the_study_tables_say_which_runs_are_flagged_and_never_refuse(small_stages, drawn,
-                                                                      tmp_path):
+@pytest.fixture(scope="module")
+def study_case(small_stages):
+    """One explicit case of the study on the small sample (kv = 100, pure shear, safety
+    factors 0.05, 0.2 and 2): its base parameters and its dataset."""
     from floedem.checks import ChatterWarning
-    from floedem.plots.convergence import _FLOOR, plot_runtime_vs_error
-    from floedem.studies import convergence as cv, stability as st
+    from floedem.studies import convergence as cv
 
     base = dict(mu=0.5, kv=100.0, e_c=0.02, e_v=-0.02, orientation="x", duration=0.004,
                 interval=0.002, margin=0.1, ks=2.5e5, pstar=PSTAR)
@@ -612,6 +613,15 @@ def test_the_study_tables_say_which_runs_are_flagged_and_never_refuse(small_stag
         warnings.simplefilter("ignore", ChatterWarning)
         case = cv.run_case(small_stages["relax"], base,
                            cv.CaseSettings(safety_factors=(0.05, 0.2, 2.0)))
+    return base, case
+
+
+def test_the_study_tables_say_which_runs_are_flagged_and_never_refuse(study_case, drawn,
+                                                                      tmp_path):
+    from floedem.plots.convergence import _FLOOR, plot_runtime_vs_error
+    from floedem.studies import convergence as cv, stability as st
+
+    base, case = study_case
     ds = cv.combine([case], main_n=int(case.attrs["N"]))
     runs = cv.runs_frame(ds)
     # independently of the recorded flags: the half-step check's thresholds and eq. (10)'s limit
@@ -651,21 +661,15 @@ def test_the_study_tables_say_which_runs_are_flagged_and_never_refuse(small_stag
     assert same_points(marks(drawn[-1]), want)
 
 
-def test_the_implicit_scheme_in_the_study_against_the_explicit_reference(small_stages, drawn,
-                                                                        tmp_path):
+def test_the_implicit_scheme_in_the_study_against_the_explicit_reference(
+        study_case, small_stages, drawn, tmp_path):
     """A tiny real study: the explicit case, then the implicit scheme at two safety factors
     against its reference; the table keeps the explicit rows and marks the scheme."""
-    from floedem.checks import ChatterWarning
     from floedem.plots.convergence import plot_runtime_vs_error
     from floedem.step_check import STEP_CHECK_THRESHOLD
     from floedem.studies import convergence as cv, flag_quality as fq
 
-    base = dict(mu=0.5, kv=100.0, e_c=0.02, e_v=-0.02, orientation="x", duration=0.004,
-                interval=0.002, margin=0.1, ks=2.5e5, pstar=PSTAR)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ChatterWarning)
-        case = cv.run_case(small_stages["relax"], base,
-                           cv.CaseSettings(safety_factors=(0.05, 0.2, 2.0)))
+    base, case = study_case
     settings = cv.ImplicitSettings(safety_factors=(0.5, 1.5), max_sweeps=5, relaxation=1.0)
     imp = cv.run_implicit_case(small_stages["relax"], base, settings, case)
     assert imp.attrs["scheme"] == "implicit" and imp.attrs["solver"] == "5 sweeps, omega 1"
