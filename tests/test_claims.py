@@ -387,7 +387,7 @@ def test_kv2000_near_infinite_viscosity(steps, expect):
          for s in SEEDS]
     assert x["value"] == pytest.approx(np.mean(d))
     assert x["verdict"] == expect
-    assert "kv = infinity" in x["paper_says"] and "kv = infinity" in x["detail"]
+    assert "kv = infinity" in x["paper_says"] and "kv_limit_claim.csv" in x["detail"]
 
 
 @pytest.mark.parametrize("step, expect", [(0.05, "holds"), (-0.05, "fails")])

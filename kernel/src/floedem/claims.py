@@ -517,9 +517,11 @@ def curve_change(yc: xr.Dataset, a: str, b: str) -> pd.Series:
 def near_infinite_viscosity(dm: Optional[xr.Dataset]) -> list:
     """Claim 8: the change of the curve over the last kv step (100 -> 2000) is smaller than
     over the first (25 -> 100): per seed, the first change minus the last, claimed positive.
-    A direct test needs a kv = infinity run (the implicit-solver work)."""
+    The direct test, against the extrapolated kv -> infinity limit of the implicit scheme, is
+    :func:`floedem.studies.limit.claim_row` (``snakemake -j2 limit``)."""
     says = ("the kv = 2000 curve is close to the infinite-viscosity limit (argued: the "
-            "100 -> 2000 change is small against 25 -> 100; a direct test needs a kv = infinity run)")
+            "100 -> 2000 change is small against 25 -> 100; tested directly against the "
+            "kv = infinity limit by snakemake -j2 limit)")
     quantity = ("per-seed rms distance between points of equal ratio over the first kv step "
                 "minus that over the last")
     kv = _curves_by_value(dm)
