@@ -357,22 +357,28 @@ def open_dataset(path) -> "xr.Dataset":
     ds.attrs.pop(ATTRIBUTES_CHECKSUM, None)
     # A damaged chunk index reads as chunks never written, which HDF5 fills with the fill
     # value (NaN) without any checksum to fail; floedem writes no NaN where it does not say so.
-    for name, var in ds.variables.items():
-        if (var.dtype.kind == "f" and var.attrs.get("missing") != "allowed"
-                and not np.all(np.isfinite(var.values))):
-            raise DamagedFileError(f"{path}: damaged file: variable {name!r} reads non-finite "
-                                   "values where none were written; rebuild it")
+    bad = [name for name, a in _finite_required(ds).items() if not np.all(np.isfinite(a))]
+    if bad:
+        raise DamagedFileError(f"{path}: damaged file: variable {bad[0]!r} reads non-finite "
+                               "values where none were written; rebuild it")
     # (xarray keeps no encoding for index coordinates: judged by the other variables)
     _warn_unchecked(path, [name for name, var in ds.variables.items()
                            if var.ndim and var.encoding.get("fletcher32") is False])
     return ds
 
 
+def _finite_required(ds: "xr.Dataset") -> dict:
+    """name -> values of every floating-point variable of ``ds``, coordinates included, that
+    must be finite: all but those declared ``missing="allowed"``. The rule of writing
+    (:func:`assert_finite`) and of reading (:func:`open_dataset`)."""
+    return {name: var.values for name, var in ds.variables.items()
+            if var.dtype.kind == "f" and var.attrs.get("missing") != "allowed"}
+
+
 def assert_finite(ds: "xr.Dataset") -> None:
     """No NaN or infinity is ever written to disk (NaN placeholders are declared per variable
     with the attribute ``missing="allowed"``)."""
-    _check_finite({name: var.values for name, var in ds.data_vars.items()
-                   if var.attrs.get("missing") != "allowed"}, "variable")
+    _check_finite(_finite_required(ds), "variable")
 
 
 def _check_finite(arrays: dict, what: str) -> None:
