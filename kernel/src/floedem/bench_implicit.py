@@ -1,4 +1,4 @@
-"""The implicit scheme's benchmark (issue 13): ``python -m floedem.bench_implicit``.
+"""The implicit scheme's benchmark (docs/implicit.md): ``python -m floedem.bench_implicit``.
 
 One relaxed sample (``floedem.samples.prepare``, N disks, mu, seed) runs each kv and
 strain-rate ratio twice: with the implicit scheme at the given step and solver settings, and

@@ -1,0 +1,98 @@
+"""Every kv = 2000 run of the programme with one scheme setting, one JSON line per run: how the
+kv = 2000 default was chosen (docs/implicit.md, "The programme's defaults").
+
+    python kernel/tools/kv2000_settings.py SETTING --samples results/samples/relax --out runs.jsonl
+    python kernel/tools/kv2000_settings.py --compare runs_implicit.jsonl runs_explicit.jsonl
+
+SETTING is a name of :data:`SETTINGS`. The runs are the damping set's sweep and the divergence
+set's rates (mu = 0.5, e_c = 0.02, 0.03 s, both orientations, seeds 1-3, N = 1000) from the
+programme's relaxed samples (``snakemake -j2`` makes them). ``--compare`` prints, for the first
+file against the second (the reference), the largest errors of the mean stress and of sigma1'
+(:func:`floedem.stress_error.rel_errors`), the runs past 1%, the flags and the largest
+half-step change.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import warnings
+
+import numpy as np
+
+IMPLICIT = dict(scheme="implicit", solver_tolerance=1e-3)
+SETTINGS = {
+    "explicit0.3": dict(safety_factor=0.3, step_check=False),
+    "explicit0.1": dict(safety_factor=0.1, step_check=False),
+    "implicit0.3": dict(IMPLICIT, safety_factor=0.3),  # Phase's solver defaults: the default
+    "implicit0.3_s5": dict(IMPLICIT, safety_factor=0.3, solver_max_sweeps=5,
+                           solver_relaxation=1.0, solver_fail_factor=math.inf),
+    "implicit0.6_s5": dict(IMPLICIT, safety_factor=0.6, solver_max_sweeps=5,
+                           solver_relaxation=1.0, solver_fail_factor=math.inf),
+}
+E_V = (0.02, 0.01, 0.005, 0.0, -0.01, -0.02, -0.03, -0.04, -0.05, -0.076, -0.10)
+
+
+def run(setting: str, samples: str, out: str) -> None:
+    from floedem import io
+    from floedem.analysis import yield_point
+    from floedem.checks import chatter_statistic
+    from floedem.experiment import Experiment, run_experiment
+
+    with open(out, "w") as f:
+        for seed in (1, 2, 3):
+            sample = io.read_sample(f"{samples}/mu0.5_N1000_seed{seed}.nc")
+            for e_v in E_V:
+                for orientation in ("x", "y"):
+                    exp = Experiment(mu=0.5, kv=2000.0, e_c=0.02, e_v=e_v,
+                                     orientation=orientation, duration=0.03, interval=0.002,
+                                     **SETTINGS[setting])
+                    with warnings.catch_warnings():
+                        warnings.simplefilter("ignore")
+                        ds = run_experiment(sample, exp)
+                    p, a = yield_point(ds), ds.attrs
+                    f.write(json.dumps(dict(
+                        seed=seed, e_v=e_v, orientation=orientation, sigma_c=float(p["sigma_c"]),
+                        sigma_v=float(p["sigma_v"]), steps=int(a["steps"]),
+                        kernel_s=float(a["wall_time_s"]), flagged=int(a["flagged"]),
+                        step_check_change=float(a.get("step_check_change", math.nan)),
+                        chatter=chatter_statistic(ds))) + "\n")
+
+
+def compare(runs: str, reference: str) -> str:
+    from floedem.stress_error import rel_errors
+
+    def load(path):
+        return {(r["seed"], r["e_v"], r["orientation"]): r for r in map(json.loads, open(path))}
+
+    a, b = load(runs), load(reference)
+    keys = sorted(set(a) & set(b))
+    mean, dev = rel_errors([a[k]["sigma_c"] for k in keys], [a[k]["sigma_v"] for k in keys],
+                           [b[k]["sigma_c"] for k in keys], [b[k]["sigma_v"] for k in keys])
+    err = np.maximum(mean, dev)
+    return (f"{len(keys)} runs: largest error mean stress {100 * mean.max():.2f}%, sigma1' "
+            f"{100 * dev.max():.2f}%, past 1%: {int((err > 0.01).sum())}, flagged: "
+            f"{sum(a[k]['flagged'] for k in keys)}, largest half-step change "
+            f"{np.nanmax([a[k]['step_check_change'] for k in keys]):.4f}, kernel s per run "
+            f"{np.mean([a[k]['kernel_s'] for k in keys]):.2f}")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("setting", nargs="?", choices=sorted(SETTINGS))
+    ap.add_argument("--samples", default="results/samples/relax")
+    ap.add_argument("--out", default=None, help="JSON lines (default: <setting>.jsonl)")
+    ap.add_argument("--compare", nargs=2, metavar=("RUNS", "REFERENCE"))
+    args = ap.parse_args(argv)
+    if args.compare:
+        print(compare(*args.compare))
+    elif args.setting:
+        run(args.setting, args.samples, args.out or f"{args.setting}.jsonl")
+    else:
+        ap.error("give a setting or --compare")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
