@@ -1,7 +1,7 @@
 # floedem: reproduce Hopkins & Hibler (1991) and go beyond. `snakemake -j2` runs it all.
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import min_version, validate
-from floedem.programme import check_programme
+from floedem.workflow.programme import check_programme
 
 min_version("9.0")
 

@@ -7,7 +7,7 @@ constants:                    # docs/model.md section 7
   ks: 2.5e+5                  # N/m, tangential spring
   rho: 1.0                    # kg/m^2 (unit thickness)
 
-# Sample preparation (docs/model.md section 8); keys of floedem.samples.Preparation.
+# Sample preparation (docs/model.md section 8); keys of floedem.runs.samples.Preparation.
 preparation:
   n_disks: 1000               # (choice) N, docs/model.md section 2
   fill_area_fraction: 0.4     # (choice) loose random fill
@@ -44,7 +44,7 @@ experiments:
   margin: 0.1                 # (choice) neighbour-list skin over the mean diameter
   allow_flagged: false        # experiments whose time step is past its limit (chatter_flagged,
                               #   above_stable_limit) stop every product with an error naming
-                              #   them; true carries them, marked flagged (floedem.flags)
+                              #   them; true carries them, marked flagged (floedem.runs.flags)
   # per kv: duration and averaging interval (docs/model.md section 7), time-step safety factor
   # (choice, docs/choices.md: the fastest with stress error < 1% and chatter under a tenth of
   # the flag threshold, results/tables/runtime_vs_error.csv, results/tables/stability.csv),
@@ -95,7 +95,7 @@ calibration:                  # `snakemake -j2 calibrate` (docs/model.md section
 
 sensitivity:                  # `snakemake -j2 sensitivity`: the pure-shear sigma1' parts against
                               # each choice left open, one change at a time from the defaults
-                              # (results/tables/model_sensitivity.csv; floedem.sensitivity)
+                              # (results/tables/model_sensitivity.csv; floedem.studies.sensitivity)
   mu: 0.5
   kv: 100                     # timing: experiments.timing of this kv
   snapshots_per_interval: 4   # stress arm: contact-network snapshots per interval after the first

@@ -2,7 +2,7 @@
 
 import pytest
 
-from floedem import samples
+from floedem.runs import samples
 
 
 SMALL = dict(n_disks=100)
@@ -15,7 +15,7 @@ def small_prep():
 
 @pytest.fixture(scope="session")
 def small_stages(small_prep):
-    """fill, compact and relax stages (floedem.io.Sample) of one small sample (mu = 0.5,
+    """fill, compact and relax stages (floedem.data.io.Sample) of one small sample (mu = 0.5,
     seed 1)."""
     fill = samples.prepare_stage("fill", small_prep, 0.5, 1)
     compact = samples.prepare_stage("compact", small_prep, 0.5, 1, fill)

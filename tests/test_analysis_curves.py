@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from floedem import analysis as an, io
-from floedem.kernel import KERNEL_HASH
+from floedem import analysis as an
+from floedem.data import io
+from floedem.core import KERNEL_HASH
 from yield_data import E_C, PSTAR, RATIOS, ellipse_set, make_experiment
 
 

@@ -1,4 +1,4 @@
-"""floedem.liggghts (the adapter) and floedem.bench_liggghts (the comparison): the LIGGGHTS
+"""floedem.bench.liggghts (the adapter) and floedem.bench.vs_liggghts (the comparison): the LIGGGHTS
 data file and input script, the log and data-file readers on canned text, and (where
 ``liggghts`` is installed) a tiny real run of the case."""
 
@@ -7,8 +7,9 @@ import shutil
 import numpy as np
 import pytest
 
-from floedem import bench, bench_liggghts, liggghts as lg, samples
-from floedem.kernel import State
+from floedem.bench import kernel as bench, vs_liggghts as bench_liggghts, liggghts as lg
+from floedem.runs import samples
+from floedem.core import State
 
 LAW = lg.Contacts(kn=2.5e5, kt=2.5e5, cn=9.5, mu=0.5, skin=0.005)
 

@@ -11,10 +11,11 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from floedem import calibration as cal
-from floedem import io, samples
+from floedem.studies import calibration as cal
+from floedem.data import io
+from floedem.runs import samples
 from floedem.analysis import yield_point
-from floedem.experiment import Experiment, run_experiment
+from floedem.runs.experiment import Experiment, run_experiment
 
 TARGET = 6.9
 
@@ -203,7 +204,7 @@ def test_the_check_names_both_numbers_when_the_config_differs(tmp_path, caplog):
     with pytest.raises(ValueError, match=r"stop_pressure = 0\.06, but the calibration chose 0\.0407"):
         cal.check_calibration(table, 0.06)
     cal.check_calibration(table, 0.0407)  # the chosen value passes
-    with caplog.at_level(logging.INFO, logger="floedem.calibration"):
+    with caplog.at_level(logging.INFO, logger="floedem.studies.calibration"):
         cal.check_calibration(table, 0.06, enforce=False)
     assert any("not enforced" in m and "0.0407" in m and "0.06" in m for m in caplog.messages)
 

@@ -8,9 +8,9 @@ import sys
 import numpy as np
 import pytest
 
-from floedem import io
+from floedem.data import io
 from floedem.analysis import yield_point
-from floedem.experiment import Experiment, run_experiment
+from floedem.runs.experiment import Experiment, run_experiment
 
 SHORT = dict(duration=0.006, interval=0.002)
 
@@ -121,7 +121,8 @@ def test_atomic_write_leaves_nothing_on_failure(tmp_path, pure_shear, monkeypatc
 
 
 def test_runs_of_different_samples_assemble_into_one_curve(small_prep, small_stages):
-    from floedem import analysis, samples
+    from floedem import analysis
+    from floedem.runs import samples
     other = samples.prepare_stage("fill", small_prep, 0.5, 2)
     for stage in ("compact", "relax"):
         other = samples.prepare_stage(stage, small_prep, 0.5, 2, other)

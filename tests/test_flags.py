@@ -1,4 +1,4 @@
-"""Flagged experiments (floedem.flags): refused by default with one error that lists them and
+"""Flagged experiments (floedem.runs.flags): refused by default with one error that lists them and
 names the setting that fixes them; with the opt-in carried into the yield curves, the tables
 and the figures, marked. Synthetic experiments in the runner's layout, flagged by hand, so
 the expected marks are known by construction."""
@@ -11,7 +11,8 @@ import pandas as pd
 import pytest
 
 from floedem import analysis as an
-from floedem import flags, variables
+from floedem.runs import flags
+from floedem.data import variables
 from yield_data import PSTAR, ellipse_set, make_experiment
 
 TIMING = [{"kv": 25, "duration": 0.1, "interval": 0.02, "safety_factor": 0.3},
@@ -468,9 +469,9 @@ def test_figure1_of_a_flagged_snapshot_says_so(drawn, tmp_path):
 # --------------------------------------------------------------------------------------
 
 def test_a_calibration_variant_records_the_flags_of_each_of_its_runs(small_prep):
-    from floedem import calibration as cal
-    from floedem.checks import CHATTER_THRESHOLD, ChatterWarning
-    from floedem.experiment import Experiment
+    from floedem.studies import calibration as cal
+    from floedem.runs.checks import CHATTER_THRESHOLD, ChatterWarning
+    from floedem.runs.experiment import Experiment
 
     exp = Experiment(kv=100.0, duration=0.004, interval=0.002, safety_factor=2.0)
     with warnings.catch_warnings():
@@ -507,7 +508,7 @@ def calibration_variant(dev, flagged_runs=()):
 
 
 def test_the_calibration_refuses_flagged_variants_or_marks_them():
-    from floedem import calibration as cal
+    from floedem.studies import calibration as cal
 
     dev = [[6.8, 7.0], [6.7, 7.1]]
     variants = {"stop_pressure=0.03": calibration_variant(dev),
@@ -538,9 +539,9 @@ def test_the_calibration_refuses_flagged_variants_or_marks_them():
 
 
 def test_the_sensitivity_study_refuses_flagged_runs_or_marks_them(small_stages):
-    from floedem import sensitivity as sens
-    from floedem.checks import ChatterWarning
-    from floedem.experiment import Experiment
+    from floedem.studies import sensitivity as sens
+    from floedem.runs.checks import ChatterWarning
+    from floedem.runs.experiment import Experiment
 
     sample = small_stages["relax"]
     quiet = Experiment(kv=100.0, duration=0.006, interval=0.002, safety_factor=0.2)
@@ -604,7 +605,7 @@ def test_the_calibration_and_sensitivity_figures_mark_flagged_variants(drawn, tm
 def study_case(small_stages):
     """One explicit case of the study on the small sample (kv = 100, pure shear, safety
     factors 0.05, 0.2 and 2): its base parameters and its dataset."""
-    from floedem.checks import ChatterWarning
+    from floedem.runs.checks import ChatterWarning
     from floedem.studies import convergence as cv
 
     base = dict(mu=0.5, kv=100.0, e_c=0.02, e_v=-0.02, orientation="x", duration=0.004,
@@ -625,7 +626,7 @@ def test_the_study_tables_say_which_runs_are_flagged_and_never_refuse(study_case
     ds = cv.combine([case], main_n=int(case.attrs["N"]))
     runs = cv.runs_frame(ds)
     # independently of the recorded flags: the half-step check's thresholds and eq. (10)'s limit
-    from floedem.step_check import STEP_CHECK_CHATTER, STEP_CHECK_THRESHOLD
+    from floedem.runs.step_check import STEP_CHECK_CHATTER, STEP_CHECK_THRESHOLD
     expected = (((runs["step_check_change"] > STEP_CHECK_THRESHOLD)
                  & (runs["chatter"] > STEP_CHECK_CHATTER)) | (runs["safety_factor"] > 1))
     assert expected.any() and not expected.all()
@@ -666,7 +667,7 @@ def test_the_implicit_scheme_in_the_study_against_the_explicit_reference(
     """A tiny real study: the explicit case, then the implicit scheme at two safety factors
     against its reference; the table keeps the explicit rows and marks the scheme."""
     from floedem.plots.convergence import plot_runtime_vs_error
-    from floedem.step_check import STEP_CHECK_THRESHOLD
+    from floedem.runs.step_check import STEP_CHECK_THRESHOLD
     from floedem.studies import convergence as cv, flag_quality as fq
 
     base, case = study_case

@@ -22,8 +22,8 @@ import pytest
 import kernel_samples as samples
 from floedem import InstabilityError, Phase, State, _kernel, run_phase, time_step
 from floedem.studies import stability as cv
-from floedem import samples as prep_samples
-from floedem.kernel import ENERGY_TOLERANCE
+from floedem.runs import samples as prep_samples
+from floedem.core import ENERGY_TOLERANCE
 from reference import Law, Reference
 
 KN = 2.5e5

@@ -16,9 +16,8 @@ import pytest
 
 import kernel_samples as samples
 import reference
-from floedem import (Phase, SolverError, State, _kernel, implicit_time_step, run_phase,
-                     time_step)
-from floedem.checks import SLIP_THRESHOLD, SlipWarning
+from floedem import Phase, SolverError, State, _kernel, implicit_time_step, run_phase, time_step
+from floedem.runs.checks import SLIP_THRESHOLD, SlipWarning
 
 PSTAR, D = 0.00625, samples.MEAN_D
 CONVERGED = dict(solver_tolerance=1e-13, solver_max_sweeps=100000)
@@ -391,7 +390,7 @@ def test_two_disk_tangential_oscillator_is_stable_up_to_the_rule(r):
 def test_the_slip_flag_fires_past_the_limit(small_stages):
     """An experiment far past the implicit limit is flagged (a SlipWarning and slip_flagged);
     one at the default safety factor is not."""
-    from floedem.experiment import Experiment, run_experiment
+    from floedem.runs.experiment import Experiment, run_experiment
 
     base = dict(kv=2000.0, duration=0.006, interval=0.002, scheme="implicit",
                 solver_tolerance=1e-3, solver_relaxation=1.5)
@@ -459,7 +458,8 @@ def test_snapshot_records_the_implicit_forces():
 
 
 def test_experiment_file_and_cli_record_the_scheme(small_stages, tmp_path):
-    from floedem import cli, io
+    from floedem import cli
+    from floedem.data import io
 
     sample = tmp_path / "relax.nc"
     io.write_sample(small_stages["relax"], sample)
@@ -488,7 +488,7 @@ def test_experiment_file_and_cli_record_the_scheme(small_stages, tmp_path):
 
 def test_the_warm_start_survives_a_sample_file(tmp_path):
     """State.fn is stored with the contact history, so a run continues bitwise from a file."""
-    from floedem import io
+    from floedem.data import io
 
     state = warm_state(3, 6, 6)
     phase = dense_phase(duration=2e-4, interval=2e-4)
@@ -505,7 +505,7 @@ def test_the_warm_start_survives_a_sample_file(tmp_path):
 
 def test_bench_implicit_reports_its_fields(capsys):
     """The benchmark's JSON (results/benchmarks/implicit.json) on a small, short case."""
-    from floedem import bench_implicit
+    from floedem.bench import implicit as bench_implicit
 
     assert bench_implicit.main(["--n", "100", "--duration", "0.004", "--ratio", "1"]) == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])

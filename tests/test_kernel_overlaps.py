@@ -10,7 +10,7 @@ import pytest
 import kernel_samples as samples
 import reference
 from floedem import Phase, _kernel, run_phase
-from floedem.experiment import Experiment, run_experiment
+from floedem.runs.experiment import Experiment, run_experiment
 
 CENSUS = ("overlaps", "unloaded_overlaps", "overlap_mean", "open_area", "open_area_fraction")
 SIMD = [p for p in _kernel.simd_paths() if p != "scalar"]

@@ -221,7 +221,7 @@ def test_every_phase_field_crosses_to_the_kernel_and_every_kernel_field_is_set()
     import dataclasses
 
     from floedem import _kernel
-    from floedem.kernel import KERNEL_FIELDS
+    from floedem.core import KERNEL_FIELDS
 
     assert set(KERNEL_FIELDS) == {f.name for f in dataclasses.fields(Phase)}
     targets = {t for ts in KERNEL_FIELDS.values() for t in ts}
@@ -231,7 +231,7 @@ def test_every_phase_field_crosses_to_the_kernel_and_every_kernel_field_is_set()
 def test_the_kernel_params_read_back_as_the_phase_gave_them():
     import dataclasses
 
-    from floedem.kernel import KERNEL_FIELDS, Stop, kernel_params, margin_length, time_step
+    from floedem.core import KERNEL_FIELDS, Stop, kernel_params, margin_length, time_step
 
     state = samples.dense(8, 8, seed=41)
     # every field away from its default, each to a value of its own
@@ -266,8 +266,8 @@ def test_the_kernel_params_read_back_as_the_phase_gave_them():
 
 def test_a_default_is_written_once():
     from floedem import CONSTANTS
-    from floedem.experiment import Experiment
-    from floedem.samples import Preparation
+    from floedem.runs.experiment import Experiment
+    from floedem.runs.samples import Preparation
 
     for record in (Phase(duration=1.0, interval=1.0), Experiment(), Preparation()):
         for name in ("ks", "pstar"):

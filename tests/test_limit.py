@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from floedem import samples
+from floedem.runs import samples
 from floedem.claims import verdict
 from floedem.studies import limit
 from floedem.studies.limit import LimitStudy, extrapolate
@@ -221,7 +221,7 @@ def test_the_implicit_stresses_at_kv_1e4_and_1e5_are_close(small_sweep):
 
 
 def test_the_products_have_their_columns_and_units(small_sweep, tmp_path):
-    from floedem import io
+    from floedem.data import io
 
     study, runs, long = small_sweep
     pts = limit.points(runs, study.pstar)

@@ -1,6 +1,6 @@
 """Every figure function writes a non-empty PNG of the expected size and a PDF beside it,
 from synthetic data in the layouts of the experiment, snapshot and yield-curve files; the
-figure table (floedem.plots.figures) names every figure, and draws each as the workflow does."""
+figure table (floedem.workflow.figures) names every figure, and draws each as the workflow does."""
 
 import sys
 from pathlib import Path
@@ -12,7 +12,7 @@ from PIL import Image
 
 from floedem import analysis as an
 from floedem import plots
-from floedem.plots.figures import FIGURES, made_by
+from floedem.workflow.figures import FIGURES, made_by
 
 sys.path.insert(0, str(Path(__file__).parent))
 from yield_data import PSTAR, ellipse_set, make_experiment  # noqa: E402
@@ -146,7 +146,8 @@ def test_figure_path_must_be_png(sets, tmp_path):
 def test_every_figure_of_the_table_is_drawn_by_an_exported_function():
     for name, f in FIGURES.items():
         assert f.name == name and f.path == f"results/figures/{name}.png"
-        assert getattr(plots, f.plot.__name__) is f.plot, name
+        fn = plots.plot_function(f)
+        assert getattr(plots, fn.__name__) is fn, name
         assert f.caption.endswith(".") and "\n" not in f.caption, name
         assert f.size is None or plots.FIGSIZE[name] == f.size
 
@@ -162,9 +163,9 @@ def test_the_programme_figures_are_the_rules_figures():
 def test_the_table_draws_each_programme_figure(sets, tmp_path, name):
     """As workflow/scripts/figure.py does: loaded sets, the snapshot and the series in."""
     f = FIGURES[name]
-    paths = f.draw(tmp_path / f"{name}.png", curves={s: sets[s] for s in f.sets},
-                   snapshot=snapshot() if not f.sets else None,
-                   series=sets["experiments"] if f.series else ())
+    paths = plots.draw(f, tmp_path / f"{name}.png", curves={s: sets[s] for s in f.sets},
+                       snapshot=snapshot() if not f.sets else None,
+                       series=sets["experiments"] if f.series else ())
     check_figure(paths, name)
 
 

@@ -1,4 +1,4 @@
-"""The per-kv scheme and solver setting of ``experiments.timing`` (floedem.programme): checked
+"""The per-kv scheme and solver setting of ``experiments.timing`` (floedem.workflow.programme): checked
 naming the key, carried into every experiment the programme builds (the sets, Figure 1, the
 calibration and the sensitivity runs) down to the kernel Phase, and absent from the params of
 an explicit job (so that a kv whose row did not change does not rerun)."""
@@ -13,8 +13,10 @@ from types import SimpleNamespace
 import pytest
 import yaml
 
-from floedem import Phase, calibration, programme, sensitivity
-from floedem.experiment import Experiment
+from floedem import Phase
+from floedem.studies import calibration, sensitivity
+from floedem.workflow import programme
+from floedem.runs.experiment import Experiment
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -66,13 +68,13 @@ def test_an_implicit_row_reaches_the_phase_of_every_programme_experiment():
     assert_phase_has(Experiment(**programme.figure1_run(config)).phase(), SETTING)  # kv 100
     assert_phase_has(Experiment(**programme.calibration_experiment(config, None)).phase(),
                      SETTING)
-    exp = Experiment.from_config(config, 0.5, 100, -0.02, "x", set="sensitivity")
+    exp = programme.experiment(config, 0.5, 100, -0.02, "x", set="sensitivity")
     assert_phase_has(exp.phase(), SETTING)
 
 
 def test_the_solver_defaults_are_phases_own():
     config = with_row(shipped(), 100, scheme="implicit")
-    exp = Experiment.from_config(config, 0.5, 100, -0.02, "x")
+    exp = programme.experiment(config, 0.5, 100, -0.02, "x")
     assert exp.scheme == "implicit"
     for key in programme.SOLVER_KEYS:
         assert getattr(exp, key) == getattr(Phase, key), key

@@ -16,7 +16,7 @@ import pytest
 import xarray as xr
 import yaml
 
-from floedem import io, variables
+from floedem.data import io, variables
 
 
 # --- every output has the mode a plain open(path, "w") gives under the umask ---------------
@@ -177,7 +177,7 @@ def test_every_object_in_the_schema_refuses_unknown_keys():
 def test_the_sensitivity_keys_are_the_preparation_parameters():
     import dataclasses
 
-    from floedem.samples import Preparation
+    from floedem.runs.samples import Preparation
 
     schema = yaml.safe_load(SCHEMA.read_text())
     names = schema["properties"]["calibration"]["properties"]["sensitivity"]["propertyNames"]
@@ -272,7 +272,7 @@ MEANINGLESS = {
 
 @pytest.mark.parametrize("case", MEANINGLESS)
 def test_a_meaningless_programme_is_refused_naming_the_key(case):
-    from floedem.programme import check_programme
+    from floedem.workflow.programme import check_programme
 
     override, key = MEANINGLESS[case]
     config = merged_config(override)
@@ -286,13 +286,13 @@ def test_a_meaningless_programme_is_refused_naming_the_key(case):
 
 @pytest.mark.parametrize("base", ["config/config.yaml", "config/quick.yaml"])
 def test_the_shipped_programmes_mean_something(base):
-    from floedem.programme import check_programme
+    from floedem.workflow.programme import check_programme
 
     check_programme(merged_config(yaml.safe_load((ROOT / base).read_text())))
 
 
 def test_an_interval_that_divides_only_in_binary_rounding_is_accepted():
-    from floedem.programme import check_programme
+    from floedem.workflow.programme import check_programme
 
     # 0.3 / 0.1 = 2.9999999999999996 in binary: a whole number to within rounding
     check_programme(merged_config(_timing((0, "duration", 0.3), (0, "interval", 0.1))))
@@ -346,7 +346,7 @@ def _continued_states(small_stages):
     """Real states the kernel wrote: compaction, relaxation, and runs that deform the cell
     far (pure shear, isotropic convergence, divergence) with several neighbour refreshes."""
     from floedem import run_phase
-    from floedem.experiment import Experiment
+    from floedem.runs.experiment import Experiment
 
     out = {"compact": small_stages["compact"].state, "relax": small_stages["relax"].state}
     for name, e_v in (("shear", -0.02), ("convergence", 0.02), ("divergence", -0.1)):
@@ -570,7 +570,7 @@ def test_a_sample_with_flipped_bytes_is_refused_or_unchanged(tmp_path, small_sta
 
 @pytest.fixture(scope="module")
 def experiment_file(small_stages, tmp_path_factory):
-    from floedem.experiment import Experiment, run_experiment
+    from floedem.runs.experiment import Experiment, run_experiment
 
     ds = run_experiment(small_stages["relax"], Experiment(e_v=-0.02, duration=0.004,
                                                           interval=0.002, snapshot_times=(0.002,)))
@@ -583,7 +583,7 @@ def test_a_boolean_attribute_is_written_as_an_integer(tmp_path, small_stages):
     TypeError that loses the variant's runs."""
     import dataclasses
 
-    from floedem.experiment import Experiment
+    from floedem.runs.experiment import Experiment
 
     ds = xr.Dataset({"x": ("i", np.arange(3.0))},
                     attrs={**dataclasses.asdict(Experiment()), "flag": np.bool_(False)})

@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from floedem import io, run_phase, samples, variables
-from floedem.experiment import Experiment
+from floedem.data import io, variables
+from floedem import run_phase
+from floedem.runs import samples
+from floedem.runs.experiment import Experiment
 
 
 def arrays_equal(a: io.Sample, b: io.Sample) -> bool:

@@ -1,4 +1,4 @@
-"""The model-sensitivity study (floedem.sensitivity): the snapshot stress of eq. (8) with both
+"""The model-sensitivity study (floedem.studies.sensitivity): the snapshot stress of eq. (8) with both
 stress arms, the averaging windows, the moment of inertia reaching the kernel, the table."""
 
 import dataclasses
@@ -12,9 +12,10 @@ import xarray as xr
 import yaml
 
 import kernel_samples as ks
-from floedem import Phase, run_phase, sensitivity as sens, time_step
+from floedem import Phase, run_phase, time_step
+from floedem.studies import sensitivity as sens
 from floedem.analysis import yield_point
-from floedem.experiment import Experiment, run_experiment, snapshot
+from floedem.runs.experiment import Experiment, run_experiment, snapshot
 
 ROOT = Path(__file__).resolve().parents[1]
 PSTAR, D = 0.00625, ks.MEAN_D
@@ -226,7 +227,7 @@ def test_bad_inertia_factor():
 def test_run_variant_scales_the_inertia_and_keeps_the_default(small_stages, caplog):
     sample = small_stages["relax"]
     exp = Experiment(e_v=-0.02, duration=0.006, interval=0.002)
-    with caplog.at_level(logging.INFO, logger="floedem.sensitivity"):
+    with caplog.at_level(logging.INFO, logger="floedem.studies.sensitivity"):
         base = sens.run_variant({1: sample}, exp)
     assert [r.getMessage().split(":")[0] for r in caplog.records] == \
         ["seed 1, orientation x", "seed 1, orientation y"]

@@ -5,7 +5,7 @@ run-time-against-error study.
 - In the elastic phase the kernel's InstabilityError fires, on a finite state, before any
   non-finite value, across a sweep of large safety factors.
 - The viscous-plastic phase cannot blow up: far past its limit it stays finite, and the
-  chatter flag (floedem.checks) marks it; run_experiment warns.
+  chatter flag (floedem.runs.checks) marks it; run_experiment warns.
 - Extreme but valid parameters, in short runs, complete with finite output or raise
   InstabilityError; never a crash or NaN.
 - A long run (ten times the paper's duration) on a small sample keeps the kinetic energy
@@ -23,9 +23,9 @@ import pytest
 
 import kernel_samples as samples
 from floedem import InstabilityError, Phase, State, run_phase, time_step
-from floedem import checks, stress_error
+from floedem.runs import checks, stress_error
 from floedem.studies import convergence as cv
-from floedem.experiment import Experiment, run_experiment
+from floedem.runs.experiment import Experiment, run_experiment
 
 KS = 2.5e5
 
@@ -247,7 +247,7 @@ def test_the_checks_import_neither_the_experiment_nor_the_studies():
                              check=True).stdout.split()
         return {m for m in out if m.startswith("floedem.")}
 
-    for module in ("floedem.checks", "floedem.stress_error"):
-        assert not loaded(module) & {"floedem.experiment", "floedem.studies", "floedem.step_check"}
-    assert "floedem.experiment" not in loaded("floedem.step_check")
-    assert not {m for m in loaded("floedem.experiment") if m.startswith("floedem.studies")}
+    for module in ("floedem.runs.checks", "floedem.runs.stress_error"):
+        assert not loaded(module) & {"floedem.runs.experiment", "floedem.studies", "floedem.runs.step_check"}
+    assert "floedem.runs.experiment" not in loaded("floedem.runs.step_check")
+    assert not {m for m in loaded("floedem.runs.experiment") if m.startswith("floedem.studies")}

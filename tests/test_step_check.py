@@ -1,4 +1,4 @@
-"""The half-step check of floedem.step_check, the flags an experiment carries, the separation
+"""The half-step check of floedem.runs.step_check, the flags an experiment carries, the separation
 statistics of the run-time-against-error study (floedem.studies.flag_quality: separation,
 flag_quality) on synthetic studies with known counts, and the study's tables written whole
 or not at all."""
@@ -16,11 +16,12 @@ import pytest
 import xarray as xr
 
 import kernel_samples as samples
-from floedem import Phase, io, run_phase, time_step
-from floedem import step_check as sc
-from floedem import variables
-from floedem.checks import CHATTER_THRESHOLD
-from floedem.experiment import Experiment, run_experiment
+from floedem import Phase, run_phase, time_step
+from floedem.data import io
+from floedem.runs import step_check as sc
+from floedem.data import variables
+from floedem.runs.checks import CHATTER_THRESHOLD
+from floedem.runs.experiment import Experiment, run_experiment
 from floedem.studies import convergence as cv
 from floedem.studies import flag_quality as fq
 from floedem.studies import stability as st
@@ -112,7 +113,7 @@ def test_experiment_changes_are_relative_to_its_yield_point_mean_stress(small_st
     """The experiment's check divides the window's changes by the mean stress of its
     yield-curve point (half the trace of the stress averaged over the intervals after the
     first), not by the window's own: the NumPy reference times p_window / p_point."""
-    from floedem.experiment import run_experiment_state
+    from floedem.runs.experiment import run_experiment_state
 
     sample = small_stages["relax"]
     exp = Experiment(kv=KV, e_v=-0.05, duration=0.006, interval=0.002, safety_factor=0.6)
@@ -516,8 +517,8 @@ def _programme():
 def test_the_implicit_cases_of_the_config():
     import jsonschema
 
-    from floedem import workflow_convergence as wc
-    from floedem.programme import check_programme
+    from floedem.workflow import convergence as wc
+    from floedem.workflow.programme import check_programme
 
     config, schema = _programme()
     jsonschema.validate(config, schema)

@@ -1,11 +1,12 @@
-"""The registry of netCDF variables (floedem.variables) and the files that follow it."""
+"""The registry of netCDF variables (floedem.data.variables) and the files that follow it."""
 
 import netCDF4
 import numpy as np
 import pytest
 
-from floedem import analysis as an, io, variables
-from floedem.experiment import Experiment, run_experiment
+from floedem import analysis as an
+from floedem.data import io, variables
+from floedem.runs.experiment import Experiment, run_experiment
 from yield_data import ellipse_set
 
 

@@ -142,7 +142,7 @@ def quick_run(tmp_path_factory):
 
 def test_quick_programme_makes_every_product(quick_run):
     from floedem.plots import pixel_size
-    from floedem.plots.figures import made_by
+    from floedem.workflow.figures import made_by
 
     for name in made_by("fig1", "yield_curve_figure"):
         png = quick_run / "results/figures" / f"{name}.png"
@@ -269,7 +269,7 @@ def test_report_is_built(quick_run):
     r = snakemake(quick_run, "--report", "results/report.html", *QUICK)
     assert "ERROR" not in r.stderr + r.stdout
     assert (quick_run / "results/report.html").stat().st_size > 100_000
-    from floedem.plots.figures import FIGURES, made_by
+    from floedem.workflow.figures import FIGURES, made_by
 
     html = (quick_run / "results/report.html").read_text(errors="replace")
     for name in made_by("fig1", "yield_curve_figure"):  # each figure's caption, from the table
@@ -314,7 +314,7 @@ def test_quick_calibration_runs_and_its_check_is_enforced_on_request(tmp_path):
 
 
 # --------------------------------------------------------------------------------------
-# flagged runs (floedem.flags)
+# flagged runs (floedem.runs.flags)
 # --------------------------------------------------------------------------------------
 
 def experiment_files(cwd):
@@ -354,7 +354,7 @@ def test_no_run_of_the_full_programme_is_flagged(tmp_path):
     workflow's own table). The record must cover the experiments that config/config.yaml
     plans now, at the timing it sets now, with no run flagged: a changed setting fails here
     until a full run refreshes the record."""
-    from floedem.checks import CHATTER_THRESHOLD
+    from floedem.runs.checks import CHATTER_THRESHOLD
 
     copy_workflow(tmp_path)
     jobs = planned_files(tmp_path)
@@ -380,7 +380,7 @@ def test_no_run_of_the_full_programme_is_flagged(tmp_path):
 def test_the_sf5_overlay_changes_only_the_kv2000_safety_factor():
     """... and pins the explicit scheme there (the quick programme's kv = 2000 row is
     implicit): eq. (10) at 5 times its limit."""
-    from floedem.programme import SCHEME_KEYS
+    from floedem.workflow.programme import SCHEME_KEYS
 
     quick = yaml.safe_load((ROOT / "config/quick.yaml").read_text())["experiments"]["timing"]
     sf5 = yaml.safe_load((ROOT / "tests/configs/sf5.yaml").read_text())

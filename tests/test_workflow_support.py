@@ -1,4 +1,4 @@
-"""The job log of the workflow's scripts (floedem.workflow_support.job_log): warnings and the
+"""The job log of the workflow's scripts (floedem.workflow.support.job_log): warnings and the
 logging module raised inside a job reach its log file, not only Snakemake's stderr."""
 
 import logging
@@ -6,8 +6,8 @@ import warnings
 
 import pytest
 
-from floedem.checks import ChatterWarning
-from floedem.workflow_support import job_log
+from floedem.runs.checks import ChatterWarning
+from floedem.workflow.support import job_log
 
 
 def test_warnings_reach_the_job_log_every_time(tmp_path):
@@ -54,7 +54,7 @@ def test_a_failing_job_logs_its_warnings_then_its_error(tmp_path):
 
 def test_code_hash_of_a_package_covers_every_module_in_it(tmp_path, monkeypatch):
     import floedem
-    from floedem.workflow_support import code_hash
+    from floedem.workflow.support import code_hash
 
     pkg = tmp_path / "hashedpkg"
     (pkg / "sub").mkdir(parents=True)
@@ -66,4 +66,4 @@ def test_code_hash_of_a_package_covers_every_module_in_it(tmp_path, monkeypatch)
     (pkg / "sub" / "b.py").write_text("# changed\n")  # a module of a subpackage
     assert code_hash("hashedpkg") != before
     # a plain module hashes as it always did: its name and its source
-    assert code_hash("io") == code_hash("io")
+    assert code_hash("data.io") == code_hash("data.io")

@@ -3,7 +3,7 @@ step (docs/implicit.md, "The solver"):
 
     python kernel/tools/implicit_solvers.py [--kv 2000] [--safety-factor 0.6]
 
-Prepares the N = 1000 sample (floedem.samples.prepare, mu = 0.5, seed 1), runs the implicit
+Prepares the N = 1000 sample (floedem.runs.samples.prepare, mu = 0.5, seed 1), runs the implicit
 scheme for 0.01 s of pure shear, assembles the next step's matrix W + I / (kv dt) (sparse),
 right-hand side and warm start, compiles implicit_solvers.cc against the Eigen headers of the
 cmeel-eigen wheel, and runs it: SimplicialLDLT (ordering and factorisation) of the creeping
@@ -28,8 +28,9 @@ def main(argv=None) -> int:
     import scipy.io
     import scipy.sparse as sp
 
-    from floedem import run_phase, samples
-    from floedem.experiment import Experiment
+    from floedem import run_phase
+    from floedem.runs import samples
+    from floedem.runs.experiment import Experiment
 
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)

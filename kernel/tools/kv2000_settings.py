@@ -8,7 +8,7 @@ SETTING is a name of :data:`SETTINGS`. The runs are the damping set's sweep and 
 set's rates (mu = 0.5, e_c = 0.02, 0.03 s, both orientations, seeds 1-3, N = 1000) from the
 programme's relaxed samples (``snakemake -j2`` makes them). ``--compare`` prints, for the first
 file against the second (the reference), the largest errors of the mean stress and of sigma1'
-(:func:`floedem.stress_error.rel_errors`), the runs past 1%, the flags and the largest
+(:func:`floedem.runs.stress_error.rel_errors`), the runs past 1%, the flags and the largest
 half-step change.
 """
 from __future__ import annotations
@@ -35,10 +35,10 @@ E_V = (0.02, 0.01, 0.005, 0.0, -0.01, -0.02, -0.03, -0.04, -0.05, -0.076, -0.10)
 
 
 def run(setting: str, samples: str, out: str) -> None:
-    from floedem import io
+    from floedem.data import io
     from floedem.analysis import yield_point
-    from floedem.checks import chatter_statistic
-    from floedem.experiment import Experiment, run_experiment
+    from floedem.runs.checks import chatter_statistic
+    from floedem.runs.experiment import Experiment, run_experiment
 
     with open(out, "w") as f:
         for seed in (1, 2, 3):
@@ -61,7 +61,7 @@ def run(setting: str, samples: str, out: str) -> None:
 
 
 def compare(runs: str, reference: str) -> str:
-    from floedem.stress_error import rel_errors
+    from floedem.runs.stress_error import rel_errors
 
     def load(path):
         return {(r["seed"], r["e_v"], r["orientation"]): r for r in map(json.loads, open(path))}

@@ -4,10 +4,10 @@ instruction-set path that valgrind can run (scalar and AVX2; valgrind has no AVX
     python kernel/tools/profile_kernel.py [--n 4000] [--steps 400]
 
 Builds the kernel once more with debug information (same flags, not stripped) into a
-temporary folder, makes the benchmark's jammed sample of ``--n`` disks (floedem.bench), and
+temporary folder, makes the benchmark's jammed sample of ``--n`` disks (floedem.bench.kernel), and
 runs ``--steps`` benchmark steps under ``valgrind --tool=callgrind --cache-sim=yes``,
 collecting inside ``floedem::run_phase`` only. ``--shuffle`` numbers the disks at random
-(as the fill order did before ``floedem.samples.spatial_order``), dropping the neighbour list
+(as the fill order did before ``floedem.runs.samples.spatial_order``), dropping the neighbour list
 for the kernel to rebuild. Callgrind counts instructions, not seconds, so
 the numbers repeat whatever else the machine is doing. Prints one JSON line.
 """
@@ -43,8 +43,8 @@ def _child(site: str, state_file: str, steps: int) -> None:
     sys.path.insert(0, site)
     import numpy as np
 
-    from floedem import bench
-    from floedem.kernel import State, run_phase
+    from floedem.bench import kernel as bench
+    from floedem.core import State, run_phase
 
     d = np.load(state_file)
     state = State(**{k: (d[k].item() if d[k].ndim == 0 else d[k]) for k in d.files})
@@ -86,7 +86,8 @@ def main(argv=None) -> int:
             sys.exit(f"{tool} not found: install valgrind (Debian package valgrind)")
     import numpy as np
 
-    from floedem import _kernel, bench
+    from floedem import _kernel
+    from floedem.bench import kernel as bench
 
     with tempfile.TemporaryDirectory(prefix="floedem-profile-") as tmp:
         site = os.path.join(tmp, "site")

@@ -22,10 +22,12 @@ import sys
 
 import numpy as np
 
-from floedem import _kernel, bench, samples
-from floedem.kernel import InstabilityError, Phase, State, run_phase
+from floedem import _kernel
+from floedem.bench import kernel as bench
+from floedem.runs import samples
+from floedem.core import InstabilityError, Phase, State, run_phase
 
-BENCH_N = 1000      # the benchmark's smallest sample (floedem.bench.make_sample)
+BENCH_N = 1000      # the benchmark's smallest sample (floedem.bench.kernel.make_sample)
 ODD_N = 133         # a sample whose disk count leaves a remainder after blocks of eight
 BENCH_STEPS = 400
 

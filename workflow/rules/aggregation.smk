@@ -1,6 +1,6 @@
 # Yield curves per set: principal stresses per strain-rate ratio, averaged over samples and
 # both orientations, with their spread and the raw per-run values; flagged experiments refused
-# unless experiments.allow_flagged, then marked (floedem.flags).
+# unless experiments.allow_flagged, then marked (floedem.runs.flags).
 
 rule aggregate:
     input:

@@ -1,18 +1,16 @@
 # Speed benchmarks: `snakemake -j2 benchmarks` prints and stores the measured numbers (the
 # kernel, LIGGGHTS side by side) and, from studies.smk, the run time against error and the
 # stability limits.
+from floedem.workflow import limit as limit_workflow
 
-KERNEL_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench")
-LIGGGHTS_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench", "liggghts", "bench_liggghts")
-IMPLICIT_BENCHMARK_CODE = code_hash("kernel", "io", "variables", "samples", "experiment", "checks",
-                                    "step_check", "stress_error", "flags", "analysis",
-                                    "bench_implicit")
+KERNEL_BENCHMARK_CODE = code_hash("core", "data.io", "runs.samples", "bench.kernel")
+LIGGGHTS_BENCHMARK_CODE = code_hash("core", "data.io", "runs.samples", "bench.kernel", "bench.liggghts", "bench.vs_liggghts")
+IMPLICIT_BENCHMARK_CODE = code_hash("core", "data.io", "data.variables", "runs.samples", "runs.experiment", "runs.checks",
+                                    "runs.step_check", "runs.stress_error", "runs.flags", "analysis",
+                                    "bench.implicit")
 
 
-def implicit_benchmark_args():
-    """The options of `python -m floedem.bench_implicit` from config `limit: benchmark:`."""
-    return [a for k, v in sorted(config["limit"]["benchmark"].items())
-            for a in (f"--{k.replace('_', '-')}", str(v))]
+implicit_benchmark_args = partial(limit_workflow.implicit_benchmark_args, config)
 
 
 rule kernel_benchmark:

@@ -1,5 +1,5 @@
 # Every figure of the paper (docs/model.md, section 10), and the analysis beyond it, from stored
-# results; which figures, their sets and captions: the figure table, floedem.plots.figures.
+# results; which figures, their sets and captions: the figure table, floedem.workflow.figures.
 
 
 rule fig1:
@@ -11,7 +11,7 @@ rule fig1:
     params:
         flags=flag_policy(),
         code=ANALYSIS_CODE,
-        caption=FIGURE_TABLE["fig1"].caption,
+        caption=FIGURES["fig1"].caption,
     log:
         "logs/figures/fig1.log",
     script:

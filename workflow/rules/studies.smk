@@ -8,43 +8,19 @@ from functools import partial
 
 from snakemake.exceptions import WorkflowError
 
-from floedem import workflow_convergence as study
-from floedem.sensitivity import Sensitivity, parse_variant
-from floedem.studies.limit import from_programme, programme_section
+from floedem.workflow import convergence as study, limit as limit_study
+from floedem.workflow import sensitivity as sensitivity_study
 
-SENSITIVITY = Sensitivity.from_config(config["sensitivity"])
+SENSITIVITY = sensitivity_study.study(config)
 SENSITIVITY_VARIANTS = SENSITIVITY.variants()
-SENSITIVITY_CODE = code_hash("kernel", "io", "variables", "samples", "experiment", "checks",
-                             "step_check", "stress_error", "analysis", "sensitivity", "flags")
-SENSITIVITY_PLOT_CODE = code_hash("analysis", "sensitivity", "plots", "flags")
+SENSITIVITY_CODE = code_hash("core", "data.io", "data.variables", "runs.samples", "runs.experiment", "runs.checks",
+                             "runs.step_check", "runs.stress_error", "analysis", "studies.sensitivity", "runs.flags")
+SENSITIVITY_PLOT_CODE = code_hash("analysis", "studies.sensitivity", "plots", "runs.flags")
 
 
-def sensitivity_samples(wildcards):
-    """The workflow's relaxed samples a variant starts from (none where it prepares its own)."""
-    key, value = parse_variant(wildcards.variant)
-    if key == "stop_pressure_factor":
-        return {}
-    n = int(value) if key == "n_disks" else n_disks()
-    return {f"seed{s}": sample_path("relax", SENSITIVITY.mu, n, s) for s in config["samples"]["seeds"]}
-
-
-def sensitivity_variant(wildcards):
-    """What one variant job runs: its samples' seeds, the inertia factor, the snapshots (the
-    default's, for the stress arm) and, for a stop-criterion variant, its preparation."""
-    key, value = parse_variant(wildcards.variant)
-    prep = None
-    if key == "stop_pressure_factor":
-        prep = preparation_config(stop_pressure=value * float(config["preparation"]["stop_pressure"]))
-    return dict(mu=float(SENSITIVITY.mu), seeds=list(config["samples"]["seeds"]), prep=prep,
-                inertia_factor=value if key == "inertia_factor" else 1.0,
-                snapshots_per_interval=SENSITIVITY.snapshots_per_interval if key == "default" else 0,
-                orientations=list(config["experiments"]["orientations"]))
-
-
-def sensitivity_experiment(wildcards):
-    """Pure shear (e_v = -e_c) at the study's mu and kv, timed by its kv."""
-    return experiment_parameters(SENSITIVITY.mu, SENSITIVITY.kv,
-                                 -float(config["experiments"]["e_c"]), "x", set="sensitivity")
+sensitivity_samples = partial(sensitivity_study.variant_samples, config)
+sensitivity_variant = partial(sensitivity_study.variant_settings, config)
+sensitivity_experiment = partial(sensitivity_study.variant_experiment, config)
 
 
 rule sensitivity_variant:
@@ -81,7 +57,7 @@ rule model_sensitivity:
         windows=list(SENSITIVITY.window),
         flags=flag_policy(),
         code=SENSITIVITY_PLOT_CODE,
-        caption=FIGURE_TABLE["model_sensitivity"].caption,  # the figure's
+        caption=FIGURES["model_sensitivity"].caption,  # the figure's
     log:
         "logs/sensitivity/model_sensitivity.log",
     benchmark:
@@ -99,9 +75,9 @@ rule sensitivity:
 
 # Run time against error and the stability limits (docs/choices.md, the safety factors):
 # config `convergence:`, products under results/benchmarks/, part of the `benchmarks` target.
-CONVERGENCE_CODE = code_hash("kernel", "io", "variables", "experiment", "analysis", "studies",
-                             "checks", "step_check", "stress_error", "flags")
-PLOT_CONVERGENCE_CODE = code_hash("studies", "checks", "step_check", "plots", "flags")
+CONVERGENCE_CODE = code_hash("core", "data.io", "data.variables", "runs.experiment", "analysis", "studies",
+                             "runs.checks", "runs.step_check", "runs.stress_error", "runs.flags")
+PLOT_CONVERGENCE_CODE = code_hash("studies", "runs.checks", "runs.step_check", "plots", "runs.flags")
 
 
 rule convergence_case:
@@ -233,43 +209,16 @@ rule flag_quality:
 # defaults, measured in docs/implicit.md).
 
 
-def limit_study():
-    try:
-        return from_programme(config)
-    except (KeyError, TypeError, ValueError) as e:
-        raise WorkflowError(f"config: {e}") from None
-
-
-LIMIT = limit_study()
-LIMIT_CODE = code_hash("kernel", "io", "variables", "experiment", "checks", "step_check",
-                       "stress_error", "flags", "analysis", "studies.limit", "plots")
-
-
-def limit_kv_name(kv):
-    """kv in file names without an exponent: 1e+05 -> '100000'."""
-    return f"{float(kv):.0f}" if float(kv) == int(float(kv)) else fmt(kv)
-
-
-def limit_sample(wildcards):
-    return sample_path("relax", LIMIT.mu, n_disks(), wildcards.seed)
-
-
-def limit_explicit_runs(wildcards):
-    kv = next(k for k, s in LIMIT.explicit_jobs()
-              if limit_kv_name(k) == wildcards.kv and s == int(wildcards.seed))
-    return [list(r) for r in LIMIT.explicit_runs(kv, int(wildcards.seed))]
-
-
-def limit_files(kind):
-    if kind == "explicit":
-        return [f"results/limit/explicit_kv{limit_kv_name(k)}_seed{s}.nc" for k, s in LIMIT.explicit_jobs()]
-    return [f"results/limit/{kind}_seed{s}.nc" for s in LIMIT.seeds]
-
-
-def limit_config():
-    """What the study reads of the config, in a fixed key order (a param compares by its
-    text)."""
-    return json.dumps(programme_section(config), sort_keys=True)
+try:
+    LIMIT = limit_study.from_programme(config)
+except (KeyError, TypeError, ValueError) as e:
+    raise WorkflowError(f"config: {e}") from None
+LIMIT_CODE = code_hash("core", "data.io", "data.variables", "runs.experiment", "runs.checks", "runs.step_check",
+                       "runs.stress_error", "runs.flags", "analysis", "studies.limit", "plots")
+limit_sample = partial(limit_study.sample, config, LIMIT)
+limit_explicit_runs = partial(limit_study.explicit_runs, LIMIT)
+limit_files = partial(limit_study.files, LIMIT)
+limit_config = partial(limit_study.study_params, config)
 
 
 rule limit_implicit:

@@ -1,5 +1,5 @@
 # The tables of the paper and of its claims, from stored results; and the flags of every
-# experiment (floedem.flags), listed, never refused.
+# experiment (floedem.runs.flags), listed, never refused.
 
 
 rule tables:

@@ -1,9 +1,9 @@
 """Assemble one set's yield curves from its experiments (rule aggregate); flagged experiments
-are refused unless the config allows them (floedem.flags)."""
-from floedem import io
+are refused unless the config allows them (floedem.runs.flags)."""
+from floedem.data import io
 from floedem.analysis import assemble
-from floedem.flags import Advice
-from floedem.workflow_support import job_log
+from floedem.runs.flags import Advice
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     set_name = snakemake.wildcards.set

@@ -3,8 +3,8 @@ preparation.stop_pressure is not the chosen value, or when the confirmation miss
 tolerance (unless calibration.enforce is false)."""
 import pandas as pd
 
-from floedem.calibration import check_calibration
-from floedem.workflow_support import job_log
+from floedem.studies.calibration import check_calibration
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]):
     p = snakemake.params

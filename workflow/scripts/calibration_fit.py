@@ -1,9 +1,9 @@
 """Fit the stop-pressure scan and choose the calibrated value (checkpoint calibration_fit);
-flagged runs are refused unless the config allows them (floedem.flags)."""
-from floedem import io
-from floedem.calibration import fit_root, summarize
-from floedem.flags import Advice
-from floedem.workflow_support import job_log
+flagged runs are refused unless the config allows them (floedem.runs.flags)."""
+from floedem.data import io
+from floedem.studies.calibration import fit_root, summarize
+from floedem.runs.flags import Advice
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     p = snakemake.params

@@ -1,12 +1,12 @@
 """The calibration table, the sensitivity table and its figure (rule calibration_table);
-flagged runs are refused unless the config allows them (floedem.flags)."""
+flagged runs are refused unless the config allows them (floedem.runs.flags)."""
 import json
 
-from floedem import io
-from floedem.calibration import calibration_table, summarize
-from floedem.flags import Advice
+from floedem.data import io
+from floedem.studies.calibration import calibration_table, summarize
+from floedem.runs.flags import Advice
 from floedem.plots.calibration import plot_sensitivity
-from floedem.workflow_support import job_log
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     p, inp, out = snakemake.params, snakemake.input, snakemake.output

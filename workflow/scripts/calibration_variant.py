@@ -1,9 +1,9 @@
 """Prepare and shear the samples of one calibration variant (rule calibration_variant)."""
-from floedem import io
-from floedem.calibration import run_variant
-from floedem.experiment import Experiment
-from floedem.samples import Preparation
-from floedem.workflow_support import job_log
+from floedem.data import io
+from floedem.studies.calibration import run_variant
+from floedem.runs.experiment import Experiment
+from floedem.runs.samples import Preparation
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     v = snakemake.params.variant

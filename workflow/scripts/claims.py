@@ -1,7 +1,9 @@
 """Every claim of the paper with its verdict, and the drift of the kv = 2000 runs (rule claims).
 The experiments it reads directly are refused when flagged, unless the config allows them."""
-from floedem import analysis, claims, flags, io
-from floedem.workflow_support import job_log
+from floedem import analysis, claims
+from floedem.runs import flags
+from floedem.data import io
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     curves = {s: analysis.load_yield_curve(snakemake.input[s])

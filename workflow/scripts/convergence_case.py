@@ -1,8 +1,8 @@
 """One case of the run-time-against-error study: a safety-factor sweep at one kv, ratio and N
 (rule convergence_case)."""
-from floedem import io
+from floedem.data import io
 from floedem.studies.convergence import CaseSettings, run_case
-from floedem.workflow_support import job_log
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     sample = io.read_sample(snakemake.input.sample)

@@ -1,9 +1,9 @@
 """One implicit case of the run-time-against-error study: a safety-factor sweep of the
 implicit scheme at one solver setting, against the explicit case's reference (rule
 convergence_implicit_case)."""
-from floedem import io
+from floedem.data import io
 from floedem.studies.convergence import ImplicitSettings, run_implicit_case
-from floedem.workflow_support import job_log
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     sample = io.read_sample(snakemake.input.sample)

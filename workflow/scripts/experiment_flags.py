@@ -1,7 +1,8 @@
 """The flags of every experiment of the programme (rule experiment_flags): listed, never
 refused."""
-from floedem import flags, io
-from floedem.workflow_support import job_log
+from floedem.runs import flags
+from floedem.data import io
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     table = flags.flag_table(snakemake.input)

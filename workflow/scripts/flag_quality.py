@@ -1,9 +1,9 @@
 """Misses and false flags of every candidate indicator against its threshold (rule
 flag_quality)."""
-from floedem import io
+from floedem.data import io
 from floedem.plots.convergence import plot_flag_quality
 from floedem.studies.flag_quality import flag_quality
-from floedem.workflow_support import job_log
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     study = io.open_dataset(snakemake.input[0])

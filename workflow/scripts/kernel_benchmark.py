@@ -1,8 +1,9 @@
-"""The kernel benchmark (python -m floedem.bench), stored as JSON (rule kernel_benchmark)."""
+"""The kernel benchmark (python -m floedem.bench.kernel), stored as JSON (rule kernel_benchmark)."""
 import json
 
-from floedem import bench, io
-from floedem.workflow_support import job_log
+from floedem.bench import kernel as bench
+from floedem.data import io
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     result = bench.run()

@@ -5,11 +5,11 @@ import json
 
 import pandas as pd
 
-from floedem import io
+from floedem.data import io
 from floedem.claims import CLAIMS_COLUMNS
 from floedem.plots import plot_kv_limit
 from floedem.studies import limit
-from floedem.workflow_support import job_log
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     study = limit.from_programme(json.loads(snakemake.params.study))

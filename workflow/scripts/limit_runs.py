@@ -2,9 +2,9 @@
 limit_implicit, limit_explicit, limit_long; floedem.studies.limit)."""
 import json
 
-from floedem import io
+from floedem.data import io
 from floedem.studies.limit import from_programme, run_set
-from floedem.workflow_support import job_log
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     study = from_programme(json.loads(snakemake.params.study))

@@ -1,9 +1,10 @@
 """The model-sensitivity table, its per-run values and its figure (rule model_sensitivity);
-flagged runs are refused unless the config allows them (floedem.flags)."""
-from floedem import io, sensitivity
-from floedem.flags import Advice
+flagged runs are refused unless the config allows them (floedem.runs.flags)."""
+from floedem.data import io
+from floedem.studies import sensitivity
+from floedem.runs.flags import Advice
 from floedem.plots.sensitivity import plot_model_sensitivity
-from floedem.workflow_support import job_log
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     variants = {name: io.open_dataset(path)

@@ -1,7 +1,8 @@
 """One stage of a sample (rules prepare_fill, prepare_compact, prepare_relax)."""
 
-from floedem import io, samples
-from floedem.workflow_support import job_log
+from floedem.data import io
+from floedem.runs import samples
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]):
     w = snakemake.wildcards

@@ -1,8 +1,8 @@
 """Every experiment of one job, from one relaxed sample (rules run_sweep, run_divergence,
 run_snapshot)."""
-from floedem import io
-from floedem.experiment import Experiment, run_experiment
-from floedem.workflow_support import job_log
+from floedem.data import io
+from floedem.runs.experiment import Experiment, run_experiment
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     sample = io.read_sample(snakemake.input.sample)

@@ -1,7 +1,7 @@
 """Every case of the study in one file and its table (rule runtime_vs_error)."""
-from floedem import io
+from floedem.data import io
 from floedem.studies import convergence
-from floedem.workflow_support import job_log
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     cases = [io.open_dataset(path) for path in snakemake.input]

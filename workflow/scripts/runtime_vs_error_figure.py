@@ -1,7 +1,7 @@
 """Wall time per experiment against error (rule runtime_vs_error_figure)."""
-from floedem import io
+from floedem.data import io
 from floedem.plots.convergence import plot_runtime_vs_error
-from floedem.workflow_support import job_log
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     plot_runtime_vs_error(io.open_dataset(snakemake.input[0]), snakemake.output[0])

@@ -1,8 +1,10 @@
 """Run one variant of the model-sensitivity study (rule sensitivity_variant): from the
 workflow's relaxed samples, or from samples prepared in memory with the variant's preparation."""
-from floedem import io, samples, sensitivity
-from floedem.experiment import Experiment
-from floedem.workflow_support import job_log
+from floedem.data import io
+from floedem.runs import samples
+from floedem.studies import sensitivity
+from floedem.runs.experiment import Experiment
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     v = snakemake.params.variant

@@ -1,8 +1,8 @@
 """Elastic blow-up limits per kv, the viscous-plastic phase past its limit and the large-N
 runs (rule stability_runs)."""
-from floedem import io
+from floedem.data import io
 from floedem.studies import stability
-from floedem.workflow_support import job_log
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     p = dict(snakemake.params.blowup)

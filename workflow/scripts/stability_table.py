@@ -1,8 +1,8 @@
 """The stability table: limits, recommended safety factors, chatter threshold (rule
 stability)."""
-from floedem import io
+from floedem.data import io
 from floedem.studies.stability import stability_table
-from floedem.workflow_support import job_log
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     study = io.open_dataset(snakemake.input.study)

@@ -1,8 +1,9 @@
 """Table 1, the yield-curve fits and the size check as CSV (rule tables)."""
 import pandas as pd
 
-from floedem import analysis, io
-from floedem.workflow_support import job_log
+from floedem import analysis
+from floedem.data import io
+from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     curves = {s: analysis.load_yield_curve(p) for s, p in snakemake.input.items()}

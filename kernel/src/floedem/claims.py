@@ -35,8 +35,8 @@ import pandas as pd
 import xarray as xr
 
 from . import analysis
-from .flags import is_flagged
-from .io import write_csv_atomic
+from .runs.flags import is_flagged
+from .data.io import write_csv_atomic
 
 CLAIMS_COLUMNS = ("claim", "paper_says", "quantity", "value", "uncertainty", "verdict",
                   "number", "effect", "direction", "reference", "tolerance", "n", "unit",
@@ -132,7 +132,7 @@ class Row:
     unit: str = "1"
     uncertainty_from: str = SEEDS
     detail: str = ""
-    flagged: bool = False       # a flagged run contributes (floedem.flags)
+    flagged: bool = False       # a flagged run contributes (floedem.runs.flags)
 
     @property
     def effect(self) -> float:
@@ -574,7 +574,7 @@ def interval_table(datasets: Iterable) -> pd.DataFrame:
     ``mean_stress`` = (sigma_c + sigma_v)/2 in P*/m^2; ``coordination``, ``failing_fraction``,
     ``kinetic_energy`` (J), ``cell_area`` (m2); ``point_sigma_dev``, the run's yield point
     (:func:`analysis.yield_point`, repeated); and the diagnostics :data:`DIAGNOSTICS` (NaN
-    where a file lacks them); ``flagged``, the run's flags (:func:`floedem.flags.is_flagged`).
+    where a file lacks them); ``flagged``, the run's flags (:func:`floedem.runs.flags.is_flagged`).
     Two experiments with the same run keys are an error."""
     frames, seen = [], {}
     for d in datasets:
@@ -610,7 +610,7 @@ def interval_table(datasets: Iterable) -> pd.DataFrame:
 
 
 def _open(path) -> xr.Dataset:
-    from .io import open_dataset
+    from .data.io import open_dataset
 
     return open_dataset(path)
 

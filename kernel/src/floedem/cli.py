@@ -1,6 +1,6 @@
 """Command line: ``floedem prepare`` (one sample stage), ``floedem experiment`` (one run) and
 ``floedem overhead``, writing the same netCDF files as the workflow. The options of
-``experiment`` are the fields of :class:`floedem.experiment.Experiment` (:func:`experiment_options`)."""
+``experiment`` are the fields of :class:`floedem.runs.experiment.Experiment` (:func:`experiment_options`)."""
 
 from __future__ import annotations
 
@@ -17,9 +17,10 @@ from pathlib import Path
 
 import yaml
 
-from . import io, samples
-from .experiment import ORIENTATIONS, Experiment
-from .kernel import SCHEMES
+from .data import io
+from .runs import samples
+from .runs.experiment import ORIENTATIONS, Experiment
+from .core import SCHEMES
 
 
 def _log(msg: str) -> None:
@@ -40,7 +41,7 @@ def _refuse_output_over_input(output, **inputs) -> None:
 
 def parse_setting(setting: str) -> tuple:
     """``KEY=VALUE`` of ``--set``, the value read as the type of the preparation parameter
-    (floedem.samples.Preparation): YAML would read 1e6 as a string (it wants 1.0e+6)."""
+    (floedem.runs.samples.Preparation): YAML would read 1e6 as a string (it wants 1.0e+6)."""
     key, eq, text = setting.partition("=")
     types = typing.get_type_hints(samples.Preparation)
     if not eq or key not in types:
@@ -84,7 +85,7 @@ def prepare(a: argparse.Namespace) -> int:
         raise ValueError(f"--mu (friction) must be a finite number >= 0, got {a.mu!r}")
     if a.seed < 0:
         raise ValueError(f"--seed must be a non-negative integer, got {a.seed!r}")
-    from .programme import preparation_config
+    from .workflow.programme import preparation_config
 
     cfg = {}
     if a.config:
@@ -119,7 +120,7 @@ HELP = {
     "solver_relaxation": "implicit solve: over-relaxation factor, in (0, 2)",
     "solver_fail_factor": ("implicit solve: fail where the residual ends above this many "
                            "tolerances (inf: never, for a fixed number of sweeps)"),
-    "step_check": "the half-step check of the final state (floedem.step_check)",
+    "step_check": "the half-step check of the final state (floedem.runs.step_check)",
 }
 
 
@@ -128,7 +129,7 @@ def option_name(field: str) -> str:
 
 
 def experiment_options(ap: argparse.ArgumentParser) -> None:
-    """One option per public field of :class:`~floedem.experiment.Experiment`, typed and
+    """One option per public field of :class:`~floedem.runs.experiment.Experiment`, typed and
     defaulted as the field (``--mu`` defaults to the sample's friction)."""
     types = typing.get_type_hints(Experiment)
     for f in dataclasses.fields(Experiment):
@@ -154,7 +155,7 @@ def experiment_parser(ap: argparse.ArgumentParser) -> None:
 
 
 def experiment(a: argparse.Namespace) -> int:
-    from .experiment import run_experiment  # (xarray: not needed by prepare)
+    from .runs.experiment import run_experiment  # (xarray: not needed by prepare)
 
     _refuse_output_over_input(a.output, sample=a.sample)
     sample = io.read_sample(a.sample)
@@ -182,7 +183,7 @@ def overhead_parser(ap: argparse.ArgumentParser) -> None:
 
 
 def overhead(a: argparse.Namespace) -> int:
-    from .workflow_support import overhead as measure
+    from .workflow.support import overhead as measure
 
     for kind, v in measure(a.root).items():
         print(f"{kind:12s} {v['jobs']:4d} jobs  job time {v['job_s']:9.1f} s  kernel time "

@@ -21,25 +21,22 @@ choices are listed in docs/choices.md ("Measurement"). One concept per module:
 Every public name of these modules is importable from ``floedem.analysis`` itself.
 """
 
-from .stresses import (check_orientation, experiment_principal, interval_tensors,
-                       principal_axes, principal_stresses, project_on_axes, role_stresses,
-                       symmetric_part)
+from .stresses import (check_orientation, experiment_principal, interval_tensors, principal_axes,
+                       principal_stresses, project_on_axes, role_stresses, symmetric_part)
 from .points import NoIntervalError, interval_at, yield_point
-from .curves import (CURVE_KEYS, CurvePoints, assemble, curve_flagged, curve_label,
-                     curve_points, isotropic_strength, load_yield_curve, mirrored, nanstat,
-                     point_flags)
+from .curves import (CURVE_KEYS, CurvePoints, assemble, curve_flagged, curve_label, curve_points,
+                     isotropic_strength, load_yield_curve, mirrored, nanstat, point_flags)
 from .ellipse import (FIT_TOLERANCE, EllipseFit, bootstrap_aspect_ratio, ellipse_closest,
                       ellipse_curve, ellipse_normal, fit_hibler_ellipse, hibler_ellipse_point)
-from .rothrock import (ZR_KINDS, ZRFit, aic, fit_zr_size, polyline_distance, zr_curve,
-                       zr_misfit, zr_q, zr_signed_distance)
+from .rothrock import (ZR_KINDS, ZRFit, aic, fit_zr_size, polyline_distance, zr_curve, zr_misfit,
+                       zr_q, zr_signed_distance)
 from .normality import normality_angles, normality_floor, outward_normals
 from .intercepts import axis_intercepts
 from .comparison import CurveAnalysis, analyse_curve, fit_comparison
-from .tables import (SIZE_CHECK_COLUMNS, TABLE1_COLUMNS, YIELD_FITS_COLUMNS,
-                     divergence_intercepts, per_sample, point_vs_last, size_check,
-                     size_check_verdict, table1, write_divergence_intercepts,
-                     write_point_vs_last, write_size_check, write_table1, write_yield_fits,
-                     yield_fits)
+from .tables import (SIZE_CHECK_COLUMNS, TABLE1_COLUMNS, YIELD_FITS_COLUMNS, divergence_intercepts,
+                     per_sample, point_vs_last, size_check, size_check_verdict, table1,
+                     write_divergence_intercepts, write_point_vs_last, write_size_check,
+                     write_table1, write_yield_fits, yield_fits)
 
 __all__ = [
     "check_orientation", "experiment_principal", "interval_tensors", "principal_axes",

@@ -17,8 +17,9 @@ from typing import Iterable, Optional, Sequence
 import numpy as np
 import xarray as xr
 
-from ..flags import Advice, check as check_flags, flagged_runs, is_flagged
-from ..variables import POINT
+from ..core import VERSION
+from ..runs.flags import Advice, check as check_flags, flagged_runs, is_flagged
+from ..data.variables import POINT
 from .points import NoIntervalError, yield_point
 from .stresses import check_orientation
 
@@ -109,8 +110,8 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
     uses ddof = 1 (NaN for a single run). Raw per-run values are kept as ``<name>_raw``
     (NaN where a run is absent).
 
-    Flagged experiments (:mod:`floedem.flags`: time step past its limit) are refused, in one
-    :class:`~floedem.flags.FlaggedRunsError` that lists them and names the fix (``advice``:
+    Flagged experiments (:mod:`floedem.runs.flags`: time step past its limit) are refused, in one
+    :class:`~floedem.runs.flags.FlaggedRunsError` that lists them and names the fix (``advice``:
     the config's timing and the measured limits); with ``allow_flagged`` they are carried, and
     ``flagged_raw`` (curve, ratio, run) and ``flagged`` (curve, ratio: any of its runs) mark
     them.
@@ -234,9 +235,9 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
             f"{long_name}: yield point minus the last interval alone, mean over runs")
     put("n_runs", dims2, n_runs.astype(np.int64), "1", "number of runs averaged")
     put("flagged_raw", dims3, flagged, "1", "the run is flagged: its time step is past its limit "
-        "(chatter_flagged or above_stable_limit, floedem.flags)")
+        "(chatter_flagged or above_stable_limit, floedem.runs.flags)")
     put("flagged", dims2, flagged.any(axis=-1), "1", "a run averaged into the point is flagged: "
-        "its time step is past its limit (chatter_flagged or above_stable_limit, floedem.flags)")
+        "its time step is past its limit (chatter_flagged or above_stable_limit, floedem.runs.flags)")
     kv = np.array(curve_params["kv"], dtype=float)
     d = np.array(curve_params["mean_diameter"], dtype=float)
     put("K", dims2, d[:, None] * out["e_c"].values * kv[:, None] / pstar, "1",
@@ -272,8 +273,7 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
         out.attrs["times"] = np.array(times, dtype=float)
         if time_tolerance is not None:
             out.attrs["time_tolerance"] = float(time_tolerance)
-    from .. import __version__
-    out.attrs["floedem_version"] = __version__
+    out.attrs["floedem_version"] = VERSION
     return out
 
 
@@ -331,7 +331,7 @@ class CurvePoints:
     raw_c: np.ndarray = field(repr=False)  # (ratio, run)
     raw_v: np.ndarray = field(repr=False)
     scale: float = 1.0
-    flagged: Optional[np.ndarray] = None   # a flagged run contributes (floedem.flags)
+    flagged: Optional[np.ndarray] = None   # a flagged run contributes (floedem.runs.flags)
 
 
 def curve_points(yc: xr.Dataset, curve: str, normalise: bool = True) -> CurvePoints:

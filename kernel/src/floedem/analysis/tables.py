@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from ..io import write_csv_atomic
+from ..data.io import write_csv_atomic
 from .comparison import analyse_curve, fit_comparison
 from .curves import curve_flagged, curve_points, nanstat, point_flags
 from .intercepts import axis_intercepts

@@ -15,7 +15,7 @@ from .style import mark_flagged
 
 def plot_sensitivity(table: pd.DataFrame, target: float, overlap_limit: float, path,
                      defaults: dict, baseline: str, mu: float, kv: float) -> None:
-    """``table``: floedem.calibration.summarize rows; ``defaults``: parameter -> its default
+    """``table``: floedem.studies.calibration.summarize rows; ``defaults``: parameter -> its default
     value (None: the sample's own friction); ``baseline``: the variant run with the defaults,
     drawn in every panel at the parameter's default value. A panel whose values are not all
     positive numbers (compaction_mu: 0 and "own") has categorical x."""

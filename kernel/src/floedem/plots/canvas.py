@@ -1,5 +1,5 @@
 """The drawing surface of every figure: an Agg canvas without pyplot (no global backend or
-figure state), of the size the figure table gives (:mod:`floedem.plots.figures`), and the one
+figure state), of the size the figure table gives (:mod:`floedem.workflow.figures`), and the one
 way a figure is written: the PNG at :data:`DPI` (and the PDF beside it, for the paper's
 figures), each through a temporary name renamed when complete, without the metadata that
 would change from one matplotlib to the next."""
@@ -12,8 +12,8 @@ from typing import Optional
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from ..io import _atomic
-from .figures import FIGURES
+from ..data.io import _atomic
+from ..workflow.figures import FIGURES
 
 DPI = 200
 _METADATA = {"png": {"Software": None}, "pdf": {"CreationDate": None, "Creator": None}}

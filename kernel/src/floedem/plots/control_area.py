@@ -1,5 +1,5 @@
 """Figure 1 of the paper: the periodic control area, its disks and contact forces, from a
-snapshot of an experiment (:func:`floedem.experiment.snapshot`)."""
+snapshot of an experiment (:func:`floedem.runs.experiment.snapshot`)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import xarray as xr
 from matplotlib.collections import PatchCollection, PolyCollection
 from matplotlib.patches import Circle, Rectangle
 
-from ..flags import FLAGS, LABEL as FLAG_LABEL, is_flagged
+from ..runs.flags import FLAGS, LABEL as FLAG_LABEL, is_flagged
 from .canvas import new_figure, save
 
 def _images(pos: np.ndarray, reach: np.ndarray, cell: np.ndarray):

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ..checks import CHATTER_THRESHOLD
-from ..step_check import STEP_CHECK_THRESHOLD
+from ..runs.checks import CHATTER_THRESHOLD
+from ..runs.step_check import STEP_CHECK_THRESHOLD
 from ..studies import convergence as cv, flag_quality as fq
 from .canvas import new_figure, save
 from .style import KV_MARKERS as _MARKERS, mark_flagged

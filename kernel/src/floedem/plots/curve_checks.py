@@ -10,7 +10,7 @@ import numpy as np
 import xarray as xr
 
 from .. import analysis as an
-from ..flags import is_flagged
+from ..runs.flags import is_flagged
 from .canvas import new_figure, save
 from .style import COLOURS, MARKERS, STRESS_LABEL, curve_name, curve_style, mark_flagged, zero_nan
 

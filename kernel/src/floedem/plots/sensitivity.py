@@ -1,5 +1,5 @@
 """The model-sensitivity figure: the change of the pure-shear sigma1' parts for each choice
-changed alone (floedem.sensitivity); a variant with a flagged run is marked
+changed alone (floedem.studies.sensitivity); a variant with a flagged run is marked
 (floedem.plots.style.mark_flagged)."""
 
 from __future__ import annotations

@@ -1,14 +1,14 @@
 """What the figures share: the stress unit of the axes, the colours and markers of the curves
 (Figure 3 of the paper: kv = 25 triangles, 100 squares, 2000 diamonds), the curve names, and
-the red open circle over a flagged point (:mod:`floedem.flags`, carried with
-``experiments.allow_flagged``), with the legend entry :data:`floedem.flags.LABEL`."""
+the red open circle over a flagged point (:mod:`floedem.runs.flags`, carried with
+``experiments.allow_flagged``), with the legend entry :data:`floedem.runs.flags.LABEL`."""
 
 from __future__ import annotations
 
 import numpy as np
 import xarray as xr
 
-from ..flags import LABEL as FLAG_LABEL
+from ..runs.flags import LABEL as FLAG_LABEL
 
 STRESS_LABEL = "(P*/m$^2$)"
 COLOURS = ("#1b6ca8", "#d1495b", "#2e933c", "#edae49", "#6a4c93", "#00798c", "#8d6a9f")

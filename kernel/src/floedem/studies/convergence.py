@@ -6,7 +6,7 @@ ratio e_v / e_c and one N, from one relaxed sample. A case sweeps the time-step 
 one setting at a time, everything else fixed; the reference is the case's smallest safety
 factor. The errors of a run are those of the mean stress p = (sigma_c + sigma_v) / 2 and of
 the deviatoric stress s = sigma1' = (sigma_c - sigma_v) / 2, both relative to the reference's
-mean stress (:func:`floedem.stress_error.rel_errors`):
+mean stress (:func:`floedem.runs.stress_error.rel_errors`):
 
     rel_error_mean = |p - p_ref| / |p_ref|,   rel_error_dev = |s - s_ref| / |p_ref|,
     rel_error = max(rel_error_mean, rel_error_dev)   (the error the tolerance applies to),
@@ -30,15 +30,15 @@ factor whose error stays under the tolerance, with every smaller one on the grid
 too), varies the neighbour margin (cost only: the stresses must agree to round-off) and
 measures the chaos floor. The other N sweep a shorter grid against their own finest run.
 
-Every run records the flags of its experiment (:mod:`floedem.checks`, the half-step check of
-:mod:`floedem.step_check`, :func:`floedem.flags.is_flagged`); how well each separates the
+Every run records the flags of its experiment (:mod:`floedem.runs.checks`, the half-step check of
+:mod:`floedem.runs.step_check`, :func:`floedem.runs.flags.is_flagged`); how well each separates the
 runs past the tolerance is :mod:`floedem.studies.flag_quality`, the limits of the scheme and
 the recommended safety factors :mod:`floedem.studies.stability`.
 
 Wall times are the kernel's own (``wall_time_s`` of each experiment) on whatever machine ran
 the study; ``steps`` is the machine-independent cost.
 
-The study runs past the limits on purpose: its flagged runs (:mod:`floedem.flags`) are kept
+The study runs past the limits on purpose: its flagged runs (:mod:`floedem.runs.flags`) are kept
 and marked (``flagged`` in both tables, a marker in the figure), never refused.
 """
 
@@ -56,13 +56,14 @@ import pandas as pd
 import xarray as xr
 from scipy.optimize import brentq
 
-from .. import io
+from ..data import io
 from ..analysis import yield_point
-from ..checks import CHATTER_THRESHOLD, ChatterWarning, SlipWarning, chatter_statistic, slip_statistic
-from ..experiment import Experiment, point_mean_stress, run_experiment_state
-from ..step_check import StepCheckWarning, half_step_check
-from ..stress_error import rel_error, rel_errors
-from ..variables import STUDY_RUN, STUDY_WINDOW
+from ..runs.checks import (CHATTER_THRESHOLD, ChatterWarning, SlipWarning, chatter_statistic,
+                           slip_statistic)
+from ..runs.experiment import Experiment, point_mean_stress, run_experiment_state
+from ..runs.step_check import StepCheckWarning, half_step_check
+from ..runs.stress_error import rel_error, rel_errors
+from ..data.variables import STUDY_RUN, STUDY_WINDOW
 
 logger = logging.getLogger(__name__)
 
@@ -117,7 +118,7 @@ def bisect_limit(lo: float, hi: float, bad: Callable[[float], bool], steps: int)
 
 @dataclass(frozen=True)
 class CaseSettings:
-    """What one case runs; the experiment itself is ``base`` (floedem.experiment.Experiment
+    """What one case runs; the experiment itself is ``base`` (floedem.runs.experiment.Experiment
     fields) with the safety factor and margin varied."""
 
     safety_factors: tuple
@@ -533,7 +534,7 @@ def table(ds: xr.Dataset) -> pd.DataFrame:
 
 
 def run_flagged(ds: xr.Dataset) -> np.ndarray:
-    """Per run of the combined study: the experiment's ``flagged`` (floedem.flags.is_flagged)."""
+    """Per run of the combined study: the experiment's ``flagged`` (floedem.runs.flags.is_flagged)."""
     if "flagged" not in ds:
         raise ValueError("the study records no flags (made by an older floedem): rebuild it "
                          "(snakemake -j2 benchmarks)")

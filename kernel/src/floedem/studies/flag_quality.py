@@ -3,8 +3,8 @@
 (results/tables/flag_quality.csv).
 
 Past the accuracy limit the normal force of many contacts flips between 0 and P* from one
-step to the next (``chatter_fraction``, :func:`floedem.checks.check_chatter`); the half-step
-check (:mod:`floedem.step_check`) measures the stress change at half the step directly and
+step to the next (``chatter_fraction``, :func:`floedem.runs.checks.check_chatter`); the half-step
+check (:mod:`floedem.runs.step_check`) measures the stress change at half the step directly and
 sets ``step_check_flagged``. :func:`flag_quality` measures both, together with the other
 candidates measured on every run: the half-step check at several windows, its
 failing-fraction and kinetic-energy changes, the safety factor. The stresses are not the only
@@ -22,9 +22,9 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from ..checks import CHATTER_THRESHOLD, SLIP_THRESHOLD
-from ..step_check import STEP_CHECK_CHATTER, STEP_CHECK_THRESHOLD, step_flag_value
-from ..variables import STUDY_WINDOW
+from ..runs.checks import CHATTER_THRESHOLD, SLIP_THRESHOLD
+from ..runs.step_check import STEP_CHECK_CHATTER, STEP_CHECK_THRESHOLD, step_flag_value
+from ..data.variables import STUDY_WINDOW
 from .convergence import QUIET, SCHEMES, TOLERANCE, runs_frame
 
 # The runs a flag is judged on: every setting of the study, not its repeats (a margin run
@@ -51,11 +51,11 @@ def judged_runs(ds: xr.Dataset, scheme: Optional[str] = None) -> pd.DataFrame:
 
 
 def flag_values(df: pd.DataFrame) -> np.ndarray:
-    """The experiments' flag (floedem.flags.is_flagged) of each run as one value, flagged
+    """The experiments' flag (floedem.runs.flags.is_flagged) of each run as one value, flagged
     above :data:`STEP_CHECK_THRESHOLD`: the half-step change as its scheme's rule judges it
-    (:func:`floedem.step_check.step_flag_value`), infinite above the stable limit (safety
+    (:func:`floedem.runs.step_check.step_flag_value`), infinite above the stable limit (safety
     factor above 1). Every run of the study has the half-step check, so neither the chatter
-    nor the slip flag counts (:func:`floedem.flags.is_flagged`)."""
+    nor the slip flag counts (:func:`floedem.runs.flags.is_flagged`)."""
     out = np.zeros(len(df))
     for scheme in SCHEMES:
         at = df["scheme"].values == scheme
@@ -72,7 +72,7 @@ def indicators(ds: xr.Dataset, scheme: Optional[str] = None) -> dict:
     fraction change (``failing_change``) and kinetic-energy change (``kinetic_change``) at
     each candidate window (``_w<window>``, of an interval), and the ``safety_factor`` itself
     (the step against the oscillator limit of eq. 10), and for the implicit scheme ``slip``
-    (its slip statistic, :func:`floedem.checks.slip_statistic`) and the explicit scheme's
+    (its slip statistic, :func:`floedem.runs.checks.slip_statistic`) and the explicit scheme's
     rule applied to it (``chattering_step_check``). Returns name -> (column, description)."""
     out = {"chatter": ("chatter", "largest chatter fraction after the first interval"),
            "step_check": ("step_check_change", "half-step check (the experiment's own window)"),
@@ -92,7 +92,7 @@ def indicators(ds: xr.Dataset, scheme: Optional[str] = None) -> dict:
     if scheme == "explicit":  # no slip count, and the rule is its own ("flagged")
         del out["slip"], out["chattering_step_check"]
     out["safety_factor"] = ("safety_factor", "safety factor (step over the limit of eq. 10)")
-    out["flagged"] = ("flag_value", "the experiments' flag (floedem.flags.is_flagged): the "
+    out["flagged"] = ("flag_value", "the experiments' flag (floedem.runs.flags.is_flagged): the "
                                     "half-step check by its scheme's rule, a safety factor above "
                                     "1 (above_stable_limit) or, implicit, slip_flagged")
     return out

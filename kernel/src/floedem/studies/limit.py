@@ -25,11 +25,11 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from .. import io
+from ..data import io
 from ..analysis import experiment_principal, yield_point
-from ..checks import ChatterWarning, SlipWarning
-from ..experiment import Experiment, run_experiment
-from ..step_check import StepCheckWarning
+from ..runs.checks import ChatterWarning, SlipWarning
+from ..runs.experiment import Experiment, run_experiment
+from ..runs.step_check import StepCheckWarning
 
 logger = logging.getLogger(__name__)
 
@@ -48,7 +48,7 @@ _RUN_VARS = {
     "kernel_s": ("s", "kernel wall time of the experiment"),
     "solver_sweeps_mean": ("1", "mean solver sweeps per step (0: explicit)"),
     "solver_residual_max": ("1", "largest final solver residual of a step, units of P*"),
-    "flagged": ("1", "the experiment's flag (floedem.flags.is_flagged)"),
+    "flagged": ("1", "the experiment's flag (floedem.runs.flags.is_flagged)"),
 }
 
 
@@ -604,27 +604,3 @@ def combined(datasets: Sequence[xr.Dataset], study: LimitStudy) -> xr.Dataset:
     out.attrs.update(io.provenance())
     out.attrs["sample_files"] = "; ".join(sorted({str(d.attrs["sample_file"]) for d in datasets}))
     return out
-
-
-# --------------------------------------------------------------------------------------
-# from the workflow's config
-# --------------------------------------------------------------------------------------
-
-
-def programme_section(config: Mapping) -> dict:
-    """What the study reads of the programme's config: ``limit`` (less its ``benchmark``
-    options), ``experiments.e_c`` and ``e_v`` (the ratios), ``constants``."""
-    section = {k: v for k, v in config["limit"].items() if k != "benchmark"}
-    return dict(limit=section, experiments=dict(e_c=config["experiments"]["e_c"],
-                                                e_v=list(config["experiments"]["e_v"])),
-                constants=dict(config["constants"]))
-
-
-def from_programme(config: Mapping) -> LimitStudy:
-    """The study of a programme's config (or of :func:`programme_section`)."""
-    c = programme_section(config)
-    e_c = float(c["experiments"]["e_c"])
-    if not (math.isfinite(e_c) and e_c != 0):
-        raise ValueError(f"experiments.e_c must be a finite non-zero number, got {e_c!r}")
-    ratios = [float(e) / e_c for e in c["experiments"]["e_v"]]
-    return LimitStudy.from_config(c["limit"], ratios, e_c, c["constants"])

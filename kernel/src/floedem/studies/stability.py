@@ -26,12 +26,13 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from .. import _kernel, io
-from ..checks import CHATTER_THRESHOLD
-from ..kernel import (CONSTANTS, ENERGY_TOLERANCE, InstabilityError, Phase, State, run_phase,
-                      step_limit, time_step)
-from ..samples import draw_diameters
-from ..step_check import STEP_CHECK_CHATTER, STEP_CHECK_THRESHOLD
+from .. import _kernel
+from ..data import io
+from ..runs.checks import CHATTER_THRESHOLD
+from ..core import (CONSTANTS, ENERGY_TOLERANCE, InstabilityError, Phase, State, run_phase,
+                    step_limit, time_step)
+from ..runs.samples import draw_diameters
+from ..runs.step_check import STEP_CHECK_CHATTER, STEP_CHECK_THRESHOLD
 from .convergence import TOLERANCE, bisect_limit, cases_frame, runs_frame
 from .flag_quality import chatter_separation, flag_summary
 
@@ -262,8 +263,8 @@ def recommend(df: pd.DataFrame, kv: float, main_n: int, margin: float,
     accuracy limit), whose chatter stays under ``chatter_limit`` (default: the threshold over
     :data:`RECOMMEND_MARGIN`: below the onset, where the failing fraction is still right;
     ``math.inf``: stresses only), which the half-step check does not flag (its change at or
-    under ``step_limit``, default :data:`floedem.step_check.STEP_CHECK_THRESHOLD`, or its
-    chatter at or under :data:`floedem.step_check.STEP_CHECK_CHATTER`), and
+    under ``step_limit``, default :data:`floedem.runs.step_check.STEP_CHECK_THRESHOLD`, or its
+    chatter at or under :data:`floedem.runs.step_check.STEP_CHECK_CHATTER`), and
     which every other N's sweep confirms (all of its safety factors up to this one under the
     same limits)."""
     if chatter_limit is None:

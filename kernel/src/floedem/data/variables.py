@@ -98,7 +98,7 @@ INTERVAL = {
     "open_area_fraction": Var(("interval",), "1", "open_area over the cell area"),
 }
 
-# the implicit scheme's solver, per interval (floedem.kernel.Phase.scheme = "implicit")
+# the implicit scheme's solver, per interval (floedem.core.Phase.scheme = "implicit")
 IMPLICIT = {
     "solver_sweeps": Var(("interval",), "1", "mean number of solver sweeps per step"),
     "solver_sweeps_max": Var(("interval",), "1", "most solver sweeps in one step"),
@@ -166,7 +166,7 @@ SENSITIVITY_VARIANT = {
 }
 
 # the per-run records of in-memory runs (the calibration's and sensitivity's experiments):
-# variables run_<name>, read back by floedem.flags.runs_of
+# variables run_<name>, read back by floedem.runs.flags.runs_of
 _RUN = ("run",)
 FLAG_RUN = {
     "kv": Var(_RUN, "N s m-1", "viscous coefficient of the run"),
@@ -177,12 +177,12 @@ FLAG_RUN = {
     "chatter": Var(_RUN, "1", "chatter statistic of the run: largest chatter_fraction after the "
                               "first interval"),
     "step_check_flagged": Var(_RUN, "1", "1 where the run's half-step check exceeds its threshold "
-                                         "in a run that chatters (floedem.step_check)"),
+                                         "in a run that chatters (floedem.runs.step_check)"),
     "chatter_flagged": Var(_RUN, "1", "1 where the run's chatter exceeds the threshold "
-                                      "(floedem.checks.CHATTER_THRESHOLD)"),
+                                      "(floedem.runs.checks.CHATTER_THRESHOLD)"),
     "above_stable_limit": Var(_RUN, "1", "1 where the run's safety factor exceeds 1 (eq. 10)"),
     "slip_flagged": Var(_RUN, "1", "1 where the run's slip reversals exceed the implicit scheme's "
-                                   "threshold (floedem.checks.SLIP_THRESHOLD)"),
+                                   "threshold (floedem.runs.checks.SLIP_THRESHOLD)"),
     "step_checked": Var(_RUN, "1", "1 where the run had the half-step check (then chatter_flagged "
                                    "does not flag it)"),
 }
@@ -201,7 +201,7 @@ STUDY_RUN = {
     "solver_residual_max": Var(_RUN, "1", "implicit solver: largest final residual of a step, "
                                           "units of P* (NaN for explicit)"),
     "slip": Var(_RUN, "1", "slip statistic: largest slip_reversal_fraction after the first "
-                           "interval (floedem.checks.slip_statistic; 0 for explicit)"),
+                           "interval (floedem.runs.checks.slip_statistic; 0 for explicit)"),
     "kv": Var(_RUN, "N s m-1", "viscous coefficient"),
     "ratio": Var(_RUN, "1", "strain-rate ratio e_v / e_c"),
     "N": Var(_RUN, "1", "number of disks"),
@@ -226,17 +226,17 @@ STUDY_RUN = {
     "kinetic_energy": Var(_RUN, "J", "mean kinetic energy (intervals after the first)"),
     "chatter_flagged": Var(_RUN, "1", "1 where the chatter statistic exceeds CHATTER_THRESHOLD"),
     "step_check_change": Var(_RUN, "1", "half-step check: change of the stresses at half the step "
-                                        "(floedem.step_check)"),
+                                        "(floedem.runs.step_check)"),
     "step_check_failing_change": Var(_RUN, "1", "half-step check: relative change of the failing "
                                                 "fraction"),
     "step_check_wall_s": Var(_RUN, "s", "wall time of the half-step check"),
     "step_check_flagged": Var(_RUN, "1", "1 where the half-step check flags the run "
-                                         "(floedem.step_check.check_step, per scheme)"),
+                                         "(floedem.runs.step_check.check_step, per scheme)"),
     "above_stable_limit": Var(_RUN, "1", "1 where the safety factor exceeds 1, the limit of eq. "
                                          "(10) or of floedem.implicit_time_step"),
     "slip_flagged": Var(_RUN, "1", "1 where the run's slip reversals exceed the implicit scheme's "
                                    "threshold"),
-    "flagged": Var(_RUN, "1", "the experiment's flag (floedem.flags.is_flagged): "
+    "flagged": Var(_RUN, "1", "the experiment's flag (floedem.runs.flags.is_flagged): "
                               "step_check_flagged, above_stable_limit or slip_flagged"),
     "rel_error_mean": Var(_RUN, "1", "|p - p_ref| / |p_ref|, p = (sigma_c + sigma_v) / 2 "
                                      "(yield-curve point)"),

@@ -2,12 +2,12 @@
 config (``convergence:``, timed by ``experiments.timing`` with the study's
 ``timing_override``); used by workflow/rules/benchmarks.smk, where each function taking
 ``wildcards`` is bound to the config with functools.partial. Built on the programme's
-helpers (:mod:`floedem.programme`)."""
+helpers (:mod:`floedem.workflow.programme`)."""
 
 from __future__ import annotations
 
 from .programme import experiment_job, fmt, timing_row
-from .samples import sample_name
+from ..runs.samples import sample_name
 
 
 def cases(config: dict) -> list:
@@ -34,7 +34,7 @@ def case_sample(config: dict, wildcards) -> str:
 
 
 def case_base(config: dict, wildcards) -> dict:
-    """The experiment of one case (floedem.experiment.Experiment fields), before its safety
+    """The experiment of one case (floedem.runs.experiment.Experiment fields), before its safety
     factor and margin are varied."""
     c, e_c = config["convergence"], float(config["experiments"]["e_c"])
     t = timing_row(config, wildcards.kv, "convergence")

@@ -22,7 +22,7 @@ The choices:
 - **stop criterion**: ``preparation.stop_pressure`` times a factor, samples prepared anew.
 - **N**: other numbers of disks, the same preparation otherwise.
 
-Every variant keeps the flags of each of its runs (:func:`floedem.flags.run_records`);
+Every variant keeps the flags of each of its runs (:func:`floedem.runs.flags.run_records`);
 :func:`summarize` refuses a variant with a flagged run unless allowed, and then marks its
 rows ``flagged`` (the window and stress-arm rows are the default's runs: flagged as they are).
 """
@@ -39,11 +39,12 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from . import io, samples, variables
-from .analysis import role_stresses, yield_point
-from .flags import Advice, run_records, variant_runs
-from .experiment import Experiment, run_experiment, snapshot
-from .kernel import State
+from ..data import io, variables
+from ..runs import samples
+from ..analysis import role_stresses, yield_point
+from ..runs.flags import Advice, run_records, variant_runs
+from ..runs.experiment import Experiment, run_experiment, snapshot
+from ..core import State
 
 logger = logging.getLogger(__name__)
 
@@ -176,7 +177,7 @@ def snapshot_times(exp: Experiment, per_interval: int) -> tuple:
 
 
 def snapshot_stress(snap: xr.Dataset, arm: str = "radius") -> tuple[np.ndarray, np.ndarray]:
-    """Eq. (8) of one contact-network snapshot (:func:`floedem.experiment.snapshot`):
+    """Eq. (8) of one contact-network snapshot (:func:`floedem.runs.experiment.snapshot`):
     ``(normal, tangential)`` 2x2 tensors in N m-1, compression positive.
 
     Each contact contributes arm * n_i F_j / A, F = fn n + ft t the force on j (t = (-n_y,
@@ -316,7 +317,7 @@ _KEY = {"normal": "sigma_dev_normal", "tangential": "sigma_dev_tangential", "tot
 
 
 def _as_runs(ds: xr.Dataset) -> xr.Dataset:
-    """One experiment's dataset (floedem.experiment) as a run_variant dataset of one run."""
+    """One experiment's dataset (floedem.runs.experiment) as a run_variant dataset of one run."""
     if "orientation" in ds.dims:
         return ds
     return ds.expand_dims({"seed": [int(ds.attrs.get("seed", 0))],
@@ -448,7 +449,7 @@ def summarize(variants: Mapping[str, xr.Dataset],
     variant starts from the default's fill: every row but the N variants, whose change is the
     difference of the means with their standard errors added in quadrature.
 
-    A variant with a flagged run is refused (:class:`~floedem.flags.FlaggedRunsError`,
+    A variant with a flagged run is refused (:class:`~floedem.runs.flags.FlaggedRunsError`,
     ``advice`` names the fix) unless ``allow_flagged``; then its rows are ``flagged``.
     """
     if "default" not in variants:
@@ -518,7 +519,7 @@ def _per_run(values, table, base, variants, ratio) -> xr.Dataset:
                       {"units": "1", "long_name": "number of disks"})
     out["flagged"] = (("variant",), table["flagged"].values.astype(bool),
                       {"units": "1", "long_name": "a run of the variant is flagged: its time step "
-                                                  "is past its limit (floedem.flags)"})
+                                                  "is past its limit (floedem.runs.flags)"})
     if ratio is not None:
         for p in PARTS:
             out[f"arm_ratio_{p}"] = (("seed", "orientation"), ratio[p], {

@@ -8,9 +8,9 @@ and an experiment whose chatter exceeds :data:`CHATTER_THRESHOLD` gets ``chatter
 explicit tangential spring flips the friction force between the two Coulomb caps
 (``slip_reversal_fraction``); above :data:`SLIP_THRESHOLD` an experiment gets
 ``slip_flagged`` (:func:`check_slip`, a :class:`SlipWarning`). The half-step check
-(:mod:`floedem.step_check`) is the experiments' flag; how each separates the runs of the
+(:mod:`floedem.runs.step_check`) is the experiments' flag; how each separates the runs of the
 run-time-against-error study is :mod:`floedem.studies.flag_quality`. Which flag marks an
-experiment is :func:`floedem.flags.is_flagged`.
+experiment is :func:`floedem.runs.flags.is_flagged`.
 
 This module imports neither the experiment nor the studies: both import it.
 """
@@ -50,7 +50,7 @@ import xarray as xr
 # With the errors of the mean stress and of sigma1' relative to the mean stress, and the
 # divergent ratio e_v / e_c = -2.5 in the study, this threshold misses 2 of the 69 runs past 1%
 # error and flags 29 of the 111 under 0.5% (results/tables/flag_quality.csv). The experiments'
-# flag (``flagged``) is now the half-step check (floedem.step_check), which misses none and
+# flag (``flagged``) is now the half-step check (floedem.runs.step_check), which misses none and
 # flags 13; ``chatter_flagged`` stays as the sign that the failing fraction is wrong.
 CHATTER_THRESHOLD: float = 3.0e-4
 
@@ -99,7 +99,7 @@ def chatter_message(ds: xr.Dataset, value: Optional[float] = None,
     return (f"CHATTER: experiment kv = {a.get('kv')}, e_c = {a.get('e_c')}, e_v = {a.get('e_v')}, "
             f"mu = {a.get('mu')}, N = {a.get('n_disks')}, safety factor {a.get('safety_factor')}: "
             f"chatter fraction {value:.3g} exceeds the threshold {threshold:.3g} "
-            f"(floedem.checks.CHATTER_THRESHOLD). The time step is past the onset of the "
+            f"(floedem.runs.checks.CHATTER_THRESHOLD). The time step is past the onset of the "
             f"instability: the results are finite but the failing fraction, and often the "
             f"stresses (by more than 1%), are wrong. Lower the safety factor "
             f"(results/tables/stability.csv).")
@@ -144,6 +144,6 @@ def slip_message(ds: xr.Dataset) -> str:
     return (f"SLIP REVERSAL: implicit experiment kv = {a.get('kv')}, e_c = {a.get('e_c')}, "
             f"e_v = {a.get('e_v')}, mu = {a.get('mu')}, N = {a.get('n_disks')}, safety factor "
             f"{a.get('safety_factor')}: slip reversal fraction {slip_statistic(ds):.3g} exceeds "
-            f"the threshold {SLIP_THRESHOLD:.3g} (floedem.checks.SLIP_THRESHOLD). The step "
+            f"the threshold {SLIP_THRESHOLD:.3g} (floedem.runs.checks.SLIP_THRESHOLD). The step "
             f"is past the stability limit of the tangential spring: the Coulomb cap keeps the "
             f"results finite but they are wrong. Lower the safety factor.")

@@ -1,7 +1,7 @@
-"""The kernel benchmark: ``python -m floedem.bench``.
+"""The kernel benchmark: ``python -m floedem.bench.kernel``.
 
 Dense, jammed, random periodic samples of N = 1000, 4000 and 16000 disks are made on the fly
-(loose fill, then the elastic servo compaction of ``floedem.samples`` with mu = 0.5 to its
+(loose fill, then the elastic servo compaction of ``floedem.runs.samples`` with mu = 0.5 to its
 densest state; nothing is cached), their velocities are set to zero, and each runs the same
 fixed number of viscous-plastic steps under a mixed strain rate on one thread. The last line
 printed is one JSON object.
@@ -20,8 +20,8 @@ repeat, ``*_median`` from the median. The kernel picks its widest instruction-se
 ``floedem._kernel.simd_paths()``; FLOEDEM_SIMD forces one); ``by_path`` times N = 4000 on every
 path this CPU has, and checks that they give bitwise the same state.
 
-Disk numbers: samples are numbered in space by ``floedem.samples.fill``
-(:func:`floedem.samples.spatial_order`), so neighbours sit close in memory; the kernel keeps
+Disk numbers: samples are numbered in space by ``floedem.runs.samples.fill``
+(:func:`floedem.runs.samples.spatial_order`), so neighbours sit close in memory; the kernel keeps
 the numbering it is given (its sums run in an order defined by the numbers, which is what
 makes every path and every machine give the same bits).
 """
@@ -41,8 +41,9 @@ from typing import Sequence
 
 import numpy as np
 
-from . import _kernel, samples
-from .kernel import BUILD_FLAGS, KERNEL_HASH, Phase, State, run_phase, step_limit
+from .. import _kernel
+from ..runs import samples
+from ..core import BUILD_FLAGS, KERNEL_HASH, Phase, State, run_phase, step_limit
 
 logger = logging.getLogger(__name__)
 
@@ -223,7 +224,7 @@ def run(sizes: Sequence[int] = SIZES, steps: int = STEPS,
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m floedem.bench", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m floedem.bench.kernel", description=__doc__.split("\n")[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
     ap.add_argument("--steps", type=int, default=STEPS)
     ap.add_argument("--min-particle-steps", type=float, default=MIN_PARTICLE_STEPS)

@@ -18,11 +18,12 @@ from __future__ import annotations
 import math
 from typing import Optional
 
-from .calibration import variant_name, variant_preparation
-from .kernel import CONSTANTS, Phase, State, time_step, validate_solver, whole_multiple
-from .samples import Preparation, compaction_friction, sample_name, source_keys
+from ..studies.calibration import variant_name, variant_preparation
+from ..core import CONSTANTS, Phase, State, time_step, validate_solver, whole_multiple
+from ..runs.experiment import Experiment
+from ..runs.samples import Preparation, compaction_friction, sample_name, source_keys
 
-# A timing row's optional scheme and implicit solver setting (floedem.kernel.Phase; defaults
+# A timing row's optional scheme and implicit solver setting (floedem.core.Phase; defaults
 # Phase's own, docs/implicit.md): the keys an experiment takes from its kv's row besides the
 # duration, interval and safety factor.
 SOLVER_KEYS = ("solver_tolerance", "solver_max_sweeps", "solver_relaxation", "solver_fail_factor")
@@ -138,7 +139,7 @@ def _timing_rows(rows: list, path: str) -> dict:
 
 def _check_scheme(row: dict, path: str, constants: dict) -> None:
     """A row's scheme and solver setting: the solver's keys only on an implicit row, each
-    value as :class:`floedem.kernel.Phase` takes it (Phase's own check, naming the key);
+    value as :class:`floedem.core.Phase` takes it (Phase's own check, naming the key);
     an explicit row's kv at a step count a run can take (eq. 10 for the smallest disk of
     eq. 9, d = <d> / sqrt(2))."""
     scheme = row.get("scheme", EXPLICIT)
@@ -236,7 +237,7 @@ def scheme_settings(row: dict) -> dict:
     """The scheme and solver fields (:data:`SCHEME_KEYS`) an experiment takes from its
     timing row: none for an explicit row (the Experiment's defaults are the explicit scheme,
     so an explicit job's params stay as they were); for an implicit row the scheme and every
-    solver setting, the row's or :class:`floedem.kernel.Phase`'s default."""
+    solver setting, the row's or :class:`floedem.core.Phase`'s default."""
     if row.get("scheme", EXPLICIT) == EXPLICIT:
         return {}
     out = dict(scheme=IMPLICIT)
@@ -258,7 +259,7 @@ def n_disks(config: dict, size: str = "normal") -> int:
 
 def preparation_config(config: dict, **changes) -> dict:
     """The preparation section with the constants it shares (mean diameter, rho, ks, P*):
-    the keys of :class:`floedem.samples.Preparation`."""
+    the keys of :class:`floedem.runs.samples.Preparation`."""
     return {**config["preparation"], **config["constants"], **changes}
 
 
@@ -287,7 +288,7 @@ def compacted_sample(config: dict, wildcards) -> str:
 
 
 def flag_policy(config: dict) -> dict:
-    """What a product does with flagged experiments (floedem.flags): refuse them unless
+    """What a product does with flagged experiments (floedem.runs.flags): refuse them unless
     experiments.allow_flagged; the timing and the stability table name the fix. The timing
     rows in a fixed key order (a param compares by its text)."""
     return dict(allow=bool(config["experiments"]["allow_flagged"]),
@@ -318,12 +319,26 @@ EXPERIMENT_KEYS = ("mu", "kv", "e_c", "e_v", "orientation", "duration", "interva
                    "safety_factor", "margin", "ks", "pstar")
 
 
-def experiment_job(config: dict, mu, kv, e_v, orientation: str, **changes) -> dict:
-    """One experiment's params (:meth:`floedem.experiment.Experiment.from_config`): the
-    configured fields and the changed ones, as plain values (``Experiment(**job)``)."""
-    from .experiment import Experiment
+def experiment(config: dict, mu, kv, e_v, orientation: str, **changes) -> Experiment:
+    """The experiment of a workflow config at (mu, kv, e_v, orientation): e_c and the
+    margin of ``experiments``, the duration, interval, safety factor, scheme and solver
+    setting of kv's row of ``experiments.timing`` (:func:`scheme_settings`), ks and P* of
+    ``constants``; ``changes`` replace any of them."""
+    t = timing(config, kv)
+    constants = config["constants"]
+    fields = dict(mu=float(mu), kv=float(kv), e_c=float(config["experiments"]["e_c"]),
+                  e_v=float(e_v), orientation=orientation, duration=float(t["duration"]),
+                  interval=float(t["interval"]), safety_factor=float(t["safety_factor"]),
+                  margin=float(config["experiments"]["margin"]),
+                  ks=float(constants["ks"]), pstar=float(constants["pstar"]),
+                  **scheme_settings(t))
+    return Experiment(**{**fields, **changes})
 
-    exp = Experiment.from_config(config, mu, kv, e_v, orientation, **changes)
+
+def experiment_job(config: dict, mu, kv, e_v, orientation: str, **changes) -> dict:
+    """One experiment's params (:func:`experiment`): the configured fields and the changed
+    ones, as plain values (``Experiment(**job)``)."""
+    exp = experiment(config, mu, kv, e_v, orientation, **changes)
     scheme = SCHEME_KEYS if exp.scheme != EXPLICIT else ()
     return {k: getattr(exp, k) for k in (*EXPERIMENT_KEYS, *scheme, *changes)}
 

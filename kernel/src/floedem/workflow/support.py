@@ -4,11 +4,14 @@ module included), and its final line."""
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import logging
 import sys
 import time
 import warnings
 from pathlib import Path
+
+from ..core import KERNEL_HASH
 
 
 @contextlib.contextmanager
@@ -66,10 +69,6 @@ def code_hash(*modules: str) -> str:
     param, so that a job reruns when the code it runs changes (Snakemake does not see the
     modules a script imports). A name is a module (``"io"``, ``"studies.stability"``) or a
     package (``"studies"``: every module in it, subpackages included)."""
-    import hashlib
-
-    from .kernel import KERNEL_HASH
-
     h = hashlib.sha256(KERNEL_HASH.encode())
     for name in sorted(modules):
         for part, source in _sources(name):

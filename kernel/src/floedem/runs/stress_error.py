@@ -10,7 +10,7 @@ mean stress:
 Relative to p_ref because sigma1' is near zero in isotropic convergence, and because the
 larger principal stress is about three times sigma1' in pure shear. The run-time-against-error
 study (:mod:`floedem.studies.convergence`) measures its runs with it, the half-step check
-(:mod:`floedem.step_check`) its change at half the step.
+(:mod:`floedem.runs.step_check`) its change at half the step.
 """
 
 from __future__ import annotations

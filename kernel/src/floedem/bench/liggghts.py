@@ -1,6 +1,6 @@
 """LIGGGHTS as a second code for floedem's cases: the data file, the input script, the run and
 its log (Debian package ``liggghts``, a LAMMPS-derived granular code). The comparison that
-uses it is :mod:`floedem.bench_liggghts`.
+uses it is :mod:`floedem.bench.vs_liggghts`.
 
 How a floedem case becomes a LIGGGHTS one (:func:`write_data`, :func:`input_script`):
 
@@ -43,7 +43,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .kernel import State
+from ..core import State
 
 logger = logging.getLogger(__name__)
 
@@ -123,7 +123,7 @@ def write_data(path, state: State, velocity: Optional[np.ndarray] = None) -> Non
     rho = areal_density(state)
     hz = box_z(state)
     lines = [
-        f"floedem sample, {state.n} disks (floedem.bench_liggghts)",
+        f"floedem sample, {state.n} disks (floedem.bench.vs_liggghts)",
         "",
         f"{state.n} atoms",
         "1 atom types",
@@ -150,7 +150,7 @@ def input_script(data_file: str, law: Contacts, dt: float, steps: int,
     ex, ey = (-float(r) for r in strain_rate)  # LIGGGHTS: extension positive
     every = max(1, steps // thermo_samples)
     return f"""\
-# floedem.bench_liggghts: the floedem benchmark case in LIGGGHTS
+# floedem.bench.vs_liggghts: the floedem benchmark case in LIGGGHTS
 units           si
 dimension       2
 atom_style      sphere

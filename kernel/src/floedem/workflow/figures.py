@@ -1,18 +1,14 @@
 """Every figure of the project, in one table: its name (the file results/figures/<name>.png),
 the rule that makes it, the yield-curve sets it reads, its plotting function, its size and the
-report's caption. The rules (``workflow/rules/common.smk``, ``figures.smk``, ``studies.smk``),
-``workflow/scripts/figure.py``, :data:`floedem.plots.FIGSIZE` and the report read it; nothing
-else lists a figure.
-
-A figure's function is named here and imported when it is drawn: the plotting modules read
-their sizes from this table (:func:`floedem.plots.canvas.new_figure`).
+report's caption. The rules (``workflow/rules/*.smk`` through :mod:`floedem.workflow.products`),
+``workflow/scripts/figure.py``, :mod:`floedem.plots` (sizes, and the function that draws each:
+:func:`floedem.plots.draw.draw`) and the report read it; nothing else lists a figure.
 """
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import Optional
 
 ALL_SETS = ("friction", "damping", "divergence", "size_check")
 
@@ -36,24 +32,6 @@ class FigureSpec:
     @property
     def path(self) -> str:
         return f"results/figures/{self.name}.png"
-
-    @property
-    def plot(self) -> Callable:
-        module, _, name = self.function.rpartition(".")
-        return getattr(importlib.import_module(f"{__package__}.{module}"), name)
-
-    def draw(self, path, curves: Optional[dict] = None, snapshot=None, series=()):
-        """Draw the figure to ``path`` from loaded data: the snapshot (no sets), the one
-        set's yield curves, or every set's as a list (then the series, where it reads them)."""
-        if not self.sets:
-            args = (snapshot,)
-        elif len(self.sets) == 1:
-            args = (curves[self.sets[0]],)
-        else:
-            args = ([curves[s] for s in self.sets],)
-        if self.series:
-            args += (list(series),)
-        return self.plot(*args, path)
 
 
 FIGURES = {f.name: f for f in (

@@ -2,18 +2,18 @@
 what every product does with them.
 
 An experiment is *flagged* (:func:`is_flagged`, its ``flagged`` attribute) when one of the
-flags that :func:`floedem.experiment.run_experiment` sets on it is 1:
+flags that :func:`floedem.runs.experiment.run_experiment` sets on it is 1:
 
-- ``step_check_flagged``: the half-step check (:mod:`floedem.step_check`) changed its
-  stresses by more than :data:`floedem.step_check.STEP_CHECK_THRESHOLD`, in a run that
-  chatters for the explicit scheme (:func:`floedem.step_check.check_step`, per scheme): its
+- ``step_check_flagged``: the half-step check (:mod:`floedem.runs.step_check`) changed its
+  stresses by more than :data:`floedem.runs.step_check.STEP_CHECK_THRESHOLD`, in a run that
+  chatters for the explicit scheme (:func:`floedem.runs.step_check.check_step`, per scheme): its
   step is past the accuracy limit, where the scheme fails silently (finite, plausible,
   wrong);
 - ``above_stable_limit``: its safety factor exceeds 1, the oscillator limit of eq. (10)
   (explicit) or of ``floedem.implicit_time_step`` (implicit);
 - ``chatter_flagged`` (explicit: its chatter statistic,
-  :func:`floedem.checks.chatter_statistic`, above :data:`floedem.checks.CHATTER_THRESHOLD`)
-  and ``slip_flagged`` (implicit: slip reversals above ``floedem.checks.SLIP_THRESHOLD``; an
+  :func:`floedem.runs.checks.chatter_statistic`, above :data:`floedem.runs.checks.CHATTER_THRESHOLD`)
+  and ``slip_flagged`` (implicit: slip reversals above ``floedem.runs.checks.SLIP_THRESHOLD``; an
   absent flag is not set) flag only an experiment that ran without the half-step check
   (``step_check = 0``, and files written before it existed). Both are reported everywhere,
   since they say the failing fraction or the tangential forces are off, but where the check
@@ -47,7 +47,9 @@ from typing import Iterable, Mapping, Optional, Sequence
 
 import numpy as np
 
-from .variables import FLAG_RUN
+from ..data.io import open_dataset
+from ..data.variables import FLAG_RUN
+from .checks import CHATTER_THRESHOLD, chatter_statistic
 
 FLAGS = ("step_check_flagged", "chatter_flagged", "above_stable_limit", "slip_flagged")
 LABEL = "flagged (time step past its limit)"
@@ -92,12 +94,10 @@ class FlaggedRun:
                         self.above_stable_limit, self.slip_flagged)
 
     def describe(self) -> str:
-        from .checks import CHATTER_THRESHOLD
-
         why = []
         if self.step_check_flagged:
             why.append("step_check_flagged = 1 (the stresses changed at half the step, "
-                       "floedem.step_check.STEP_CHECK_THRESHOLD)")
+                       "floedem.runs.step_check.STEP_CHECK_THRESHOLD)")
         if self.chatter_flagged and not self.step_checked:
             why.append(f"chatter_flagged = 1 (chatter fraction {self.chatter:.3g} > threshold "
                        f"{CHATTER_THRESHOLD:.3g})")
@@ -106,7 +106,7 @@ class FlaggedRun:
                        "eq. (10))")
         if self.slip_flagged and not self.step_checked:
             why.append("slip_flagged = 1 (slip reversals above the implicit scheme's threshold, "
-                       "floedem.checks.SLIP_THRESHOLD)")
+                       "floedem.runs.checks.SLIP_THRESHOLD)")
         return (f"{self.source}: kv = {self.kv:g}, ratio = {self.ratio:g}, orientation "
                 f"{self.orientation}, seed {self.seed}: " + "; ".join(why))
 
@@ -114,7 +114,7 @@ class FlaggedRun:
 def _flagged(step_checked, step_check_flagged, chatter_flagged, above_stable_limit,
              slip_flagged) -> bool:
     """The one rule, for both schemes: the half-step check where it ran (its rule per scheme,
-    :func:`floedem.step_check.check_step`), the chatter or slip flag where it did not (an
+    :func:`floedem.runs.step_check.check_step`), the chatter or slip flag where it did not (an
     explicit experiment has no slip flag, an implicit one no chatter flag); and the stable
     limit."""
     step = step_check_flagged if step_checked else (chatter_flagged or slip_flagged)
@@ -152,8 +152,6 @@ def runs_of(ds, source: Optional[str] = None) -> list:
                            *(int(v[name][k]) if name in v else 0
                              for name in (*FLAGS, "step_checked")))
                 for k in range(ds.sizes["run"])]
-    from .checks import chatter_statistic
-
     a = ds.attrs
     if "orientation" not in a:
         return []
@@ -180,8 +178,6 @@ def flag_table(paths: Iterable) -> "pd.DataFrame":  # noqa: F821
     which timing, its chatter statistic and its flags."""
     import pandas as pd
 
-    from .io import open_dataset
-
     rows = []
     for path in paths:
         ds = open_dataset(path)
@@ -198,7 +194,7 @@ def flag_table(paths: Iterable) -> "pd.DataFrame":  # noqa: F821
 
 def run_records(experiments: Sequence) -> "xr.Dataset":  # noqa: F821
     """One record per experiment dataset (dimension ``run``, variables ``run_<name>`` of
-    :data:`floedem.variables.FLAG_RUN`) for a product that keeps no experiment files."""
+    :data:`floedem.data.variables.FLAG_RUN`) for a product that keeps no experiment files."""
     import xarray as xr
 
     runs = [r for ds in experiments for r in runs_of(ds, "")]

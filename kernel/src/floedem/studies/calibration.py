@@ -16,7 +16,7 @@ confirmation, the same samples prepared and sheared at the chosen value. The con
 the tolerance when its mean is within ``max(tolerance, se / target)`` of the target (relative),
 ``se`` the standard error of its mean over the seeds x orientations.
 
-Each variant file keeps the flags of every run it made (:func:`floedem.flags.run_records`); a
+Each variant file keeps the flags of every run it made (:func:`floedem.runs.flags.run_records`); a
 variant with a flagged run is refused by :func:`summarize` (the fit and the tables), unless
 allowed, and then marked ``flagged`` in both tables (the root where a scan variant is).
 """
@@ -35,10 +35,11 @@ import xarray as xr
 from numpy.polynomial import Polynomial
 from scipy.optimize import brentq
 
-from . import io, samples
-from .analysis import yield_point
-from .flags import Advice, run_records, variant_runs
-from .experiment import Experiment, run_experiment
+from ..data import io
+from ..runs import samples
+from ..analysis import yield_point
+from ..runs.flags import Advice, run_records, variant_runs
+from ..runs.experiment import Experiment, run_experiment
 
 OWN = "own"                         # variant value: compaction_mu null, the sample's own friction
 OWN_WORDS = (OWN, "none", "null")   # accepted spellings of it in a variant name
@@ -93,7 +94,7 @@ def run_variant(prep: samples.Preparation, mu: float, seeds, exp: Experiment) ->
     """Prepare each seed's sample and measure it: the pure-shear deviatoric principal stress
     per orientation (with its normal and tangential parts, as Table 1 measures them), the
     isotropic pressure, and the sample's density, contacts and overlaps; and the flags of each
-    run (:func:`floedem.flags.run_records`: per seed, pure shear in each orientation, then
+    run (:func:`floedem.runs.flags.run_records`: per seed, pure shear in each orientation, then
     isotropic convergence)."""
     per_seed, dev = [], {k: [] for k in ("", "_normal", "_tangential")}
     experiments = []
@@ -146,7 +147,7 @@ def summarize(variants: dict, target: float, overlap_limit: float, allow_flagged
     standard deviation and standard error of the mean over every seed and orientation
     (``n_runs`` values); the other quantities as means (and spreads) over seeds; ``flagged``
     where a run of the variant is. Flagged runs are refused
-    (:class:`~floedem.flags.FlaggedRunsError`, ``advice`` names the fix) unless
+    (:class:`~floedem.runs.flags.FlaggedRunsError`, ``advice`` names the fix) unless
     ``allow_flagged``."""
     marked = variant_runs(variants, allow_flagged, "calibration", advice)
     rows = []

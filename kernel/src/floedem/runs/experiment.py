@@ -14,11 +14,11 @@ from typing import Callable, Optional
 import numpy as np
 import xarray as xr
 
-from . import io, variables
-from .checks import (ChatterWarning, SlipWarning, chatter_message, chatter_statistic, check_chatter,
-                     check_slip, slip_message)
+from ..data import io, variables
+from .checks import (ChatterWarning, SlipWarning, chatter_message, chatter_statistic,
+                     check_chatter, check_slip, slip_message)
 from .flags import is_flagged
-from .kernel import CONSTANTS, Phase, State, run_phase
+from ..core import CONSTANTS, Phase, State, run_phase
 from .step_check import StepCheckWarning, check_step, half_step_check, step_check_message
 
 ORIENTATIONS = ("x", "y")
@@ -27,7 +27,7 @@ ORIENTATIONS = ("x", "y")
 @dataclass(frozen=True)
 class Experiment:
     """Parameters of one experiment; rates in 1/s, convergence positive. The defaults of the
-    fields it passes on to its :class:`~floedem.kernel.Phase` are the Phase's own."""
+    fields it passes on to its :class:`~floedem.core.Phase` are the Phase's own."""
 
     mu: float = Phase.mu
     kv: float = Phase.kv
@@ -49,28 +49,9 @@ class Experiment:
     solver_max_sweeps: int = Phase.solver_max_sweeps
     solver_relaxation: float = Phase.solver_relaxation
     solver_fail_factor: float = Phase.solver_fail_factor
-    # the half-step check (floedem.step_check) of the final state: about 12% more steps
+    # the half-step check (floedem.runs.step_check) of the final state: about 12% more steps
     # with five intervals, 4% with fifteen; it sets step_check_flagged
     step_check: bool = True
-
-    @classmethod
-    def from_config(cls, config: dict, mu, kv, e_v, orientation: str, **changes) -> "Experiment":
-        """The experiment of a workflow config at (mu, kv, e_v, orientation): e_c and the
-        margin of ``experiments``, the duration, interval, safety factor, scheme and solver
-        setting of kv's row of ``experiments.timing`` (:func:`floedem.programme.scheme_settings`),
-        ks and P* of ``constants``; ``changes`` replace any of them."""
-        # (programme reads the calibration, which runs experiments)
-        from .programme import scheme_settings, timing
-
-        t = timing(config, kv)
-        constants = config["constants"]
-        fields = dict(mu=float(mu), kv=float(kv), e_c=float(config["experiments"]["e_c"]),
-                      e_v=float(e_v), orientation=orientation, duration=float(t["duration"]),
-                      interval=float(t["interval"]), safety_factor=float(t["safety_factor"]),
-                      margin=float(config["experiments"]["margin"]),
-                      ks=float(constants["ks"]), pstar=float(constants["pstar"]),
-                      **scheme_settings(t))
-        return cls(**{**fields, **changes})
 
     def validate(self) -> None:
         if not isinstance(self.step_check, (bool, np.bool_)):
@@ -102,17 +83,17 @@ class Experiment:
 def run_experiment(sample: io.Sample, exp: Experiment,
                    progress: Optional[Callable[[str], None]] = None,
                    sample_file: str = "") -> xr.Dataset:
-    """Run ``exp`` from the relaxed ``sample`` (:func:`floedem.io.read_sample`) and return the
+    """Run ``exp`` from the relaxed ``sample`` (:func:`floedem.data.io.read_sample`) and return the
     experiment's dataset.
 
-    Flags (attributes, 0 or 1): ``chatter_flagged`` (:func:`floedem.checks.check_chatter`,
-    with a :class:`~floedem.checks.ChatterWarning`: past the onset, where the failing
-    fraction is wrong), ``step_check_flagged`` (the half-step check, :mod:`floedem.step_check`,
+    Flags (attributes, 0 or 1): ``chatter_flagged`` (:func:`floedem.runs.checks.check_chatter`,
+    with a :class:`~floedem.runs.checks.ChatterWarning`: past the onset, where the failing
+    fraction is wrong), ``step_check_flagged`` (the half-step check, :mod:`floedem.runs.step_check`,
     where its measured ``step_check_change`` exceeds its threshold in a run that chatters,
-    with a :class:`~floedem.step_check.StepCheckWarning`;
+    with a :class:`~floedem.runs.step_check.StepCheckWarning`;
     0 when the check is off, ``step_check = 0``), ``above_stable_limit`` (safety factor above
-    1), ``slip_flagged`` (the implicit scheme's, :func:`floedem.checks.check_slip`), and
-    ``flagged``, the one a product should read (:func:`floedem.flags.is_flagged`): 1 where
+    1), ``slip_flagged`` (the implicit scheme's, :func:`floedem.runs.checks.check_slip`), and
+    ``flagged``, the one a product should read (:func:`floedem.runs.flags.is_flagged`): 1 where
     ``step_check_flagged``, ``above_stable_limit`` or ``slip_flagged`` is set, or, with the
     check off, ``chatter_flagged`` in their place."""
     return run_experiment_state(sample, exp, progress, sample_file)[0]

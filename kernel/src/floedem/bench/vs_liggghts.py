@@ -1,13 +1,13 @@
-"""Side by side with LIGGGHTS: ``python -m floedem.bench_liggghts``.
+"""Side by side with LIGGGHTS: ``python -m floedem.bench.vs_liggghts``.
 
-The same dense, jammed, random periodic sample of N disks (``floedem.bench.make_sample``) runs
+The same dense, jammed, random periodic sample of N disks (``floedem.bench.kernel.make_sample``) runs
 the same number of steps at the same time step and the same principal strain rates in
-floedem and in LIGGGHTS (the case as :mod:`floedem.liggghts` writes it), both on one thread,
+floedem and in LIGGGHTS (the case as :mod:`floedem.bench.liggghts` writes it), both on one thread,
 and the ratio of particle-steps per second is reported. The last line printed is one JSON
 object; the LIGGGHTS input script and log are kept beside the result.
 
 LIGGGHTS has no viscous-plastic normal force (eqs. 4-5); the sample's own elastic compaction
-law (kn, cn of ``floedem.samples.Preparation``, :func:`contact_law`) stands in for it, so the
+law (kn, cn of ``floedem.runs.samples.Preparation``, :func:`contact_law`) stands in for it, so the
 compacted sample is in equilibrium in LIGGGHTS too and keeps its contacts (the run reports
 both codes' contacts per disk). A data file cannot carry LIGGGHTS's tangential contact
 history, so LIGGGHTS starts with none: the compacted sample loses the tangential part of its
@@ -16,13 +16,13 @@ follow), keeping its contacts.
 
 Three runs per size, all of ``steps`` steps at the floedem benchmark's time step:
 
-- ``floedem``: ``floedem.bench.time_size``, the kernel benchmark's viscous-plastic phase;
+- ``floedem``: ``floedem.bench.kernel.time_size``, the kernel benchmark's viscous-plastic phase;
 - ``floedem_same_law``: floedem on LIGGGHTS's law and start (the elastic law with kn, cn,
   kt, mu above, no tangential history), so the pair is the same model in both codes; its
   final cell, contacts and kinetic energy check the LIGGGHTS case;
-- ``liggghts``: :func:`floedem.liggghts.run_liggghts`.
+- ``liggghts``: :func:`floedem.bench.liggghts.run_liggghts`.
 
-Definitions are those of ``floedem.bench``: particle-steps per second is N * steps / wall time
+Definitions are those of ``floedem.bench.kernel``: particle-steps per second is N * steps / wall time
 (floedem: the kernel call; LIGGGHTS: its "Loop time"), the fastest of the repeats; ``ratio``
 is floedem's over LIGGGHTS's, ``ratio_same_law`` the same with ``floedem_same_law``.
 """
@@ -41,8 +41,10 @@ from typing import Sequence
 
 import numpy as np
 
-from . import bench, io, liggghts, samples
-from .kernel import KERNEL_HASH, Phase, State, margin_length, step_limit
+from . import kernel as bench, liggghts
+from ..data import io
+from ..runs import samples
+from ..core import KERNEL_HASH, Phase, State, margin_length, step_limit
 from .liggghts import Contacts
 
 logger = logging.getLogger(__name__)
@@ -55,7 +57,7 @@ WORKDIR = "results/benchmarks/liggghts"
 
 def contact_law(state: State, prep: samples.Preparation, mu: float = bench.MU) -> Contacts:
     """The sample's elastic compaction law: kn, the normal damping cn = 2 zeta sqrt(kn <m> / 2)
-    of ``floedem.samples``, kt = ks; the skin is floedem's margin in the benchmark phase."""
+    of ``floedem.runs.samples``, kt = ks; the skin is floedem's margin in the benchmark phase."""
     cn = samples.normal_damping(prep, state)
     phase = bench.bench_phase(state, 4)
     return Contacts(kn=prep.kn, kt=prep.ks, cn=cn, mu=mu, skin=margin_length(state, phase))
@@ -154,7 +156,7 @@ def store(path, workdir=WORKDIR, **options) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m floedem.bench_liggghts",
+    ap = argparse.ArgumentParser(prog="python -m floedem.bench.vs_liggghts",
                                  description=__doc__.split("\n")[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
     ap.add_argument("--steps", type=int, default=STEPS)

@@ -1,6 +1,6 @@
-"""The implicit scheme's benchmark (docs/implicit.md): ``python -m floedem.bench_implicit``.
+"""The implicit scheme's benchmark (docs/implicit.md): ``python -m floedem.bench.implicit``.
 
-One relaxed sample (``floedem.samples.prepare``, N disks, mu, seed) runs each kv and
+One relaxed sample (``floedem.runs.samples.prepare``, N disks, mu, seed) runs each kv and
 strain-rate ratio twice: with the implicit scheme at the given step and solver settings, and
 with the explicit scheme at a small safety factor (the converged reference). The error
 measures are those of the run-time-against-error study, both relative to the reference's
@@ -23,10 +23,11 @@ import time
 import warnings
 from typing import Sequence
 
-from . import io, samples
-from .analysis import yield_point
-from .checks import ChatterWarning, SlipWarning, slip_statistic
-from .experiment import Experiment, run_experiment
+from ..data import io
+from ..runs import samples
+from ..analysis import yield_point
+from ..runs.checks import ChatterWarning, SlipWarning, slip_statistic
+from ..runs.experiment import Experiment, run_experiment
 
 
 def run(sample: io.Sample, exp: Experiment) -> dict:
@@ -119,7 +120,7 @@ def scan(sample: io.Sample, kv: float, ratios, duration: float, interval: float,
 
 def main(argv: Sequence[str] | None = None) -> int:
     d = Experiment()
-    ap = argparse.ArgumentParser(prog="python -m floedem.bench_implicit", description=__doc__,
+    ap = argparse.ArgumentParser(prog="python -m floedem.bench.implicit", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--kv", type=float, action="append", help="repeatable (default 2000)")
     ap.add_argument("--ratio", type=float, action="append",

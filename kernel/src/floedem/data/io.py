@@ -24,19 +24,22 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import __version__
-from .kernel import KERNEL_HASH, BUILD_FLAGS, State, validate_state
+from ..core import BUILD_FLAGS, KERNEL_HASH, VERSION, State, validate_state
 from .variables import SAMPLE_HISTORY, STATE
+
+# The stages of a sample file (its ``stage`` attribute), in the order they are made.
+STAGES = ("fill", "compact", "relax")
 
 if TYPE_CHECKING:
     import xarray as xr
+
 
 def provenance() -> dict:
     """Attributes every output records: which kernel and package made it, and when."""
     return {
         "kernel_hash": KERNEL_HASH,
         "kernel_build_flags": BUILD_FLAGS,
-        "floedem_version": __version__,
+        "floedem_version": VERSION,
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "host": platform.node(),
         "Conventions": "CF-1.8",
@@ -169,7 +172,7 @@ def read_sample(path) -> Sample:
     """Read a sample stage written by :func:`write_sample` (netCDF4 alone). A damaged or
     inconsistent file is refused with one ``ValueError`` naming it: a failed checksum, a
     missing variable or attribute, an integer field stored as floats or beyond its type, and
-    every field that reaches the kernel out of range (:func:`floedem.kernel.validate_state`)."""
+    every field that reaches the kernel out of range (:func:`floedem.core.validate_state`)."""
     import netCDF4
 
     with _reading(path, "its header"), netCDF4.Dataset(path) as nc:
@@ -245,8 +248,6 @@ def _state_array(path, name: str, a: np.ndarray) -> np.ndarray:
 
 def _check_sample_fields(path, arrays: dict, attrs: dict) -> None:
     """The variables and attributes every sample has, and the attributes against the data."""
-    from .samples import STAGES
-
     for name in ("x", "v", "omega", "radius", "mass", "inertia", "cell"):
         if name not in arrays:
             raise ValueError(f"{path}: not a complete floedem sample: no variable {name!r}")

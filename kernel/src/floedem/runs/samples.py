@@ -32,8 +32,9 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from . import io
-from .kernel import CONSTANTS, Phase, State, Stop, run_phase
+from ..data import io
+from ..data.io import STAGES
+from ..core import CONSTANTS, Phase, State, Stop, run_phase
 
 logger = logging.getLogger(__name__)
 
@@ -136,7 +137,7 @@ def fill(prep: Preparation, seed: int) -> State:
 def spatial_order(x: np.ndarray, cell: np.ndarray, size: float) -> np.ndarray:
     """Disk numbering along rows of square bins of side ``size``, alternating direction
     (boustrophedon): neighbours in space get nearby numbers, so the kernel's per-disk arrays
-    are read from cache (measured with ``python -m floedem.bench --spatial-order``). Only
+    are read from cache (measured with ``python -m floedem.bench.kernel --spatial-order``). Only
     the labels change, not the sample."""
     nb = np.maximum((cell // size).astype(int), 1)
     bx = np.minimum((x[:, 0] / cell[0] * nb[0]).astype(int), nb[0] - 1)
@@ -278,8 +279,6 @@ def relax(state: State, prep: Preparation, mu: float,
                      relax_speed_max=float(res.intervals["speed_max_end"][-1]))
 
 
-STAGES = ("fill", "compact", "relax")
-
 # The preparation parameters each stage uses. The workflow passes each stage these and those of
 # the stages before it (:func:`source_keys`: what the identity check compares), so that changing
 # a later stage's parameter never reruns an earlier stage.
@@ -355,7 +354,7 @@ def prepare(prep: Preparation, mu: float, seed: int) -> io.Sample:
 def prepare_stage(stage: str, prep: Preparation, mu: Optional[float], seed: int,
                   source: Optional[io.Sample] = None) -> io.Sample:
     """Run one stage (``fill`` from nothing; ``compact`` and ``relax`` from the previous
-    stage's sample) and return its sample, ready to write with :func:`floedem.io.write_sample`.
+    stage's sample) and return its sample, ready to write with :func:`floedem.data.io.write_sample`.
 
     ``mu`` is the sample's friction: the relaxation needs it; the compaction only when
     ``prep.compaction_mu`` is None; the fill never (None is accepted where it is not used).

@@ -11,7 +11,7 @@ experiment's step dt and at dt / 2, and compares the stresses averaged over the 
 with p = (sigma_c + sigma_v) / 2 the mean stress and s = sigma1' = (sigma_c - sigma_v) / 2
 the deviatoric stress, both relative to the experiment's mean stress p_exp over its
 yield-curve window (the intervals after the first), as the run-time-against-error study
-measures its errors (:func:`floedem.stress_error.rel_errors`). Not relative to the window's
+measures its errors (:func:`floedem.runs.stress_error.rel_errors`). Not relative to the window's
 own mean stress: in strong divergence that falls toward zero by the end of the run, and a
 change of a vanishing stress is no error of the experiment. Both runs start from the same
 state, so the chaos of a dense packing (two runs whose positions differ by 1e-6 relative end
@@ -34,7 +34,8 @@ from typing import Optional
 import numpy as np
 
 from .stress_error import relative_to, stress_differences
-from .kernel import InstabilityError, Phase, State, run_phase
+from ..core.stress import role_stresses
+from ..core import InstabilityError, Phase, State, run_phase
 
 # Length of the check's window, as a fraction of the experiment's averaging interval.
 #
@@ -72,7 +73,7 @@ STEP_CHECK_WINDOW: float = 0.2
 # results/tables/flag_quality.csv and results/tables/stability.csv (columns flag_*).
 STEP_CHECK_THRESHOLD: float = 5.0e-3
 
-# The chatter statistic (floedem.checks.chatter_statistic) above which a change counts:
+# The chatter statistic (floedem.runs.checks.chatter_statistic) above which a change counts:
 # a step past its limit makes contacts flip between 0 and P*. How it was set: every run of
 # the study past 1% error at a safety factor up to 1 chatters at 1.4e-4 or more, so the
 # condition changes none of the counts above; it keeps the flag off the programme's own runs
@@ -94,7 +95,7 @@ STEP_CHECK_THRESHOLD: float = 5.0e-3
 # 32 past 1% error, 153 under 0.5%, against the explicit references). The change alone
 # (with above_stable_limit) misses 2 and flags 5 (3.3%); the explicit rule, with the
 # chatter condition, misses 20 (20 of the 26 runs past 1% at kv = 25 and 100 chatter under
-# 1e-4); slip reversals (floedem.checks.SLIP_THRESHOLD) miss the same 2 and flag
+# 1e-4); slip reversals (floedem.runs.checks.SLIP_THRESHOLD) miss the same 2 and flag
 # 32 (21%), since runs at 0.7 and 1 reverse slip at 1e-3 ... 3e-2 with errors under 0.5%; the
 # change or the slip reversals flag the same 32. Up to a safety factor of 0.7 the quiet runs
 # change by at most 4.4e-3 (kv = 2000, divergence, 3 sweeps, 0.2). The 5 false flags are
@@ -123,8 +124,6 @@ def window_phase(phase: Phase, dt: float, dt_limit: float, steps: int,
 
 
 def _window_values(res, orientation: str) -> dict:
-    from .analysis import role_stresses
-
     iv = res.intervals
     r = role_stresses(np.asarray(iv["stress"][-1], dtype=float), orientation)
     return dict(sigma_c=float(r["sigma_c"]), sigma_v=float(r["sigma_v"]),
@@ -229,9 +228,9 @@ def step_check_message(attrs: dict, threshold: Optional[float] = None) -> str:
             f"mu = {a.get('mu')}, N = {a.get('n_disks')}, safety factor {a.get('safety_factor')}: "
             f"at half the time step the stresses change by {a.get('step_check_change'):.3g} of "
             f"the mean stress, more than the threshold {threshold:.3g} "
-            f"(floedem.step_check.STEP_CHECK_THRESHOLD)"
+            f"(floedem.runs.step_check.STEP_CHECK_THRESHOLD)"
             + ("" if a.get("scheme") == "implicit" else ", and its contacts chatter "
-               "(floedem.step_check.STEP_CHECK_CHATTER)")
+               "(floedem.runs.step_check.STEP_CHECK_CHATTER)")
             + f". The time step is past the accuracy "
             f"limit: the results are finite but wrong. Lower the safety factor "
             f"(results/tables/stability.csv).")

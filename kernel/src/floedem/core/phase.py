@@ -1,0 +1,206 @@
+"""The parameters of one phase (a compaction, a relaxation, an experiment), its stop
+criterion and its result, and their validation before they reach the kernel."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+from .constants import CONSTANTS
+from .numbers import check_finite_positive, is_finite, is_real, whole_multiple
+
+LAWS = ("viscous_plastic", "elastic")
+SCHEMES = ("explicit", "implicit")
+
+# The elastic law's energy balance (kernel/cpp/Energy.h): the largest energy the disks may gain
+# beyond the work done on them in an averaging interval, as a fraction of the energy turned
+# over (work done, energy dissipated, the largest kinetic energy). Stable runs stay under 0.05
+# (the workflow's compactions: at most 0.041 at the preparation's safety factor 0.2, 0.050 at
+# 0.35, the largest stable one; the stability study's elastic trials: under 6e-4); past the
+# stable step the scheme creates energy and the residual rises to 0.8 ... 1 within a few
+# hundred steps (README, "Run time against error, and stability").
+ENERGY_TOLERANCE = 0.2
+
+# Most steps one phase may take: far beyond any real run, it keeps the step counter inside
+# int64.
+MAX_STEPS = 2**62
+
+
+@dataclass(frozen=True)
+class Stop:
+    """Stop a phase at the end of the first interval where every bound holds."""
+
+    pressure_min: float = -math.inf      # interval mean pressure, N/m
+    pressure_max: float = math.inf
+    coordination_min: float = 0.0        # interval mean
+    kinetic_energy_max: float = math.inf  # at the interval end, J
+    speed_max: float = math.inf          # largest disk speed at the interval end, m/s
+
+
+@dataclass(frozen=True)
+class Phase:
+    """Parameters of one phase. Rates are principal strain rates along x and y, convergence
+    positive (1/s); forces in N, stiffnesses in N/m, viscosities in N s/m, times in s.
+    ``margin`` is the neighbour-list skin as a fraction of the mean disk diameter."""
+
+    duration: float
+    interval: float
+    strain_rate: tuple = (0.0, 0.0)
+    law: str = "viscous_plastic"
+    mu: float = 0.5
+    kv: float = 100.0
+    ks: float = CONSTANTS.ks
+    pstar: float = CONSTANTS.pstar
+    kn: float = 0.0
+    cn: float = 0.0
+    safety_factor: float = 0.5
+    margin: float = 0.1
+    max_move_fraction: float = 0.5
+    energy_tolerance: float = ENERGY_TOLERANCE  # elastic law only; math.inf: no check
+    servo_pressure: float = 0.0
+    drag: float = 0.0  # background drag on peculiar motion (1/s), for preparation only
+    stop: Optional[Stop] = None
+    snapshot_times: tuple = ()
+    # the time scheme (explicit: eq. 2 with the force at the old velocity; implicit: the normal
+    # force at the velocity it produces, floedem._kernel's Implicit.h) and the implicit
+    # solver's settings: residual tolerance in units of P*, most sweeps per step,
+    # over-relaxation factor, and the residual over the tolerance at the sweep limit above
+    # which the phase fails (math.inf: never; a fixed number of sweeps). The defaults: measured
+    # on a 1000-disk sample at kv = 2000 (docs/implicit.md): relaxation 1.4 is within 10% of
+    # the fewest sweeps for mu = 0.1, 0.5 and 1 (1.0 takes 1.5 to 2 times as many)
+    scheme: str = "explicit"
+    solver_tolerance: float = 1e-3
+    solver_max_sweeps: int = 200
+    solver_relaxation: float = 1.4
+    solver_fail_factor: float = 100.0
+
+
+@dataclass
+class PhaseResult:
+    """Per-interval series (``intervals``, arrays of length n_done) and the run's numbers.
+
+    ``intervals`` holds the means over each interval's steps and its end-of-interval values,
+    among them the census of the overlapping pairs at the interval end (``overlaps``,
+    ``unloaded_overlaps``: those to which the law gives no normal force at the end state,
+    ``overlap_mean`` over the mean diameter, ``open_area`` in m2, ``open_area_fraction``;
+    see results/README.md).
+
+    The elastic law adds its energy balance (J; kernel/cpp/Energy.h): per interval the work
+    done on the disks by the strain of space (``work_strain``), the energy dissipated by the
+    dashpot and the no-tension cut (``dissipated_normal``), by Coulomb slip
+    (``dissipated_slip``) and by the background drag (``dissipated_drag``); at its end the
+    energy of the normal and tangential springs (``elastic_energy_end``) and the energy gained
+    beyond the work done since the interval's first step (``energy_residual_end``); and the
+    largest such residual over the energy turned over (``energy_residual_max``, the quantity
+    ``Phase.energy_tolerance`` bounds). Each interval is balanced from its first step to its
+    last, so the flows from one interval's last step to the next one's first are in
+    neither."""
+
+    intervals: dict
+    status: str
+    dt: float
+    dt_limit: float
+    steps: int
+    interval_steps: int
+    n_intervals: int
+    refreshes: int
+    safety_factor: float
+    snapshots: list = field(default_factory=list)
+    scheme: str = "explicit"
+    # the implicit scheme's solves (zero for the explicit scheme): mean and most sweeps per
+    # step, the largest final residual of a step (units of P*)
+    solver_sweeps_mean: float = 0.0
+    solver_sweeps_max: int = 0
+    solver_residual_max: float = 0.0
+
+    @property
+    def above_stable_limit(self) -> bool:
+        """The step is past the stability limit of its scheme's rule (eq. 10 for the explicit
+        scheme, :func:`implicit_time_step` for the implicit one)."""
+        return self.safety_factor > 1.0
+
+
+def validate_phase(phase: Phase) -> None:
+    if not isinstance(phase, Phase):
+        raise ValueError(f"phase must be a floedem.Phase, got {type(phase).__name__}")
+    if not isinstance(phase.law, str) or phase.law not in LAWS:
+        raise ValueError(f"law must be one of {LAWS}, got {phase.law!r}")
+    rate = phase.strain_rate
+    if (not isinstance(rate, (tuple, list, np.ndarray)) or len(rate) != 2
+            or not all(is_real(r) for r in rate)):
+        raise ValueError(f"strain_rate must be two numbers (ex, ey), got {rate!r}")
+    if not all(is_finite(r) for r in rate):
+        raise ValueError(f"strain_rate must be finite, got {phase.strain_rate!r}")
+    check_finite_positive("duration", phase.duration)
+    check_finite_positive("interval", phase.interval)
+    n_int = phase.duration / phase.interval
+    if not math.isfinite(n_int) or n_int > MAX_STEPS:
+        raise ValueError(f"duration {phase.duration!r} over interval {phase.interval!r} gives "
+                         f"more than {MAX_STEPS} intervals")
+    if not whole_multiple(phase.duration, phase.interval):
+        raise ValueError(
+            f"interval {phase.interval!r} must divide duration {phase.duration!r} a whole number of times"
+        )
+    validate_solver(phase)
+    for name in ("mu", "kv", "ks", "pstar", "kn", "cn", "servo_pressure", "drag"):
+        check_finite_positive(name, getattr(phase, name), allow_zero=True)
+    if phase.law == "viscous_plastic":
+        check_finite_positive("pstar", phase.pstar)
+        check_finite_positive("ks", phase.ks)
+    else:
+        check_finite_positive("kn", phase.kn)
+        if phase.mu > 0:
+            check_finite_positive("ks", phase.ks)
+    check_finite_positive("safety_factor", phase.safety_factor)
+    check_finite_positive("margin", phase.margin)
+    check_finite_positive("max_move_fraction", phase.max_move_fraction)
+    tol = phase.energy_tolerance
+    if not (is_real(tol) and not math.isnan(tol) and tol > 0):
+        raise ValueError(f"energy_tolerance must be positive (math.inf: no check), got {tol!r}")
+    if not isinstance(phase.snapshot_times, (tuple, list)):
+        raise ValueError(f"snapshot_times must be a tuple of times, got {phase.snapshot_times!r}")
+    for t in phase.snapshot_times:
+        if not (is_real(t) and is_finite(t) and 0 <= t <= phase.duration):
+            raise ValueError(f"snapshot time {t!r} must lie in [0, duration = {phase.duration}]")
+    if phase.stop is not None:
+        if not isinstance(phase.stop, Stop):
+            raise ValueError(f"stop must be a floedem.Stop or None, got {phase.stop!r}")
+        for f in dataclasses.fields(phase.stop):
+            v = getattr(phase.stop, f.name)
+            infinite = isinstance(v, (float, np.floating)) and math.isinf(v)  # no bound
+            if not (is_real(v) and (is_finite(v) or infinite)):
+                raise ValueError(f"stop.{f.name} must be a number, got {v!r}")
+
+
+def validate_solver(phase: Phase) -> None:
+    """The scheme and the implicit solver's settings (checked whatever the scheme)."""
+    if not isinstance(phase.scheme, str) or phase.scheme not in SCHEMES:
+        raise ValueError(f"scheme must be one of {SCHEMES}, got {phase.scheme!r}")
+    check_finite_positive("solver_tolerance", phase.solver_tolerance)
+    n = phase.solver_max_sweeps
+    if not (isinstance(n, (int, np.integer)) and not isinstance(n, (bool, np.bool_))
+            and 1 <= n <= MAX_STEPS):
+        raise ValueError(f"solver_max_sweeps must be a whole number from 1 to {MAX_STEPS}, "
+                         f"got {n!r}")
+    w = phase.solver_relaxation
+    if not (is_real(w) and is_finite(w) and 0 < w < 2):
+        raise ValueError(f"solver_relaxation must lie in (0, 2) (projected Gauss-Seidel "
+                         f"converges there), got {w!r}")
+    f = phase.solver_fail_factor
+    if not (is_real(f) and not math.isnan(f) and f >= 1):
+        raise ValueError(f"solver_fail_factor must be at least 1 (math.inf: never fail), "
+                         f"got {f!r}")
+    if phase.scheme == "implicit":
+        if phase.law != "viscous_plastic":
+            raise ValueError(f"the implicit scheme is for the viscous-plastic law only, got "
+                             f"law {phase.law!r}")
+        if is_real(phase.kv) and math.isinf(phase.kv):
+            raise ValueError(
+                "kv = inf is the zero-compliance limit, not a run: the implicit problem's matrix "
+                "W + I / (kv dt) becomes W, which is singular for a network with more contacts "
+                "than degrees of freedom (forces and stresses not unique); run large finite kv "
+                "(1e4, 1e5, 1e6) and take the limit")
