@@ -48,8 +48,8 @@ experiments:
   # per kv: duration and averaging interval (docs/model.md section 7), time-step safety factor
   # (choice, docs/choices.md: the fastest with stress error < 1% and chatter under a tenth of
   # the flag threshold, results/tables/runtime_vs_error.csv, results/tables/stability.csv),
-  # and the scheme (explicit unless given) with the implicit solver's setting (floedem.Phase's
-  # defaults unless given; on implicit rows only). kv = 2000 is implicit (docs/implicit.md,
+  # and the scheme (explicit unless given) with the implicit solver's setting (a solver:
+  # block of floedem.core.SolverSettings, its defaults unless given; on implicit rows only). kv = 2000 is implicit (docs/implicit.md,
   # "The programme's defaults": 3x less kernel time than explicit at 0.3, no run flagged; its
   # safety factor of floedem.implicit_time_step, the solver to its tolerance 1e-3 P*)
   timing:
@@ -137,11 +137,13 @@ convergence:                  # run time against error, stability: `snakemake -j
   implicit:                   # the implicit scheme at the sweep's N and every ratio, against the
     kv: [25, 100, 2000]       #   explicit case's reference (so each kv is one of convergence.kv)
     safety_factors: [0.2, 0.3, 0.5, 0.7, 1.0, 1.5]  # of floedem.implicit_time_step
-    solvers:                  # each runs the whole sweep; a step's sweeps end at solver_tolerance
-      - {max_sweeps: 3, relaxation: 1.0}    #   or max_sweeps, and never fail (the study measures
-      - {max_sweeps: 5, relaxation: 1.0}    #   the error; the final residual is recorded)
-      - {max_sweeps: 200, relaxation: 1.4}
-    solver_tolerance: 1.0e-3  # units of P*
+    solvers:                  # solver: blocks (floedem.core.SolverSettings); each runs the whole
+                              #   sweep, its steps' sweeps end at tolerance (units of P*) or
+                              #   max_sweeps, and never fail (the study measures the error; the
+                              #   final residual is recorded)
+      - {tolerance: 1.0e-3, max_sweeps: 3, relaxation: 1.0}
+      - {tolerance: 1.0e-3, max_sweeps: 5, relaxation: 1.0}
+      - {tolerance: 1.0e-3, max_sweeps: 200, relaxation: 1.4}
   blowup:                     # elastic phase with kn = ks, cn = kv (the oscillator of eq. 10)
     scan: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.5, 2.0]
     bisection_steps: 6
@@ -163,12 +165,13 @@ limit:                        # the infinite-viscosity limit: `snakemake -j2 lim
   duration: 0.03              # s, the kv = 2000 timing (experiments.timing)
   interval: 0.002             # s
   long_duration: 0.1          # s: a steady state at the duration?
-  implicit:                   # floedem.Phase's solver settings (docs/implicit.md)
+  implicit:                   # the implicit runs (docs/implicit.md)
     safety_factor: 0.5        # of floedem.implicit_time_step
-    solver_tolerance: 1.0e-4  # P*: the kv steps of the limit are ~0.1%, 1e-3 moves sigma_v 0.5%
-    solver_max_sweeps: 1000
-    solver_relaxation: 1.5
-    solver_fail_factor: 100
+    solver:                   # floedem.core.SolverSettings
+      tolerance: 1.0e-4       # P*: the kv steps of the limit are ~0.1%, 1e-3 moves sigma_v 0.5%
+      max_sweeps: 1000
+      relaxation: 1.5
+      fail_factor: 100
   explicit:                   # checks of the implicit runs where both schemes exist (all ratios
     safety_factor: 0.3        #   unless given); safety factor of eq. (10)
     runs:

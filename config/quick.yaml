@@ -84,8 +84,7 @@ convergence:
     kv: [2000]
     safety_factors: [0.5, 1.5]
     solvers:
-      - {max_sweeps: 5, relaxation: 1.0}
-    solver_tolerance: 1.0e-3
+      - {tolerance: 1.0e-3, max_sweeps: 5, relaxation: 1.0}
   blowup:
     scan: [0.2, 0.5, 1.0, 2.0]
     bisection_steps: 2
@@ -106,10 +105,7 @@ limit:
   long_duration: 0.012
   implicit:
     safety_factor: 0.5
-    solver_tolerance: 1.0e-4
-    solver_max_sweeps: 1000
-    solver_relaxation: 1.5
-    solver_fail_factor: 100
+    solver: {tolerance: 1.0e-4, max_sweeps: 1000, relaxation: 1.5, fail_factor: 100}
   explicit:
     safety_factor: 0.3
     runs:

@@ -8,6 +8,7 @@ import sys
 import numpy as np
 import pytest
 
+from floedem.core import SolverSettings
 from floedem.data import io
 from floedem.analysis import yield_point
 from floedem.runs.experiment import Experiment, run_experiment
@@ -143,14 +144,17 @@ def test_every_public_experiment_field_has_an_option():
     ap = cli.parser()
     sub = ap._subparsers._group_actions[0].choices["experiment"]
     options = {o for a in sub._actions for o in a.option_strings}
-    for f in dataclasses.fields(Experiment):
-        if f.name not in cli.HIDDEN_FIELDS:
-            assert cli.option_name(f.name) in options, f.name
+    solver = [f"solver_{name}" for name in SolverSettings.names()]  # --solver-tolerance, ...
+    for name in [f.name for f in dataclasses.fields(Experiment) if f.name != "solver"] + solver:
+        if name not in cli.HIDDEN_FIELDS:
+            assert cli.option_name(name) in options, name
     a = ap.parse_args(["experiment", "--sample", "s.nc", "--output", "o.nc"])
     defaults = Experiment()
     for f in dataclasses.fields(Experiment):
-        if f.name not in (*cli.HIDDEN_FIELDS, "mu", "snapshot_times"):
+        if f.name not in (*cli.HIDDEN_FIELDS, "mu", "snapshot_times", "solver"):
             assert getattr(a, f.name) == getattr(defaults, f.name), f.name
+    for name in SolverSettings.names():
+        assert getattr(a, f"solver_{name}") == getattr(defaults.solver, name), name
 
 
 @pytest.mark.parametrize("argv", [

@@ -671,7 +671,8 @@ def test_the_implicit_scheme_in_the_study_against_the_explicit_reference(
     from floedem.studies import convergence as cv, flag_quality as fq
 
     base, case = study_case
-    settings = cv.ImplicitSettings(safety_factors=(0.5, 1.5), max_sweeps=5, relaxation=1.0)
+    settings = cv.ImplicitSettings(safety_factors=(0.5, 1.5),
+                                   solver=dict(tolerance=1e-3, max_sweeps=5, relaxation=1.0))
     imp = cv.run_implicit_case(small_stages["relax"], base, settings, case)
     assert imp.attrs["scheme"] == "implicit" and imp.attrs["solver"] == "5 sweeps, omega 1"
     assert set(imp["scheme"].values) == {"implicit"}

@@ -20,7 +20,7 @@ from floedem import Phase, SolverError, State, _kernel, implicit_time_step, run_
 from floedem.runs.checks import SLIP_THRESHOLD, SlipWarning
 
 PSTAR, D = 0.00625, samples.MEAN_D
-CONVERGED = dict(solver_tolerance=1e-13, solver_max_sweeps=100000)
+CONVERGED = dict(tolerance=1e-13, max_sweeps=100000)  # a solver: block
 
 
 def fixed_step(state, dt, duration=None, **kw):
@@ -58,7 +58,7 @@ def test_two_disks_one_step_closed_form(case):
     n = np.array([math.cos(angle), math.sin(angle)])
     t = np.array([-n[1], n[0]])
     state.v = np.array([0.5 * closing * n, -0.5 * closing * n])
-    out, res = fixed_step(state, dt, kv=kv, mu=mu, ks=ks, strain_rate=rate, **CONVERGED)
+    out, res = fixed_step(state, dt, kv=kv, mu=mu, ks=ks, strain_rate=rate, solver=CONVERGED)
 
     m1, m2 = state.mass
     d = sep * n
@@ -103,7 +103,7 @@ def test_hexagonal_packing_under_isotropic_convergence(nx, ny, kv, mu):
     a, rate, dt, steps = 0.97 * D, 0.02, 1e-5, 20
     state = samples.hexagonal(nx, ny, a, D)
     out, res = fixed_step(state, dt, duration=steps * dt, kv=kv, mu=mu,
-                          strain_rate=(rate, rate), **CONVERGED)
+                          strain_rate=(rate, rate), solver=CONVERGED)
     lx = state.cell[0] * (1 - dt * rate) ** np.arange(steps)
     ak = lx / nx
     force = np.minimum(kv * rate * ak, PSTAR)
@@ -132,7 +132,7 @@ def test_implicit_tends_to_explicit_as_the_step_shrinks():
         dt = duration / steps
         _, ex = run_phase(state, dataclasses.replace(
             explicit, safety_factor=dt / explicit_limit * (1 + 1e-9)))
-        _, im = fixed_step(state, dt, duration=duration, **kw, **CONVERGED)
+        _, im = fixed_step(state, dt, duration=duration, **kw, solver=CONVERGED)
         assert ex.steps == im.steps == steps
         s = ex.intervals["stress"]
         diffs.append(np.max(np.abs(im.intervals["stress"] - s)) / np.max(np.abs(s)))
@@ -149,7 +149,7 @@ def test_large_kv_gives_a_rigid_contact(kv):
     closing, dt = 0.1, 1e-5
     state = samples.two_disks(0.049)
     state.v = np.array([[0.5 * closing, 0.0], [-0.5 * closing, 0.0]])
-    out, _ = fixed_step(state, dt, kv=kv, pstar=1e3, mu=0.0, **CONVERGED)
+    out, _ = fixed_step(state, dt, kv=kv, pstar=1e3, mu=0.0, solver=CONVERGED)
     a = kv * dt * np.sum(1.0 / state.mass)
     rel = out.v[0, 0] - out.v[1, 0]  # closing speed after the step
     assert rel == pytest.approx(closing / (1 + a), rel=1e-9)
@@ -167,7 +167,7 @@ def test_large_kv_two_disks_decelerate_at_the_plastic_limit():
     w = float(np.sum(1.0 / state.mass))
     stop = closing / (w * PSTAR)
     n_steps = int(stop / dt) + 20
-    out, res = fixed_step(state, dt, duration=n_steps * dt, kv=kv, mu=0.5, **CONVERGED)
+    out, res = fixed_step(state, dt, duration=n_steps * dt, kv=kv, mu=0.5, solver=CONVERGED)
     assert abs(out.v[0, 0] - out.v[1, 0]) <= PSTAR / kv
     assert out.fn[0] < PSTAR  # no longer failing
     # per step: the failing steps removed dt W P* each, the last one the rest
@@ -207,7 +207,7 @@ def test_one_step_matches_the_numpy_reference(seed):
     plain projected Gauss-Seidel on the assembled matrix: the problem has one solution."""
     state = warm_state(seed)
     dt = 2e-5
-    out, res = fixed_step(state, dt, solver_relaxation=1.5, **LAW, **CONVERGED)
+    out, res = fixed_step(state, dt, solver=dict(CONVERGED, relaxation=1.5), **LAW)
     ref, warm = problem(state)
     law = reference.Law(kv=LAW["kv"], mu=LAW["mu"], ex=0.5, ey=-0.2, dt=dt, pstar=PSTAR)
     r = ref.implicit_step(law, warm)
@@ -254,7 +254,7 @@ def test_one_step_matches_siconos_lemke(seed, tmp_path):
     solver, nothing like Gauss-Seidel) on the box problem written as an LCP."""
     state = warm_state(seed, 4, 4)
     dt = 2e-5
-    out, _ = fixed_step(state, dt, **LAW, **CONVERGED)
+    out, _ = fixed_step(state, dt, **LAW, solver=CONVERGED)
     ref, warm = problem(state)
     law = reference.Law(kv=LAW["kv"], mu=LAW["mu"], ex=0.5, ey=-0.2, dt=dt, pstar=PSTAR)
     prob = ref.implicit_problem(law, warm)
@@ -285,13 +285,14 @@ def dense_phase(**kw):
 
 def test_a_solve_far_from_its_tolerance_fails_loudly():
     state = samples.dense(6, 6, seed=7)
-    phase = dense_phase(solver_max_sweeps=1, solver_tolerance=1e-12, solver_fail_factor=10.0)
+    phase = dense_phase(solver=dict(max_sweeps=1, tolerance=1e-12, fail_factor=10.0))
     with pytest.raises(SolverError, match=r"step 0 .*residual of .* P\* after 1 sweeps.*"
                                           r"tolerance of 1e-12 P\*") as err:
         run_phase(state, phase)
     assert err.value.step == 0 and err.value.residual > 1e-11 and err.value.tolerance == 1e-12
     # the same with the failure off: a fixed number of sweeps, its residual reported
-    _, res = run_phase(state, dataclasses.replace(phase, solver_fail_factor=math.inf))
+    _, res = run_phase(state, dataclasses.replace(
+        phase, solver=dataclasses.replace(phase.solver, fail_factor=math.inf)))
     assert res.solver_sweeps_max == 1 and res.solver_sweeps_mean == 1.0
     assert res.solver_residual_max > 1e-11
     assert np.all(res.intervals["solver_sweeps"] == 1.0)
@@ -303,7 +304,7 @@ def test_solver_statistics_and_tolerance():
     state = samples.dense(6, 6, seed=7)
     stats = {}
     for tol in (1e-3, 1e-6):
-        _, res = run_phase(state, dense_phase(solver_tolerance=tol))
+        _, res = run_phase(state, dense_phase(solver=dict(tolerance=tol)))
         iv = res.intervals
         assert res.solver_residual_max <= tol
         assert np.all(iv["solver_residual"] <= tol)
@@ -320,18 +321,18 @@ BAD_PHASES = {
     "NaN kv": (dict(kv=math.nan), r"kv.*nan"),
     "negative kv": (dict(kv=-1.0), r"kv.*-1\.0"),
     "infinite kv": (dict(kv=math.inf), r"kv = inf is the zero-compliance limit"),
-    "NaN tolerance": (dict(solver_tolerance=math.nan), r"solver_tolerance.*nan"),
-    "negative tolerance": (dict(solver_tolerance=-1e-3), r"solver_tolerance.*-0\.001"),
-    "zero tolerance": (dict(solver_tolerance=0.0), r"solver_tolerance.*0\.0"),
-    "zero sweeps": (dict(solver_max_sweeps=0), r"solver_max_sweeps.*\b0\b"),
-    "negative sweeps": (dict(solver_max_sweeps=-5), r"solver_max_sweeps.*-5"),
-    "fractional sweeps": (dict(solver_max_sweeps=2.5), r"solver_max_sweeps.*2\.5"),
-    "boolean sweeps": (dict(solver_max_sweeps=True), r"solver_max_sweeps.*True"),
-    "zero relaxation": (dict(solver_relaxation=0.0), r"solver_relaxation.*0\.0"),
-    "relaxation 2": (dict(solver_relaxation=2.0), r"solver_relaxation.*2\.0"),
-    "NaN relaxation": (dict(solver_relaxation=math.nan), r"solver_relaxation.*nan"),
-    "fail factor below 1": (dict(solver_fail_factor=0.5), r"solver_fail_factor.*0\.5"),
-    "NaN fail factor": (dict(solver_fail_factor=math.nan), r"solver_fail_factor.*nan"),
+    "NaN tolerance": (dict(solver=dict(tolerance=math.nan)), r"solver.tolerance.*nan"),
+    "negative tolerance": (dict(solver=dict(tolerance=-1e-3)), r"solver.tolerance.*-0\.001"),
+    "zero tolerance": (dict(solver=dict(tolerance=0.0)), r"solver.tolerance.*0\.0"),
+    "zero sweeps": (dict(solver=dict(max_sweeps=0)), r"solver.max_sweeps.*\b0\b"),
+    "negative sweeps": (dict(solver=dict(max_sweeps=-5)), r"solver.max_sweeps.*-5"),
+    "fractional sweeps": (dict(solver=dict(max_sweeps=2.5)), r"solver.max_sweeps.*2\.5"),
+    "boolean sweeps": (dict(solver=dict(max_sweeps=True)), r"solver.max_sweeps.*True"),
+    "zero relaxation": (dict(solver=dict(relaxation=0.0)), r"solver.relaxation.*0\.0"),
+    "relaxation 2": (dict(solver=dict(relaxation=2.0)), r"solver.relaxation.*2\.0"),
+    "NaN relaxation": (dict(solver=dict(relaxation=math.nan)), r"solver.relaxation.*nan"),
+    "fail factor below 1": (dict(solver=dict(fail_factor=0.5)), r"solver.fail_factor.*0\.5"),
+    "NaN fail factor": (dict(solver=dict(fail_factor=math.nan)), r"solver.fail_factor.*nan"),
     "elastic law": (dict(law="elastic", kn=1e3), r"implicit scheme is for the viscous-plastic"),
 }
 
@@ -393,7 +394,7 @@ def test_the_slip_flag_fires_past_the_limit(small_stages):
     from floedem.runs.experiment import Experiment, run_experiment
 
     base = dict(kv=2000.0, duration=0.006, interval=0.002, scheme="implicit",
-                solver_tolerance=1e-3, solver_relaxation=1.5)
+                solver=dict(tolerance=1e-3, relaxation=1.5))
     sample = small_stages["relax"]
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # nor the explicit chatter flag, which does not apply
@@ -413,7 +414,7 @@ def test_the_slip_flag_fires_past_the_limit(small_stages):
 
 def test_a_run_split_in_two_through_the_state_is_bitwise_one_run():
     state = samples.dense(8, 8, seed=9, speed=0.05, spin=5.0)
-    phase = dense_phase(duration=6e-4, interval=2e-4, solver_relaxation=1.3)
+    phase = dense_phase(duration=6e-4, interval=2e-4, solver=dict(relaxation=1.3))
     out, res = run_phase(state, phase)
     half, res1 = run_phase(state, dataclasses.replace(phase, duration=4e-4))
     out2, res2 = run_phase(half, dataclasses.replace(phase, duration=2e-4))
@@ -445,7 +446,7 @@ def test_every_instruction_set_path_gives_the_same_bits(path, monkeypatch):
 
 def test_snapshot_records_the_implicit_forces():
     state = samples.dense(6, 6, seed=3, speed=0.05)
-    phase = dense_phase(duration=1e-5, interval=1e-5, snapshot_times=(0.0,), **CONVERGED)
+    phase = dense_phase(duration=1e-5, interval=1e-5, snapshot_times=(0.0,), solver=CONVERGED)
     out, res = run_phase(state, phase)
     assert res.steps == 1
     snap = res.snapshots[0]

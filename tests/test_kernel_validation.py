@@ -231,7 +231,8 @@ def test_every_phase_field_crosses_to_the_kernel_and_every_kernel_field_is_set()
 def test_the_kernel_params_read_back_as_the_phase_gave_them():
     import dataclasses
 
-    from floedem.core import KERNEL_FIELDS, Stop, kernel_params, margin_length, time_step
+    from floedem.core import (KERNEL_FIELDS, SolverSettings, Stop, kernel_params, margin_length,
+                              time_step)
 
     state = samples.dense(8, 8, seed=41)
     # every field away from its default, each to a value of its own
@@ -241,8 +242,9 @@ def test_the_kernel_params_read_back_as_the_phase_gave_them():
                   energy_tolerance=0.47, servo_pressure=0.53, drag=5.9,
                   stop=Stop(pressure_min=0.61, pressure_max=0.67, coordination_min=0.71,
                             kinetic_energy_max=0.73, speed_max=0.79),
-                  snapshot_times=(0.05,), scheme="implicit", solver_tolerance=2e-3,
-                  solver_max_sweeps=37, solver_relaxation=1.3, solver_fail_factor=41.0)
+                  snapshot_times=(0.05,), scheme="implicit",
+                  solver=SolverSettings(tolerance=2e-3, max_sweeps=37, relaxation=1.3,
+                                        fail_factor=41.0))
     defaults = Phase(duration=1.0, interval=1.0)
     unchanged = [f.name for f in dataclasses.fields(Phase)
                  if getattr(phase, f.name) == getattr(defaults, f.name)]
@@ -261,7 +263,7 @@ def test_the_kernel_params_read_back_as_the_phase_gave_them():
     for f in dataclasses.fields(Stop):
         assert getattr(p.stop, f.name) == getattr(phase.stop, f.name), f.name
     for name in ("tolerance", "max_sweeps", "relaxation", "fail_factor"):
-        assert getattr(p.solver, name) == getattr(phase, f"solver_{name}"), name
+        assert getattr(p.solver, name) == getattr(phase.solver, name), name
 
 
 def test_a_default_is_written_once():
@@ -274,3 +276,24 @@ def test_a_default_is_written_once():
             assert getattr(record, name) == getattr(CONSTANTS, name)
     assert Preparation().mean_diameter == CONSTANTS.mean_diameter
     assert Preparation().rho == CONSTANTS.rho
+
+
+def test_the_solver_settings_mirror_the_kernels_struct():
+    """floedem.core.SolverSettings has the C++ SolverSettings' fields (kernel/cpp/Params.h)
+    and takes its defaults from there: one set of defaults, read off the built kernel."""
+    import dataclasses
+
+    from floedem import _kernel
+    from floedem.core import SolverSettings
+
+    cpp = _kernel.SolverSettings()
+    bound = {n for n in dir(cpp) if not n.startswith("_")}
+    assert set(SolverSettings.names()) == bound
+    for f in dataclasses.fields(SolverSettings):
+        assert f.default == getattr(cpp, f.name), f.name
+    assert Phase(duration=1.0, interval=1.0).solver == SolverSettings()
+    # a config's block, typed as the fields are; an unknown key named
+    assert SolverSettings.of({"fail_factor": 100, "max_sweeps": 5}) == \
+        SolverSettings(fail_factor=100.0, max_sweeps=5)
+    with pytest.raises(ValueError, match="solver.sweeps is not a solver setting"):
+        SolverSettings.of({"sweeps": 5})

@@ -12,6 +12,8 @@ from floedem.runs import samples
 from floedem.claims import verdict
 from floedem.studies import limit
 from floedem.studies.limit import LimitStudy, extrapolate
+from floedem.core import SolverSettings
+from floedem.workflow import limit as limit_workflow
 
 KV = np.array([1e3, 1e4, 1e5, 1e6])
 
@@ -151,11 +153,11 @@ BASE = dict(ratios=(1.0, -1.0), seeds=(1,))
     (dict(kv=(2000.0, 1e4)), "at least three"),
     (dict(kv=(1e4, 2000.0, 1e5)), "kv must increase"),
     (dict(reference_kv=100.0), "reference_kv"),
-    (dict(solver_tolerance=-1e-4), "solver_tolerance"),
-    (dict(solver_tolerance=math.nan), "solver_tolerance"),
-    (dict(solver_max_sweeps=0), "solver_max_sweeps"),
-    (dict(solver_max_sweeps=2.5), "solver_max_sweeps"),
-    (dict(solver_relaxation=2.0), "solver_relaxation"),
+    (dict(solver=dict(tolerance=-1e-4)), "implicit.solver.tolerance"),
+    (dict(solver=dict(tolerance=math.nan)), "implicit.solver.tolerance"),
+    (dict(solver=dict(max_sweeps=0)), "implicit.solver.max_sweeps"),
+    (dict(solver=dict(max_sweeps=2.5)), "implicit.solver.max_sweeps"),
+    (dict(solver=dict(relaxation=2.0)), "implicit.solver.relaxation"),
     (dict(duration=0.0), "duration"),
     (dict(long_duration=0.01), "long_duration"),
     (dict(seeds=()), "seeds"),
@@ -176,18 +178,24 @@ def test_the_study_reads_the_programme_config():
     from test_workflow import ROOT
 
     cfg = yaml.safe_load((ROOT / "config/config.yaml").read_text())
-    study = limit.from_programme(cfg)
+    study = limit_workflow.from_programme(cfg)
+    assert study.solver == SolverSettings(tolerance=1e-4, max_sweeps=1000, relaxation=1.5,
+                                          fail_factor=100.0)
     assert study.ratios == (1.0, 0.5, 0.25, 0.0, -0.5, -1.0)
     assert study.kv[-1] == 1e6 and study.reference_kv == 2000.0
     assert (2000.0, 3) in study.explicit_jobs()
     assert study.explicit_runs(1e5, 1) == [(1e5, -1.0)]
     cfg["limit"]["kv"] = [2000, 1e4, -1]
     with pytest.raises(ValueError, match="kv must be"):
-        limit.from_programme(cfg)
+        limit_workflow.from_programme(cfg)
     cfg["limit"]["kv"] = [2000, 1e4, 1e5]
+    cfg["limit"]["implicit"]["solver"]["sweeps"] = 5
+    with pytest.raises(ValueError, match="implicit.solver.sweeps is not a solver setting"):
+        limit_workflow.from_programme(cfg)
+    del cfg["limit"]["implicit"]["solver"]["sweeps"]
     cfg["limit"]["bogus"] = 1
     with pytest.raises(ValueError, match="unknown key"):
-        limit.from_programme(cfg)
+        limit_workflow.from_programme(cfg)
 
 
 # --------------------------------------------------------------------------------------

@@ -14,14 +14,15 @@ import pytest
 import yaml
 
 from floedem import Phase
+from floedem.core import SolverSettings
 from floedem.studies import calibration, sensitivity
 from floedem.workflow import programme
 from floedem.runs.experiment import Experiment
 
 ROOT = Path(__file__).resolve().parents[1]
 
-SETTING = dict(scheme="implicit", solver_tolerance=2e-3, solver_max_sweeps=7,
-               solver_relaxation=1.2, solver_fail_factor=math.inf)
+SETTING = dict(scheme="implicit",
+               solver=dict(tolerance=2e-3, max_sweeps=7, relaxation=1.2, fail_factor=math.inf))
 
 
 def shipped(base: str = "config/config.yaml") -> dict:
@@ -56,7 +57,8 @@ def explicit_only(config: dict) -> dict:
 
 def assert_phase_has(phase: Phase, setting: dict) -> None:
     for key, value in setting.items():
-        assert getattr(phase, key) == value, key
+        want = SolverSettings.of(value) if key == "solver" else value
+        assert getattr(phase, key) == want, key
 
 
 def test_an_implicit_row_reaches_the_phase_of_every_programme_experiment():
@@ -72,13 +74,18 @@ def test_an_implicit_row_reaches_the_phase_of_every_programme_experiment():
     assert_phase_has(exp.phase(), SETTING)
 
 
-def test_the_solver_defaults_are_phases_own():
+def test_the_solver_defaults_are_the_kernels_own():
+    """A row without a solver: block takes SolverSettings' defaults, which are the C++
+    struct's (kernel/cpp/Params.h), typed as there."""
+    from floedem import _kernel
+
     config = with_row(shipped(), 100, scheme="implicit")
     exp = programme.experiment(config, 0.5, 100, -0.02, "x")
-    assert exp.scheme == "implicit"
-    for key in programme.SOLVER_KEYS:
-        assert getattr(exp, key) == getattr(Phase, key), key
-    assert isinstance(exp.solver_max_sweeps, int)
+    assert exp.scheme == "implicit" and exp.solver == Phase.solver == SolverSettings()
+    cpp = _kernel.SolverSettings()
+    for key in SolverSettings.names():
+        assert getattr(exp.solver, key) == getattr(cpp, key), key
+    assert isinstance(exp.solver.max_sweeps, int)
 
 
 class _Stop(Exception):
@@ -153,22 +160,25 @@ def test_an_explicit_row_may_name_its_scheme_without_changing_its_job():
 # bad timing rows of the full programme -> the key path the error must name
 K2000 = "experiments.timing[2]"
 BAD = {
-    "solver key on an explicit row": (dict(scheme="explicit", solver_max_sweeps=5),
-                                      f"{K2000}.solver_max_sweeps"),
-    "solver key without a scheme": (dict(solver_tolerance=1e-3), f"{K2000}.solver_tolerance"),
-    "nan tolerance": (dict(scheme="implicit", solver_tolerance=math.nan),
-                      f"{K2000}.solver_tolerance"),
-    "inf tolerance": (dict(scheme="implicit", solver_tolerance=math.inf),
-                      f"{K2000}.solver_tolerance"),
-    "negative sweeps": (dict(scheme="implicit", solver_max_sweeps=-3),
-                        f"{K2000}.solver_max_sweeps"),
-    "fractional sweeps": (dict(scheme="implicit", solver_max_sweeps=2.5),
-                          f"{K2000}.solver_max_sweeps"),
-    "relaxation 2": (dict(scheme="implicit", solver_relaxation=2.0), f"{K2000}.solver_relaxation"),
-    "fail factor under 1": (dict(scheme="implicit", solver_fail_factor=0.5),
-                            f"{K2000}.solver_fail_factor"),
-    "fail factor nan": (dict(scheme="implicit", solver_fail_factor=math.nan),
-                        f"{K2000}.solver_fail_factor"),
+    "solver on an explicit row": (dict(scheme="explicit", solver=dict(max_sweeps=5)),
+                                  f"{K2000}.solver"),
+    "solver without a scheme": (dict(solver=dict(tolerance=1e-3)), f"{K2000}.solver"),
+    "nan tolerance": (dict(scheme="implicit", solver=dict(tolerance=math.nan)),
+                      f"{K2000}.solver.tolerance"),
+    "inf tolerance": (dict(scheme="implicit", solver=dict(tolerance=math.inf)),
+                      f"{K2000}.solver.tolerance"),
+    "negative sweeps": (dict(scheme="implicit", solver=dict(max_sweeps=-3)),
+                        f"{K2000}.solver.max_sweeps"),
+    "fractional sweeps": (dict(scheme="implicit", solver=dict(max_sweeps=2.5)),
+                          f"{K2000}.solver.max_sweeps"),
+    "relaxation 2": (dict(scheme="implicit", solver=dict(relaxation=2.0)),
+                     f"{K2000}.solver.relaxation"),
+    "fail factor under 1": (dict(scheme="implicit", solver=dict(fail_factor=0.5)),
+                            f"{K2000}.solver.fail_factor"),
+    "fail factor nan": (dict(scheme="implicit", solver=dict(fail_factor=math.nan)),
+                        f"{K2000}.solver.fail_factor"),
+    "unknown solver key": (dict(scheme="implicit", solver=dict(sweeps=5)),
+                           f"{K2000}.solver.sweeps"),
     "unknown scheme": (dict(scheme="semi"), f"{K2000}.scheme"),
 }
 
@@ -204,7 +214,7 @@ def test_a_huge_kv_runs_with_the_implicit_scheme():
 
 def test_an_infinite_fail_factor_is_a_setting_not_an_error():
     programme.check_programme(with_row(shipped(), 2000, scheme="implicit",
-                                       solver_max_sweeps=5, solver_fail_factor=math.inf))
+                                       solver=dict(max_sweeps=5, fail_factor=math.inf)))
 
 
 def test_the_schema_takes_the_scheme_keys_and_refuses_others():
@@ -212,11 +222,14 @@ def test_the_schema_takes_the_scheme_keys_and_refuses_others():
     from snakemake.utils import validate
 
     schema = str(ROOT / "workflow/schemas/config.schema.yaml")
-    validate(with_row(shipped(), 2000, **{**SETTING, "solver_fail_factor": 100.0}), schema)
-    with pytest.raises(WorkflowError, match="'solver_sweeps'"):
-        validate(with_row(shipped(), 2000, scheme="implicit", solver_sweeps=5), schema)
+    validate(with_row(shipped(), 2000, **{**SETTING, "solver": {**SETTING["solver"],
+                                                               "fail_factor": 100.0}}), schema)
+    with pytest.raises(WorkflowError, match="'sweeps'"):
+        validate(with_row(shipped(), 2000, scheme="implicit", solver=dict(sweeps=5)), schema)
+    with pytest.raises(WorkflowError, match="'solver_max_sweeps'"):  # the old flat spelling
+        validate(with_row(shipped(), 2000, scheme="implicit", solver_max_sweeps=5), schema)
     with pytest.raises(WorkflowError):
-        validate(with_row(shipped(), 2000, scheme="implicit", solver_max_sweeps=-1), schema)
+        validate(with_row(shipped(), 2000, scheme="implicit", solver=dict(max_sweeps=-1)), schema)
 
 
 def test_the_sf5_overlay_pins_the_explicit_scheme_for_kv_2000():

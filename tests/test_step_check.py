@@ -530,7 +530,7 @@ def test_the_implicit_cases_of_the_config():
     w = SimpleNamespace(kv="2000", ratio="-2.5", n="1000", solver="1")
     assert wc.implicit_reference(config, w) == "results/benchmarks/convergence/kv2000_ratio-2.5_N1000.nc"
     s = wc.implicit_settings(config, w)
-    assert (s["max_sweeps"], s["relaxation"]) == (5, 1.0)
+    assert (s["solver"]["max_sweeps"], s["solver"]["relaxation"]) == (5, 1.0)
     cv.ImplicitSettings(**s).validate()
     assert wc.case_base(config, w)["scheme"] == "explicit"  # the reference stays explicit
     # an implicit kv without an explicit case to measure it against
@@ -550,10 +550,12 @@ def test_the_implicit_cases_of_the_config():
 
 
 def test_implicit_settings_refuse_bad_values():
-    good = dict(safety_factors=(0.5, 1.0), max_sweeps=5, relaxation=1.0)
+    good = dict(safety_factors=(0.5, 1.0), solver=dict(max_sweeps=5, relaxation=1.0))
     cv.ImplicitSettings(**good).validate()
-    for change, match in ((dict(max_sweeps=0), "max_sweeps"), (dict(relaxation=2.0), "relaxation"),
-                          (dict(solver_tolerance=-1.0), "solver_tolerance"),
+    assert math.isinf(cv.ImplicitSettings(**good).solver.fail_factor)  # the study never fails
+    for change, match in ((dict(solver=dict(max_sweeps=0)), "solver.max_sweeps"),
+                          (dict(solver=dict(relaxation=2.0)), "solver.relaxation"),
+                          (dict(solver=dict(tolerance=-1.0)), "solver.tolerance"),
                           (dict(safety_factors=(0.5,)), "safety_factors")):
         with pytest.raises(ValueError, match=match):
             cv.ImplicitSettings(**{**good, **change}).validate()

@@ -17,7 +17,9 @@ enum class ForceLaw : int {
 // velocity) or implicit (the force at the velocity it produces; Implicit.h).
 enum class Scheme : int { Explicit = 0, Implicit = 1 };
 
-// Settings of the implicit scheme's contact solver (projected Gauss-Seidel, Implicit.h).
+// Settings of the implicit scheme's contact solver (projected Gauss-Seidel, Implicit.h). The
+// only place their defaults are written: floedem.core.SolverSettings reads them from here
+// (measured: docs/implicit.md).
 struct SolverSettings {
     double tolerance = 1e-3;       // residual that ends the sweeps, in units of P*
     std::int64_t max_sweeps = 200; // most sweeps per step

@@ -21,15 +21,14 @@ import warnings
 
 import numpy as np
 
-IMPLICIT = dict(scheme="implicit", solver_tolerance=1e-3)
+# each setting: Experiment fields, the solver's as a solver: block (floedem.core.SolverSettings)
+FIVE_SWEEPS = dict(tolerance=1e-3, max_sweeps=5, relaxation=1.0, fail_factor=math.inf)
 SETTINGS = {
     "explicit0.3": dict(safety_factor=0.3, step_check=False),
     "explicit0.1": dict(safety_factor=0.1, step_check=False),
-    "implicit0.3": dict(IMPLICIT, safety_factor=0.3),  # Phase's solver defaults: the default
-    "implicit0.3_s5": dict(IMPLICIT, safety_factor=0.3, solver_max_sweeps=5,
-                           solver_relaxation=1.0, solver_fail_factor=math.inf),
-    "implicit0.6_s5": dict(IMPLICIT, safety_factor=0.6, solver_max_sweeps=5,
-                           solver_relaxation=1.0, solver_fail_factor=math.inf),
+    "implicit0.3": dict(scheme="implicit", safety_factor=0.3),  # the solver's defaults
+    "implicit0.3_s5": dict(scheme="implicit", safety_factor=0.3, solver=FIVE_SWEEPS),
+    "implicit0.6_s5": dict(scheme="implicit", safety_factor=0.6, solver=FIVE_SWEEPS),
 }
 E_V = (0.02, 0.01, 0.005, 0.0, -0.01, -0.02, -0.03, -0.04, -0.05, -0.076, -0.10)
 

@@ -5,6 +5,15 @@ additionalProperties: false
 definitions:
   positive: {type: number, exclusiveMinimum: 0}
   rate: {type: number}
+  # the implicit scheme's solve, spelled as floedem.core.SolverSettings (defaults: its own)
+  solver:
+    type: object
+    additionalProperties: false
+    properties:
+      tolerance: {$ref: "#/definitions/positive"}
+      max_sweeps: {type: integer, minimum: 1}
+      relaxation: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 2}
+      fail_factor: {type: number, minimum: 1}   # .inf: never fail
 required: [constants, preparation, samples, experiments, sets, figure1, calibration, sensitivity, claims,
            convergence]
 properties:
@@ -74,13 +83,10 @@ properties:
             duration: {$ref: "#/definitions/positive"}
             interval: {$ref: "#/definitions/positive"}
             safety_factor: {$ref: "#/definitions/positive"}
-            # the scheme and the implicit solver's setting (floedem.Phase; defaults Phase's,
-            # the solver keys on implicit rows only: floedem.programme.check_programme)
+            # the scheme and the implicit solver's setting (the solver on implicit rows only:
+            # floedem.workflow.programme.check_programme)
             scheme: {enum: [explicit, implicit]}
-            solver_tolerance: {$ref: "#/definitions/positive"}
-            solver_max_sweeps: {type: integer, minimum: 1}
-            solver_relaxation: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 2}
-            solver_fail_factor: {type: number, minimum: 1}   # .inf: never fail
+            solver: {$ref: "#/definitions/solver"}
   sets:
     type: object
     additionalProperties: false
@@ -223,21 +229,14 @@ properties:
       implicit:               # the implicit scheme against the explicit cases' references
         type: object
         additionalProperties: false
-        required: [kv, safety_factors, solvers, solver_tolerance]
+        required: [kv, safety_factors, solvers]
         properties:
           kv: {type: array, uniqueItems: true, items: {$ref: "#/definitions/positive"}}
           safety_factors: *factors
           solvers:
             type: array
             minItems: 1
-            items:
-              type: object
-              additionalProperties: false
-              required: [max_sweeps, relaxation]
-              properties:
-                max_sweeps: {type: integer, minimum: 1}
-                relaxation: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 2}
-          solver_tolerance: {$ref: "#/definitions/positive"}
+            items: {$ref: "#/definitions/solver"}
       blowup:
         type: object
         additionalProperties: false
@@ -270,14 +269,12 @@ properties:
       implicit:
         type: object
         additionalProperties: false
-        required: [safety_factor, solver_tolerance, solver_max_sweeps, solver_relaxation,
-                   solver_fail_factor]
+        required: [safety_factor, solver]
         properties:
           safety_factor: {$ref: "#/definitions/positive"}
-          solver_tolerance: {$ref: "#/definitions/positive"}
-          solver_max_sweeps: {type: integer, minimum: 1}
-          solver_relaxation: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 2}
-          solver_fail_factor: {type: number, minimum: 1}
+          solver:
+            allOf: [{$ref: "#/definitions/solver"}]
+            required: [tolerance, max_sweeps, relaxation, fail_factor]
       explicit:
         type: object
         additionalProperties: false

@@ -9,10 +9,11 @@ from floedem.data import io
 from floedem.claims import CLAIMS_COLUMNS
 from floedem.plots import plot_kv_limit
 from floedem.studies import limit
+from floedem.workflow.limit import from_programme
 from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
-    study = limit.from_programme(json.loads(snakemake.params.study))
+    study = from_programme(json.loads(snakemake.params.study))
     runs = [io.open_dataset(p) for p in [*snakemake.input.implicit, *snakemake.input.explicit]]
     pts = limit.points(runs, study.pstar)
     fits = limit.fit_table(pts, study)

@@ -3,7 +3,8 @@ limit_implicit, limit_explicit, limit_long; floedem.studies.limit)."""
 import json
 
 from floedem.data import io
-from floedem.studies.limit import from_programme, run_set
+from floedem.studies.limit import run_set
+from floedem.workflow.limit import from_programme
 from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:

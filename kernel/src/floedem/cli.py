@@ -20,7 +20,7 @@ import yaml
 from .data import io
 from .runs import samples
 from .runs.experiment import ORIENTATIONS, Experiment
-from .core import SCHEMES
+from .core import IMPLICIT, SCHEMES, SolverSettings
 
 
 def _log(msg: str) -> None:
@@ -130,10 +130,18 @@ def option_name(field: str) -> str:
 
 def experiment_options(ap: argparse.ArgumentParser) -> None:
     """One option per public field of :class:`~floedem.runs.experiment.Experiment`, typed and
-    defaulted as the field (``--mu`` defaults to the sample's friction)."""
+    defaulted as the field (``--mu`` defaults to the sample's friction); the solver's fields
+    as ``--solver-<field>`` (:class:`~floedem.core.SolverSettings`)."""
     types = typing.get_type_hints(Experiment)
     for f in dataclasses.fields(Experiment):
         if f.name in HIDDEN_FIELDS:
+            continue
+        if f.name == "solver":
+            solver_types = typing.get_type_hints(SolverSettings)
+            for g in dataclasses.fields(SolverSettings):
+                name = f"solver_{g.name}"
+                ap.add_argument(option_name(name), dest=name, help=HELP.get(name),
+                                type=solver_types[g.name], default=g.default)
             continue
         kw = dict(dest=f.name, help=HELP.get(f.name), choices=CHOICES.get(f.name))
         if f.name == "snapshot_times":
@@ -141,7 +149,8 @@ def experiment_options(ap: argparse.ArgumentParser) -> None:
         elif types[f.name] is bool:
             kw.update(action=argparse.BooleanOptionalAction, default=f.default)
         else:
-            kw.update(type=types[f.name], default=None if f.name == "mu" else f.default)
+            kind = str if f.name == "scheme" else types[f.name]  # (a Literal: its choices)
+            kw.update(type=kind, default=None if f.name == "mu" else f.default)
         ap.add_argument(option_name(f.name), **kw)
 
 
@@ -160,7 +169,8 @@ def experiment(a: argparse.Namespace) -> int:
     _refuse_output_over_input(a.output, sample=a.sample)
     sample = io.read_sample(a.sample)
     fields = {f.name: getattr(a, f.name) for f in dataclasses.fields(Experiment)
-              if f.name not in HIDDEN_FIELDS}
+              if f.name not in (*HIDDEN_FIELDS, "solver")}
+    fields["solver"] = SolverSettings(**{g: getattr(a, f"solver_{g}") for g in SolverSettings.names()})
     fields["snapshot_times"] = tuple(fields["snapshot_times"])
     if fields["mu"] is None:
         fields["mu"] = float(sample.attrs["mu"])
@@ -169,7 +179,7 @@ def experiment(a: argparse.Namespace) -> int:
     io.write_atomic(ds, a.output)
     solve = (f", {ds.attrs['solver_sweeps_mean']:.3g} sweeps per step (most "
              f"{ds.attrs['solver_sweeps_max']}), residual at most "
-             f"{ds.attrs['solver_residual_max']:.3g} P*" if exp.scheme == "implicit" else "")
+             f"{ds.attrs['solver_residual_max']:.3g} P*" if exp.scheme == IMPLICIT else "")
     _log(f"wrote {a.output} ({ds.attrs['steps']} steps, dt = {ds.attrs['dt']:.4g} s{solve}) "
          f"in {ds.attrs['wall_time_s']:.2f} s")
     return 0

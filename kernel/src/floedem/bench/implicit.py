@@ -23,6 +23,7 @@ import time
 import warnings
 from typing import Sequence
 
+from ..core import EXPLICIT, IMPLICIT, SolverSettings
 from ..data import io
 from ..runs import samples
 from ..analysis import yield_point
@@ -62,7 +63,7 @@ def compare(sample: io.Sample, kv: float, ratio: float, implicit: dict, referenc
     base = dict(mu=mu, kv=kv, e_c=0.02, e_v=0.02 * ratio, duration=duration,
                 interval=interval)
     ref = run(sample, Experiment(**base, safety_factor=reference_sf))
-    got = run(sample, Experiment(**base, scheme="implicit", **implicit))
+    got = run(sample, Experiment(**base, scheme=IMPLICIT, **implicit))
     return dict(
         kv=kv, ratio=ratio, kernel_s=got["kernel_s"], cpu_s=got["cpu_s"], steps=got["steps"],
         dt=got["dt"], iterations_per_step=got["iterations_per_step"],
@@ -77,12 +78,10 @@ def compare(sample: io.Sample, kv: float, ratio: float, implicit: dict, referenc
 # tolerance (1e-3 P*, omega 1.4)
 SCAN_EXPLICIT = (0.2, 0.3, 0.5)
 SCAN_IMPLICIT = (0.5, 0.6, 0.8)
-SCAN_SOLVERS = {"3 sweeps": dict(solver_max_sweeps=3, solver_relaxation=1.0,
-                                 solver_fail_factor=math.inf),
-                "5 sweeps": dict(solver_max_sweeps=5, solver_relaxation=1.0,
-                                 solver_fail_factor=math.inf),
-                "tol 1e-3": dict(solver_tolerance=1e-3, solver_max_sweeps=200,
-                                 solver_relaxation=1.4, solver_fail_factor=100.0)}
+SCAN_SOLVERS = {"3 sweeps": SolverSettings(max_sweeps=3, relaxation=1.0, fail_factor=math.inf),
+                "5 sweeps": SolverSettings(max_sweeps=5, relaxation=1.0, fail_factor=math.inf),
+                "tol 1e-3": SolverSettings(tolerance=1e-3, max_sweeps=200, relaxation=1.4,
+                                           fail_factor=100.0)}
 
 
 def scan(sample: io.Sample, kv: float, ratios, duration: float, interval: float, mu: float,
@@ -94,8 +93,8 @@ def scan(sample: io.Sample, kv: float, ratios, duration: float, interval: float,
     for r in ratios:
         refs[r] = run(sample, Experiment(mu=mu, kv=kv, e_c=0.02, e_v=0.02 * r, duration=duration,
                                          interval=interval, safety_factor=reference_sf))
-    settings = [("explicit", f"sf {sf:g}", dict(safety_factor=sf)) for sf in SCAN_EXPLICIT]
-    settings += [("implicit", f"sf {sf:g}, {name}", dict(scheme="implicit", safety_factor=sf, **kw))
+    settings = [(EXPLICIT, f"sf {sf:g}", dict(safety_factor=sf)) for sf in SCAN_EXPLICIT]
+    settings += [(IMPLICIT, f"sf {sf:g}, {name}", dict(scheme=IMPLICIT, safety_factor=sf, solver=kw))
                  for sf in SCAN_IMPLICIT for name, kw in SCAN_SOLVERS.items()]
     rows = []
     for scheme, label, kw in settings:
@@ -132,7 +131,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--interval", type=float, default=0.002)
     ap.add_argument("--safety-factor", type=float, default=0.6,
                     help="of floedem.implicit_time_step")
-    ap.add_argument("--solver-tolerance", type=float, default=d.solver_tolerance)
+    ap.add_argument("--solver-tolerance", type=float, default=d.solver.tolerance)
     ap.add_argument("--solver-max-sweeps", type=int, default=5)
     ap.add_argument("--solver-relaxation", type=float, default=1.0)
     ap.add_argument("--solver-fail-factor", type=float, default=math.inf)
@@ -145,10 +144,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     a = ap.parse_args(argv)
     prep = samples.Preparation(n_disks=a.n)
     sample = samples.prepare(prep, a.mu, a.seed)
-    implicit = dict(safety_factor=a.safety_factor, solver_tolerance=a.solver_tolerance,
-                    solver_max_sweeps=a.solver_max_sweeps,
-                    solver_relaxation=a.solver_relaxation,
-                    solver_fail_factor=a.solver_fail_factor)
+    implicit = dict(safety_factor=a.safety_factor,
+                    solver=SolverSettings(tolerance=a.solver_tolerance, max_sweeps=a.solver_max_sweeps,
+                                          relaxation=a.solver_relaxation,
+                                          fail_factor=a.solver_fail_factor))
     if a.scan:
         rows = [r for kv in a.kv or [2000.0]
                 for r in scan(sample, kv, a.ratio or [-1.0, 1.0], a.duration, a.interval, a.mu,
@@ -171,8 +170,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                   f"{100 * r['rel_error_dev']:.3f}%; explicit reference "
                   f"{r['reference_kernel_s']:.2f} s, {r['reference_steps']} steps",
                   file=sys.stderr, flush=True)
+    flat = dict(safety_factor=implicit["safety_factor"], **implicit["solver"].flat())
     settings = {k: ("inf" if isinstance(v, float) and math.isinf(v) else v)  # strict JSON
-                for k, v in implicit.items()}
+                for k, v in flat.items()}
     out = dict(n_disks=a.n, mu=a.mu, seed=a.seed, duration=a.duration, interval=a.interval,
                implicit=settings, runs=rows)
     if a.output:

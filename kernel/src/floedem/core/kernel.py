@@ -36,7 +36,7 @@ class InstabilityError(RuntimeError):
 
 class SolverError(RuntimeError):
     """The implicit scheme's contact solve ended far above its tolerance (more than
-    ``solver_fail_factor`` times ``solver_tolerance``) at its sweep limit."""
+    ``solver.fail_factor`` times ``solver.tolerance``) at its sweep limit."""
 
     def __init__(self, what: str, step: int, time: float, residual: float, tolerance: float):
         self.what, self.step, self.time = what, step, time
@@ -59,10 +59,7 @@ KERNEL_FIELDS = {
     "stop": ("stop.enabled", "stop.pressure_min", "stop.pressure_max", "stop.coordination_min",
              "stop.kinetic_energy_max", "stop.speed_max"),
     "scheme": ("scheme",),
-    "solver_tolerance": ("solver.tolerance",),
-    "solver_max_sweeps": ("solver.max_sweeps",),
-    "solver_relaxation": ("solver.relaxation",),
-    "solver_fail_factor": ("solver.fail_factor",),
+    "solver": ("solver.tolerance", "solver.max_sweeps", "solver.relaxation", "solver.fail_factor"),
     **{name: (name,) for name in ("mu", "kv", "ks", "pstar", "kn", "cn", "max_move_fraction",
                                   "energy_tolerance", "servo_pressure", "drag")},
 }
@@ -88,10 +85,10 @@ def kernel_params(state: State, phase: Phase, step: Optional[tuple] = None) -> "
         for f in dataclasses.fields(phase.stop):
             setattr(p.stop, f.name, float(getattr(phase.stop, f.name)))
     p.scheme = getattr(_kernel.Scheme, phase.scheme)
-    p.solver.tolerance = float(phase.solver_tolerance)
-    p.solver.max_sweeps = int(phase.solver_max_sweeps)
-    p.solver.relaxation = float(phase.solver_relaxation)
-    p.solver.fail_factor = float(phase.solver_fail_factor)
+    p.solver.tolerance = float(phase.solver.tolerance)
+    p.solver.max_sweeps = int(phase.solver.max_sweeps)
+    p.solver.relaxation = float(phase.solver.relaxation)
+    p.solver.fail_factor = float(phase.solver.fail_factor)
     return p
 
 
@@ -131,7 +128,7 @@ def run_phase(
         raise InstabilityError(res["what"], res["bad_step"], res["bad_time"], res["bad_disk"])
     if res["status"] == "solver_failed":
         raise SolverError(res["what"], res["bad_step"], res["bad_time"],
-                          res["solver_residual_last"], float(phase.solver_tolerance))
+                          res["solver_residual_last"], float(phase.solver.tolerance))
     if res["status"] == "interrupted":  # a callback asked to stop without raising
         raise KeyboardInterrupt("phase interrupted")
     result = PhaseResult(

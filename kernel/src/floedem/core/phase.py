@@ -6,28 +6,97 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Literal, Mapping, Optional, Union, get_args
 
 import numpy as np
 
+from .. import _kernel
 from .constants import CONSTANTS
 from .numbers import check_finite_positive, is_finite, is_real, whole_multiple
 
 LAWS = ("viscous_plastic", "elastic")
-SCHEMES = ("explicit", "implicit")
+
+# The time scheme of the normal force: explicit (eq. 2 with the force at the old velocity) or
+# implicit (the force at the velocity it produces, kernel/cpp/Implicit.h; docs/implicit.md).
+Scheme = Literal["explicit", "implicit"]
+EXPLICIT: Scheme = "explicit"
+IMPLICIT: Scheme = "implicit"
+SCHEMES: tuple = get_args(Scheme)
 
 # The elastic law's energy balance (kernel/cpp/Energy.h): the largest energy the disks may gain
-# beyond the work done on them in an averaging interval, as a fraction of the energy turned
-# over (work done, energy dissipated, the largest kinetic energy). Stable runs stay under 0.05
-# (the workflow's compactions: at most 0.041 at the preparation's safety factor 0.2, 0.050 at
-# 0.35, the largest stable one; the stability study's elastic trials: under 6e-4); past the
-# stable step the scheme creates energy and the residual rises to 0.8 ... 1 within a few
-# hundred steps (README, "Run time against error, and stability").
+# beyond the work done on them in an interval, over the energy turned over; stable runs stay
+# far below it, past the stable step it rises to about 1 (docs/choices.md, the energy check).
 ENERGY_TOLERANCE = 0.2
 
 # Most steps one phase may take: far beyond any real run, it keeps the step counter inside
 # int64.
 MAX_STEPS = 2**62
+
+
+_SOLVER = _kernel.SolverSettings()  # the defaults of kernel/cpp/Params.h
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """The implicit scheme's contact solve (projected Gauss-Seidel, kernel/cpp/Implicit.h),
+    field for field the C++ ``SolverSettings`` of kernel/cpp/Params.h, whose defaults are the
+    only ones (measured in docs/implicit.md): the residual that ends a step's sweeps, in units
+    of P*; the most sweeps per step; the over-relaxation factor; and the residual over the
+    tolerance at the sweep limit above which the phase fails (math.inf: never, for a fixed
+    number of sweeps). The config spells it the same, as a ``solver:`` block."""
+
+    tolerance: float = _SOLVER.tolerance
+    max_sweeps: int = _SOLVER.max_sweeps
+    relaxation: float = _SOLVER.relaxation
+    fail_factor: float = _SOLVER.fail_factor
+
+    @classmethod
+    def of(cls, value: Union["SolverSettings", Mapping, None], **changes) -> "SolverSettings":
+        """A SolverSettings from itself, a mapping of its fields (a config's ``solver:``
+        block; others refused, naming the key) or None (the defaults), with ``changes``."""
+        if value is None:
+            value = {}
+        if isinstance(value, cls):
+            return dataclasses.replace(value, **changes) if changes else value
+        if not isinstance(value, Mapping):
+            raise ValueError(f"solver must be a mapping of {cls.names()}, got {value!r}")
+        unknown = sorted(set(value) - set(cls.names()))
+        if unknown:
+            raise ValueError(f"solver.{unknown[0]} is not a solver setting (known: {cls.names()})")
+        return cls(**{k: _typed(k, v) for k, v in {**value, **changes}.items()})
+
+    @classmethod
+    def names(cls) -> tuple:
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    def flat(self) -> dict:
+        """The settings as ``solver_<field>`` values, the names of the files' attributes and
+        the tables' columns."""
+        return {f"solver_{k}": getattr(self, k) for k in self.names()}
+
+    def validate(self) -> None:
+        check_finite_positive("solver.tolerance", self.tolerance)
+        n = self.max_sweeps
+        if not (isinstance(n, (int, np.integer)) and not isinstance(n, (bool, np.bool_))
+                and 1 <= n <= MAX_STEPS):
+            raise ValueError(f"solver.max_sweeps must be a whole number from 1 to {MAX_STEPS}, "
+                             f"got {n!r}")
+        w = self.relaxation
+        if not (is_real(w) and is_finite(w) and 0 < w < 2):
+            raise ValueError(f"solver.relaxation must lie in (0, 2) (projected Gauss-Seidel "
+                             f"converges there), got {w!r}")
+        f = self.fail_factor
+        if not (is_real(f) and not math.isnan(f) and f >= 1):
+            raise ValueError(f"solver.fail_factor must be at least 1 (math.inf: never fail), "
+                             f"got {f!r}")
+
+
+def _typed(name: str, value):
+    """A config's number as the field's type (YAML reads 100 as an int); anything else is
+    left for :meth:`SolverSettings.validate` to refuse."""
+    if name == "max_sweeps":
+        return value
+    return float(value) if is_real(value) else value
 
 
 @dataclass(frozen=True)
@@ -57,6 +126,8 @@ class Phase:
     pstar: float = CONSTANTS.pstar
     kn: float = 0.0
     cn: float = 0.0
+    # below 1/sqrt(2): two touching lightest disks (reduced mass m/2) lower eq. (10)'s bound
+    # by that factor (docs/model.md, section 6); every workflow phase sets its own
     safety_factor: float = 0.5
     margin: float = 0.1
     max_move_fraction: float = 0.5
@@ -65,18 +136,12 @@ class Phase:
     drag: float = 0.0  # background drag on peculiar motion (1/s), for preparation only
     stop: Optional[Stop] = None
     snapshot_times: tuple = ()
-    # the time scheme (explicit: eq. 2 with the force at the old velocity; implicit: the normal
-    # force at the velocity it produces, floedem._kernel's Implicit.h) and the implicit
-    # solver's settings: residual tolerance in units of P*, most sweeps per step,
-    # over-relaxation factor, and the residual over the tolerance at the sweep limit above
-    # which the phase fails (math.inf: never; a fixed number of sweeps). The defaults: measured
-    # on a 1000-disk sample at kv = 2000 (docs/implicit.md): relaxation 1.4 is within 10% of
-    # the fewest sweeps for mu = 0.1, 0.5 and 1 (1.0 takes 1.5 to 2 times as many)
-    scheme: str = "explicit"
-    solver_tolerance: float = 1e-3
-    solver_max_sweeps: int = 200
-    solver_relaxation: float = 1.4
-    solver_fail_factor: float = 100.0
+    scheme: Scheme = EXPLICIT
+    solver: SolverSettings = SolverSettings()  # the implicit scheme's solve
+
+    def __post_init__(self):
+        if not isinstance(self.solver, SolverSettings):  # a mapping of its fields
+            object.__setattr__(self, "solver", SolverSettings.of(self.solver))
 
 
 @dataclass
@@ -110,7 +175,7 @@ class PhaseResult:
     refreshes: int
     safety_factor: float
     snapshots: list = field(default_factory=list)
-    scheme: str = "explicit"
+    scheme: Scheme = EXPLICIT
     # the implicit scheme's solves (zero for the explicit scheme): mean and most sweeps per
     # step, the largest final residual of a step (units of P*)
     solver_sweeps_mean: float = 0.0
@@ -180,21 +245,10 @@ def validate_solver(phase: Phase) -> None:
     """The scheme and the implicit solver's settings (checked whatever the scheme)."""
     if not isinstance(phase.scheme, str) or phase.scheme not in SCHEMES:
         raise ValueError(f"scheme must be one of {SCHEMES}, got {phase.scheme!r}")
-    check_finite_positive("solver_tolerance", phase.solver_tolerance)
-    n = phase.solver_max_sweeps
-    if not (isinstance(n, (int, np.integer)) and not isinstance(n, (bool, np.bool_))
-            and 1 <= n <= MAX_STEPS):
-        raise ValueError(f"solver_max_sweeps must be a whole number from 1 to {MAX_STEPS}, "
-                         f"got {n!r}")
-    w = phase.solver_relaxation
-    if not (is_real(w) and is_finite(w) and 0 < w < 2):
-        raise ValueError(f"solver_relaxation must lie in (0, 2) (projected Gauss-Seidel "
-                         f"converges there), got {w!r}")
-    f = phase.solver_fail_factor
-    if not (is_real(f) and not math.isnan(f) and f >= 1):
-        raise ValueError(f"solver_fail_factor must be at least 1 (math.inf: never fail), "
-                         f"got {f!r}")
-    if phase.scheme == "implicit":
+    if not isinstance(phase.solver, SolverSettings):
+        raise ValueError(f"solver must be a SolverSettings, got {phase.solver!r}")
+    phase.solver.validate()
+    if phase.scheme == IMPLICIT:
         if phase.law != "viscous_plastic":
             raise ValueError(f"the implicit scheme is for the viscous-plastic law only, got "
                              f"law {phase.law!r}")

@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from .. import _kernel
-from .phase import MAX_STEPS, Phase
+from .phase import IMPLICIT, MAX_STEPS, Phase
 from .state import State
 
 
@@ -48,7 +48,7 @@ def time_step(state: State, phase: Phase) -> tuple[float, float, int, int]:
     :func:`implicit_time_step`.
     """
     m = float(np.min(state.mass))
-    if phase.scheme == "implicit":
+    if phase.scheme == IMPLICIT:
         k, c = phase.ks, 0.0
         dt_limit = implicit_time_step(state, phase)
         rule = "the implicit scheme's rule (tangential spring)"

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from ..core import EXPLICIT, IMPLICIT, SCHEMES
 from ..runs.checks import CHATTER_THRESHOLD
 from ..runs.step_check import STEP_CHECK_THRESHOLD
 from ..studies import convergence as cv, flag_quality as fq
@@ -41,8 +42,8 @@ def plot_runtime_vs_error(ds: xr.Dataset, path) -> Path:
     setting with one, in (a)) are marked (:func:`floedem.plots.style.mark_flagged`). The
     implicit scheme's runs are drawn distinctly: in (a) one broken line per kv and solver
     setting (crosses, against the same explicit references), in (c) and (d) crosses."""
-    df = cv.runs_frame(ds, "explicit")
-    cases = cv.cases_frame(ds, "explicit")
+    df = cv.runs_frame(ds, EXPLICIT)
+    cases = cv.cases_frame(ds, EXPLICIT)
     main_n = int(ds.attrs["main_N"])
     m0 = float(ds.attrs["neighbour_margin"])
     fig = new_figure("runtime_vs_error")
@@ -68,7 +69,7 @@ def plot_runtime_vs_error(ds: xr.Dataset, path) -> Path:
                           textcoords="offset points", color=_colour(kv))
             if row.flagged:
                 mark_flagged(ax_a, [x], [row.wall])
-    _plot_implicit(ax_a, cv.runs_frame(ds, "implicit"), main_n, m0)
+    _plot_implicit(ax_a, cv.runs_frame(ds, IMPLICIT), main_n, m0)
     _tolerances(ax_a)
     ax_a.set(xscale="log", yscale="log", xlabel="error (largest over the strain-rate ratios)",
              ylabel="wall time per experiment (s)",
@@ -92,7 +93,7 @@ def plot_runtime_vs_error(ds: xr.Dataset, path) -> Path:
     ax_b.legend(fontsize=6, ncol=1)
 
     every = fq.judged_runs(ds)
-    runs, implicit = (every[every.scheme == s] for s in ("explicit", "implicit"))
+    runs, implicit = (every[every.scheme == s] for s in SCHEMES)
     for ax, column, threshold, ylabel, title in (
             (ax_c, "chatter", CHATTER_THRESHOLD, "chatter fraction", "(c) chatter (old flag)"),
             (ax_d, "step_check_change", STEP_CHECK_THRESHOLD,
@@ -162,7 +163,7 @@ def plot_flag_quality(table, path) -> Path:
     fig = new_figure("flag_quality")
     axes = fig.subplots(2, 3).ravel()
     if "scheme" not in table:
-        table = table.assign(scheme="explicit")
+        table = table.assign(scheme=EXPLICIT)
     schemes = [s for s in cv.SCHEMES if (table.scheme == s).any()]
     for ax, (title, wanted) in zip(axes, _FAMILIES):
         names = [n for n in dict.fromkeys(table.indicator)
@@ -177,7 +178,7 @@ def plot_flag_quality(table, path) -> Path:
                 d = table[(table.indicator == name) & (table.scheme == scheme)].sort_values("threshold")
                 if d.empty:
                     continue
-                implicit = scheme == "implicit"
+                implicit = scheme == IMPLICIT
                 style = dict(lw=2.5, alpha=0.45) if implicit else dict(lw=1.2)
                 n_high = max(int(d.n_high.iloc[0]), 1)
                 n_quiet = max(int(d.n_quiet.iloc[0]), 1)

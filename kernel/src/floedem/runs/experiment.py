@@ -18,7 +18,8 @@ from ..data import io, variables
 from .checks import (ChatterWarning, SlipWarning, chatter_message, chatter_statistic,
                      check_chatter, check_slip, slip_message)
 from .flags import is_flagged
-from ..core import CONSTANTS, Phase, State, run_phase
+from ..core import (CONSTANTS, EXPLICIT, IMPLICIT, Phase, Scheme, SolverSettings, State,
+                    run_phase)
 from .step_check import StepCheckWarning, check_step, half_step_check, step_check_message
 
 ORIENTATIONS = ("x", "y")
@@ -43,15 +44,16 @@ class Experiment:
     snapshot_times: tuple = ()
     set: str = ""
     size: str = "normal"
-    # the time scheme and the implicit solver's settings (floedem.Phase)
-    scheme: str = Phase.scheme
-    solver_tolerance: float = Phase.solver_tolerance
-    solver_max_sweeps: int = Phase.solver_max_sweeps
-    solver_relaxation: float = Phase.solver_relaxation
-    solver_fail_factor: float = Phase.solver_fail_factor
+    # the time scheme and the implicit solver's settings (floedem.core.Phase)
+    scheme: Scheme = Phase.scheme
+    solver: SolverSettings = Phase.solver
     # the half-step check (floedem.runs.step_check) of the final state: about 12% more steps
     # with five intervals, 4% with fifteen; it sets step_check_flagged
     step_check: bool = True
+
+    def __post_init__(self):
+        if not isinstance(self.solver, SolverSettings):  # a mapping of its fields
+            object.__setattr__(self, "solver", SolverSettings.of(self.solver))
 
     def validate(self) -> None:
         if not isinstance(self.step_check, (bool, np.bool_)):
@@ -74,9 +76,7 @@ class Experiment:
             law="viscous_plastic", duration=self.duration, interval=self.interval,
             strain_rate=self.strain_rate, mu=self.mu, kv=self.kv, ks=self.ks, pstar=self.pstar,
             safety_factor=self.safety_factor, margin=self.margin,
-            snapshot_times=tuple(self.snapshot_times), scheme=self.scheme,
-            solver_tolerance=self.solver_tolerance, solver_max_sweeps=self.solver_max_sweeps,
-            solver_relaxation=self.solver_relaxation, solver_fail_factor=self.solver_fail_factor,
+            snapshot_times=tuple(self.snapshot_times), scheme=self.scheme, solver=self.solver,
         )
 
 
@@ -120,12 +120,14 @@ def run_experiment_state(sample: io.Sample, exp: Experiment,
     out, res = run_phase(state, phase, report)
     wall = _time.perf_counter() - t0
     iv = res.intervals
-    names = {**variables.INTERVAL, **(variables.IMPLICIT if exp.scheme == "implicit" else {})}
+    names = {**variables.INTERVAL, **(variables.IMPLICIT if exp.scheme == IMPLICIT else {})}
     data = {name: xr.Variable(dims, iv[name], {"units": u, "long_name": ln})
             for name, (dims, u, ln) in names.items()}
     ds = xr.Dataset(data, coords={"i": ["x", "y"], "j": ["x", "y"], "axis": ["x", "y"]})
     a = dataclasses.asdict(exp)
     a.pop("snapshot_times")
+    a.pop("solver")
+    a.update(exp.solver.flat())
     a.update(
         ratio=exp.e_v / exp.e_c, strain_rate_x=exp.strain_rate[0], strain_rate_y=exp.strain_rate[1],
         seed=int(sample.attrs["seed"]), n_disks=int(sample.attrs["n_disks"]),
@@ -143,7 +145,7 @@ def run_experiment_state(sample: io.Sample, exp: Experiment,
     a["step_check"] = int(exp.step_check)
     ds.attrs.update(a)
     ds.attrs.update(io.provenance())
-    if exp.scheme == "explicit":
+    if exp.scheme == EXPLICIT:
         # past the accuracy limit the scheme fails silently (docs/model.md, section 6)
         ds.attrs["chatter_flagged"] = int(check_chatter(ds))
         if ds.attrs["chatter_flagged"]:

@@ -35,7 +35,7 @@ import numpy as np
 
 from .stress_error import relative_to, stress_differences
 from ..core.stress import role_stresses
-from ..core import InstabilityError, Phase, State, run_phase
+from ..core import EXPLICIT, IMPLICIT, SCHEMES, InstabilityError, Phase, State, run_phase
 
 # Length of the check's window, as a fraction of the experiment's averaging interval.
 #
@@ -192,7 +192,7 @@ def half_step_check(state: State, phase: Phase, dt: float, dt_limit: float,
     return out
 
 
-def step_flag_value(change, chatter, scheme: str = "explicit", chatter_min: Optional[float] = None):
+def step_flag_value(change, chatter, scheme: str = EXPLICIT, chatter_min: Optional[float] = None):
     """The half-step change as the scheme's rule judges it (elementwise on arrays): the flag
     is this value above :data:`STEP_CHECK_THRESHOLD`.
 
@@ -200,17 +200,17 @@ def step_flag_value(change, chatter, scheme: str = "explicit", chatter_min: Opti
     :data:`STEP_CHECK_CHATTER`), 0 elsewhere. Implicit scheme: the change alone (its normal
     force is stable at any step, so chatter says nothing there; see
     :data:`STEP_CHECK_CHATTER`)."""
-    if scheme not in ("explicit", "implicit"):
+    if scheme not in SCHEMES:
         raise ValueError(f"scheme must be 'explicit' or 'implicit', got {scheme!r}")
     change = np.asarray(change, dtype=float)
-    if scheme == "implicit":
+    if scheme == IMPLICIT:
         return change
     chatter_min = STEP_CHECK_CHATTER if chatter_min is None else float(chatter_min)
     return np.where(np.asarray(chatter, dtype=float) > chatter_min, change, 0.0)
 
 
 def check_step(change: float, chatter: float, threshold: Optional[float] = None,
-               chatter_min: Optional[float] = None, scheme: str = "explicit") -> bool:
+               chatter_min: Optional[float] = None, scheme: str = EXPLICIT) -> bool:
     """True if the half-step check flags an experiment (:func:`step_flag_value` above
     ``threshold``, default :data:`STEP_CHECK_THRESHOLD`): for the explicit scheme, a
     ``step_check_change`` above it in an experiment whose chatter statistic exceeds
@@ -229,7 +229,7 @@ def step_check_message(attrs: dict, threshold: Optional[float] = None) -> str:
             f"at half the time step the stresses change by {a.get('step_check_change'):.3g} of "
             f"the mean stress, more than the threshold {threshold:.3g} "
             f"(floedem.runs.step_check.STEP_CHECK_THRESHOLD)"
-            + ("" if a.get("scheme") == "implicit" else ", and its contacts chatter "
+            + ("" if a.get("scheme") == IMPLICIT else ", and its contacts chatter "
                "(floedem.runs.step_check.STEP_CHECK_CHATTER)")
             + f". The time step is past the accuracy "
             f"limit: the results are finite but wrong. Lower the safety factor "

@@ -56,6 +56,7 @@ import pandas as pd
 import xarray as xr
 from scipy.optimize import brentq
 
+from ..core import EXPLICIT, IMPLICIT, SCHEMES, SolverSettings
 from ..data import io
 from ..analysis import yield_point
 from ..runs.checks import (CHATTER_THRESHOLD, ChatterWarning, SlipWarning, chatter_statistic,
@@ -186,9 +187,9 @@ def run_one(sample: io.Sample, base: dict, safety_factor: float, margin: float,
                                           mean_stress=point_mean_stress(ds)))
     own = {k: float(a.get(k, math.nan)) for k in
            ("step_check_change", "step_check_failing_change", "step_check_wall_s")}
-    implicit = exp.scheme == "implicit"
-    solver = dict(solver_max_sweeps=int(exp.solver_max_sweeps) if implicit else 0,
-                  **{f"solver_{k}": float(getattr(exp, f"solver_{k}")) if implicit else math.nan
+    implicit = exp.scheme == IMPLICIT
+    solver = dict(solver_max_sweeps=int(exp.solver.max_sweeps) if implicit else 0,
+                  **{f"solver_{k}": float(getattr(exp.solver, k)) if implicit else math.nan
                      for k in ("relaxation", "tolerance")},
                   **{k: float(a[k]) if implicit else math.nan
                      for k in ("solver_sweeps_mean", "solver_residual_max")})
@@ -336,7 +337,7 @@ def run_case(sample: io.Sample, base: dict, settings: CaseSettings) -> xr.Datase
         dt_limit=float(ref["dt_limit"]),
         reference_mean_stress=0.5 * (ref["sigma_c"] + ref["sigma_v"]),
         reference_sigma_dev=0.5 * (ref["sigma_c"] - ref["sigma_v"]),
-        scheme="explicit", solver="",
+        scheme=EXPLICIT, solver="",
     )
     return ds
 
@@ -350,36 +351,31 @@ def run_case(sample: io.Sample, base: dict, settings: CaseSettings) -> xr.Datase
 @dataclass(frozen=True)
 class ImplicitSettings:
     """What one implicit case runs: the safety factors (of floedem.implicit_time_step) at one
-    solver setting. The solver never fails here (``solver_fail_factor`` infinite): the study
+    solver setting (a :class:`floedem.core.SolverSettings`, or a mapping of its fields). The
+    solver never fails here (its ``fail_factor`` is infinite whatever is given): the study
     measures the error a setting gives, and a run's final residual is recorded with it."""
 
     safety_factors: tuple
-    max_sweeps: int
-    relaxation: float
-    solver_tolerance: float = 1e-3
+    solver: SolverSettings
     tolerance: float = TOLERANCE
     step_check_windows: tuple = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "solver", SolverSettings.of(self.solver, fail_factor=math.inf))
 
     def validate(self) -> None:
         CaseSettings(safety_factors=tuple(self.safety_factors), tolerance=self.tolerance,
                      step_check_windows=tuple(self.step_check_windows)).validate()
-        if not (isinstance(self.max_sweeps, int) and self.max_sweeps >= 1):
-            raise ValueError(f"max_sweeps must be a positive integer, got {self.max_sweeps!r}")
-        if not (isinstance(self.relaxation, (int, float)) and 0 < self.relaxation < 2):
-            raise ValueError(f"relaxation must lie in (0, 2), got {self.relaxation!r}")
-        if not (isinstance(self.solver_tolerance, (int, float)) and self.solver_tolerance > 0):
-            raise ValueError(f"solver_tolerance must be positive, got {self.solver_tolerance!r}")
+        self.solver.validate()
 
     @property
     def label(self) -> str:
         """The solver setting in words, as the table and figure name it."""
-        return f"{self.max_sweeps} sweeps, omega {self.relaxation:g}"
+        return f"{self.solver.max_sweeps} sweeps, omega {self.solver.relaxation:g}"
 
     def experiment(self) -> dict:
         """The Experiment fields of the implicit scheme at this setting."""
-        return dict(scheme="implicit", solver_max_sweeps=int(self.max_sweeps),
-                    solver_relaxation=float(self.relaxation),
-                    solver_tolerance=float(self.solver_tolerance), solver_fail_factor=math.inf)
+        return dict(scheme=IMPLICIT, solver=self.solver)
 
 
 def reference_run(case: xr.Dataset) -> dict:
@@ -412,7 +408,7 @@ def run_implicit_case(sample: io.Sample, base: dict, settings: ImplicitSettings,
         if not math.isclose(float(a[key]), value, rel_tol=1e-12):
             raise ValueError(f"the explicit reference case has {key} = {a[key]!r}, the implicit "
                              f"case {value!r}")
-    if a.get("scheme", "explicit") != "explicit":
+    if a.get("scheme", EXPLICIT) != EXPLICIT:
         raise ValueError("the reference case of an implicit case must be explicit")
     ref = reference_run(reference)
     margin0 = float(base.get("margin", 0.1))
@@ -440,10 +436,10 @@ def run_implicit_case(sample: io.Sample, base: dict, settings: ImplicitSettings,
         **want, neighbour_margin=margin0, tolerance=settings.tolerance, accuracy_limit=lo,
         accuracy_limit_upper=hi, bisection_steps=0, margin_max_deviation=0.0,
         margin_agrees_to_roundoff=1, richardson_first_order=math.nan, observed_order=math.nan,
-        richardson_observed=math.nan, dt_limit=float(runs[0]["dt_limit"]), scheme="implicit",
-        solver=settings.label, solver_max_sweeps=int(settings.max_sweeps),
-        solver_relaxation=float(settings.relaxation),
-        solver_tolerance=float(settings.solver_tolerance))
+        richardson_observed=math.nan, dt_limit=float(runs[0]["dt_limit"]), scheme=IMPLICIT,
+        solver=settings.label, solver_max_sweeps=int(settings.solver.max_sweeps),
+        solver_relaxation=float(settings.solver.relaxation),
+        solver_tolerance=float(settings.solver.tolerance))
     return ds
 
 
@@ -462,11 +458,9 @@ TABLE_COLUMNS = ["kv", "ratio", "N", "safety_factor", "neighbour_margin", "wall_
                  "scheme", "solver_max_sweeps", "solver_relaxation", "solver_tolerance",
                  "solver_sweeps_mean", "solver_residual_max"]
 
-SCHEMES = ("explicit", "implicit")  # the order of the table's rows
-
 
 def _scheme_of(case: xr.Dataset) -> str:
-    return str(case.attrs.get("scheme", "explicit"))
+    return str(case.attrs.get("scheme", EXPLICIT))
 
 
 def _with_scheme(case: xr.Dataset) -> xr.Dataset:
@@ -474,7 +468,7 @@ def _with_scheme(case: xr.Dataset) -> xr.Dataset:
     if "scheme" in case:
         return case
     n = case.sizes["run"]
-    new = {"scheme": np.full(n, "explicit"), "solver_max_sweeps": np.zeros(n, dtype=int),
+    new = {"scheme": np.full(n, EXPLICIT), "solver_max_sweeps": np.zeros(n, dtype=int),
            "slip": np.zeros(n), **{name: np.full(n, math.nan) for name in SOLVER_NUMBERS}}
     return case.assign({name: xr.Variable(("run",), v, {**STUDY_RUN[name].attrs, "missing": "allowed"})
                         for name, v in new.items()})
@@ -501,7 +495,7 @@ def combine(cases: Sequence[xr.Dataset], main_n: int) -> xr.Dataset:
                                     {"units": "1", "long_name": "case solver setting (implicit)"})
     keep = ("mu", "e_c", "orientation", "seed", "neighbour_margin", "tolerance",
             "perturbation_safety_factor", "bisection_steps")
-    first = next((c for c in cases if _scheme_of(c) == "explicit"), cases[0])
+    first = next((c for c in cases if _scheme_of(c) == EXPLICIT), cases[0])
     ds.attrs.update({k: first.attrs[k] for k in keep})
     ds.attrs["perturbations"] = max((c.attrs["perturbations"] for c in cases), key=np.size)
     ds.attrs.update(chatter_threshold=CHATTER_THRESHOLD, roundoff=ROUNDOFF, main_N=int(main_n),
@@ -523,7 +517,7 @@ def table(ds: xr.Dataset) -> pd.DataFrame:
     df = df[ds["kind"].values != "perturbed"]
     df["N"] = df["N"].astype(int)
     df["steps"] = df["steps"].astype(int)
-    df["solver_max_sweeps"] = pd.array([int(n) if s == "implicit" else pd.NA for n, s in
+    df["solver_max_sweeps"] = pd.array([int(n) if s == IMPLICIT else pd.NA for n, s in
                                         zip(df["solver_max_sweeps"], df["scheme"])], dtype="Int64")
     df["_scheme"] = [SCHEMES.index(s) for s in df["scheme"]]
     keys = ["_scheme", "kv", "ratio", "N", "solver_max_sweeps", "solver_relaxation",
@@ -558,6 +552,6 @@ def cases_frame(ds: xr.Dataset, scheme: Optional[str] = None) -> pd.DataFrame:
     only the cases of ``scheme`` where given."""
     df = pd.DataFrame({name: ds[f"case_{name}"].values for name in CASE_ATTRS})
     n = len(df)
-    df["scheme"] = ds["case_scheme"].values if "case_scheme" in ds else np.full(n, "explicit")
+    df["scheme"] = ds["case_scheme"].values if "case_scheme" in ds else np.full(n, EXPLICIT)
     df["solver"] = ds["case_solver"].values if "case_solver" in ds else np.full(n, "")
     return df if scheme is None else df[df["scheme"] == scheme].reset_index(drop=True)

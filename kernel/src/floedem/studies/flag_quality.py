@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from ..core import EXPLICIT
 from ..runs.checks import CHATTER_THRESHOLD, SLIP_THRESHOLD
 from ..runs.step_check import STEP_CHECK_CHATTER, STEP_CHECK_THRESHOLD, step_flag_value
 from ..data.variables import STUDY_WINDOW
@@ -89,7 +90,7 @@ def indicators(ds: xr.Dataset, scheme: Optional[str] = None) -> dict:
                                              f"failing-fraction change at half the step, window {w:g}")
             out[f"kinetic_change_w{w:g}"] = (f"window_kinetic_change_w{w:g}",
                                              f"kinetic-energy change at half the step, window {w:g}")
-    if scheme == "explicit":  # no slip count, and the rule is its own ("flagged")
+    if scheme == EXPLICIT:  # no slip count, and the rule is its own ("flagged")
         del out["slip"], out["chattering_step_check"]
     out["safety_factor"] = ("safety_factor", "safety factor (step over the limit of eq. 10)")
     out["flagged"] = ("flag_value", "the experiments' flag (floedem.runs.flags.is_flagged): the "
@@ -151,7 +152,7 @@ def flag_quality(ds: xr.Dataset, thresholds: Optional[Sequence[float]] = None) -
 
 
 def flag_summary(ds: xr.Dataset, name: str, column: str, threshold: float,
-                 scheme: str = "explicit") -> dict:
+                 scheme: str = EXPLICIT) -> dict:
     """One flag on the judged runs, as columns ``<name>_*`` of the stability table: the
     threshold, the misses and false flags (:func:`separation`), the false flags under
     :data:`QUIET` among the runs below their case's accuracy limit (the bisected crossing of

@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from ..core import EXPLICIT, IMPLICIT, SolverSettings
 from ..data import io
 from ..analysis import experiment_principal, yield_point
 from ..runs.checks import ChatterWarning, SlipWarning
@@ -33,7 +34,7 @@ from ..runs.step_check import StepCheckWarning
 
 logger = logging.getLogger(__name__)
 
-IMPLICIT, EXPLICIT, LIMIT = "implicit", "explicit", "limit"
+LIMIT = "limit"
 TABLE_COLUMNS = ["kv", "ratio", "sigma_c", "sigma_v", "sigma_dev", "n_runs", "scheme", "flagged",
                  "sigma_c_se", "sigma_v_se", "sigma_dev_se"]
 QUANTITIES = ("sigma_c", "sigma_v", "sigma_dev", "mean_stress")
@@ -86,10 +87,8 @@ class LimitStudy:
     interval: float = 0.002
     long_duration: float = 0.1         # the reference kv run on to this time
     safety_factor: float = 0.5         # of floedem.implicit_time_step
-    solver_tolerance: float = 1e-4
-    solver_max_sweeps: int = 1000
-    solver_relaxation: float = 1.5
-    solver_fail_factor: float = 100.0
+    # the study's solve: tighter than the kernel's default, the kv steps of the limit are ~0.1%
+    solver: SolverSettings = SolverSettings(tolerance=1e-4, max_sweeps=1000, relaxation=1.5)
     explicit_safety_factor: float = 0.3   # of eq. (10)
     explicit: tuple = ()               # ExplicitCheck, ...
     noise_floor: float = 0.002         # relative: a change below it (or 2 SE) is noise
@@ -99,6 +98,7 @@ class LimitStudy:
     pstar: float = 0.00625
 
     def __post_init__(self):
+        object.__setattr__(self, "solver", SolverSettings.of(self.solver))
         self.validate()
 
     def validate(self) -> None:
@@ -124,15 +124,12 @@ class LimitStudy:
         for name in ("mu", "noise_floor"):
             _positive(name, getattr(self, name), allow_zero=True)
         for name in ("e_c", "duration", "interval", "long_duration", "safety_factor",
-                     "solver_tolerance", "solver_fail_factor", "explicit_safety_factor",
-                     "tolerance", "margin", "ks", "pstar"):
-            v = getattr(self, name)
-            if not (name == "solver_fail_factor" and v == math.inf):
-                _positive(name, v)
-        _positive("solver_max_sweeps", self.solver_max_sweeps, integer=True)
-        if not 0 < self.solver_relaxation < 2:
-            raise ValueError(f"limit: solver_relaxation must be in (0, 2), got "
-                             f"{self.solver_relaxation!r}")
+                     "explicit_safety_factor", "tolerance", "margin", "ks", "pstar"):
+            _positive(name, getattr(self, name))
+        try:
+            self.solver.validate()
+        except ValueError as e:
+            raise ValueError(f"limit: implicit.{e}") from None
         if self.orientation not in ("x", "y"):
             raise ValueError(f"limit: orientation must be 'x' or 'y', got {self.orientation!r}")
         if self.long_duration < self.duration:
@@ -157,10 +154,10 @@ class LimitStudy:
         s = dict(section)
         implicit = dict(s.pop("implicit", {}))
         explicit = dict(s.pop("explicit", {}))
-        known = {f.name for f in fields(cls)} - {"ratios", "e_c", "explicit", "ks", "pstar"}
-        unknown = (set(s) - known) | (set(implicit) - {"safety_factor", "solver_tolerance",
-                                                       "solver_max_sweeps", "solver_relaxation",
-                                                       "solver_fail_factor"})
+        known = {f.name for f in fields(cls)} - {"ratios", "e_c", "explicit", "ks", "pstar",
+                                                 "solver"}
+        unknown = (set(s) - known) | {f"implicit.{k}" for k in set(implicit) - {"safety_factor",
+                                                                                 "solver"}}
         if unknown:
             raise ValueError(f"limit: unknown key(s) {sorted(unknown)}")
         checks = tuple(ExplicitCheck(kv=float(c["kv"]), seeds=tuple(int(x) for x in c["seeds"]),
@@ -174,8 +171,13 @@ class LimitStudy:
               for k, v in s.items()}
         if "safety_factor" in explicit:
             kw["explicit_safety_factor"] = float(explicit["safety_factor"])
-        implicit = {k: (int(v) if k == "solver_max_sweeps" else float(v))
-                    for k, v in implicit.items()}
+        if "safety_factor" in implicit:
+            implicit["safety_factor"] = float(implicit["safety_factor"])
+        if "solver" in implicit:
+            try:
+                implicit["solver"] = SolverSettings.of(implicit["solver"])
+            except ValueError as e:
+                raise ValueError(f"limit: implicit.{e}") from None
         c = dict(constants or {})
         consts = {k: float(c[k]) for k in ("ks", "pstar") if k in c}
         return cls(ratios=tuple(float(r) for r in ratios), e_c=float(e_c), explicit=checks,
@@ -195,10 +197,7 @@ class LimitStudy:
         if scheme != IMPLICIT:
             raise ValueError(f"scheme must be {IMPLICIT!r} or {EXPLICIT!r}, got {scheme!r}")
         return Experiment(**common, scheme=IMPLICIT, safety_factor=self.safety_factor,
-                          solver_tolerance=self.solver_tolerance,
-                          solver_max_sweeps=int(self.solver_max_sweeps),
-                          solver_relaxation=self.solver_relaxation,
-                          solver_fail_factor=self.solver_fail_factor)
+                          solver=self.solver)
 
     def implicit_runs(self) -> list:
         """Every implicit run of one seed at the study's duration: (kv, ratio)."""
@@ -278,6 +277,10 @@ def _settings(study: LimitStudy, duration: Optional[float] = None) -> dict:
     out = {}
     for f in fields(study):
         v = getattr(study, f.name)
+        if f.name == "solver":  # as the attributes limit_solver_tolerance, ...
+            for k, x in v.flat().items():
+                out[f"limit_{k}"] = "inf" if isinstance(x, float) and math.isinf(x) else x
+            continue
         if f.name == "explicit":
             v = "; ".join(f"kv {c.kv:g} seeds {list(c.seeds)} ratios "
                           f"{list(c.ratios) if c.ratios else 'all'}" for c in v) or "none"

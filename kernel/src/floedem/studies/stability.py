@@ -29,8 +29,7 @@ import xarray as xr
 from .. import _kernel
 from ..data import io
 from ..runs.checks import CHATTER_THRESHOLD
-from ..core import (CONSTANTS, ENERGY_TOLERANCE, InstabilityError, Phase, State, run_phase,
-                    step_limit, time_step)
+from ..core import CONSTANTS, ENERGY_TOLERANCE, EXPLICIT, InstabilityError, Phase, State, run_phase, step_limit, time_step
 from ..runs.samples import draw_diameters
 from ..runs.step_check import STEP_CHECK_CHATTER, STEP_CHECK_THRESHOLD
 from .convergence import TOLERANCE, bisect_limit, cases_frame, runs_frame
@@ -304,8 +303,8 @@ def stability_table(study: xr.Dataset, stab: xr.Dataset, defaults: dict) -> pd.D
     (experiments.timing). Every kv's study runs past the limits on purpose: ``flagged`` says
     whether a run at the configured safety factor is flagged, ``n_flagged_runs`` how many of
     the kv's runs are (perturbed runs left out)."""
-    df = runs_frame(study, "explicit")  # the explicit scheme's limits (eq. 10)
-    cases = cases_frame(study, "explicit")
+    df = runs_frame(study, EXPLICIT)  # the explicit scheme's limits (eq. 10)
+    cases = cases_frame(study, EXPLICIT)
     main_n = int(study.attrs["main_N"])
     margin = float(study.attrs["neighbour_margin"])
     sep = {**chatter_separation(study),

@@ -6,6 +6,7 @@ helpers (:mod:`floedem.workflow.programme`)."""
 
 from __future__ import annotations
 
+from ..core import EXPLICIT
 from .programme import experiment_job, fmt, timing_row
 from ..runs.samples import sample_name
 
@@ -40,7 +41,7 @@ def case_base(config: dict, wildcards) -> dict:
     t = timing_row(config, wildcards.kv, "convergence")
     job = experiment_job(config, c["mu"], wildcards.kv, float(wildcards.ratio) * e_c, "x",
                          duration=float(t["duration"]), interval=float(t["interval"]),
-                         margin=float(c["margin"]), scheme="explicit")
+                         margin=float(c["margin"]), scheme=EXPLICIT)
     del job["safety_factor"]  # the case varies it
     return job
 
@@ -85,12 +86,11 @@ def implicit_reference(config: dict, wildcards) -> str:
 
 
 def implicit_settings(config: dict, wildcards) -> dict:
-    """floedem.studies.convergence.ImplicitSettings of one implicit case."""
+    """floedem.studies.convergence.ImplicitSettings of one implicit case: its entry of
+    ``convergence.implicit.solvers`` (a ``solver:`` block, floedem.core.SolverSettings)."""
     c, imp = config["convergence"], implicit_section(config)
-    solver = imp["solvers"][int(wildcards.solver)]
     return dict(safety_factors=tuple(float(s) for s in imp["safety_factors"]),
-                max_sweeps=int(solver["max_sweeps"]), relaxation=float(solver["relaxation"]),
-                solver_tolerance=float(imp["solver_tolerance"]), tolerance=float(c["tolerance"]),
+                solver=dict(imp["solvers"][int(wildcards.solver)]), tolerance=float(c["tolerance"]),
                 step_check_windows=tuple(float(w) for w in c["step_check_windows"]))
 
 

@@ -7,7 +7,7 @@ checks is the types; this checks that the numbers are finite, that every interva
 duration, that every time asked for lies at an interval end within its run, and that every kv
 a run uses has exactly one timing row (``experiments.timing``, the one per-kv table; a study
 may override its rows' duration and interval with ``<study>.timing_override``), and that each
-row's scheme and solver setting (:data:`SCHEME_KEYS`) makes sense: the implicit solver's keys
+row's scheme and solver setting (:data:`SCHEME_KEYS`) makes sense: the implicit solver's block
 on implicit rows only, an explicit row's kv at a number of steps a run can take. The Snakefile
 calls :func:`check_programme` right after validating the schema. Each error is one
 ``ValueError`` naming the key path, e.g. ``experiments.timing[1].interval``.
@@ -15,20 +15,20 @@ calls :func:`check_programme` right after validating the schema. Each error is o
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Optional
 
 from ..studies.calibration import variant_name, variant_preparation
-from ..core import CONSTANTS, Phase, State, time_step, validate_solver, whole_multiple
+from ..core import (CONSTANTS, EXPLICIT, IMPLICIT, Phase, SolverSettings, State, time_step,
+                    whole_multiple)
 from ..runs.experiment import Experiment
 from ..runs.samples import Preparation, compaction_friction, sample_name, source_keys
 
-# A timing row's optional scheme and implicit solver setting (floedem.core.Phase; defaults
-# Phase's own, docs/implicit.md): the keys an experiment takes from its kv's row besides the
-# duration, interval and safety factor.
-SOLVER_KEYS = ("solver_tolerance", "solver_max_sweeps", "solver_relaxation", "solver_fail_factor")
-SCHEME_KEYS = ("scheme", *SOLVER_KEYS)
-EXPLICIT, IMPLICIT = "explicit", "implicit"
+# A timing row's optional scheme and implicit solver setting (a solver: block of
+# floedem.core.SolverSettings; defaults its own, docs/implicit.md): the keys an experiment
+# takes from its kv's row besides the duration, interval and safety factor.
+SCHEME_KEYS = ("scheme", "solver")
 
 # Most steps one explicit experiment of a programme may take: a kv past it belongs to the
 # implicit scheme (at 5.7e7 particle-steps/s, 1e9 steps of 1000 disks are about 5 hours).
@@ -69,11 +69,13 @@ def check_programme(config: dict) -> None:
             raise ValueError(f"convergence.implicit.kv[{k}] = {kv!r} is not one of convergence.kv "
                              f"{conv['kv']!r}: an implicit case is measured against the explicit "
                              f"case of its kv")
-    solvers = [(int(s["max_sweeps"]), float(s["relaxation"])) for s in implicit.get("solvers", [])]
-    for k, s in enumerate(solvers):
-        if s in solvers[:k]:
-            raise ValueError(f"convergence.implicit.solvers[{k}] = {implicit['solvers'][k]!r} "
-                             f"repeats an earlier setting")
+    solvers = []
+    for k, block in enumerate(implicit.get("solvers", [])):
+        s = _solver(block, f"convergence.implicit.solvers[{k}]")
+        if s in solvers:
+            raise ValueError(f"convergence.implicit.solvers[{k}] = {block!r} repeats an earlier "
+                             f"setting")
+        solvers.append(s)
     overrides = conv.get("timing_override", [])
     for k, over in enumerate(overrides):
         key = f"convergence.timing_override[{k}]"
@@ -103,9 +105,8 @@ def _is_number(v) -> bool:
 def _check_finite(node, path: str) -> None:
     """Every number finite: NaN passes the schema's bounds (every comparison with NaN is
     false), and an infinite kv would need an implicit scheme. The one exception: an infinite
-    ``solver_fail_factor`` (``.inf``, the solver never fails: a fixed number of sweeps)."""
-    if _is_number(node) and math.isinf(node) and node > 0 \
-            and path.rpartition(".")[2] == "solver_fail_factor":
+    ``solver.fail_factor`` (``.inf``, the solver never fails: a fixed number of sweeps)."""
+    if _is_number(node) and math.isinf(node) and node > 0 and path.endswith("solver.fail_factor"):
         return
     if isinstance(node, dict):
         for key, value in node.items():
@@ -138,25 +139,18 @@ def _timing_rows(rows: list, path: str) -> dict:
 
 
 def _check_scheme(row: dict, path: str, constants: dict) -> None:
-    """A row's scheme and solver setting: the solver's keys only on an implicit row, each
-    value as :class:`floedem.core.Phase` takes it (Phase's own check, naming the key);
+    """A row's scheme and solver setting: the ``solver:`` block only on an implicit row,
+    checked as :class:`floedem.core.SolverSettings` checks it (naming the key);
     an explicit row's kv at a step count a run can take (eq. 10 for the smallest disk of
     eq. 9, d = <d> / sqrt(2))."""
     scheme = row.get("scheme", EXPLICIT)
     if scheme not in (EXPLICIT, IMPLICIT):
         raise ValueError(f"{path}.scheme must be {EXPLICIT!r} or {IMPLICIT!r}, got {scheme!r}")
-    if scheme == EXPLICIT:
-        for key in SOLVER_KEYS:
-            if key in row:
-                raise ValueError(f"{path}.{key} = {row[key]!r} is a setting of the implicit "
-                                 f"solver, but the row's scheme is explicit: remove it or set "
-                                 f"{path}.scheme: implicit")
-    for key in SCHEME_KEYS:
-        if key in row:
-            try:
-                validate_solver(Phase(duration=1.0, interval=1.0, **{key: row[key]}))
-            except ValueError as e:
-                raise ValueError(f"{path}.{key} = {row[key]!r}: {e}") from None
+    if scheme == EXPLICIT and "solver" in row:
+        raise ValueError(f"{path}.solver = {row['solver']!r} is a setting of the implicit solver, "
+                         f"but the row's scheme is explicit: remove it or set {path}.scheme: "
+                         f"implicit")
+    _solver(row.get("solver"), f"{path}.solver")
     mean_d = float(constants.get("mean_diameter", CONSTANTS.mean_diameter))
     r = 0.5 * mean_d / math.sqrt(2.0)
     state = State.from_disks([[0.0, 0.0], [4 * r, 4 * r]], [r, r], [8 * r, 8 * r],
@@ -237,14 +231,24 @@ def scheme_settings(row: dict) -> dict:
     """The scheme and solver fields (:data:`SCHEME_KEYS`) an experiment takes from its
     timing row: none for an explicit row (the Experiment's defaults are the explicit scheme,
     so an explicit job's params stay as they were); for an implicit row the scheme and every
-    solver setting, the row's or :class:`floedem.core.Phase`'s default."""
+    solver setting, the row's ``solver:`` block or :class:`floedem.core.SolverSettings`' own
+    default, as plain values."""
     if row.get("scheme", EXPLICIT) == EXPLICIT:
         return {}
-    out = dict(scheme=IMPLICIT)
-    for key in SOLVER_KEYS:
-        value = row.get(key, getattr(Phase, key))
-        out[key] = int(value) if key == "solver_max_sweeps" else float(value)
-    return out
+    return dict(scheme=IMPLICIT, solver=dataclasses.asdict(SolverSettings.of(row.get("solver"))))
+
+
+def _solver(block, path: str) -> SolverSettings:
+    """The SolverSettings of a config's ``solver:`` block (None: the defaults), checked as
+    the kernel's Python face checks it; errors name the key path."""
+    try:
+        solver = SolverSettings.of(block)
+        solver.validate()
+    except (TypeError, ValueError) as e:  # "solver.<field> ..." -> "<path>.<field> ..."
+        msg = str(e)
+        raise ValueError(f"{path}.{msg.removeprefix('solver.')}" if msg.startswith("solver.")
+                         else f"{path}: {msg}") from None
+    return solver
 
 
 def timing(config: dict, kv) -> dict:
@@ -340,7 +344,10 @@ def experiment_job(config: dict, mu, kv, e_v, orientation: str, **changes) -> di
     ones, as plain values (``Experiment(**job)``)."""
     exp = experiment(config, mu, kv, e_v, orientation, **changes)
     scheme = SCHEME_KEYS if exp.scheme != EXPLICIT else ()
-    return {k: getattr(exp, k) for k in (*EXPERIMENT_KEYS, *scheme, *changes)}
+    job = {k: getattr(exp, k) for k in (*EXPERIMENT_KEYS, *scheme, *changes)}
+    if "solver" in job:
+        job["solver"] = dataclasses.asdict(job["solver"])
+    return job
 
 
 def experiment_runs(config: dict, kind: str, wildcards) -> list:
