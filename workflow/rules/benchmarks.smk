@@ -2,11 +2,12 @@
 # kernel, LIGGGHTS side by side) and, from studies.smk, the run time against error and the
 # stability limits.
 
-KERNEL_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench")
-LIGGGHTS_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench", "liggghts", "bench_liggghts")
+KERNEL_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench", "numbers")
+LIGGGHTS_BENCHMARK_CODE = code_hash("kernel", "io", "samples", "bench", "liggghts", "bench_liggghts",
+                                    "numbers")
 IMPLICIT_BENCHMARK_CODE = code_hash("kernel", "io", "variables", "samples", "experiment", "checks",
                                     "step_check", "stress_error", "flags", "analysis",
-                                    "bench_implicit")
+                                    "bench_implicit", "numbers")
 
 
 def implicit_benchmark_args():

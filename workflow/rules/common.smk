@@ -8,16 +8,17 @@ from floedem.plots.figures import FIGURES as FIGURE_TABLE, made_by
 from floedem.workflow_support import code_hash
 
 # Code versions as params: a job reruns when the kernel or the modules it runs change.
-KERNEL = code_hash("kernel")
-SAMPLES_CODE = code_hash("kernel", "io", "variables", "samples")
+KERNEL = code_hash("kernel", "numbers")
+SAMPLES_CODE = code_hash("kernel", "io", "variables", "samples", "numbers")
 EXPERIMENT_CODE = code_hash("kernel", "io", "variables", "experiment", "checks", "step_check",
-                            "stress_error", "analysis", "flags")
+                            "stress_error", "analysis", "flags", "numbers")
 CALIBRATION_CODE = code_hash("kernel", "io", "variables", "samples", "experiment", "checks",
-                             "step_check", "stress_error", "analysis", "calibration", "flags")
+                             "step_check", "stress_error", "analysis", "calibration", "flags",
+                             "numbers")
 CALIBRATION_TABLE_CODE = code_hash("calibration", "plots", "flags")
 ANALYSIS_CODE = code_hash("analysis", "variables", "plots", "experiment", "flags")
-CLAIMS_CODE = code_hash("analysis", "claims", "experiment", "flags")
-FLAGS_CODE = code_hash("flags", "io", "checks")
+CLAIMS_CODE = code_hash("analysis", "claims", "experiment", "flags", "numbers")
+FLAGS_CODE = code_hash("flags", "io", "checks", "numbers")
 
 wildcard_constraints:
     mu=r"[0-9.]+",

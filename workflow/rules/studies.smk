@@ -15,8 +15,9 @@ from floedem.studies.limit import from_programme, programme_section
 SENSITIVITY = Sensitivity.from_config(config["sensitivity"])
 SENSITIVITY_VARIANTS = SENSITIVITY.variants()
 SENSITIVITY_CODE = code_hash("kernel", "io", "variables", "samples", "experiment", "checks",
-                             "step_check", "stress_error", "analysis", "sensitivity", "flags")
-SENSITIVITY_PLOT_CODE = code_hash("analysis", "sensitivity", "plots", "flags")
+                             "step_check", "stress_error", "analysis", "sensitivity", "flags",
+                             "numbers")
+SENSITIVITY_PLOT_CODE = code_hash("analysis", "sensitivity", "plots", "flags", "numbers")
 
 
 def sensitivity_samples(wildcards):
@@ -100,8 +101,8 @@ rule sensitivity:
 # Run time against error and the stability limits (docs/choices.md, the safety factors):
 # config `convergence:`, products under results/benchmarks/, part of the `benchmarks` target.
 CONVERGENCE_CODE = code_hash("kernel", "io", "variables", "experiment", "analysis", "studies",
-                             "checks", "step_check", "stress_error", "flags")
-PLOT_CONVERGENCE_CODE = code_hash("studies", "checks", "step_check", "plots", "flags")
+                             "checks", "step_check", "stress_error", "flags", "numbers")
+PLOT_CONVERGENCE_CODE = code_hash("studies", "checks", "step_check", "plots", "flags", "numbers")
 
 
 rule convergence_case:
@@ -242,7 +243,7 @@ def limit_study():
 
 LIMIT = limit_study()
 LIMIT_CODE = code_hash("kernel", "io", "variables", "experiment", "checks", "step_check",
-                       "stress_error", "flags", "analysis", "studies.limit", "plots")
+                       "stress_error", "flags", "analysis", "studies.limit", "plots", "numbers")
 
 
 def limit_kv_name(kv):

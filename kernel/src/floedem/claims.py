@@ -37,6 +37,7 @@ import xarray as xr
 from . import analysis
 from .flags import is_flagged
 from .io import write_csv_atomic
+from .numbers import is_finite
 
 CLAIMS_COLUMNS = ("claim", "paper_says", "quantity", "value", "uncertainty", "verdict",
                   "number", "effect", "direction", "reference", "tolerance", "n", "unit",
@@ -103,7 +104,7 @@ class Tolerances:
     def __post_init__(self):
         for f in fields(self):
             v = getattr(self, f.name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            if not (is_finite(v) and v > 0):
                 raise ValueError(f"claims tolerance {f.name} must be a positive number, got {v!r}")
 
     @classmethod

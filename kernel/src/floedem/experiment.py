@@ -5,7 +5,6 @@ netCDF file of per-interval averages (layout: results/README.md)."""
 from __future__ import annotations
 
 import dataclasses
-import math
 import time as _time
 import warnings
 from dataclasses import dataclass
@@ -19,6 +18,7 @@ from .checks import (ChatterWarning, SlipWarning, chatter_message, chatter_stati
                      check_slip, slip_message)
 from .flags import is_flagged
 from .kernel import CONSTANTS, Phase, State, run_phase
+from .numbers import is_finite
 from .step_check import StepCheckWarning, check_step, half_step_check, step_check_message
 
 ORIENTATIONS = ("x", "y")
@@ -79,7 +79,7 @@ class Experiment:
             raise ValueError(f"orientation must be 'x' or 'y', got {self.orientation!r}")
         for name in ("e_c", "e_v"):
             v = getattr(self, name)
-            if not isinstance(v, (int, float)) or not math.isfinite(v):
+            if not is_finite(v):
                 raise ValueError(f"{name} must be a finite number, got {v!r}")
         if self.e_c == 0:
             raise ValueError("e_c (the constant principal strain rate) must not be zero")

@@ -26,6 +26,7 @@ import numpy as np
 
 from . import __version__
 from .kernel import KERNEL_HASH, BUILD_FLAGS, State, validate_state
+from .numbers import is_finite, is_integer
 from .variables import SAMPLE_HISTORY, STATE
 
 if TYPE_CHECKING:
@@ -260,12 +261,12 @@ def _check_sample_fields(path, arrays: dict, attrs: dict) -> None:
     if stage == "relax" and "mu" not in attrs:
         raise ValueError(f"{path}: not a complete floedem sample: no attribute 'mu'")
     mu = attrs.get("mu", 0.0)
-    if not _is_integer(n) or n != arrays["radius"].shape[0]:
+    if not is_integer(n) or n != arrays["radius"].shape[0]:
         raise ValueError(f"{path}: attribute n_disks = {n!r} does not match the "
                          f"{arrays['radius'].shape[0]} disks stored")
-    if not (_is_integer(seed) and seed >= 0):
+    if not (is_integer(seed) and seed >= 0):
         raise ValueError(f"{path}: attribute seed must be a non-negative integer, got {seed!r}")
-    if not (isinstance(mu, (int, float, np.integer, np.floating)) and np.isfinite(mu) and mu >= 0):
+    if not (is_finite(mu) and mu >= 0):
         raise ValueError(f"{path}: attribute mu must be a finite number >= 0, got {mu!r}")
     block = [k for k in State.NEIGHBOUR_FIELDS if k in arrays]
     if block and len(block) < len(State.NEIGHBOUR_FIELDS):
@@ -275,10 +276,6 @@ def _check_sample_fields(path, arrays: dict, attrs: dict) -> None:
         raise ValueError(f"{path}: a {stage} sample must " + ("not " if stage == "fill" else "")
                          + "hold the neighbour list and contact history (variables "
                          f"{list(State.NEIGHBOUR_FIELDS)})")
-
-
-def _is_integer(v) -> bool:
-    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
 
 
 _STATE_DTYPES = {"pairs": np.int32, "shifts": np.int32, "fstate": np.int8}

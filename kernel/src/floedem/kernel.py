@@ -17,6 +17,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from . import _kernel
+from .numbers import is_finite, is_integer, is_real
 
 KERNEL_HASH: str = _kernel.KERNEL_HASH
 BUILD_FLAGS: str = _kernel.BUILD_FLAGS
@@ -273,22 +274,8 @@ def whole_multiple(total: float, part: float) -> bool:
             and abs(n - round(n)) <= WHOLE_TOLERANCE * max(1.0, n))
 
 
-def _is_real(value) -> bool:
-    """A real scalar: Python or NumPy int or float, but not bool (nor a string)."""
-    return (isinstance(value, (int, float, np.integer, np.floating))
-            and not isinstance(value, (bool, np.bool_)))
-
-
-def _finite(value) -> bool:
-    try:
-        return math.isfinite(value)
-    except OverflowError:  # an int too large for a float
-        return False
-
-
 def _check_finite_positive(name, value, allow_zero=False):
-    ok = _is_real(value) and _finite(value)
-    ok = ok and (value >= 0 if allow_zero else value > 0)
+    ok = is_finite(value) and (value >= 0 if allow_zero else value > 0)
     if not ok:
         need = "non-negative" if allow_zero else "positive"
         raise ValueError(f"{name} must be {need} and finite, got {value!r}")
@@ -353,7 +340,7 @@ def validate_state(state: State) -> None:
         raise ValueError(f"cell side lengths must be positive, got {state.cell.tolist()}")
     for name in ("time", "pressure_prev"):
         v = getattr(state, name)
-        if not (_is_real(v) and _finite(v)):
+        if not is_finite(v):
             raise ValueError(f"{name} must be a finite number, got {v!r}")
     # A fresh sample lies in the cell; a continued one may have drifted out since its last
     # neighbour refresh (positions are wrapped at refreshes only), never by a whole cell.
@@ -428,9 +415,9 @@ def validate_phase(phase: Phase) -> None:
         raise ValueError(f"law must be one of {LAWS}, got {phase.law!r}")
     rate = phase.strain_rate
     if (not isinstance(rate, (tuple, list, np.ndarray)) or len(rate) != 2
-            or not all(_is_real(r) for r in rate)):
+            or not all(is_real(r) for r in rate)):
         raise ValueError(f"strain_rate must be two numbers (ex, ey), got {rate!r}")
-    if not all(_finite(r) for r in rate):
+    if not all(is_finite(r) for r in rate):
         raise ValueError(f"strain_rate must be finite, got {phase.strain_rate!r}")
     _check_finite_positive("duration", phase.duration)
     _check_finite_positive("interval", phase.interval)
@@ -456,12 +443,12 @@ def validate_phase(phase: Phase) -> None:
     _check_finite_positive("margin", phase.margin)
     _check_finite_positive("max_move_fraction", phase.max_move_fraction)
     tol = phase.energy_tolerance
-    if not (_is_real(tol) and not math.isnan(tol) and tol > 0):
+    if not (is_real(tol) and not math.isnan(tol) and tol > 0):
         raise ValueError(f"energy_tolerance must be positive (math.inf: no check), got {tol!r}")
     if not isinstance(phase.snapshot_times, (tuple, list)):
         raise ValueError(f"snapshot_times must be a tuple of times, got {phase.snapshot_times!r}")
     for t in phase.snapshot_times:
-        if not (_is_real(t) and _finite(t) and 0 <= t <= phase.duration):
+        if not (is_finite(t) and 0 <= t <= phase.duration):
             raise ValueError(f"snapshot time {t!r} must lie in [0, duration = {phase.duration}]")
     if phase.stop is not None:
         if not isinstance(phase.stop, Stop):
@@ -469,7 +456,7 @@ def validate_phase(phase: Phase) -> None:
         for f in dataclasses.fields(phase.stop):
             v = getattr(phase.stop, f.name)
             infinite = isinstance(v, (float, np.floating)) and math.isinf(v)  # no bound
-            if not (_is_real(v) and (_finite(v) or infinite)):
+            if not (is_real(v) and (is_finite(v) or infinite)):
                 raise ValueError(f"stop.{f.name} must be a number, got {v!r}")
 
 
@@ -479,23 +466,22 @@ def validate_solver(phase: Phase) -> None:
         raise ValueError(f"scheme must be one of {SCHEMES}, got {phase.scheme!r}")
     _check_finite_positive("solver_tolerance", phase.solver_tolerance)
     n = phase.solver_max_sweeps
-    if not (isinstance(n, (int, np.integer)) and not isinstance(n, (bool, np.bool_))
-            and 1 <= n <= MAX_STEPS):
+    if not (is_integer(n) and 1 <= n <= MAX_STEPS):
         raise ValueError(f"solver_max_sweeps must be a whole number from 1 to {MAX_STEPS}, "
                          f"got {n!r}")
     w = phase.solver_relaxation
-    if not (_is_real(w) and _finite(w) and 0 < w < 2):
+    if not (is_finite(w) and 0 < w < 2):
         raise ValueError(f"solver_relaxation must lie in (0, 2) (projected Gauss-Seidel "
                          f"converges there), got {w!r}")
     f = phase.solver_fail_factor
-    if not (_is_real(f) and not math.isnan(f) and f >= 1):
+    if not (is_real(f) and not math.isnan(f) and f >= 1):
         raise ValueError(f"solver_fail_factor must be at least 1 (math.inf: never fail), "
                          f"got {f!r}")
     if phase.scheme == "implicit":
         if phase.law != "viscous_plastic":
             raise ValueError(f"the implicit scheme is for the viscous-plastic law only, got "
                              f"law {phase.law!r}")
-        if _is_real(phase.kv) and math.isinf(phase.kv):
+        if is_real(phase.kv) and math.isinf(phase.kv):
             raise ValueError(
                 "kv = inf is the zero-compliance limit, not a run: the implicit problem's matrix "
                 "W + I / (kv dt) becomes W, which is singular for a network with more contacts "

@@ -20,6 +20,7 @@ from typing import Optional
 
 from .calibration import variant_name, variant_preparation
 from .kernel import CONSTANTS, Phase, State, time_step, validate_solver, whole_multiple
+from .numbers import is_finite, is_real
 from .samples import Preparation, compaction_friction, sample_name, source_keys
 
 # A timing row's optional scheme and implicit solver setting (floedem.kernel.Phase; defaults
@@ -95,15 +96,11 @@ def _get(config: dict, dotted: str):
     return config
 
 
-def _is_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
 def _check_finite(node, path: str) -> None:
     """Every number finite: NaN passes the schema's bounds (every comparison with NaN is
     false), and an infinite kv would need an implicit scheme. The one exception: an infinite
     ``solver_fail_factor`` (``.inf``, the solver never fails: a fixed number of sweeps)."""
-    if _is_number(node) and math.isinf(node) and node > 0 \
+    if is_real(node) and math.isinf(node) and node > 0 \
             and path.rpartition(".")[2] == "solver_fail_factor":
         return
     if isinstance(node, dict):
@@ -112,7 +109,7 @@ def _check_finite(node, path: str) -> None:
     elif isinstance(node, list):
         for k, value in enumerate(node):
             _check_finite(value, f"{path}[{k}]")
-    elif _is_number(node) and not math.isfinite(node):
+    elif is_real(node) and not is_finite(node):
         why = ""
         if math.isinf(node) and path.rpartition(".")[2].startswith("kv"):
             why = (": kv = inf is a limit, not a run (the explicit step shrinks as kv grows; "

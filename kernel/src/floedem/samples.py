@@ -34,6 +34,7 @@ import numpy as np
 
 from . import io
 from .kernel import CONSTANTS, Phase, State, Stop, run_phase
+from .numbers import is_finite, is_integer
 
 logger = logging.getLogger(__name__)
 
@@ -88,14 +89,14 @@ class Preparation:
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
             if f.name == "compaction_mu":
-                if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                if v is not None and not (is_finite(v) and v >= 0):
                     raise ValueError(f"preparation.compaction_mu must be null or a non-negative number, got {v!r}")
                 continue
             if f.name == "n_disks":
-                if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < 2:
+                if not is_integer(v) or v < 2:
                     raise ValueError(f"preparation.n_disks must be an integer >= 2, got {v!r}")
                 continue
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
+            if not is_finite(v) or v <= 0:
                 raise ValueError(f"preparation.{f.name} must be positive and finite, got {v!r}")
         if not self.fill_area_fraction < 0.55:
             raise ValueError(

@@ -44,6 +44,7 @@ from .analysis import role_stresses, yield_point
 from .flags import Advice, run_records, variant_runs
 from .experiment import Experiment, run_experiment, snapshot
 from .kernel import State
+from .numbers import is_finite, is_integer
 
 logger = logging.getLogger(__name__)
 
@@ -93,12 +94,12 @@ class Sensitivity:
         return s
 
     def validate(self) -> None:
-        if not (_real(self.mu) and math.isfinite(self.mu) and self.mu >= 0):
+        if not (is_finite(self.mu) and self.mu >= 0):
             raise ValueError(f"sensitivity.mu must be a non-negative number, got {self.mu!r}")
         if not _positive(self.kv):
             raise ValueError(f"sensitivity.kv must be positive and finite, got {self.kv!r}")
         k = self.snapshots_per_interval
-        if not isinstance(k, (int, np.integer)) or isinstance(k, bool) or k < 1:
+        if not is_integer(k) or k < 1:
             raise ValueError(f"sensitivity.snapshots_per_interval must be an integer >= 1, "
                              f"got {k!r}")
         for name in ("inertia_factor", "stop_pressure_factor"):
@@ -111,7 +112,7 @@ class Sensitivity:
                 raise ValueError(f"sensitivity.window: unknown window {w!r} (known: "
                                  f"{sorted(set(WINDOWS) - {DEFAULT_WINDOW})})")
         for n in self.n_disks:
-            if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 2:
+            if not is_integer(n) or n < 2:
                 raise ValueError(f"sensitivity.n_disks must hold integers >= 2, got {n!r}")
 
     def variants(self) -> list[str]:
@@ -128,13 +129,8 @@ _LISTS = ("inertia_factor", "window", "stop_pressure_factor", "n_disks")
 _NUMERIC = ("inertia_factor", "stop_pressure_factor", "n_disks")  # variants of their own runs
 
 
-def _real(v) -> bool:
-    return (isinstance(v, (int, float, np.integer, np.floating))
-            and not isinstance(v, (bool, np.bool_)))
-
-
 def _positive(v) -> bool:
-    return _real(v) and math.isfinite(v) and v > 0
+    return is_finite(v) and v > 0
 
 
 def parse_variant(name: str) -> tuple[str, Optional[float]]:

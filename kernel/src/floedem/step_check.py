@@ -35,6 +35,7 @@ import numpy as np
 
 from .stress_error import relative_to, stress_differences
 from .kernel import InstabilityError, Phase, State, run_phase
+from .numbers import is_integer
 
 # Length of the check's window, as a fraction of the experiment's averaging interval.
 #
@@ -159,7 +160,7 @@ def half_step_check(state: State, phase: Phase, dt: float, dt_limit: float,
     window = STEP_CHECK_WINDOW if window is None else float(window)
     if not (math.isfinite(window) and 0 < window <= 1):
         raise ValueError(f"the step check's window must lie in (0, 1] of an interval, got {window!r}")
-    if not (isinstance(interval_steps, (int, np.integer)) and interval_steps >= 1):
+    if not (is_integer(interval_steps) and interval_steps >= 1):
         raise ValueError(f"interval_steps must be a positive integer, got {interval_steps!r}")
     if mean_stress is not None and not math.isfinite(mean_stress):
         raise ValueError(f"mean_stress must be finite, got {mean_stress!r}")

@@ -60,6 +60,7 @@ from .. import io
 from ..analysis import yield_point
 from ..checks import CHATTER_THRESHOLD, ChatterWarning, SlipWarning, chatter_statistic, slip_statistic
 from ..experiment import Experiment, point_mean_stress, run_experiment_state
+from ..numbers import is_integer, is_real
 from ..step_check import StepCheckWarning, half_step_check
 from ..stress_error import rel_error, rel_errors
 from ..variables import STUDY_RUN, STUDY_WINDOW
@@ -131,22 +132,22 @@ class CaseSettings:
 
     def validate(self) -> None:
         sf = self.safety_factors
-        if len(sf) < 2 or any(not (isinstance(s, (int, float)) and s > 0) for s in sf):
+        if len(sf) < 2 or any(not (is_real(s) and s > 0) for s in sf):
             raise ValueError(f"safety_factors must be two or more positive numbers, got {sf!r}")
         if len(set(sf)) != len(sf):
             raise ValueError(f"safety_factors must be distinct, got {sf!r}")
         for m in self.margins:
-            if not (isinstance(m, (int, float)) and m > 0):
+            if not (is_real(m) and m > 0):
                 raise ValueError(f"margins must be positive, got {self.margins!r}")
         for p in self.perturbations:
-            if not (isinstance(p, (int, float)) and 0 < p <= 1e-3):
+            if not (is_real(p) and 0 < p <= 1e-3):
                 raise ValueError(f"perturbations must lie in (0, 1e-3], got {self.perturbations!r}")
-        if not (isinstance(self.bisection_steps, int) and self.bisection_steps >= 0):
+        if not (is_integer(self.bisection_steps) and self.bisection_steps >= 0):
             raise ValueError(f"bisection_steps must be a non-negative integer, got {self.bisection_steps!r}")
         if not 0 < self.tolerance < 1:
             raise ValueError(f"tolerance must lie in (0, 1), got {self.tolerance!r}")
         w = self.step_check_windows
-        if len(set(w)) != len(w) or any(not (isinstance(x, (int, float)) and 0 < x <= 1) for x in w):
+        if len(set(w)) != len(w) or any(not (is_real(x) and 0 < x <= 1) for x in w):
             raise ValueError(f"step_check_windows must be distinct numbers in (0, 1], got {w!r}")
 
 
@@ -362,11 +363,11 @@ class ImplicitSettings:
     def validate(self) -> None:
         CaseSettings(safety_factors=tuple(self.safety_factors), tolerance=self.tolerance,
                      step_check_windows=tuple(self.step_check_windows)).validate()
-        if not (isinstance(self.max_sweeps, int) and self.max_sweeps >= 1):
+        if not (is_integer(self.max_sweeps) and self.max_sweeps >= 1):
             raise ValueError(f"max_sweeps must be a positive integer, got {self.max_sweeps!r}")
-        if not (isinstance(self.relaxation, (int, float)) and 0 < self.relaxation < 2):
+        if not (is_real(self.relaxation) and 0 < self.relaxation < 2):
             raise ValueError(f"relaxation must lie in (0, 2), got {self.relaxation!r}")
-        if not (isinstance(self.solver_tolerance, (int, float)) and self.solver_tolerance > 0):
+        if not (is_real(self.solver_tolerance) and self.solver_tolerance > 0):
             raise ValueError(f"solver_tolerance must be positive, got {self.solver_tolerance!r}")
 
     @property

@@ -29,6 +29,7 @@ from .. import io
 from ..analysis import experiment_principal, yield_point
 from ..checks import ChatterWarning, SlipWarning
 from ..experiment import Experiment, run_experiment
+from ..numbers import is_finite
 from ..step_check import StepCheckWarning
 
 logger = logging.getLogger(__name__)
@@ -53,10 +54,7 @@ _RUN_VARS = {
 
 
 def _positive(name: str, v, allow_zero: bool = False, integer: bool = False) -> None:
-    ok = isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) \
-        and math.isfinite(v) and (v >= 0 if allow_zero else v > 0)
-    if integer:
-        ok = ok and float(v) == int(v)
+    ok = is_finite(v) and (v >= 0 if allow_zero else v > 0) and (not integer or float(v) == int(v))
     if not ok:
         raise ValueError(f"limit: {name} must be a {'non-negative' if allow_zero else 'positive'}"
                          f" finite {'integer' if integer else 'number'}, got {v!r}")
@@ -105,7 +103,7 @@ class LimitStudy:
         if not self.ratios:
             raise ValueError("limit: no strain-rate ratios")
         for r in self.ratios:
-            if not (isinstance(r, (int, float)) and math.isfinite(r)):
+            if not is_finite(r):
                 raise ValueError(f"limit: ratios must be finite numbers, got {r!r}")
         if not self.seeds:
             raise ValueError("limit: seeds must not be empty")
