@@ -113,22 +113,6 @@ def test_verdict_refuses_bad_input():
     assert cl.Tolerances.from_config({"size": 0.1}).size == 0.1
 
 
-def test_statistics_over_seeds():
-    m, se, n = cl.mean_se([1.0, 2.0, 4.0, math.nan])
-    assert (m, n) == (pytest.approx(7 / 3), 3)
-    assert se == pytest.approx(np.std([1, 2, 4], ddof=1) / math.sqrt(3))
-    assert math.isnan(cl.mean_se([3.0])[1])
-    a = pd.Series({1: 10.0, 2: 20.0, 3: 30.0})
-    b = pd.Series({1: 11.0, 2: 22.0, 4: 50.0})
-    assert cl.paired(a, b)[::2] == (pytest.approx(1.5), 2)
-    # the jackknife of a mean is the standard error of the mean
-    x = {1: 1.0, 2: 2.0, 3: 4.0, 4: 8.0}
-    v, se, n = cl.jackknife(lambda s: np.mean([x[k] for k in s]), list(x))
-    assert v == pytest.approx(3.75) and n == 4
-    assert se == pytest.approx(np.std(list(x.values()), ddof=1) / 2)
-    assert math.isnan(cl.jackknife(lambda s: 1.0, [1])[1])
-
-
 def test_per_seed_averages_orientations_first():
     yc = yield_curves("friction", "mu", {0.5: lambda s, o, r: {
         "sigma_c": orient(o, 10 * s + r, d=0.3), "sigma_v": 1.0}}, [1.0, -1.0])

@@ -12,8 +12,8 @@ Uncertainties come from the spread over samples (seeds). The two orientations of
 are not independent, so they are averaged first (:func:`per_seed`). Every mu of a seed
 relaxes from the same compacted sample and every kv runs on the same relaxed sample, so mu
 and kv effects are **paired**: per-seed differences, then their mean and standard error
-(:func:`paired`). Statistics of a whole averaged curve (a fitted ellipse, normality angles)
-take a delete-one-seed jackknife (:func:`jackknife`).
+(:func:`floedem.analysis.paired`). Statistics of a whole averaged curve (a fitted ellipse,
+normality angles) take a delete-one-seed jackknife (:func:`floedem.analysis.jackknife`).
 
 The experiment-based claims (the contact network over a run, the divergence mechanism) and
 the kv = 2000 drift table read the per-interval series of the experiment files
@@ -35,6 +35,7 @@ import pandas as pd
 import xarray as xr
 
 from . import analysis
+from .analysis import jackknife, mean_se, paired, unpaired
 from .flags import is_flagged
 from .io import write_csv_atomic
 from .numbers import is_finite
@@ -156,40 +157,8 @@ def _stat_row(claim, number, paper_says, quantity, stat, **kw) -> Row:
 
 
 # --------------------------------------------------------------------------------------
-# statistics over seeds
+# per-seed values of a set
 # --------------------------------------------------------------------------------------
-
-
-def mean_se(values) -> tuple:
-    """(mean, standard error, n) of the finite values; the standard error is NaN below two."""
-    x = np.asarray(values, float).ravel()
-    x = x[np.isfinite(x)]
-    if x.size == 0:
-        return math.nan, math.nan, 0
-    se = float(np.std(x, ddof=1) / math.sqrt(x.size)) if x.size > 1 else math.nan
-    return float(np.mean(x)), se, int(x.size)
-
-
-def paired(a: pd.Series, b: pd.Series) -> tuple:
-    """(mean, standard error, n) of the per-seed differences b - a over the seeds both have."""
-    d = (b - a).dropna()
-    return mean_se(d.values)
-
-
-def jackknife(stat: Callable[[Sequence], float], seeds: Sequence) -> tuple:
-    """(stat(all seeds), delete-one-seed jackknife standard error, n): the standard error is
-    sqrt((n - 1)/n sum (stat_(i) - mean stat_(.))^2), NaN below two seeds or when a
-    leave-one-out value is NaN."""
-    seeds = list(seeds)
-    value = float(stat(seeds)) if seeds else math.nan
-    n = len(seeds)
-    if n < 2:
-        return value, math.nan, n
-    loo = np.array([stat([s for s in seeds if s != k]) for k in seeds], float)
-    if not np.all(np.isfinite(loo)):
-        return value, math.nan, n
-    se = math.sqrt((n - 1) / n * float(np.sum((loo - loo.mean()) ** 2)))
-    return value, se, n
 
 
 def per_seed(yc: xr.Dataset, curve: str, name: str, normalise: bool = True) -> pd.DataFrame:
@@ -863,12 +832,11 @@ def doubled_cell(sz: Optional[xr.Dataset], tol: Tolerances,
         ref = nrm.mean(axis=1)
         u_n = nrm.div(ref, axis=0).mean(axis=0) - 1
         u_d = dbl.div(ref, axis=0).mean(axis=0) - 1
-        mn, sn, nn = mean_se(u_n.values)
-        md, sd, nd = mean_se(u_d.values)
+        e_n, e_d = mean_se(u_n.values), mean_se(u_d.values)
         rows.append(_stat_row(f"doubled_cell_size_effect_{stress}", 13, says, q_size,
-                              (md - mn, math.hypot(sn, sd), nn + nd), direction="within",
+                              unpaired(e_n, e_d), direction="within",
                               tolerance=tol.size, uncertainty_from="seeds (two samples)",
-                              detail=f"{nn} normal, {nd} doubled samples", flagged=mark))
+                              detail=f"{e_n.n} normal, {e_d.n} doubled samples", flagged=mark))
     inside_all = pd.concat(inside)
     n_norm = int(min(counts)) if counts else 0
     q = (n_norm - 1) / (n_norm + 1) if n_norm > 0 else math.nan

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import math
 from dataclasses import dataclass
 from typing import Callable, Mapping, Optional, Sequence
 
@@ -40,7 +39,7 @@ import pandas as pd
 import xarray as xr
 
 from . import io, samples, variables
-from .analysis import role_stresses, yield_point
+from .analysis import mean_se, paired, role_stresses, unpaired, yield_point
 from .flags import Advice, run_records, variant_runs
 from .experiment import Experiment, run_experiment, snapshot
 from .kernel import State
@@ -392,12 +391,6 @@ def _per_seed(values: np.ndarray) -> np.ndarray:
     return np.asarray(values).mean(axis=1)
 
 
-def _mean_se(per_seed: np.ndarray) -> tuple[float, float]:
-    n = per_seed.size
-    se = float(np.std(per_seed, ddof=1) / math.sqrt(n)) if n > 1 else math.nan
-    return float(np.mean(per_seed)), se
-
-
 def _describe(name: str, prep_stop: float, window_span: str) -> tuple[str, str, str]:
     """(choice, setting, method) of a table row."""
     key, _, raw = name.partition("=")
@@ -479,19 +472,17 @@ def summarize(variants: Mapping[str, xr.Dataset],
         key = name.partition("=")[0]
         span = _span(base, name.partition("=")[2] if key == "window" else DEFAULT_WINDOW)
         choice, setting, method = _describe(name, float(base.attrs["prep_stop_pressure"]), span)
-        paired = key != "n_disks"
-        row = dict(variant=name, choice=choice, setting=setting, method=method, paired=paired,
+        same_fill = key != "n_disks"
+        row = dict(variant=name, choice=choice, setting=setting, method=method, paired=same_fill,
                    n_disks=int(ds.attrs["n_disks"]), n_seeds=int(ds.sizes["seed"]),
                    n_runs=int(ds.sizes["seed"] * ds.sizes["orientation"]))
         for p in PARTS:
             per_seed = _per_seed(v[p]) / pstar
-            row[f"sigma1_dev_{p}"], row[f"sigma1_dev_{p}_se"] = _mean_se(per_seed)
-            if paired:
-                row[f"delta_{p}"], row[f"delta_{p}_se"] = _mean_se(per_seed - base_seed[p])
-            else:
-                m0, se0 = _mean_se(base_seed[p])
-                row[f"delta_{p}"] = row[f"sigma1_dev_{p}"] - m0
-                row[f"delta_{p}_se"] = math.hypot(row[f"sigma1_dev_{p}_se"], se0)
+            own = mean_se(per_seed, finite_only=False)
+            delta = paired(base_seed[p], per_seed, finite_only=False) if same_fill else \
+                unpaired(mean_se(base_seed[p], finite_only=False), own)
+            row[f"sigma1_dev_{p}"], row[f"sigma1_dev_{p}_se"] = own.value, own.se
+            row[f"delta_{p}"], row[f"delta_{p}_se"] = delta.value, delta.se
         row["area_fraction"] = float(ds["sample_area_fraction"].mean())
         row["coordination"] = float(ds["sample_coordination"].mean())
         row["flagged"] = marked[name if name in variants else "default"]

@@ -16,7 +16,9 @@ choices are listed in docs/choices.md ("Measurement"). One concept per module:
 - :mod:`.normality`: the normal flow rule;
 - :mod:`.intercepts`: where a divergent curve meets the axes or the origin;
 - :mod:`.comparison`: every comparison of one curve;
-- :mod:`.tables`: the tables of ``results/tables/``.
+- :mod:`.tables`: the tables of ``results/tables/``;
+- :mod:`.statistics`: means and standard errors over samples, paired and unpaired
+  differences, the jackknife, Richardson extrapolation.
 
 Every public name of these modules is importable from ``floedem.analysis`` itself.
 """
@@ -40,6 +42,7 @@ from .tables import (SIZE_CHECK_COLUMNS, TABLE1_COLUMNS, YIELD_FITS_COLUMNS,
                      size_check_verdict, table1, write_divergence_intercepts,
                      write_point_vs_last, write_size_check, write_table1, write_yield_fits,
                      yield_fits)
+from .statistics import Estimate, Richardson, jackknife, mean_se, paired, richardson, unpaired
 
 __all__ = [
     "check_orientation", "experiment_principal", "interval_tensors", "principal_axes",
@@ -58,4 +61,5 @@ __all__ = [
     "per_sample", "point_vs_last", "size_check", "size_check_verdict", "table1",
     "write_divergence_intercepts", "write_point_vs_last", "write_size_check", "write_table1",
     "write_yield_fits", "yield_fits",
+    "Estimate", "Richardson", "jackknife", "mean_se", "paired", "richardson", "unpaired",
 ]

@@ -54,10 +54,9 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 import pandas as pd
 import xarray as xr
-from scipy.optimize import brentq
 
 from .. import io
-from ..analysis import yield_point
+from ..analysis import richardson as stats_richardson, yield_point
 from ..checks import CHATTER_THRESHOLD, ChatterWarning, SlipWarning, chatter_statistic, slip_statistic
 from ..experiment import Experiment, point_mean_stress, run_experiment_state
 from ..numbers import is_integer, is_real
@@ -78,24 +77,17 @@ SOLVER_NUMBERS = ("solver_relaxation", "solver_tolerance", "solver_sweeps_mean",
 
 def richardson(h: Sequence[float], err: Sequence[float]) -> dict:
     """Error of the finest run h[0] from the errors err[1], err[2] of the next two safety
-    factors against it (err[0] = 0). First order assumed: e(h0) ~ err1 h0 / (h1 - h0). The
-    observed order p solves err2 / err1 = (h2^p - h0^p) / (h1^p - h0^p) where the ratio
-    allows (else NaN: the differences are at the chaos floor, not a power law)."""
-    h0, h1 = float(h[0]), float(h[1])
-    e1 = float(err[1])
-    first = e1 * h0 / (h1 - h0)
-    p = math.nan
-    if len(h) > 2 and e1 > 0:
-        h2, e2 = float(h[2]), float(err[2])
-
-        def g(q):
-            return (h2**q - h0**q) / (h1**q - h0**q) - e2 / e1
-
-        lo, hi = 0.25, 4.0  # the orders a time step's error can plausibly show
-        if g(lo) * g(hi) < 0:
-            p = float(brentq(g, lo, hi, xtol=1e-15))
-    observed = e1 * h0**p / (h1**p - h0**p) if math.isfinite(p) else math.nan
-    return dict(richardson_first_order=first, observed_order=p, richardson_observed=observed)
+    factors against it (err[0] = 0), by :func:`floedem.analysis.richardson` toward h -> 0.
+    First order assumed: e(h0) ~ err1 h0 / (h1 - h0). The observed order p solves
+    err2 / err1 = (h2^p - h0^p) / (h1^p - h0^p) in [0.25, 4], the orders a time step's error
+    can plausibly show, where the ratio allows (else NaN: the differences are at the chaos
+    floor, not a power law)."""
+    first = stats_richardson(h[:2], err[:2], 1.0, form="from_nearest").error
+    observed = stats_richardson(h[:3], err[:3], (0.25, 4.0), form="from_nearest",
+                                solver="brentq") if len(h) > 2 else None
+    return dict(richardson_first_order=float(first),
+                observed_order=observed.order if observed else math.nan,
+                richardson_observed=observed.error if observed else math.nan)
 
 
 def bisect_limit(lo: float, hi: float, bad: Callable[[float], bool], steps: int) -> tuple:

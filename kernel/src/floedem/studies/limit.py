@@ -26,8 +26,9 @@ import pandas as pd
 import xarray as xr
 
 from .. import io
-from ..analysis import experiment_principal, yield_point
+from ..analysis import experiment_principal, mean_se, paired, richardson, yield_point
 from ..checks import ChatterWarning, SlipWarning
+from ..claims import SEEDS, Row
 from ..experiment import Experiment, run_experiment
 from ..numbers import is_finite
 from ..step_check import StepCheckWarning
@@ -233,9 +234,8 @@ def run_set(sample: io.Sample, study: LimitStudy, runs: Iterable[tuple], scheme:
         exp = study.experiment(kv, ratio, scheme, duration)
         with warnings.catch_warnings():
             # the flag is carried (``flagged``), the warning would repeat it per run
-            warnings.simplefilter("ignore", ChatterWarning)
-            warnings.simplefilter("ignore", SlipWarning)
-            warnings.simplefilter("ignore", StepCheckWarning)
+            for category in (ChatterWarning, SlipWarning, StepCheckWarning):
+                warnings.simplefilter("ignore", category)
             ds = run_experiment(sample, exp, sample_file=sample_file)
         p, a = yield_point(ds), ds.attrs
         points.append(dict(sigma_c=p["sigma_c"], sigma_v=p["sigma_v"], sigma_dev=p["sigma_dev"],
@@ -308,20 +308,15 @@ def points(datasets: Iterable[xr.Dataset], pstar: float) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
-def _se(x) -> float:
-    x = np.asarray(x, float)
-    return float(np.std(x, ddof=1) / math.sqrt(x.size)) if x.size > 1 else math.nan
-
-
 def seed_means(pts: pd.DataFrame) -> pd.DataFrame:
-    """Per (scheme, kv, ratio): the means over the seeds, their standard errors (``_se``),
+    """Per (scheme, kv, ratio): the means over the seeds, their standard errors (NaN kept),
     the number of runs and whether any is flagged."""
     rows = []
     for (scheme, kv, ratio), g in pts.groupby(["scheme", "kv", "ratio"], sort=True):
         row = dict(kv=kv, ratio=ratio, n_runs=len(g), scheme=scheme, flagged=int(g["flagged"].any()))
         for q in QUANTITIES:
             row[q] = float(g[q].mean())
-            row[f"{q}_se"] = _se(g[q])
+            row[f"{q}_se"] = mean_se(g[q], finite_only=False).se
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -337,29 +332,6 @@ class Extrapolation:
     method: str
     last_change: float
     noise: float
-
-
-def _richardson(k: np.ndarray, v: np.ndarray) -> tuple:
-    """(s_inf, p) through three points of s = s_inf + A k^-p (p by bisection on the ratio of
-    the two changes); NaNs where no p in (0.01, 10) fits (changes of opposite sign, or not
-    shrinking enough)."""
-    d1, d2 = v[1] - v[0], v[2] - v[1]
-    if d1 == 0 or d2 == 0 or d1 * d2 < 0:
-        return math.nan, math.nan
-
-    def g(p):  # model's change ratio minus the measured one
-        a, b, c = k ** -p
-        return (a - b) / (b - c) - d1 / d2
-
-    lo, hi = 0.01, 10.0
-    if g(lo) * g(hi) > 0:
-        return math.nan, math.nan
-    for _ in range(100):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if g(lo) * g(mid) > 0 else (lo, mid)
-    p = 0.5 * (lo + hi)
-    amp = d2 / (k[2] ** -p - k[1] ** -p)
-    return float(v[2] - amp * k[2] ** -p), float(p)
 
 
 def extrapolate(kv: Sequence[float], value: Sequence[float], noise: float) -> Extrapolation:
@@ -387,7 +359,7 @@ def extrapolate(kv: Sequence[float], value: Sequence[float], noise: float) -> Ex
         if above.sum() >= 2:
             rate = float(np.polyfit(np.log(1.0 / k[above]), np.log(d[above]), 1)[0])
         return Extrapolation(limit, rate, method, last, float(noise))
-    limit, rate = _richardson(k[-3:], v[-3:])
+    limit, rate, _ = richardson(k[-3:], v[-3:], (0.01, 10.0), toward="infinity")
     method = "richardson" if math.isfinite(limit) else "not converged"
     return Extrapolation(limit, rate, method, last, float(noise))
 
@@ -406,7 +378,7 @@ def fit_table(pts: pd.DataFrame, study: LimitStudy) -> pd.DataFrame:
         for q in QUANTITIES:
             hi = g[g["kv"] == kv_hi].set_index("seed")[q]
             lo = g[g["kv"] == kv_lo].set_index("seed")[q]
-            se = _se((hi - lo).dropna())
+            se = paired(lo, hi, finite_only=False).se
             noise = max(2 * se if math.isfinite(se) else 0.0, study.noise_floor * scale)
             e = extrapolate(study.kv, means[q].values, noise)
             ref = float(means[q].loc[study.reference_kv])
@@ -453,8 +425,7 @@ def check_table(pts: pd.DataFrame) -> pd.DataFrame:
     for q in ("sigma_c", "sigma_v", "mean_stress", "sigma_dev"):
         out[f"{q}_change"] = (both[f"{q}_implicit"] - both[f"{q}_explicit"]) \
             / both["mean_stress_explicit"]
-    out["kernel_s_explicit"] = both["kernel_s_explicit"]
-    out["kernel_s_implicit"] = both["kernel_s_implicit"]
+    out = out.join(both[["kernel_s_explicit", "kernel_s_implicit"]])
     return out.reset_index()
 
 
@@ -513,8 +484,6 @@ def claim_row(table: pd.DataFrame, kv: float = 2000.0, tolerance: float = 0.05):
     gives the distance in standard errors; flagged where a flagged run made a kv point.
     The limit target writes it to ``results/tables/kv_limit_claim.csv``, the direct test of
     the claim beside the claims table's (docs/claims.md)."""
-    from ..claims import SEEDS, Row
-
     v = limit_verdict(table, kv)
     at = table[(table["scheme"] == IMPLICIT) & np.isclose(table["kv"].astype(float), kv)]
     flagged = bool(at["flagged"].astype(bool).any()) if "flagged" in at else False
@@ -570,10 +539,12 @@ def long_table(datasets: Iterable[xr.Dataset], study: LimitStudy) -> pd.DataFram
                          t_end=g["t_end"].iloc[0], n_runs=len(g),
                          sigma_c=g["sigma_c"].mean(), sigma_v=g["sigma_v"].mean(),
                          sigma_dev=0.5 * (g["sigma_c"] - g["sigma_v"]).mean(),
-                         mean_stress=g["mean_stress"].mean(), sigma_c_se=_se(g["sigma_c"]),
-                         sigma_v_se=_se(g["sigma_v"]), change=change.mean(),
-                         change_se=_se(change), drift=g["drift"].mean(),
-                         drift_se=_se(g["drift"])))
+                         mean_stress=g["mean_stress"].mean(),
+                         sigma_c_se=mean_se(g["sigma_c"], finite_only=False).se,
+                         sigma_v_se=mean_se(g["sigma_v"], finite_only=False).se,
+                         change=change.mean(), change_se=mean_se(change, finite_only=False).se,
+                         drift=g["drift"].mean(),
+                         drift_se=mean_se(g["drift"], finite_only=False).se))
     out = pd.DataFrame(rows)
     out["window"] = pd.Categorical(out["window"], ["standard", "late", "last"])
     return out.sort_values(["ratio", "window"], ascending=[False, True]).reset_index(drop=True)
