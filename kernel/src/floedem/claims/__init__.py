@@ -1,0 +1,61 @@
+"""Every claim of the paper, measured, with a verdict computed from the data
+(``results/tables/claims.csv``; the definitions are in ``docs/claims.md``).
+
+One row per claim, or per pair of friction values, per kv pair, per strain-rate ratio or per
+curve where the claim is made of several comparisons. A row gives what the paper says, the
+quantity measured, its value and one standard error, and the verdict of :func:`verdict`:
+``holds`` when the effect lies beyond two standard errors in the claimed direction,
+``fails`` when beyond two in the opposite one, ``not resolved`` otherwise (and whenever the
+uncertainty is unknown, e.g. with a single sample).
+
+Uncertainties come from the spread over samples (seeds). The two orientations of a sample
+are not independent, so they are averaged first (:func:`per_seed`). Every mu of a seed
+relaxes from the same compacted sample and every kv runs on the same relaxed sample, so mu
+and kv effects are **paired**: per-seed differences, then their mean and standard error
+(:func:`floedem.analysis.paired`). Statistics of a whole averaged curve (a fitted ellipse,
+normality angles) take a delete-one-seed jackknife (:func:`floedem.analysis.jackknife`).
+
+The experiment-based claims (the contact network over a run, the divergence mechanism) and
+the kv = 2000 drift table read the per-interval series of the experiment files
+(:func:`interval_table`); the per-interval diagnostics ``overlaps``, ``unloaded_overlaps``,
+``overlap_mean`` and ``open_area`` are optional, and a row that needs one a file lacks says
+``not resolved`` with the reason.
+
+One concept per module:
+
+- :mod:`.verdicts`: the verdict rule, the tolerances, a row of the table;
+- :mod:`.geometry`: a set's per-seed values and the geometry of its curves;
+- :mod:`.series`: the experiments' per-interval series;
+- :mod:`.friction` (claims 1-4, 14), :mod:`.viscosity` (5-9), :mod:`.divergence` (10-12),
+  :mod:`.size` (13): the claims, by what they test;
+- :mod:`.table`: the claims table; :mod:`.drift`: the kv = 2000 drift table.
+"""
+
+from .verdicts import (DIRECTIONS, JACKKNIFE, PAIRED, SEEDS, VERDICTS, Row, Tolerances, effect,
+                       verdict)
+from .geometry import (between_index, curve_change, half_breadth, per_seed, position_angle,
+                       positions)
+from .series import DIAGNOSTICS, RUN_KEYS, interval_table
+from .friction import PURE_SHEAR, friction_breadth, friction_parts, normality, shape
+from .viscosity import (UNIAXIAL, failing_fraction_with_K, kv_moves_toward_convergence,
+                        largest_shift_at_uniaxial, near_infinite_viscosity, uniaxial_stresses)
+from .divergence import (STRESS_FLOOR, contact_network, divergence_mechanism,
+                         divergent_curve_ends, divergent_stress_fall)
+from .size import doubled_cell
+from .table import CLAIMS_COLUMNS, claims_table, write_claims
+from .drift import DRIFT_COLUMNS, kv_drift, write_kv_drift
+
+__all__ = [
+    "DIRECTIONS", "JACKKNIFE", "PAIRED", "SEEDS", "VERDICTS", "Row", "Tolerances", "effect",
+    "verdict",
+    "between_index", "curve_change", "half_breadth", "per_seed", "position_angle", "positions",
+    "DIAGNOSTICS", "RUN_KEYS", "interval_table",
+    "PURE_SHEAR", "friction_breadth", "friction_parts", "normality", "shape",
+    "UNIAXIAL", "failing_fraction_with_K", "kv_moves_toward_convergence",
+    "largest_shift_at_uniaxial", "near_infinite_viscosity", "uniaxial_stresses",
+    "STRESS_FLOOR", "contact_network", "divergence_mechanism", "divergent_curve_ends",
+    "divergent_stress_fall",
+    "doubled_cell",
+    "CLAIMS_COLUMNS", "claims_table", "write_claims",
+    "DRIFT_COLUMNS", "kv_drift", "write_kv_drift",
+]
