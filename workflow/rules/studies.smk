@@ -15,7 +15,7 @@ SENSITIVITY = sensitivity_study.study(config)
 SENSITIVITY_VARIANTS = SENSITIVITY.variants()
 SENSITIVITY_CODE = code_hash("core", "data.io", "data.variables", "runs.samples", "runs.experiment", "runs.checks",
                              "runs.step_check", "runs.stress_error", "analysis", "studies.sensitivity", "runs.flags")
-SENSITIVITY_PLOT_CODE = code_hash("analysis", "studies.sensitivity", "plots", "runs.flags")
+SENSITIVITY_PLOT_CODE = code_hash("analysis", "studies.sensitivity", "plots", "runs.flags", "core.numbers")
 
 
 sensitivity_samples = partial(sensitivity_study.variant_samples, config)
@@ -77,7 +77,7 @@ rule sensitivity:
 # config `convergence:`, products under results/benchmarks/, part of the `benchmarks` target.
 CONVERGENCE_CODE = code_hash("core", "data.io", "data.variables", "runs.experiment", "analysis", "studies",
                              "runs.checks", "runs.step_check", "runs.stress_error", "runs.flags")
-PLOT_CONVERGENCE_CODE = code_hash("studies", "runs.checks", "runs.step_check", "plots", "runs.flags")
+PLOT_CONVERGENCE_CODE = code_hash("studies", "runs.checks", "runs.step_check", "plots", "runs.flags", "core.numbers")
 
 
 rule convergence_case:

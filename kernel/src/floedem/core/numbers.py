@@ -1,5 +1,9 @@
-"""Checks of plain numbers, each written once: a real scalar (not a bool), finite, positive,
-a whole number of parts. The bottom of the package: it imports nothing of floedem."""
+"""What counts as a number, the one check behind every validator of parameters and config: a
+real scalar, finite, an integer, positive, a whole number of parts.
+
+A real number is a Python or NumPy int or float, not a bool (``True`` is an int to Python,
+never a parameter), a string, ``None`` or an array. The bottom of the package: it imports
+nothing of floedem."""
 
 from __future__ import annotations
 
@@ -19,22 +23,29 @@ def whole_multiple(total: float, part: float) -> bool:
 
 
 def is_real(value) -> bool:
-    """A real scalar: Python or NumPy int or float, but not bool (nor a string)."""
+    """A real scalar: a Python or NumPy int or float, but not a bool."""
     return (isinstance(value, (int, float, np.integer, np.floating))
             and not isinstance(value, (bool, np.bool_)))
 
 
 def is_finite(value) -> bool:
-    """math.isfinite, False (not an OverflowError) for an int too large for a float."""
+    """A finite real scalar (:func:`is_real`, neither NaN nor infinite); an int too large for
+    a float is not finite."""
+    if not is_real(value):
+        return False
     try:
         return math.isfinite(value)
-    except OverflowError:  # an int too large for a float
+    except OverflowError:
         return False
 
 
+def is_integer(value) -> bool:
+    """A Python or NumPy int, but not a bool."""
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+
 def check_finite_positive(name, value, allow_zero=False):
-    ok = is_real(value) and is_finite(value)
-    ok = ok and (value >= 0 if allow_zero else value > 0)
+    ok = is_finite(value) and (value >= 0 if allow_zero else value > 0)
     if not ok:
         need = "non-negative" if allow_zero else "positive"
         raise ValueError(f"{name} must be {need} and finite, got {value!r}")

@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..core import BUILD_FLAGS, KERNEL_HASH, VERSION, State, validate_state
+from ..core.numbers import is_finite, is_integer
 from .variables import SAMPLE_HISTORY, STATE
 
 # The stages of a sample file (its ``stage`` attribute), in the order they are made.
@@ -261,12 +262,12 @@ def _check_sample_fields(path, arrays: dict, attrs: dict) -> None:
     if stage == "relax" and "mu" not in attrs:
         raise ValueError(f"{path}: not a complete floedem sample: no attribute 'mu'")
     mu = attrs.get("mu", 0.0)
-    if not _is_integer(n) or n != arrays["radius"].shape[0]:
+    if not is_integer(n) or n != arrays["radius"].shape[0]:
         raise ValueError(f"{path}: attribute n_disks = {n!r} does not match the "
                          f"{arrays['radius'].shape[0]} disks stored")
-    if not (_is_integer(seed) and seed >= 0):
+    if not (is_integer(seed) and seed >= 0):
         raise ValueError(f"{path}: attribute seed must be a non-negative integer, got {seed!r}")
-    if not (isinstance(mu, (int, float, np.integer, np.floating)) and np.isfinite(mu) and mu >= 0):
+    if not (is_finite(mu) and mu >= 0):
         raise ValueError(f"{path}: attribute mu must be a finite number >= 0, got {mu!r}")
     block = [k for k in State.NEIGHBOUR_FIELDS if k in arrays]
     if block and len(block) < len(State.NEIGHBOUR_FIELDS):
@@ -276,10 +277,6 @@ def _check_sample_fields(path, arrays: dict, attrs: dict) -> None:
         raise ValueError(f"{path}: a {stage} sample must " + ("not " if stage == "fill" else "")
                          + "hold the neighbour list and contact history (variables "
                          f"{list(State.NEIGHBOUR_FIELDS)})")
-
-
-def _is_integer(v) -> bool:
-    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
 
 
 _STATE_DTYPES = {"pairs": np.int32, "shifts": np.int32, "fstate": np.int8}

@@ -54,17 +54,17 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 import pandas as pd
 import xarray as xr
-from scipy.optimize import brentq
 
 from ..core import EXPLICIT, IMPLICIT, SCHEMES, SolverSettings
 from ..data import io
-from ..analysis import yield_point
+from ..analysis import richardson as stats_richardson, yield_point
 from ..runs.checks import (CHATTER_THRESHOLD, ChatterWarning, SlipWarning, chatter_statistic,
                            slip_statistic)
 from ..runs.experiment import Experiment, point_mean_stress, run_experiment_state
 from ..runs.step_check import StepCheckWarning, half_step_check
 from ..runs.stress_error import rel_error, rel_errors
 from ..data.variables import STUDY_RUN, STUDY_WINDOW
+from ..core.numbers import is_integer, is_real
 
 logger = logging.getLogger(__name__)
 
@@ -79,24 +79,17 @@ SOLVER_NUMBERS = ("solver_relaxation", "solver_tolerance", "solver_sweeps_mean",
 
 def richardson(h: Sequence[float], err: Sequence[float]) -> dict:
     """Error of the finest run h[0] from the errors err[1], err[2] of the next two safety
-    factors against it (err[0] = 0). First order assumed: e(h0) ~ err1 h0 / (h1 - h0). The
-    observed order p solves err2 / err1 = (h2^p - h0^p) / (h1^p - h0^p) where the ratio
-    allows (else NaN: the differences are at the chaos floor, not a power law)."""
-    h0, h1 = float(h[0]), float(h[1])
-    e1 = float(err[1])
-    first = e1 * h0 / (h1 - h0)
-    p = math.nan
-    if len(h) > 2 and e1 > 0:
-        h2, e2 = float(h[2]), float(err[2])
-
-        def g(q):
-            return (h2**q - h0**q) / (h1**q - h0**q) - e2 / e1
-
-        lo, hi = 0.25, 4.0  # the orders a time step's error can plausibly show
-        if g(lo) * g(hi) < 0:
-            p = float(brentq(g, lo, hi, xtol=1e-15))
-    observed = e1 * h0**p / (h1**p - h0**p) if math.isfinite(p) else math.nan
-    return dict(richardson_first_order=first, observed_order=p, richardson_observed=observed)
+    factors against it (err[0] = 0), by :func:`floedem.analysis.richardson` toward h -> 0.
+    First order assumed: e(h0) ~ err1 h0 / (h1 - h0). The observed order p solves
+    err2 / err1 = (h2^p - h0^p) / (h1^p - h0^p) in [0.25, 4], the orders a time step's error
+    can plausibly show, where the ratio allows (else NaN: the differences are at the chaos
+    floor, not a power law)."""
+    first = stats_richardson(h[:2], err[:2], 1.0, form="from_nearest").error
+    observed = stats_richardson(h[:3], err[:3], (0.25, 4.0), form="from_nearest",
+                                solver="brentq") if len(h) > 2 else None
+    return dict(richardson_first_order=float(first),
+                observed_order=observed.order if observed else math.nan,
+                richardson_observed=observed.error if observed else math.nan)
 
 
 def bisect_limit(lo: float, hi: float, bad: Callable[[float], bool], steps: int) -> tuple:
@@ -133,22 +126,22 @@ class CaseSettings:
 
     def validate(self) -> None:
         sf = self.safety_factors
-        if len(sf) < 2 or any(not (isinstance(s, (int, float)) and s > 0) for s in sf):
+        if len(sf) < 2 or any(not (is_real(s) and s > 0) for s in sf):
             raise ValueError(f"safety_factors must be two or more positive numbers, got {sf!r}")
         if len(set(sf)) != len(sf):
             raise ValueError(f"safety_factors must be distinct, got {sf!r}")
         for m in self.margins:
-            if not (isinstance(m, (int, float)) and m > 0):
+            if not (is_real(m) and m > 0):
                 raise ValueError(f"margins must be positive, got {self.margins!r}")
         for p in self.perturbations:
-            if not (isinstance(p, (int, float)) and 0 < p <= 1e-3):
+            if not (is_real(p) and 0 < p <= 1e-3):
                 raise ValueError(f"perturbations must lie in (0, 1e-3], got {self.perturbations!r}")
-        if not (isinstance(self.bisection_steps, int) and self.bisection_steps >= 0):
+        if not (is_integer(self.bisection_steps) and self.bisection_steps >= 0):
             raise ValueError(f"bisection_steps must be a non-negative integer, got {self.bisection_steps!r}")
         if not 0 < self.tolerance < 1:
             raise ValueError(f"tolerance must lie in (0, 1), got {self.tolerance!r}")
         w = self.step_check_windows
-        if len(set(w)) != len(w) or any(not (isinstance(x, (int, float)) and 0 < x <= 1) for x in w):
+        if len(set(w)) != len(w) or any(not (is_real(x) and 0 < x <= 1) for x in w):
             raise ValueError(f"step_check_windows must be distinct numbers in (0, 1], got {w!r}")
 
 

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import math
 from dataclasses import dataclass
 from typing import Callable, Mapping, Optional, Sequence
 
@@ -41,10 +40,11 @@ import xarray as xr
 
 from ..data import io, variables
 from ..runs import samples
-from ..analysis import role_stresses, yield_point
+from ..analysis import mean_se, paired, role_stresses, unpaired, yield_point
 from ..runs.flags import Advice, run_records, variant_runs
 from ..runs.experiment import Experiment, run_experiment, snapshot
 from ..core import State
+from ..core.numbers import is_finite, is_integer
 
 logger = logging.getLogger(__name__)
 
@@ -94,12 +94,12 @@ class Sensitivity:
         return s
 
     def validate(self) -> None:
-        if not (_real(self.mu) and math.isfinite(self.mu) and self.mu >= 0):
+        if not (is_finite(self.mu) and self.mu >= 0):
             raise ValueError(f"sensitivity.mu must be a non-negative number, got {self.mu!r}")
         if not _positive(self.kv):
             raise ValueError(f"sensitivity.kv must be positive and finite, got {self.kv!r}")
         k = self.snapshots_per_interval
-        if not isinstance(k, (int, np.integer)) or isinstance(k, bool) or k < 1:
+        if not is_integer(k) or k < 1:
             raise ValueError(f"sensitivity.snapshots_per_interval must be an integer >= 1, "
                              f"got {k!r}")
         for name in ("inertia_factor", "stop_pressure_factor"):
@@ -112,7 +112,7 @@ class Sensitivity:
                 raise ValueError(f"sensitivity.window: unknown window {w!r} (known: "
                                  f"{sorted(set(WINDOWS) - {DEFAULT_WINDOW})})")
         for n in self.n_disks:
-            if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 2:
+            if not is_integer(n) or n < 2:
                 raise ValueError(f"sensitivity.n_disks must hold integers >= 2, got {n!r}")
 
     def variants(self) -> list[str]:
@@ -129,13 +129,8 @@ _LISTS = ("inertia_factor", "window", "stop_pressure_factor", "n_disks")
 _NUMERIC = ("inertia_factor", "stop_pressure_factor", "n_disks")  # variants of their own runs
 
 
-def _real(v) -> bool:
-    return (isinstance(v, (int, float, np.integer, np.floating))
-            and not isinstance(v, (bool, np.bool_)))
-
-
 def _positive(v) -> bool:
-    return _real(v) and math.isfinite(v) and v > 0
+    return is_finite(v) and v > 0
 
 
 def parse_variant(name: str) -> tuple[str, Optional[float]]:
@@ -397,12 +392,6 @@ def _per_seed(values: np.ndarray) -> np.ndarray:
     return np.asarray(values).mean(axis=1)
 
 
-def _mean_se(per_seed: np.ndarray) -> tuple[float, float]:
-    n = per_seed.size
-    se = float(np.std(per_seed, ddof=1) / math.sqrt(n)) if n > 1 else math.nan
-    return float(np.mean(per_seed)), se
-
-
 def _describe(name: str, prep_stop: float, window_span: str) -> tuple[str, str, str]:
     """(choice, setting, method) of a table row."""
     key, _, raw = name.partition("=")
@@ -484,19 +473,17 @@ def summarize(variants: Mapping[str, xr.Dataset],
         key = name.partition("=")[0]
         span = _span(base, name.partition("=")[2] if key == "window" else DEFAULT_WINDOW)
         choice, setting, method = _describe(name, float(base.attrs["prep_stop_pressure"]), span)
-        paired = key != "n_disks"
-        row = dict(variant=name, choice=choice, setting=setting, method=method, paired=paired,
+        same_fill = key != "n_disks"
+        row = dict(variant=name, choice=choice, setting=setting, method=method, paired=same_fill,
                    n_disks=int(ds.attrs["n_disks"]), n_seeds=int(ds.sizes["seed"]),
                    n_runs=int(ds.sizes["seed"] * ds.sizes["orientation"]))
         for p in PARTS:
             per_seed = _per_seed(v[p]) / pstar
-            row[f"sigma1_dev_{p}"], row[f"sigma1_dev_{p}_se"] = _mean_se(per_seed)
-            if paired:
-                row[f"delta_{p}"], row[f"delta_{p}_se"] = _mean_se(per_seed - base_seed[p])
-            else:
-                m0, se0 = _mean_se(base_seed[p])
-                row[f"delta_{p}"] = row[f"sigma1_dev_{p}"] - m0
-                row[f"delta_{p}_se"] = math.hypot(row[f"sigma1_dev_{p}_se"], se0)
+            own = mean_se(per_seed, finite_only=False)
+            delta = paired(base_seed[p], per_seed, finite_only=False) if same_fill else \
+                unpaired(mean_se(base_seed[p], finite_only=False), own)
+            row[f"sigma1_dev_{p}"], row[f"sigma1_dev_{p}_se"] = own.value, own.se
+            row[f"delta_{p}"], row[f"delta_{p}_se"] = delta.value, delta.se
         row["area_fraction"] = float(ds["sample_area_fraction"].mean())
         row["coordination"] = float(ds["sample_coordination"].mean())
         row["flagged"] = marked[name if name in variants else "default"]

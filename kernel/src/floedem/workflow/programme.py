@@ -24,6 +24,7 @@ from ..core import (CONSTANTS, EXPLICIT, IMPLICIT, Phase, SolverSettings, State,
                     whole_multiple)
 from ..runs.experiment import Experiment
 from ..runs.samples import Preparation, compaction_friction, sample_name, source_keys
+from ..core.numbers import is_finite, is_real
 
 # A timing row's optional scheme and implicit solver setting (a solver: block of
 # floedem.core.SolverSettings; defaults its own, docs/implicit.md): the keys an experiment
@@ -98,15 +99,11 @@ def _get(config: dict, dotted: str):
     return config
 
 
-def _is_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
 def _check_finite(node, path: str) -> None:
     """Every number finite: NaN passes the schema's bounds (every comparison with NaN is
     false), and an infinite kv would need an implicit scheme. The one exception: an infinite
     ``solver.fail_factor`` (``.inf``, the solver never fails: a fixed number of sweeps)."""
-    if _is_number(node) and math.isinf(node) and node > 0 and path.endswith("solver.fail_factor"):
+    if is_real(node) and math.isinf(node) and node > 0 and path.endswith("solver.fail_factor"):
         return
     if isinstance(node, dict):
         for key, value in node.items():
@@ -114,7 +111,7 @@ def _check_finite(node, path: str) -> None:
     elif isinstance(node, list):
         for k, value in enumerate(node):
             _check_finite(value, f"{path}[{k}]")
-    elif _is_number(node) and not math.isfinite(node):
+    elif is_real(node) and not is_finite(node):
         why = ""
         if math.isinf(node) and path.rpartition(".")[2].startswith("kv"):
             why = (": kv = inf is a limit, not a run (the explicit step shrinks as kv grows; "
