@@ -108,3 +108,10 @@ def test_the_search_finds_a_circle():
 def test_no_import_circle():
     found = circles(GRAPH)
     assert not found, "import circles: " + "; ".join(" -> ".join(c) for c in found)
+
+
+def test_no_module_over_600_lines():
+    """One concept per module: a module that outgrows this holds more than one."""
+    long = {name: n for name, path in MODULES.items()
+            if (n := len(path.read_text().splitlines())) > 600}
+    assert not long, f"modules over 600 lines: {long}"
