@@ -60,16 +60,12 @@ def _error(phase: Phase, state: State) -> dict:
     raise RuntimeError("the run was expected to fail")
 
 
-def _quiet(msg: str) -> None:
-    pass
-
-
 def cases():
     """(name, function of nothing -> {array: digest}) for every case; each makes its own
     sample on the current path, so the preparation runs are covered too."""
     def sample(n):
         if n == BENCH_N:
-            return bench.make_sample(n, log=_quiet)
+            return bench.make_sample(n)
         prep = samples.Preparation(n_disks=n)
         state, _ = samples.compact(samples.fill(prep, 3), prep, 0.5)
         return state
