@@ -30,7 +30,8 @@ set(FLOEDEM_SOURCES
   cpp/Energy.cc cpp/Implicit.cc cpp/Integrator.cc cpp/Neighbours.cc cpp/Overlaps.cc cpp/Paths.cc
   cpp/Simd_avx2.cc cpp/Simd_avx512.cc cpp/module.cc)
 set(FLOEDEM_HEADERS
-  cpp/Contacts.h cpp/Energy.h cpp/Implicit.h cpp/Integrator.h cpp/Neighbours.h cpp/Overlaps.h
+  cpp/ContactGeometry.h cpp/Contacts.h cpp/Energy.h cpp/Implicit.h cpp/Integrator.h
+  cpp/Neighbours.h cpp/Overlaps.h
   cpp/Params.h cpp/Paths.h cpp/SimdKernels.h cpp/State.h)
 
 # The SIMD paths: one translation unit per instruction set, picked at run time (Paths.cc), so

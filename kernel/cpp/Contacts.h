@@ -1,18 +1,30 @@
 // Contact forces (eq. 3-7), the Cundall stress sums (eq. 8) and, for the elastic law, the
 // sums of its energy balance (Energy.h) over the pair list: the scalar reference of the pair
-// loop. SimdKernels.h (the AVX2 and AVX-512 paths) repeats it operation
-// for operation (see Paths.h for the summation orders every path shares).
+// loop. The contact geometry is ContactGeometry.h's, shared with the implicit scheme and the
+// SIMD paths; SimdKernels.h (the AVX2 and AVX-512 paths) repeats the rest operation for
+// operation (see Paths.h for the summation orders every path shares).
 #pragma once
 
 #include <cmath>
 #include <cstdint>
 #include <vector>
 
+#include "ContactGeometry.h"
 #include "Params.h"
 #include "Paths.h"
 #include "State.h"
 
 namespace floedem {
+
+// ContactGeometry.h's lane traits for the scalar paths: one double a lane.
+struct ScalarLane {
+    using V = double;
+    static double set1(double x) { return x; }
+    static double sqrt(double x) { return std::sqrt(x); }
+};
+using ScalarPlane = Plane<ScalarLane>;
+using ScalarReach = Reach<ScalarLane>;
+using ScalarNormal = Normal<ScalarLane>;
 
 // Sums over the contacts of one step, before division by the cell area.
 struct StepSums {
@@ -82,25 +94,20 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
     for (std::int64_t k = begin; k < a.n_pairs; ++k) {
         const int lane = static_cast<int>(k & 7);
         const std::int32_t i = a.pi[k], j = a.pj[k];
-        const double dx = (x[j] - x[i]) + a.shx[k] * lx;
-        const double dy = (y[j] - y[i]) + a.shy[k] * ly;
-        const double reach = r[i] + r[j];
-        const double d2 = dx * dx + dy * dy;
-        if (d2 >= reach * reach) {  // open: the contact history is dropped
+        const ScalarPlane b = branch<ScalarLane>(x[i], y[i], x[j], y[j], a.shx[k], a.shy[k],
+                                                 lx, ly);
+        const ScalarReach g = reach<ScalarLane>(b, r[i], r[j]);
+        if (g.d2 >= g.reach * g.reach) {  // open: the contact history is dropped
             ftang[k] = 0.0;
             fstate[k] = 0;
             continue;
         }
-        if (d2 == 0.0) return false;
-        const double d = std::sqrt(d2);
-        const double inv_d = 1.0 / d;
-        const double nx = dx * inv_d, ny = dy * inv_d;
-        const double tx = -ny, ty = nx;
-        // eq. (3): relative velocity of j with respect to i, with the deformation of space
-        // eps_s = diag(-ex, -ey); rotation enters the tangential part only
-        const double ux = (vx[j] - vx[i]) - ex * dx;
-        const double uy = (vy[j] - vy[i]) - ey * dy;
-        const double un = ux * nx + uy * ny;  // separating speed (> 0 opens)
+        if (g.d2 == 0.0) return false;
+        const ScalarNormal n = normal<ScalarLane>(b, g.d2);
+        const double nx = n.nx, ny = n.ny, tx = n.tx, ty = n.ty;
+        const ScalarPlane u =  // eq. (3)
+            relative_velocity<ScalarLane>(vx[i], vy[i], vx[j], vy[j], ex, ey, b);
+        const double un = along_normal(n, u);  // separating speed (> 0 opens)
         double fn, delta = 0.0, spring = 0.0;
         std::int8_t state;
         if constexpr (Law == ForceLaw::ViscousPlastic) {
@@ -115,7 +122,7 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
                 state = 1;
             }
         } else {
-            delta = reach - d;
+            delta = g.reach - n.d;
             spring = kn * delta;
             fn = spring - cn * un;
             if (fn <= 0.0) {
@@ -133,7 +140,7 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
         double f = 0.0, f_trial = 0.0;
         if constexpr (Friction) {
             // eq. (6): incremental spring on the tangential relative velocity at the contact
-            const double ut = ((ux * tx + uy * ty) - w[i] * r[i]) - w[j] * r[j];
+            const double ut = along_tangent(n, u, w[i] * r[i], w[j] * r[j]);
             f = ftang[k] - ks_dt * ut;
             f_trial = f;
             const double cap = mu * fn;  // eq. (7): Coulomb
@@ -151,12 +158,12 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
         f4[4 * i + 1] -= fyk;
 
         // eq. (8): both disks together contribute (r_i + r_j) n_a F_b, F the force on j
-        const double rfn = reach * fn;
+        const double rfn = g.reach * fn;
         sums.sn_xx[lane] += rfn * nx * nx;
         sums.sn_xy[lane] += rfn * nx * ny;
         sums.sn_yy[lane] += rfn * ny * ny;
         if constexpr (Friction) {
-            const double rft = reach * f;
+            const double rft = g.reach * f;
             sums.st_xx[lane] += rft * nx * tx;
             sums.st_xy[lane] += rft * nx * ty;
             sums.st_yx[lane] += rft * ny * tx;
@@ -166,16 +173,17 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
             EnergySums& e = *a.energy;
             e.spring[lane] += spring * delta;
             e.dashpot[lane] += (spring - fn) * un;
-            e.virial_x[lane] += fxk * dx;
-            e.virial_y[lane] += fyk * dy;
+            e.virial_x[lane] += fxk * b.x;
+            e.virial_y[lane] += fyk * b.y;
             if constexpr (Friction) {
                 e.tangent2[lane] += f * f;
                 e.slip[lane] += f * (f_trial - f);
             }
         }
         if constexpr (Record) {
-            const double q = r[i] - 0.5 * (reach - d);
-            record->push_back({i, j, x[i] + q * nx, y[i] + q * ny, nx, ny, fn, f});
+            const ScalarPlane point =
+                contact_point<ScalarLane>(x[i], y[i], r[i], g.reach, n.d, nx, ny);
+            record->push_back({i, j, point.x, point.y, nx, ny, fn, f});
         }
     }
     return true;

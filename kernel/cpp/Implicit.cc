@@ -55,21 +55,17 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m, Pa
     std::size_t nc = 0;
     for (std::int64_t k = 0; k < n_pairs; ++k) {
         const std::int32_t i = pi[k], j = pj[k];
-        const double dx = (x[j] - x[i]) + shx[k] * lx;
-        const double dy = (y[j] - y[i]) + shy[k] * ly;
-        const double reach = r[i] + r[j];
-        const double d2 = dx * dx + dy * dy;
-        if (d2 >= reach * reach) {  // open: the contact history is dropped
+        const ScalarPlane b = branch<ScalarLane>(x[i], y[i], x[j], y[j], shx[k], shy[k], lx, ly);
+        const ScalarReach g = reach<ScalarLane>(b, r[i], r[j]);
+        if (g.d2 >= g.reach * g.reach) {  // open: the contact history is dropped
             ftang[k] = 0.0;
             fstate[k] = 0;
             fn[k] = 0.0;
             continue;
         }
-        if (d2 == 0.0) return false;
-        const double d = std::sqrt(d2);
-        const double inv_d = 1.0 / d;
-        const double nx = dx * inv_d, ny = dy * inv_d;
-        const double gx = ex * dx, gy = ey * dy;
+        if (g.d2 == 0.0) return false;
+        const ScalarNormal n = normal<ScalarLane>(b, g.d2);
+        const double nx = n.nx, ny = n.ny;
         const double ak = kv * (dt_m[i] + dt_m[j]);  // kv dt (1/m_i + 1/m_j)
         const double f = std::min(pstar, std::max(0.0, fn[k]));
         Contact& c = cw[nc];
@@ -77,16 +73,16 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m, Pa
         c.j = j;
         c.nx = nx;
         c.ny = ny;
-        c.s = gx * nx + gy * ny;
+        c.s = along_normal(n, ScalarPlane{ex * b.x, ey * b.y});
         c.A = ak / (1.0 + ak);
         c.B = kv / (1.0 + ak);
         c.fn = f;
         double ft = 0.0;
         if constexpr (Friction) {
             // eq. (3), (6): tangential relative velocity at the contact, at v^{n-1/2}
-            const double ux = (a.vx[j] - a.vx[i]) - gx;
-            const double uy = (a.vy[j] - a.vy[i]) - gy;
-            const double ut = ((ux * -ny + uy * nx) - w[i] * r[i]) - w[j] * r[j];
+            const ScalarPlane u =
+                relative_velocity<ScalarLane>(a.vx[i], a.vy[i], a.vx[j], a.vy[j], ex, ey, b);
+            const double ut = along_tangent(n, u, w[i] * r[i], w[j] * r[j]);
             const double trial = ftang[k] - ks_dt * ut;
             ft_trial[nc] = trial;
             ft = std::min(mu * f, std::max(-mu * f, trial));  // eq. (7), lagged
@@ -98,7 +94,7 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m, Pa
         vx[i] -= dt_m[i] * fx;
         vy[i] -= dt_m[i] * fy;
         pair[nc] = k;
-        dist[nc] = d;
+        dist[nc] = n.d;
         ++nc;
     }
 
@@ -213,8 +209,9 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m, Pa
             st_yy[lane] += rft * ny * ty;
         }
         if (record) {
-            const double q = r[i] - 0.5 * (reach - dist[m]);
-            record->push_back({i, j, x[i] + q * nx, y[i] + q * ny, nx, ny, f_n, f});
+            const ScalarPlane point =
+                contact_point<ScalarLane>(x[i], y[i], r[i], reach, dist[m], nx, ny);
+            record->push_back({i, j, point.x, point.y, nx, ny, f_n, f});
         }
     }
     for (int l = 0; l < 8; ++l) {

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "Contacts.h"
+
 namespace floedem {
 
 namespace {
@@ -36,25 +38,24 @@ OverlapCensus overlap_census(const State& s, const Params& p, double ex, double 
     const std::size_t np = s.n_pairs();
     for (std::size_t k = 0; k < np; ++k) {
         const std::int32_t i = s.pair_i[k], j = s.pair_j[k];
-        // separation, normal and relative velocity exactly as in the pair loop (Contacts.h,
-        // eq. 3), so that the force is the one the next step computes
-        const double dx = (s.x[j] - s.x[i]) + s.shift_x[k] * s.lx;
-        const double dy = (s.y[j] - s.y[i]) + s.shift_y[k] * s.ly;
-        const double reach = s.radius[i] + s.radius[j];
-        const double d2 = dx * dx + dy * dy;
-        if (d2 >= reach * reach) continue;
-        const double d = std::sqrt(d2);
+        // the geometry of the pair loop (ContactGeometry.h, eq. 3), so that the force is the
+        // one the next step computes
+        const ScalarPlane b = branch<ScalarLane>(s.x[i], s.y[i], s.x[j], s.y[j], s.shift_x[k],
+                                                 s.shift_y[k], s.lx, s.ly);
+        const ScalarReach g = reach<ScalarLane>(b, s.radius[i], s.radius[j]);
+        if (g.d2 >= g.reach * g.reach) continue;
+        // coincident centres (d2 = 0) give no normal (NaN), unused: the next step fails anyway
+        const ScalarNormal n = normal<ScalarLane>(b, g.d2);
         ++c.overlaps;
-        c.overlap_sum += reach - d;
-        c.lens_sum += lens_area(s.radius[i], s.radius[j], d);
-        if (d2 == 0.0) continue;  // coincident centres: no normal; the next step fails anyway
-        const double inv_d = 1.0 / d;
-        const double nx = dx * inv_d, ny = dy * inv_d;
-        const double ux = (s.vx[j] - s.vx[i]) - ex * dx;
-        const double uy = (s.vy[j] - s.vy[i]) - ey * dy;
-        const double un = ux * nx + uy * ny;  // separating speed (> 0 opens)
-        const double fn = (p.law == ForceLaw::ViscousPlastic) ? -p.kv * un
-                                                               : p.kn * (reach - d) - p.cn * un;
+        c.overlap_sum += g.reach - n.d;
+        c.lens_sum += lens_area(s.radius[i], s.radius[j], n.d);
+        if (g.d2 == 0.0) continue;
+        const ScalarPlane u =
+            relative_velocity<ScalarLane>(s.vx[i], s.vy[i], s.vx[j], s.vy[j], ex, ey, b);
+        const double un = along_normal(n, u);  // separating speed (> 0 opens)
+        const double fn = (p.law == ForceLaw::ViscousPlastic)
+                              ? -p.kv * un
+                              : p.kn * (g.reach - n.d) - p.cn * un;
         c.unloaded += (fn <= 0.0);
     }
     return c;

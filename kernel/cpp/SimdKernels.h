@@ -1,6 +1,7 @@
 // The SIMD paths' arithmetic, written once for any vector width: the pair loop of Contacts.h
-// (eq. 3-8) and the disk update of Integrator.cc (eq. 1-2), T::W pairs (disks) a vector, with
-// the same IEEE operations in the same order on every lane as the scalar reference (no fused
+// (eq. 3-8; its contact geometry is the scalar paths' own, ContactGeometry.h, over T) and the
+// disk update of Integrator.cc (eq. 1-2), T::W pairs (disks) a vector, with the same IEEE
+// operations in the same order on every lane as the scalar reference (no fused
 // multiply-add: the build has -ffp-contract=off), so the same bits. A block of eight pairs
 // (disks) is 8 / T::W vectors, each with partial sums of its own, so that every sum keeps the
 // k mod 8 order of Paths.h.
@@ -32,6 +33,7 @@
 #include <cstdint>
 #include <immintrin.h>
 
+#include "ContactGeometry.h"
 #include "Paths.h"
 
 #define FLOEDEM_SIMD_INLINE __attribute__((always_inline)) inline
@@ -124,18 +126,18 @@ FLOEDEM_SIMD_INLINE void geometry(const PairArgs& a, const PairConsts<T>& p,
     const V xi = T::gather(a.x, vi), xj = T::gather(a.x, vj);
     const V yi = T::gather(a.y, vi), yj = T::gather(a.y, vj);
     const V sx = T::to_double(index<T>(a.shx + k)), sy = T::to_double(index<T>(a.shy + k));
-    const V dx = (xj - xi) + sx * p.lx;
-    const V dy = (yj - yi) + sy * p.ly;
-    store<T>(c.dx + q, dx);
-    store<T>(c.dy + q, dy);
+    const Plane<T> b = branch<T>(xi, yi, xj, yj, sx, sy, p.lx, p.ly);
+    store<T>(c.dx + q, b.x);
+    store<T>(c.dy + q, b.y);
     const V ri = T::gather(a.r, vi), rj = T::gather(a.r, vj);
     store<T>(c.ri + q, ri);
     store<T>(c.rj + q, rj);
     // eq. (3): relative velocity of j with respect to i, with the deformation of space
     const V vxi = T::gather(a.vx, vi), vxj = T::gather(a.vx, vj);
     const V vyi = T::gather(a.vy, vi), vyj = T::gather(a.vy, vj);
-    store<T>(c.ux + q, (vxj - vxi) - p.ex * dx);
-    store<T>(c.uy + q, (vyj - vyi) - p.ey * dy);
+    const Plane<T> u = relative_velocity<T>(vxi, vyi, vxj, vyj, p.ex, p.ey, b);
+    store<T>(c.ux + q, u.x);
+    store<T>(c.uy + q, u.y);
     if constexpr (Friction) {
         const V wi = T::gather(a.w, vi), wj = T::gather(a.w, vj);
         store<T>(c.wri + q, wi * ri);
@@ -150,22 +152,19 @@ FLOEDEM_SIMD_INLINE void geometry(const PairArgs& a, const PairConsts<T>& p,
 template <class T, int Law, bool Friction>
 FLOEDEM_SIMD_INLINE bool force_law(const PairArgs& a, const PairConsts<T>& p,
                                    std::int64_t k, std::int64_t q, PairChunk& c,
-                                   StressAcc<T>& acc, EnergyAcc<T>& en, Counts& n) {
+                                   StressAcc<T>& acc, EnergyAcc<T>& en, Counts& count) {
     using V = typename T::V;
     using M = typename T::M;
     const V zero = V{};
-    const V dx = load<T>(c.dx + q), dy = load<T>(c.dy + q);
+    const Plane<T> b{load<T>(c.dx + q), load<T>(c.dy + q)};
     const V ri = load<T>(c.ri + q), rj = load<T>(c.rj + q);
-    const V reach = ri + rj;
-    const V d2 = dx * dx + dy * dy;
-    const M closed = T::not_ge(d2, reach * reach);  // as the scalar test (true for NaN)
-    if (T::any(T::eq_within(closed, d2, zero))) return false;  // coincident centres
-    const V d = T::sqrt(d2);
-    const V inv_d = T::set1(1.0) / d;
-    const V nx = dx * inv_d, ny = dy * inv_d;
-    const V tx = -ny, ty = nx;
-    const V ux = load<T>(c.ux + q), uy = load<T>(c.uy + q);
-    const V un = ux * nx + uy * ny;
+    const Reach<T> g = reach<T>(b, ri, rj);
+    const M closed = T::not_ge(g.d2, g.reach * g.reach);  // as the scalar test (true for NaN)
+    if (T::any(T::eq_within(closed, g.d2, zero))) return false;  // coincident centres
+    const Normal<T> n = normal<T>(b, g.d2);
+    const V nx = n.nx, ny = n.ny, tx = n.tx, ty = n.ty;
+    const Plane<T> u{load<T>(c.ux + q), load<T>(c.uy + q)};
+    const V un = along_normal(n, u);
     V fn, delta = zero, spring = zero;
     M z, cap{};  // cap: the plastic limit (eq. 5), viscous-plastic only
     if constexpr (Law == 0) {  // eq. (4), (5)
@@ -175,18 +174,18 @@ FLOEDEM_SIMD_INLINE bool force_law(const PairArgs& a, const PairConsts<T>& p,
         fn = T::select(z, fn, zero);
         fn = T::select(cap, fn, p.pstar);
     } else {
-        delta = reach - d;
+        delta = g.reach - n.d;
         spring = p.kn * delta;
         fn = spring - p.cn * un;
         z = T::le(fn, zero);
         fn = T::select(z, fn, zero);
     }
     fn = T::keep(closed, fn);  // open: no force
-    T::template states<Law == 0>(a.fstate + k, closed, z, cap, n);
+    T::template states<Law == 0>(a.fstate + k, closed, z, cap, count);
 
     V f = zero, f_trial = zero, ti = zero, tj = zero;
     if constexpr (Friction) {  // eq. (6), (7)
-        const V ut = ((ux * tx + uy * ty) - load<T>(c.wri + q)) - load<T>(c.wrj + q);
+        const V ut = along_tangent(n, u, load<T>(c.wri + q), load<T>(c.wrj + q));
         f = loadu<T>(a.ft + k) - p.ks_dt * ut;
         f_trial = f;
         const V cap_f = p.mu * fn;
@@ -205,12 +204,12 @@ FLOEDEM_SIMD_INLINE bool force_law(const PairArgs& a, const PairConsts<T>& p,
     T::rows(c.rowi + 4 * q, -fx, -fy, ti);
 
     // eq. (8); an open pair adds zeros, which leaves the sums' bits unchanged
-    const V rfn = reach * fn;
+    const V rfn = g.reach * fn;
     acc.sn_xx = acc.sn_xx + (rfn * nx) * nx;
     acc.sn_xy = acc.sn_xy + (rfn * nx) * ny;
     acc.sn_yy = acc.sn_yy + (rfn * ny) * ny;
     if constexpr (Friction) {
-        const V rft = reach * f;
+        const V rft = g.reach * f;
         acc.st_xx = acc.st_xx + (rft * nx) * tx;
         acc.st_xy = acc.st_xy + (rft * nx) * ty;
         acc.st_yx = acc.st_yx + (rft * ny) * tx;
@@ -219,8 +218,8 @@ FLOEDEM_SIMD_INLINE bool force_law(const PairArgs& a, const PairConsts<T>& p,
     if constexpr (Law == 1) {  // the energy balance; an open pair adds zeros (as above)
         en.spring = en.spring + T::keep(closed, spring * delta);
         en.dashpot = en.dashpot + T::keep(closed, (spring - fn) * un);
-        en.virial_x = en.virial_x + fx * dx;
-        en.virial_y = en.virial_y + fy * dy;
+        en.virial_x = en.virial_x + fx * b.x;
+        en.virial_y = en.virial_y + fy * b.y;
         if constexpr (Friction) {
             en.tangent2 = en.tangent2 + f * f;
             en.slip = en.slip + T::keep(closed, f * (f_trial - f));
