@@ -581,13 +581,10 @@ def test_a_boolean_attribute_is_written_as_an_integer(tmp_path, small_stages):
     """netCDF has no boolean: a parameter record's flag (Experiment.step_check, which the
     sensitivity study stores with every field of its Experiment) is written as 0 or 1, not a
     TypeError that loses the variant's runs."""
-    import dataclasses
-
     from floedem.runs.experiment import Experiment
 
     ds = xr.Dataset({"x": ("i", np.arange(3.0))},
-                    attrs={**dataclasses.asdict(Experiment()), "flag": np.bool_(False)})
-    del ds.attrs["snapshot_times"]
+                    attrs={**Experiment().attributes(), "flag": np.bool_(False)})
     back = io.open_dataset(io.write_atomic(ds, tmp_path / "b.nc"))
     assert back.attrs["step_check"] == 1 and back.attrs["flag"] == 0
     assert type(back.attrs["step_check"]) is not bool

@@ -55,6 +55,13 @@ class Experiment:
         if not isinstance(self.solver, SolverSettings):  # a mapping of its fields
             object.__setattr__(self, "solver", SolverSettings.of(self.solver))
 
+    def attributes(self) -> dict:
+        """The fields as netCDF attributes: the solver's as ``solver_<field>``, without the
+        snapshot times (a file's snapshots carry their own)."""
+        a = dataclasses.asdict(self)
+        del a["snapshot_times"], a["solver"]
+        return {**a, **self.solver.flat()}
+
     def validate(self) -> None:
         if not isinstance(self.step_check, (bool, np.bool_)):
             raise ValueError(f"step_check must be True or False, got {self.step_check!r}")
@@ -124,10 +131,7 @@ def run_experiment_state(sample: io.Sample, exp: Experiment,
     data = {name: xr.Variable(dims, iv[name], {"units": u, "long_name": ln})
             for name, (dims, u, ln) in names.items()}
     ds = xr.Dataset(data, coords={"i": ["x", "y"], "j": ["x", "y"], "axis": ["x", "y"]})
-    a = dataclasses.asdict(exp)
-    a.pop("snapshot_times")
-    a.pop("solver")
-    a.update(exp.solver.flat())
+    a = exp.attributes()
     a.update(
         ratio=exp.e_v / exp.e_c, strain_rate_x=exp.strain_rate[0], strain_rate_y=exp.strain_rate[1],
         seed=int(sample.attrs["seed"]), n_disks=int(sample.attrs["n_disks"]),

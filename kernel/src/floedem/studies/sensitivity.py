@@ -250,8 +250,8 @@ def run_variant(samples_by_seed: Mapping[int, io.Sample], exp: Experiment,
     if times:
         out = out.merge(_snapshot_stresses(runs, seeds, orientations, times))
     out = out.merge(run_records([runs[s, o] for s in seeds for o in orientations]))
-    out.attrs.update({k: v for k, v in dataclasses.asdict(exp).items()
-                      if k not in ("snapshot_times", "orientation", "set", "size")})
+    out.attrs.update({k: v for k, v in exp.attributes().items()
+                      if k not in ("orientation", "set", "size")})
     out.attrs.update(inertia_factor=float(inertia_factor), n_disks=int(first.attrs["n_disks"]),
                      sample_mu=float(first.attrs["sample_mu"]),
                      snapshots_per_interval=int(snapshots_per_interval))
