@@ -24,54 +24,15 @@ import xarray as xr
 
 # Chatter statistic of one experiment above which its results are not trusted: the largest
 # chatter_fraction (normal-force flips 0 <-> P* per contact and step) of the averaging
-# intervals after the first (the intervals of the yield-curve point).
-#
-# How it was set: from the run-time-against-error study (config/config.yaml convergence:
-# N = 1000, 2000, 4000, mu = 0.5, kv = 25, 100, 2000, isotropic, uniaxial and pure shear,
-# safety factors 0.02 ... 2 with bisections; results/tables/runtime_vs_error.csv). Up to a
-# safety factor of 0.3 the chatter stays at start-up noise (mostly 1e-8 ... 3e-5, at most
-# 3e-4); past the onset of the instability (0.35 ... 0.5 by kv and ratio) it rises through
-# 1e-4 ... 1e-3 to 0.4. Runs whose stress error above 1% came from the time step had a
-# chatter of at least about 4e-4 (kv = 2000, pure shear, safety factor 0.4); the threshold
-# sits just under that, and flags all of them.
-#
-# Not flagged, and no chatter statistic could: differences of a single experiment at the level
-# of its sensitivity floor (floedem.studies.convergence; at kv = 100 in pure shear
-# neighbouring safety factors of 0.2 ... 0.3 differ by 0.1 ... 1% without any chatter). Nor
-# can a threshold leave every run under 0.5% stress error unflagged: how much a chattering
-# contact moves the stresses depends on kv and the strain-rate ratio (at kv = 100 in isotropic
-# convergence the stresses stay within 0.4% at a safety factor of 2 and a chatter of 0.2,
-# while at kv = 2000 in pure shear a chatter of 5e-4 costs 1.5%). The runs flagged under 0.5%
-# stress error are all past the onset, with the failing fraction (docs/model.md, section 4;
-# reported per interval) off by 2% to 80% (nearly all by more than 3%): flagging them is
-# right. ``rule stability`` re-checks the threshold against every new study
-# (results/tables/stability.csv, columns chatter_*).
-#
-# With the errors of the mean stress and of sigma1' relative to the mean stress, and the
-# divergent ratio e_v / e_c = -2.5 in the study, this threshold misses 2 of the 69 runs past 1%
-# error and flags 29 of the 111 under 0.5% (results/tables/flag_quality.csv). The experiments'
-# flag (``flagged``) is now the half-step check (floedem.step_check), which misses none and
-# flags 13; ``chatter_flagged`` stays as the sign that the failing fraction is wrong.
+# intervals after the first. Set from the run-time-against-error study: docs/choices.md
+# ("How the flags' thresholds were set"); what it catches: docs/results.md (flag_quality.csv).
 CHATTER_THRESHOLD: float = 3.0e-4
 
 
 # Slip reversals of one implicit experiment above which its step is past the implicit
 # scheme's limit: the largest slip_reversal_fraction (tangential forces that jumped from one
 # Coulomb cap to the opposite one, per contact and step) of the intervals after the first.
-#
-# The implicit scheme is stable in the normal direction whatever the step; its explicit
-# tangential spring is not, and past its limit the Coulomb cap hides the failure (the
-# spring's period-2 mode grows until the cap holds it, then flips the force between +mu F_n
-# and -mu F_n each step). How it was set (one N = 1000 sample, mu = 0.5, isotropic
-# convergence and pure shear, solver tolerance 1e-3 P*; kv = 2000 for 0.03 s and kv = 100 for
-# 0.1 s): the sample's all-sticking contact network has its tangential limit at 0.656 times
-# implicit_time_step (largest eigenvalue of J_t M^-1 J_t^T); at safety factors 0.5 and 0.6
-# the statistic stays at 2e-6 ... 3e-4 (real slip reversals, most in shear), from 0.7 it
-# grows: 6e-5 ... 7e-4 at 0.7, 6e-4 ... 2.3e-2 at 0.8, 2e-2 ... 0.21 at 1.0 (where the stress
-# error reaches 1% of the mean stress and the failing fraction is off by 5%). The threshold
-# flags every run from 0.8 on (there the failing fraction is off by 3% at kv = 100 in
-# isotropic convergence) but kv = 100 in pure shear at 0.8 (6e-4, failing fraction off by
-# 0.9%).
+# How it was set: docs/choices.md ("How the flags' thresholds were set").
 SLIP_THRESHOLD: float = 1.0e-3
 
 

@@ -36,74 +36,18 @@ import numpy as np
 from .stress_error import relative_to, stress_differences
 from .kernel import InstabilityError, Phase, State, run_phase
 
-# Length of the check's window, as a fraction of the experiment's averaging interval.
-#
-# How it was chosen: the run-time-against-error study (config/config.yaml convergence:, 212
-# settings judged: N = 1000, 2000, 4000, mu = 0.5, kv = 25, 100, 2000, isotropic, uniaxial,
-# pure shear and divergence at e_v / e_c = -2.5, safety factors 0.02 ... 2 with bisections)
-# ran the check at windows of 1, 0.5, 0.2 and 0.1 of an interval on every run
-# (results/tables/flag_quality.csv). At safety factors up to 0.2 a window of 0.2 changes the
-# stresses by 1.2e-6 (median; at most 1.8e-5), a whole interval by 2.4e-6 (at most 2.6e-4:
-# the chaos grows); past the accuracy limit they change by 1e-2 ... 0.1 (10% to 90% of the
-# runs), within a factor of about 2 of the run's error against the converged reference. With
-# no run past 1% error missed (``above_stable_limit`` included), the windows 0.2 and 0.5
-# flag 10 of the 111 runs under 0.5% error, 1 flags 11 and 0.1 flags 13; 0.2 costs 3 x 0.2 /
-# 5 = 12% of the steps of a five-interval experiment (kv = 25 and 100) and 4% of a
-# fifteen-interval one (kv = 2000).
+# Length of the check's window, as a fraction of the experiment's averaging interval; chosen
+# from the run-time-against-error study: docs/choices.md ("How the flags' thresholds were set").
 STEP_CHECK_WINDOW: float = 0.2
 
 # step_check_change above which an experiment is flagged (``step_check_flagged``), where it
-# also chatters (:data:`STEP_CHECK_CHATTER`).
-#
-# How it was set: from the same study. Of the runs past 1% error, those at a safety factor
-# up to 1 (above it ``above_stable_limit`` flags them) changed by at least 7.0e-3 (kv = 100,
-# pure shear, safety factor 0.381, 1.3% error); the threshold sits under that with a margin.
-# An error from the time step builds up over the run, and far past the limit the end state
-# can be insensitive to the step: at kv = 2000 in isotropic convergence and safety factors of
-# 1.5 and 2 the change is 3e-3 and 2e-4 at errors of 1.7% and 1.5%; there
-# ``above_stable_limit`` is the flag. No threshold separates every run under 0.5% error: the
-# errors carry the chaos of a dense packing (at kv = 100 in pure shear, runs at safety
-# factors 0.05 ... 0.2 differ from the reference by 0.3% with changes of 1e-5), and past the
-# onset they cancel by coincidence at some settings (kv = 25, pure shear, safety factor 1: a
-# change of 1.4% at an error of 0.14%). With this threshold the study's flag
-# (``step_check_flagged`` or ``above_stable_limit``) misses none of the 69 runs past 1% and
-# flags 13 of the 111 under 0.5%, each with a failing fraction off by 4% or more (the chatter
-# flag misses 2 and flags 29). Measured by ``snakemake -j2 benchmarks``:
-# results/tables/flag_quality.csv and results/tables/stability.csv (columns flag_*).
+# also chatters (:data:`STEP_CHECK_CHATTER`); set from the same study (docs/choices.md; its
+# misses and false flags: docs/results.md, from results/tables/flag_quality.csv).
 STEP_CHECK_THRESHOLD: float = 5.0e-3
 
-# The chatter statistic (floedem.checks.chatter_statistic) above which a change counts:
-# a step past its limit makes contacts flip between 0 and P*. How it was set: every run of
-# the study past 1% error at a safety factor up to 1 chatters at 1.4e-4 or more, so the
-# condition changes none of the counts above; it keeps the flag off the programme's own runs
-# at the defaults whose end state changes without chatter. In divergence at e_v = -0.05 ...
-# -0.1 (kv = 2000, safety factor 0.3, N = 1000, seeds 2 and 3) three of the 66 kv = 2000 runs
-# change by 0.6 ... 2% of their mean stress at chatter 7.2e-5 or less, with errors of their
-# yield-curve points of 0.2 ... 0.6% against a run at 0.05; two of the quick programme's
-# (N = 200) change by just over 5e-3 without chatter. The price, measured at e_v / e_c = -5
-# (left out of the study: the sample loses nearly all its stress, to 0.1% and 0.06% of pure
-# shear's at kv = 25 and 100, 5% at kv = 2000): at kv = 2000 and a safety factor of 0.4 a
-# change of 1.1 at chatter 1.2e-5 and an error of 4.6% is not flagged; at 0.3 (error 1.3%)
-# the end state carries no stress and no check sees anything.
-#
-# The implicit scheme has no chatter condition (step_flag_value): its normal force is stable
-# at any step, and at its steps (25 us) a contact can open and close in one step, so chatter
-# is no sign of its limit. How its rule was chosen: the study's implicit cases (config
-# convergence.implicit: kv = 25, 100, 2000, the four ratios, safety factors 0.2 ... 1.5 of
-# floedem.implicit_time_step, 3 and 5 sweeps at omega 1 and up to 200 at omega 1.4; 216 runs,
-# 32 past 1% error, 153 under 0.5%, against the explicit references). The change alone
-# (with above_stable_limit) misses 2 and flags 5 (3.3%); the explicit rule, with the
-# chatter condition, misses 20 (20 of the 26 runs past 1% at kv = 25 and 100 chatter under
-# 1e-4); slip reversals (floedem.checks.SLIP_THRESHOLD) miss the same 2 and flag
-# 32 (21%), since runs at 0.7 and 1 reverse slip at 1e-3 ... 3e-2 with errors under 0.5%; the
-# change or the slip reversals flag the same 32. Up to a safety factor of 0.7 the quiet runs
-# change by at most 4.4e-3 (kv = 2000, divergence, 3 sweeps, 0.2). The 5 false flags are
-# at 1 and 1.5, where the slip reversals (0.15 to 0.23) and the failing fraction (off by 2 to
-# 18%) say the run is past the limit and the stress error is small by coincidence; the 2
-# misses are kv = 100 in divergence at 0.2 (errors 1.7% and 2.0%, changes 2e-6 and 3e-5),
-# the chaos of that case: the explicit run from positions scaled by 1 + 1e-6 differs from
-# its twin by 1.1%, no step indicator can see it. Measured by `snakemake -j2 benchmarks`:
-# results/tables/flag_quality.csv (scheme implicit).
+# The chatter statistic (floedem.checks.chatter_statistic) above which a change counts, for
+# the explicit scheme only (a step past its limit makes contacts flip between 0 and P*; the
+# implicit scheme flags on the change alone, step_flag_value): reasons in docs/choices.md.
 STEP_CHECK_CHATTER: float = 1.0e-4
 
 
