@@ -181,14 +181,14 @@ def test_page_shows_the_fixture_numbers(published):
     for text in ("4.11 / 5.98", "**7.00**", "8.44", "1.333", "0.0777", "1.78 +- 0.02",
                  "9.51 -> 7.17", "12.307", "| 0.12% |", "1.23e7", "**6.25**", "LIGGGHTS-PUBLIC 3.8.0",
                  "610515", "0.46 / 0.23", "0.375 (-1)", "5e-3: 0, 13 (12%)", "4.1e-4", "Test CPU",
-                 "3.06 (0.05)", "-0.21 (0.00)", "0.0399", "+1.43%"):
+                 "3.06 (0.05)", "-0.21 (0.00) **beyond 2 se**", "-3.0%", "0.0399", "+1.43%"):
         assert text in page, text
     # the paper's values come from floedem.paper, in the page and in the block
     for row in paper.TABLE1:
         assert f"{row.total:.2f}" in out["table1"]
     assert out["table1"] in page or out["table1"].strip() in page
     # the disagreements are stated from the numbers
-    assert "below the paper at every" in out["table1"]
+    assert "below the paper's at every" in out["table1"]
     assert "beyond" not in out["table1"] or "two standard errors" in out["table1"]
 
 

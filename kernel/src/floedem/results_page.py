@@ -155,7 +155,7 @@ def pct(x, digits: int = 1, sign: bool = False) -> str:
 def sci(x, digits: int = 2) -> str:
     """Scientific notation, ``1.23e+07`` -> ``1.23e7``."""
     if not _finite(x):
-        return "-"
+        return "inf" if x is not None and str(x) == "inf" else "-"
     mant, exp = f"{float(x):.{digits}e}".split("e")
     if "." in mant:
         mant = mant.rstrip("0").rstrip(".")
@@ -170,11 +170,16 @@ def joined(items: Iterable, last: str = "and") -> str:
     return f"{', '.join(items[:-1])} {last} {items[-1]}"
 
 
+def cell(text) -> str:
+    """Text for a Markdown table cell: ``|`` escaped, newlines as spaces."""
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
 def environment(templates: Path) -> jinja2.Environment:
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(templates)),
                              undefined=jinja2.StrictUndefined, keep_trailing_newline=True,
                              trim_blocks=True, lstrip_blocks=True, autoescape=False)
-    env.filters.update(fmt=fmt, pct=pct, sci=sci, joined=joined)
+    env.filters.update(fmt=fmt, pct=pct, sci=sci, joined=joined, cell=cell)
     return env
 
 
@@ -241,6 +246,8 @@ def table1_context(t1: pd.DataFrame) -> dict:
 
 def claims_context(claims: pd.DataFrame) -> dict:
     """The claims table, grouped by the paper's claim number, with the verdict counts."""
+    claims = claims.assign(detail=claims["detail"].fillna(""),
+                           paper_says=claims["paper_says"].fillna(""))
     groups = []
     for number, g in claims.groupby("number", sort=True):
         counts = g["verdict"].value_counts()
@@ -301,7 +308,10 @@ def sensitivity_context(sens: pd.DataFrame) -> dict:
     rows = sens[sens["variant"] != "default"].to_dict("records")
     for r in rows:
         r["beyond_2se"] = abs(r["delta_total"]) > 2 * r["delta_total_se"]
-    return dict(default=default, rows=rows, beyond=[r for r in rows if r["beyond_2se"]])
+        r["relative"] = r["delta_total"] / default["sigma1_dev_total"]
+    largest = sorted(rows, key=lambda r: -abs(r["relative"]))
+    return dict(default=default, rows=rows, beyond=[r for r in rows if r["beyond_2se"]],
+                largest=largest)
 
 
 def limit_context(claim: pd.DataFrame, fit: pd.DataFrame, checks: pd.DataFrame,
@@ -409,10 +419,18 @@ def runtime_context(rt: pd.DataFrame, stab: pd.DataFrame, fq: pd.DataFrame) -> d
         implicit.append(dict(kv=float(kv), max_sweeps=int(sweeps), relaxation=float(relax),
                              cells=cells))
     sf_im = sorted(set(im["safety_factor"].astype(float)))
+    sizes = []
+    other = rt[(rt["scheme"] == "explicit") & (rt["N"] != main_n) & (rt["neighbour_margin"] == margin)]
+    for (kv, n), g in other.groupby(["kv", "N"], sort=True):
+        sizes.append(dict(kv=float(kv), n=int(n), ratios=sorted(set(g["ratio"].astype(float))),
+                          cells={float(sf): float(at["rel_error"].max())
+                                 for sf, at in g.groupby("safety_factor")}))
+    sf_sizes = sorted({sf for r in sizes for sf in r["cells"]})
     sf_ex = sorted({c["sf"] for r in explicit for c in r["cells"]})
     fastest = fastest_within(rt, main_n, margin, ratios)
     return dict(main_n=main_n, margin=margin, ratios=ratios, explicit=explicit,
-                sf_explicit=sf_ex, implicit=implicit, sf_implicit=sf_im,
+                sf_explicit=sf_ex, implicit=implicit, sf_implicit=sf_im, sizes=sizes,
+                sf_sizes=sf_sizes,
                 n_explicit=int((rt["scheme"] == "explicit").sum()),
                 n_implicit=int((rt["scheme"] == "implicit").sum()),
                 stability=stab.sort_values("kv").to_dict("records"),
