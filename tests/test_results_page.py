@@ -1,6 +1,6 @@
 """docs/results.md and the README's Table 1 block (floedem.results_page, rule docs): rendered
 from a small hand-made tree of published files; a missing input names the command that makes
-it; the README block is replaced in place, idempotently."""
+it; the README block is replaced in place, idempotently; the committed page is current."""
 
 import json
 from pathlib import Path
@@ -244,3 +244,12 @@ def test_paper_table1_is_the_papers():
     assert paper.table1_row(paper.CALIBRATION_MU).total == 6.90
     with pytest.raises(KeyError):
         paper.table1_row(0.3)
+
+
+def test_the_committed_page_and_readme_block_are_current():
+    """docs/results.md and the README block are what `snakemake -j1 docs` renders from the
+    committed results/published/: run it after changing either."""
+    out = rp.render(ROOT / "results" / "published", TEMPLATES)
+    assert (ROOT / "docs" / "results.md").read_text() == out["results"]
+    readme = (ROOT / "README.md").read_text()
+    assert rp.replace_block(readme, out["table1"]) == readme
