@@ -12,6 +12,8 @@ rule docs:
         templates="docs/templates",
         page="docs/results.md",
         readme="README.md",
+    log:
+        "logs/docs.log",
     localrule: True
     script:
         "../scripts/results_page.py"

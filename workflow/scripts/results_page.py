@@ -5,8 +5,12 @@ from pathlib import Path
 from floedem.results_page import MissingInputError, build
 
 p = snakemake.params
-try:
-    changed = build(Path(p.published), Path(p.templates), Path(p.page), Path(p.readme))
-except MissingInputError as e:
-    sys.exit(f"rule docs: {e}")
-print("\n".join(f"wrote {c}" for c in changed) or "docs/results.md and README.md unchanged")
+with open(snakemake.log[0], "w") as log:
+    try:
+        changed = build(Path(p.published), Path(p.templates), Path(p.page), Path(p.readme))
+    except MissingInputError as e:
+        log.write(f"{e}\n")
+        sys.exit(f"rule docs: {e}")
+    message = "\n".join(f"wrote {c}" for c in changed) or f"{p.page} and {p.readme} unchanged"
+    log.write(message + "\n")
+    print(message)
