@@ -141,7 +141,7 @@ properties:
       significant_digits: {type: integer, minimum: 1, maximum: 6}
       tolerance: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
       enforce: {type: boolean}
-      sensitivity:  # preparation parameter -> the values to try (floedem.samples.Preparation)
+      sensitivity:  # preparation parameter -> the values to try (floedem.runs.samples.Preparation)
         type: object
         propertyNames:
           enum: [n_disks, mean_diameter, rho, ks, pstar, kv, fill_area_fraction, aspect_ratio,

@@ -25,7 +25,8 @@ SCHEMES: tuple = get_args(Scheme)
 
 # The elastic law's energy balance (kernel/cpp/Energy.h): the largest energy the disks may gain
 # beyond the work done on them in an interval, over the energy turned over; stable runs stay
-# far below it, past the stable step it rises to about 1 (docs/choices.md, the energy check).
+# far below it, past the stable step it rises to about 1 (docs/choices.md, energy-balance
+# detector; the stable runs' largest: docs/results.md).
 ENERGY_TOLERANCE = 0.2
 
 # Most steps one phase may take: far beyond any real run, it keeps the step counter inside
