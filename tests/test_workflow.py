@@ -8,9 +8,7 @@ import re
 import shutil
 import signal
 import subprocess
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -19,47 +17,11 @@ import xarray as xr
 import yaml
 from PIL import Image
 
-ROOT = Path(__file__).resolve().parents[1]
-SNAKEMAKE = [sys.executable, "-m", "snakemake"]
-QUICK = ["--configfile", "config/quick.yaml"]
+from workflow_runs import (QUICK, ROOT, SNAKEMAKE, copy_workflow, edited_config, planned_jobs,
+                           snakemake)
+
 SF5 = [*QUICK, "tests/configs/sf5.yaml"]
 SF5_ALLOWED = [*SF5, "tests/configs/allow_flagged.yaml"]
-
-
-def copy_workflow(dest: Path) -> Path:
-    dest.mkdir(parents=True, exist_ok=True)
-    for name in ("Snakefile", "workflow", "config", "tests/configs"):
-        src = ROOT / name
-        (dest / name).parent.mkdir(parents=True, exist_ok=True)
-        (shutil.copytree if src.is_dir() else shutil.copy)(src, dest / name)
-    return dest
-
-
-def edited_config(cwd, name, edit):
-    cfg = yaml.safe_load((cwd / "config/quick.yaml").read_text())
-    edit(cfg)
-    (cwd / "config" / name).write_text(yaml.safe_dump(cfg))
-    return ["--configfile", f"config/{name}"]
-
-
-def snakemake(cwd, *args, check=True):
-    r = subprocess.run([*SNAKEMAKE, *args], cwd=cwd, capture_output=True, text=True)
-    if check and r.returncode != 0:
-        raise AssertionError(f"snakemake {' '.join(args)} failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}")
-    return r
-
-
-def planned_jobs(cwd, *args) -> dict:
-    """Rule -> job count of a dry run."""
-    out = snakemake(cwd, "-n", *args).stdout
-    table = out[out.index("Job stats:"):]
-    counts = {}
-    for line in table.splitlines()[3:]:
-        m = re.match(r"^(\w+)\s+(\d+)$", line.strip())
-        if not m:
-            break
-        counts[m.group(1)] = int(m.group(2))
-    return counts
 
 
 # Derivation of the plans (config/config.yaml): samples needed are mu 0.1, 0.5, 1.0 at N = 1000

@@ -1,0 +1,177 @@
+"""The command line refuses what it cannot do before any work, in one line and not a
+traceback: an output over its input, a bad number, a damaged or incomplete sample, Ctrl-C,
+out of memory; and --set reads numbers as numbers."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from damaged_files import flip, rewrite
+from floedem.data import io
+
+
+# --- an output that resolves to an input is refused before any work ------------------------
+
+def _run_cli(capsys, *argv):
+    from floedem import cli
+
+    rc = cli.main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def _alias(kind, target, folder):
+    """Another path of the file ``target``: the same name, a detour, a symlink, a hard link."""
+    if kind == "same":
+        return target
+    if kind == "detour":
+        (folder / "sub").mkdir(exist_ok=True)
+        return folder / "sub" / ".." / target.name
+    link = folder / f"{kind}.nc"
+    (os.symlink if kind == "symlink" else os.link)(target, link)
+    return link
+
+
+ALIASES = ("same", "detour", "symlink", "hardlink")
+
+
+@pytest.mark.parametrize("alias", ALIASES)
+def test_experiment_output_over_its_sample_is_refused(tmp_path, small_stages, capsys, alias):
+    sample = io.write_sample(small_stages["relax"], tmp_path / "s.nc")
+    before = sample.read_bytes()
+    rc, out, err = _run_cli(capsys, "experiment", "--sample", sample, "--output",
+                            _alias(alias, sample, tmp_path), "--duration", "0.002",
+                            "--interval", "0.002")
+    assert rc != 0 and "--output" in err and "--sample" in err
+    assert len(err.strip().splitlines()) == 1 and "interval 1" not in out  # before any work
+    assert sample.read_bytes() == before
+
+
+@pytest.mark.parametrize("alias", ALIASES)
+@pytest.mark.parametrize("option", ["--input", "--config"])
+def test_prepare_output_over_an_input_is_refused(tmp_path, small_stages, capsys, alias, option):
+    sample = io.write_sample(small_stages["fill"], tmp_path / "fill.nc")
+    config = tmp_path / "c.yaml"
+    config.write_text("preparation: {n_disks: 100}\n")
+    target = sample if option == "--input" else config
+    before = target.read_bytes()
+    rc, out, err = _run_cli(capsys, "prepare", "compact", "--mu", "0.5", "--seed", "1",
+                            "--input", sample, "--config", config,
+                            "--output", _alias(alias, target, tmp_path))
+    assert rc != 0 and "--output" in err and option in err
+    assert len(err.strip().splitlines()) == 1 and out == ""
+    assert target.read_bytes() == before
+
+
+@pytest.mark.parametrize("option, value", [("--mu", "nan"), ("--mu", "-1"), ("--mu", "inf"),
+                                           ("--seed", "-1")])
+def test_prepare_refuses_a_bad_number_naming_it(tmp_path, capsys, option, value):
+    args = {"--mu": "0.5", "--seed": "1", option: value}
+    rc, out, err = _run_cli(capsys, "prepare", "fill", *[x for kv in args.items() for x in kv],
+                            "--set", "n_disks=20", "--output", tmp_path / "fill.nc")
+    assert rc != 0 and option in err and value in err
+    assert len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "fill.nc").exists()
+
+
+def test_the_cli_names_a_damaged_sample_in_one_line(tmp_path, small_stages, capsys):
+    path = io.write_sample(small_stages["relax"], tmp_path / "s.nc")
+    data = path.read_bytes()
+    x = small_stages["relax"].state.x.tobytes()
+    path.write_bytes(flip(data, data.find(x) + len(x) // 2, "xor 5a"))
+    rc, out, err = _run_cli(capsys, "experiment", "--sample", path, "--output", tmp_path / "o.nc")
+    assert rc == 1 and str(path) in err and "damaged" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o.nc").exists()
+
+
+# --- one line where a traceback used to be --------------------------------------------------
+
+MISSING = {
+    "no mass": dict(name="mass", drop=True),
+    "no v": dict(name="v", drop=True),
+    "no omega": dict(name="omega", drop=True),
+    "no seed": dict(name=None, attrs={"seed": None}),
+    "no mu": dict(name=None, attrs={"mu": None}),
+    "no n_disks": dict(name=None, attrs={"n_disks": None}),
+    "no stage": dict(name=None, attrs={"stage": None}),
+}
+
+
+@pytest.mark.parametrize("case", MISSING)
+def test_a_sample_missing_a_field_is_one_line_naming_it(tmp_path, small_stages, capsys, case):
+    change = MISSING[case]
+    path = rewrite(io.write_sample(small_stages["relax"], tmp_path / "s.nc"), **change)
+    rc, out, err = _run_cli(capsys, "experiment", "--sample", path, "--output", tmp_path / "o.nc")
+    field = case.split()[1]
+    assert rc == 1 and str(path) in err and f"'{field}'" in err, err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_ctrl_c_exits_130_with_one_line(tmp_path, small_stages):
+    import signal
+    import time
+
+    sample = io.write_sample(small_stages["relax"], tmp_path / "s.nc")
+    out = tmp_path / "run.nc"
+    p = subprocess.Popen([sys.executable, "-m", "floedem", "experiment", "--sample", str(sample),
+                          "--output", str(out), "--duration", "10", "--interval", "0.0005"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert "interval 1:" in p.stdout.readline()  # the kernel is running
+        p.send_signal(signal.SIGINT)
+        t0 = time.monotonic()
+        _, err = p.communicate(timeout=60)
+    finally:
+        p.kill()
+    assert p.returncode == 130 and time.monotonic() - t0 < 30
+    assert err.strip().splitlines() == ["floedem experiment: interrupted"], err
+    assert not out.exists() and [f.name for f in tmp_path.iterdir()] == ["s.nc"]
+
+
+def test_the_cli_reports_out_of_memory_in_one_line(tmp_path, small_stages, capsys, monkeypatch):
+    from floedem import _kernel
+
+    def bad_alloc(*args):
+        raise MemoryError("std::bad_alloc")
+
+    monkeypatch.setattr(_kernel, "run_phase", bad_alloc)
+    sample = io.write_sample(small_stages["relax"], tmp_path / "s.nc")
+    rc, out, err = _run_cli(capsys, "experiment", "--sample", sample, "--output", tmp_path / "o.nc")
+    assert rc == 1 and f"N = {small_stages['relax'].state.n}" in err and "out of memory" in err
+    assert len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("setting, key, value", [
+    ("safety_factor=1e6", "safety_factor", 1e6),
+    ("kn=2.5E+5", "kn", 2.5e5),
+    ("fill_speed=2e-2", "fill_speed", 0.02),
+    ("n_disks=2e1", "n_disks", 20),
+    ("n_disks=30", "n_disks", 30),
+    ("compaction_mu=null", "compaction_mu", None),
+    ("compaction_mu=1e-1", "compaction_mu", 0.1),
+])
+def test_set_reads_numbers_as_numbers(setting, key, value):
+    from floedem import cli
+
+    k, parsed = cli.parse_setting(setting)
+    assert k == key and parsed == value and type(parsed) is type(value)
+
+
+@pytest.mark.parametrize("setting", ["n_disks=2.5", "fill_speed=fast", "kn=", "nonsense=1",
+                                     "kn"])
+def test_set_refuses_what_is_not_a_value_of_the_parameter(setting):
+    from floedem import cli
+
+    with pytest.raises(ValueError, match="--set"):
+        cli.parse_setting(setting)
+
+
+def test_set_with_an_exponent_reaches_the_sample(tmp_path, capsys):
+    rc, out, err = _run_cli(capsys, "prepare", "fill", "--mu", "0.5", "--seed", "1", "--set",
+                            "n_disks=2e1", "--set", "fill_speed=2e-2", "--output",
+                            tmp_path / "fill.nc")
+    assert rc == 0, err
+    sample = io.read_sample(tmp_path / "fill.nc")
+    assert sample.state.n == 20 and sample.attrs["prep_fill_speed"] == 0.02
