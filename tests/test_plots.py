@@ -15,6 +15,7 @@ from floedem import plots
 from floedem.workflow.figures import FIGURES, made_by
 
 sys.path.insert(0, str(Path(__file__).parent))
+from synthetic_studies import synthetic_study  # noqa: E402
 from yield_data import PSTAR, ellipse_set, make_experiment  # noqa: E402
 
 
@@ -176,3 +177,16 @@ def test_save_writes_the_png_alone_unless_asked_for_the_pdf(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.png"]
     with Image.open(tmp_path / "a.png") as im:
         assert im.size == plots.pixel_size("flag_quality") and "Software" not in im.info
+
+
+def test_flag_quality_figure_is_drawn(tmp_path):
+    from PIL import Image
+
+    from floedem.plots.convergence import plot_flag_quality
+    from floedem.studies import flag_quality as fq
+
+    table = fq.flag_quality(synthetic_study())
+    png = plot_flag_quality(table, tmp_path / "flag_quality.png")
+    with Image.open(png) as im:
+        assert im.size == (3000, 1600)  # 15 x 8 in at 200 dpi
+    assert not list(tmp_path.glob(".*.part"))  # written atomically
