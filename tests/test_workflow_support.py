@@ -3,6 +3,7 @@ logging module raised inside a job reach its log file, not only Snakemake's stde
 
 import logging
 import warnings
+from pathlib import Path
 
 import pytest
 
@@ -65,5 +66,29 @@ def test_code_hash_of_a_package_covers_every_module_in_it(tmp_path, monkeypatch)
     assert code_hash("hashedpkg") == before and code_hash("hashedpkg.a") != before
     (pkg / "sub" / "b.py").write_text("# changed\n")  # a module of a subpackage
     assert code_hash("hashedpkg") != before
-    # a plain module hashes as it always did: its name and its source
-    assert code_hash("data.io") == code_hash("data.io")
+
+
+def test_code_hash_of_a_module_is_its_name_and_its_source(tmp_path, monkeypatch):
+    """A plain module hashes as it always did, its name and its source after the kernel hash:
+    the hash changes when that source changes and not when another module's does, and two
+    modules of the same source hash apart."""
+    import hashlib
+
+    import floedem
+    from floedem.core import KERNEL_HASH
+    from floedem.data import io
+    from floedem.workflow.support import code_hash
+
+    want = hashlib.sha256(KERNEL_HASH.encode() + b"data.io" + Path(io.__file__).read_bytes())
+    assert code_hash("data.io") == want.hexdigest()[:16]
+    pkg = tmp_path / "hashedmods"
+    pkg.mkdir()
+    for f in ("__init__.py", "a.py", "b.py", "c.py"):
+        (pkg / f).write_text("x = 1\n")
+    monkeypatch.setattr(floedem, "__path__", [*floedem.__path__, str(tmp_path)])
+    a = code_hash("hashedmods.a")
+    assert code_hash("hashedmods.c") != a  # the same source under another name
+    (pkg / "b.py").write_text("x = 2\n")  # another module of the package
+    assert code_hash("hashedmods.a") == a
+    (pkg / "a.py").write_text("x = 2\n")  # its own source
+    assert code_hash("hashedmods.a") != a
