@@ -1,8 +1,10 @@
-"""Shared fixtures: small prepared samples, made once per test session."""
+"""Shared fixtures: small prepared samples, and the quick programme's run, made once per test
+session."""
 
 import pytest
 
 from floedem.runs import samples
+from workflow_runs import QUICK, copy_run, copy_workflow, shared_run, snakemake
 
 
 SMALL = dict(n_disks=100)
@@ -21,3 +23,36 @@ def small_stages(small_prep):
     compact = samples.prepare_stage("compact", small_prep, 0.5, 1, fill)
     relax = samples.prepare_stage("relax", small_prep, 0.5, 1, compact)
     return dict(fill=fill, compact=compact, relax=relax)
+
+
+@pytest.fixture(scope="session")
+def quick_run(tmp_path_factory):
+    """The quick programme (config/quick.yaml), run once end to end in this session and shared
+    by every test that reads its products (tests/workflow_runs.py): read it, never write there;
+    a test that runs Snakemake on it takes a copy (quick_copy)."""
+    return shared_run(tmp_path_factory, "quick",
+                      lambda cwd: snakemake(copy_workflow(cwd), "-j2", *QUICK))
+
+
+@pytest.fixture
+def quick_copy(quick_run, tmp_path):
+    """A private copy of the quick run, file times kept: Snakemake finds it complete."""
+    return copy_run(quick_run, tmp_path / "quick")
+
+
+SHARED_RUNS = ("quick_run", "quick_copy", "sf5_run")
+
+
+def pytest_collection_modifyitems(items):
+    """The longest chain of shared runs starts first: one reader of the sf5 run (which needs
+    the quick run) leads, so that one worker makes both while the others run the tests that
+    need no programme; the other readers of the shared runs come last, when the runs are
+    made. The order is the same in every pytest-xdist worker, as xdist requires."""
+    def uses(item, names):
+        return any(name in getattr(item, "fixturenames", ()) for name in names)
+
+    lead = [next((i for i in items if uses(i, ("sf5_run",))), None)]
+    lead = [i for i in lead if i is not None]
+    readers = [i for i in items if uses(i, SHARED_RUNS) and i not in lead]
+    rest = [i for i in items if not uses(i, SHARED_RUNS)]
+    items[:] = lead + rest + readers

@@ -3,6 +3,8 @@ reruns of only what a change touches, recovery from a killed job, and flagged ru
 either default programme, and the quick programme with a kv = 2000 time step past its limit
 (tests/configs/sf5.yaml) stopped, or with the opt-in marked in every product."""
 
+import hashlib
+import json
 import os
 import re
 import shutil
@@ -17,8 +19,8 @@ import xarray as xr
 import yaml
 from PIL import Image
 
-from workflow_runs import (QUICK, ROOT, SNAKEMAKE, copy_workflow, edited_config, planned_jobs,
-                           snakemake)
+from workflow_runs import (QUICK, ROOT, SNAKEMAKE, copy_run, copy_workflow, edited_config,
+                           job_counts, planned_jobs, recorded, replayed, shared_run, snakemake)
 
 SF5 = [*QUICK, "tests/configs/sf5.yaml"]
 SF5_ALLOWED = [*SF5, "tests/configs/allow_flagged.yaml"]
@@ -40,10 +42,11 @@ QUICK_PLAN = dict(prepare_fill=2, prepare_compact=2, prepare_relax=4, run_sweep=
                   tables=1, claims=1, experiment_flags=1, all=1)
 
 
-def planned_files(cwd, *args) -> dict:
-    """Rule -> [(inputs, outputs)] of every job of a dry run (grouped jobs are indented)."""
+def planned_files(out: str) -> dict:
+    """Rule -> [(inputs, outputs)] of every job of a dry run's output (grouped jobs are
+    indented)."""
     jobs, rule = {}, None
-    for line in snakemake(cwd, "-n", *args).stdout.splitlines():
+    for line in out.splitlines():
         if m := re.match(r"^\s*(?:local)?(?:rule|checkpoint) (\w+):$", line):
             rule = m.group(1)
             jobs.setdefault(rule, []).append(([], []))
@@ -54,9 +57,22 @@ def planned_files(cwd, *args) -> dict:
     return jobs
 
 
-def test_every_mu_of_a_seed_relaxes_from_one_frictionless_compaction(tmp_path):
-    copy_workflow(tmp_path)
-    jobs = planned_files(tmp_path)
+@pytest.fixture(scope="module")
+def dry_run_of(tmp_path_factory):
+    """The output of ``snakemake -n ARGS`` on an untouched copy of the workflow, run once for
+    each ARGS in the session and shared by the tests that read the same plan."""
+    def plan(*args) -> str:
+        def make(cwd):
+            (copy_workflow(cwd) / "plan.txt").write_text(snakemake(cwd, "-n", *args).stdout)
+
+        name = "plan-" + hashlib.sha256(repr(args).encode()).hexdigest()[:12]
+        return (shared_run(tmp_path_factory, name, make) / "plan.txt").read_text()
+
+    return plan
+
+
+def test_every_mu_of_a_seed_relaxes_from_one_frictionless_compaction(dry_run_of):
+    jobs = planned_files(dry_run_of())
     relax = {out[0]: inp for inp, out in jobs["prepare_relax"]}
     for seed in (1, 2, 3):
         for mu in ("0.1", "0.5", "1"):
@@ -70,7 +86,7 @@ def test_every_mu_of_a_seed_relaxes_from_one_frictionless_compaction(tmp_path):
 def test_compacting_with_the_sample_friction_makes_one_compaction_per_mu(tmp_path):
     copy_workflow(tmp_path)
     args = edited_config(tmp_path, "own.yaml", lambda c: c["preparation"].update(compaction_mu=None))
-    jobs = planned_files(tmp_path, *args)
+    jobs = planned_files(snakemake(tmp_path, "-n", *args).stdout)
     assert len(jobs["prepare_fill"]) == 2 and len(jobs["prepare_compact"]) == 4
     relax = {out[0]: inp for inp, out in jobs["prepare_relax"]}
     assert relax["results/samples/relax/mu0.1_N200_seed1.nc"] == ["results/samples/compact/mu0.1_N200_seed1.nc"]
@@ -78,9 +94,8 @@ def test_compacting_with_the_sample_friction_makes_one_compaction_per_mu(tmp_pat
 
 
 @pytest.mark.parametrize("args, plan", [((), FULL_PLAN), (QUICK, QUICK_PLAN)])
-def test_dry_run_plans_the_programme(tmp_path, args, plan):
-    copy_workflow(tmp_path)
-    counts = planned_jobs(tmp_path, *args)
+def test_dry_run_plans_the_programme(dry_run_of, args, plan):
+    counts = job_counts(dry_run_of(*args))
     assert counts.pop("total") == sum(plan.values())
     assert counts == plan
 
@@ -94,12 +109,8 @@ def test_bad_config_is_refused_naming_the_key(tmp_path):
     assert r.returncode != 0 and "e_c" in r.stdout + r.stderr
 
 
-@pytest.fixture(scope="module")
-def quick_run(tmp_path_factory):
-    """The quick programme, run once end to end."""
-    cwd = copy_workflow(tmp_path_factory.mktemp("quick"))
-    snakemake(cwd, "-j2", *QUICK)
-    return cwd
+# quick_run (tests/conftest.py): the quick programme, run once end to end in the session and
+# only read; the tests that run Snakemake on it do so in a copy (quick_copy)
 
 
 def test_quick_programme_makes_every_product(quick_run):
@@ -167,34 +178,34 @@ def test_every_job_logs_its_wall_time(quick_run):
         assert "done: wall time" in log.read_text().splitlines()[-1], log
 
 
-def test_nothing_to_do_after_a_complete_run(quick_run):
-    assert "Nothing to be done" in snakemake(quick_run, "-n", *QUICK).stdout
+def test_nothing_to_do_after_a_complete_run(quick_copy):
+    assert "Nothing to be done" in snakemake(quick_copy, "-n", *QUICK).stdout
 
 
-def test_a_changed_parameter_reruns_only_what_it_touches(quick_run):
-    args = edited_config(quick_run, "edit1.yaml", lambda c: c["figure1"].update(time=0.03))
-    assert planned_jobs(quick_run, *args) == dict(run_snapshot=1, fig1=1, experiment_flags=1,
-                                                  all=1, total=4)
+def test_a_changed_parameter_reruns_only_what_it_touches(quick_copy):
+    args = edited_config(quick_copy, "edit1.yaml", lambda c: c["figure1"].update(time=0.03))
+    assert planned_jobs(quick_copy, *args) == dict(run_snapshot=1, fig1=1, experiment_flags=1,
+                                                   all=1, total=4)
 
-    args = edited_config(quick_run, "edit4.yaml", lambda c: c["claims"].update(size=0.1))
-    assert planned_jobs(quick_run, *args) == dict(claims=1, all=1, total=2)
+    args = edited_config(quick_copy, "edit4.yaml", lambda c: c["claims"].update(size=0.1))
+    assert planned_jobs(quick_copy, *args) == dict(claims=1, all=1, total=2)
 
-    args = edited_config(quick_run, "edit2.yaml",
+    args = edited_config(quick_copy, "edit2.yaml",
                          lambda c: c["preparation"].update(rest_speed=2e-5))
-    counts = planned_jobs(quick_run, *args)
+    counts = planned_jobs(quick_copy, *args)
     assert "prepare_fill" not in counts and "prepare_compact" not in counts
     assert counts["prepare_relax"] == 4
 
-    args = edited_config(quick_run, "edit4.yaml",
+    args = edited_config(quick_copy, "edit4.yaml",
                          lambda c: c["preparation"].update(stop_pressure=0.05))
-    counts = planned_jobs(quick_run, *args)
+    counts = planned_jobs(quick_copy, *args)
     assert "prepare_fill" not in counts
     assert counts["prepare_compact"] == 2 and counts["prepare_relax"] == 4
 
     def slower_kv25(c):
         c["experiments"]["timing"][0]["safety_factor"] = 0.25
 
-    counts = planned_jobs(quick_run, *edited_config(quick_run, "edit3.yaml", slower_kv25))
+    counts = planned_jobs(quick_copy, *edited_config(quick_copy, "edit3.yaml", slower_kv25))
     assert counts["run_sweep"] == 1 and "prepare_relax" not in counts
 
 
@@ -227,13 +238,13 @@ def test_a_killed_job_leaves_nothing_complete_and_a_rerun_recovers(quick_run, tm
                 assert np.array_equal(ref[name].values, new[name].values), (p.name, name)
 
 
-def test_report_is_built(quick_run):
-    r = snakemake(quick_run, "--report", "results/report.html", *QUICK)
+def test_report_is_built(quick_copy):
+    r = snakemake(quick_copy, "--report", "results/report.html", *QUICK)
     assert "ERROR" not in r.stderr + r.stdout
-    assert (quick_run / "results/report.html").stat().st_size > 100_000
+    assert (quick_copy / "results/report.html").stat().st_size > 100_000
     from floedem.workflow.figures import FIGURES, made_by
 
-    html = (quick_run / "results/report.html").read_text(errors="replace")
+    html = (quick_copy / "results/report.html").read_text(errors="replace")
     for name in made_by("fig1", "yield_curve_figure"):  # each figure's caption, from the table
         assert FIGURES[name].caption[:30] in html, name
 
@@ -310,7 +321,7 @@ def test_no_run_of_the_quick_programme_is_flagged(quick_run):
             assert not yc["flagged"].values.any()
 
 
-def test_no_run_of_the_full_programme_is_flagged(tmp_path):
+def test_no_run_of_the_full_programme_is_flagged(dry_run_of):
     """The full programme is too slow for the test suite, so its record is checked: the flags
     of every experiment of a full run (results/published/tables/experiment_flags.csv, the
     workflow's own table). The record must cover the experiments that config/config.yaml
@@ -318,8 +329,7 @@ def test_no_run_of_the_full_programme_is_flagged(tmp_path):
     until a full run refreshes the record."""
     from floedem.runs.checks import CHATTER_THRESHOLD
 
-    copy_workflow(tmp_path)
-    jobs = planned_files(tmp_path)
+    jobs = planned_files(dry_run_of())
     planned = sorted(out for rule in ("run_sweep", "run_divergence", "run_snapshot")
                      for _, outs in jobs[rule] for out in outs)
     record = pd.read_csv(ROOT / "results/published/tables/experiment_flags.csv")
@@ -358,20 +368,41 @@ def test_the_sf5_overlay_changes_only_the_kv2000_safety_factor():
     assert allowed == {"experiments": {"allow_flagged": True}}
 
 
+# the sets whose runs the sf5 overlay leaves alone (no kv = 2000 run in them)
+UNTOUCHED = ("friction", "size_check")
+
+
+def untouched_products() -> list:
+    """The yield curves of the untouched sets and the figures drawn from them alone: what the
+    sf5 programme would make again as the quick programme made it."""
+    from floedem.workflow.figures import FIGURES, made_by
+
+    figures = [name for name in made_by("fig1", "yield_curve_figure")
+               if set(FIGURES[name].sets) <= set(UNTOUCHED)]
+    return ([f"results/yield_curves/{name}.nc" for name in UNTOUCHED]
+            + [f"results/figures/{name}.{ext}" for name in figures for ext in ("png", "pdf")])
+
+
 @pytest.fixture(scope="module")
 def sf5_run(quick_run, tmp_path_factory):
-    """The sf5 programme from the quick programme's samples and experiments (only the
-    kv = 2000 runs change): first as configured, then with the opt-in. The aggregation logs and
-    the products of the first run are noted before the second overwrites them."""
-    cwd = copy_workflow(tmp_path_factory.mktemp("sf5"))
-    for name in ("results/samples", "results/experiments", ".snakemake/metadata"):
-        shutil.copytree(quick_run / name, cwd / name)  # copy2: the times are kept
-    refused = snakemake(cwd, "-j2", *SF5, check=False)
-    logs = {p.stem: p.read_text() for p in (cwd / "logs/aggregation").glob("*.log")}
-    made = {str(p.relative_to(cwd)) for folder in ("yield_curves", "tables", "figures")
-            for p in (cwd / "results" / folder).glob("*")}
-    allowed = snakemake(cwd, "-j2", *SF5_ALLOWED, check=False)
-    return cwd, (refused, made), logs, allowed
+    """The sf5 programme from the quick programme's samples, experiments and untouched
+    products (only the kv = 2000 runs change), once in the session: first as configured, then
+    with the opt-in. The aggregation logs and the products of the first run are noted before
+    the second overwrites them. Only read."""
+    def make(cwd):
+        copy_run(quick_run, cwd, ("results/samples", "results/experiments", ".snakemake/metadata",
+                                  *untouched_products()))
+        refused = snakemake(cwd, "-j2", *SF5, check=False)
+        logs = {p.stem: p.read_text() for p in (cwd / "logs/aggregation").glob("*.log")}
+        made = sorted(str(p.relative_to(cwd)) for folder in ("yield_curves", "tables", "figures")
+                      for p in (cwd / "results" / folder).glob("*"))
+        allowed = snakemake(cwd, "-j2", *SF5_ALLOWED, check=False)
+        (cwd / "sf5_run.json").write_text(json.dumps(dict(
+            refused=recorded(refused), made=made, logs=logs, allowed=recorded(allowed))))
+
+    cwd = shared_run(tmp_path_factory, "sf5", make)
+    run = json.loads((cwd / "sf5_run.json").read_text())
+    return cwd, (replayed(run["refused"]), set(run["made"])), run["logs"], replayed(run["allowed"])
 
 
 # the experiment folders of each set (the layout of rules/common.smk) and a folder's curve
@@ -437,7 +468,8 @@ def test_the_chatter_warnings_are_in_the_experiment_jobs_logs(sf5_run):
         assert chattered, kind  # a safety factor of 5 chatters
 
 
-def test_with_the_opt_in_the_sf5_programme_marks_every_flagged_point(sf5_run, monkeypatch):
+def test_with_the_opt_in_the_sf5_programme_marks_every_flagged_point(sf5_run, monkeypatch,
+                                                                    tmp_path):
     from matplotlib.figure import Figure
 
     from floedem import analysis, plots
@@ -486,5 +518,5 @@ def test_with_the_opt_in_the_sf5_programme_marks_every_flagged_point(sf5_run, mo
                                                                   save(self, *a, **k))[1])
     for draw, name in ((lambda p: plots.fig3(curves["damping"], p, n_boot=3), "damping"),
                        (lambda p: plots.fig4(curves["divergence"], p), "divergence")):
-        draw(cwd / "figure.png")
+        draw(tmp_path / "figure.png")
         assert same_points(marks(drawn[-1]), stress_points(curves[name], points[name])), name

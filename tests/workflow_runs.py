@@ -1,5 +1,12 @@
-"""Copies of the Snakemake workflow for the tests, and Snakemake run in them."""
+"""Copies of the Snakemake workflow for the tests, Snakemake run in them, and the programme
+runs that the workflow tests share (tests/conftest.py): each made once per test session, by
+whichever pytest-xdist worker asks first while the others wait, in a folder every worker sees.
+A test that runs Snakemake where a shared run lies, or writes there, takes its own copy of the
+run (``copy_run``); the shared folder is only read."""
 
+import fcntl
+import json
+import os
 import re
 import shutil
 import subprocess
@@ -38,7 +45,11 @@ def snakemake(cwd, *args, check=True):
 
 def planned_jobs(cwd, *args) -> dict:
     """Rule -> job count of a dry run."""
-    out = snakemake(cwd, "-n", *args).stdout
+    return job_counts(snakemake(cwd, "-n", *args).stdout)
+
+
+def job_counts(out: str) -> dict:
+    """Rule -> job count of a dry run's output."""
     table = out[out.index("Job stats:"):]
     counts = {}
     for line in table.splitlines()[3:]:
@@ -63,3 +74,60 @@ def dry_run(folder: Path, override: str) -> subprocess.CompletedProcess:
     copy_workflow(folder)
     (folder / "bad.yaml").write_text(override)
     return snakemake(folder, "-n", *QUICK, "bad.yaml", check=False)
+
+
+# --- programme runs shared among the tests that only read them -----------------------------
+
+def shared_root(tmp_path_factory) -> Path:
+    """The folder every worker of this session sees: the session's base temporary folder, or
+    under pytest-xdist the folder above the workers' own."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+
+def shared_run(tmp_path_factory, name: str, make) -> Path:
+    """The folder ``name``, made by ``make(folder)`` once in this session: the first worker to
+    ask makes it while holding a lock, the others wait for it and then read what it made. A
+    run that failed fails every test that asks for it, with the same message."""
+    root = shared_root(tmp_path_factory)
+    folder, done = root / name, root / f"{name}.done.json"
+    with open(root / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not done.exists():
+            try:
+                make(folder)
+                outcome = {"ok": True}
+            except Exception as e:  # recorded for the workers that ask after
+                outcome = {"ok": False, "error": f"{type(e).__name__}: {e}"}
+            done.write_text(json.dumps(outcome))
+    outcome = json.loads(done.read_text())
+    if not outcome["ok"]:
+        raise AssertionError(f"the shared run {name} failed: {outcome['error']}")
+    return folder
+
+
+def copy_run(run: Path, dest: Path, names=None) -> Path:
+    """A private copy of a shared run (all of it, or the files and folders ``names`` under it
+    over a fresh copy of the workflow), file times kept so that Snakemake sees the same
+    state."""
+    if names is None:
+        shutil.copytree(run, dest, symlinks=True)
+        return dest
+    copy_workflow(dest)
+    for name in names:
+        if (run / name).is_dir():
+            shutil.copytree(run / name, dest / name, symlinks=True)  # copy2: the times kept
+        else:
+            (dest / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(run / name, dest / name)
+    return dest
+
+
+def recorded(result: subprocess.CompletedProcess) -> dict:
+    """A finished Snakemake call as JSON, for a shared run to hand to its readers."""
+    return dict(args=result.args, returncode=result.returncode, stdout=result.stdout,
+                stderr=result.stderr)
+
+
+def replayed(record: dict) -> subprocess.CompletedProcess:
+    return subprocess.CompletedProcess(**record)
