@@ -24,8 +24,10 @@ reproduce: install
 quick: install
 	$(BIN)/snakemake -j2 --configfile config/quick.yaml
 
+# The tests on every core (pytest-xdist; the workers share the programme runs that the
+# workflow tests read, tests/workflow_runs.py), the slowest named at the end.
 test: install
-	$(BIN)/python -m pytest -q tests
+	$(BIN)/python -m pytest -q -n auto --dist worksteal --durations=15 tests
 
 # The workflow through a real single-node SLURM (root: installs and starts the daemons).
 test-slurm: install
