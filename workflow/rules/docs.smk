@@ -9,7 +9,6 @@ rule docs:
         templates=["docs/templates/results.md.j2", "docs/templates/table1.md.j2"],
     params:
         published="results/published",
-        templates="docs/templates",
         page="docs/results.md",
         readme="README.md",
     log:

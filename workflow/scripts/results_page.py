@@ -7,7 +7,8 @@ from floedem.workflow.results_page import MissingInputError, build
 p = snakemake.params
 with open(snakemake.log[0], "w") as log:
     try:
-        changed = build(Path(p.published), Path(p.templates), Path(p.page), Path(p.readme))
+        templates = Path(snakemake.input.templates[0]).parent  # docs/templates
+        changed = build(Path(p.published), templates, Path(p.page), Path(p.readme))
     except MissingInputError as e:
         log.write(f"{e}\n")
         sys.exit(f"rule docs: {e}")
