@@ -18,9 +18,9 @@ SENSITIVITY_CODE = code_hash("core", "data.io", "data.variables", "runs.samples"
 SENSITIVITY_PLOT_CODE = code_hash("analysis", "studies.sensitivity", "plots", "runs.flags", "core.numbers")
 
 
-sensitivity_samples = partial(sensitivity_study.variant_samples, config)
-sensitivity_variant = partial(sensitivity_study.variant_settings, config)
-sensitivity_experiment = partial(sensitivity_study.variant_experiment, config)
+sensitivity_samples = partial(sensitivity_study.variant_samples, config, SENSITIVITY)
+sensitivity_variant = partial(sensitivity_study.variant_settings, config, SENSITIVITY)
+sensitivity_experiment = partial(sensitivity_study.variant_experiment, config, SENSITIVITY)
 
 
 rule sensitivity_variant:

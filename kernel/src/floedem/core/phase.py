@@ -12,7 +12,7 @@ import numpy as np
 
 from .. import _kernel
 from .constants import CONSTANTS
-from .numbers import check_finite_positive, is_finite, is_real, whole_multiple
+from .numbers import check_finite_positive, is_finite, is_integer, is_real, whole_multiple
 
 LAWS = ("viscous_plastic", "elastic")
 
@@ -78,12 +78,11 @@ class SolverSettings:
     def validate(self) -> None:
         check_finite_positive("solver.tolerance", self.tolerance)
         n = self.max_sweeps
-        if not (isinstance(n, (int, np.integer)) and not isinstance(n, (bool, np.bool_))
-                and 1 <= n <= MAX_STEPS):
+        if not (is_integer(n) and 1 <= n <= MAX_STEPS):
             raise ValueError(f"solver.max_sweeps must be a whole number from 1 to {MAX_STEPS}, "
                              f"got {n!r}")
         w = self.relaxation
-        if not (is_real(w) and is_finite(w) and 0 < w < 2):
+        if not (is_finite(w) and 0 < w < 2):
             raise ValueError(f"solver.relaxation must lie in (0, 2) (projected Gauss-Seidel "
                              f"converges there), got {w!r}")
         f = self.fail_factor
@@ -140,9 +139,8 @@ class Phase:
     scheme: Scheme = EXPLICIT
     solver: SolverSettings = SolverSettings()  # the implicit scheme's solve
 
-    def __post_init__(self):
-        if not isinstance(self.solver, SolverSettings):  # a mapping of its fields
-            object.__setattr__(self, "solver", SolverSettings.of(self.solver))
+    def __post_init__(self):  # a mapping of the solver's fields (a config's block) becomes one
+        object.__setattr__(self, "solver", SolverSettings.of(self.solver))
 
 
 @dataclass
@@ -230,7 +228,7 @@ def validate_phase(phase: Phase) -> None:
     if not isinstance(phase.snapshot_times, (tuple, list)):
         raise ValueError(f"snapshot_times must be a tuple of times, got {phase.snapshot_times!r}")
     for t in phase.snapshot_times:
-        if not (is_real(t) and is_finite(t) and 0 <= t <= phase.duration):
+        if not (is_finite(t) and 0 <= t <= phase.duration):
             raise ValueError(f"snapshot time {t!r} must lie in [0, duration = {phase.duration}]")
     if phase.stop is not None:
         if not isinstance(phase.stop, Stop):

@@ -10,7 +10,7 @@ from typing import Optional
 import numpy as np
 
 from .constants import CONSTANTS
-from .numbers import WHOLE_TOLERANCE, check_finite_positive, is_finite, is_real
+from .numbers import WHOLE_TOLERANCE, check_finite_positive, is_finite
 
 
 @dataclass
@@ -147,7 +147,7 @@ def validate_state(state: State) -> None:
         raise ValueError(f"cell side lengths must be positive, got {state.cell.tolist()}")
     for name in ("time", "pressure_prev"):
         v = getattr(state, name)
-        if not (is_real(v) and is_finite(v)):
+        if not is_finite(v):
             raise ValueError(f"{name} must be a finite number, got {v!r}")
     # A fresh sample lies in the cell; a continued one may have drifted out since its last
     # neighbour refresh (positions are wrapped at refreshes only), never by a whole cell.

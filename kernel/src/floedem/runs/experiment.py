@@ -51,9 +51,8 @@ class Experiment:
     # with five intervals, 4% with fifteen; it sets step_check_flagged
     step_check: bool = True
 
-    def __post_init__(self):
-        if not isinstance(self.solver, SolverSettings):  # a mapping of its fields
-            object.__setattr__(self, "solver", SolverSettings.of(self.solver))
+    def __post_init__(self):  # a mapping of the solver's fields (a config's block) becomes one
+        object.__setattr__(self, "solver", SolverSettings.of(self.solver))
 
     def attributes(self) -> dict:
         """The fields as netCDF attributes: the solver's as ``solver_<field>``, without the

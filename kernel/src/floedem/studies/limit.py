@@ -97,7 +97,10 @@ class LimitStudy:
     pstar: float = 0.00625
 
     def __post_init__(self):
-        object.__setattr__(self, "solver", SolverSettings.of(self.solver))
+        try:  # a mapping of the solver's fields (the config's limit.implicit.solver)
+            object.__setattr__(self, "solver", SolverSettings.of(self.solver))
+        except ValueError as e:
+            raise ValueError(f"limit: implicit.{e}") from None
         self.validate()
 
     def validate(self) -> None:
@@ -172,11 +175,6 @@ class LimitStudy:
             kw["explicit_safety_factor"] = float(explicit["safety_factor"])
         if "safety_factor" in implicit:
             implicit["safety_factor"] = float(implicit["safety_factor"])
-        if "solver" in implicit:
-            try:
-                implicit["solver"] = SolverSettings.of(implicit["solver"])
-            except ValueError as e:
-                raise ValueError(f"limit: implicit.{e}") from None
         c = dict(constants or {})
         consts = {k: float(c[k]) for k in ("ks", "pstar") if k in c}
         return cls(ratios=tuple(float(r) for r in ratios), e_c=float(e_c), explicit=checks,

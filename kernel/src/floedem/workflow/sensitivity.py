@@ -11,24 +11,24 @@ from ..studies.sensitivity import Sensitivity, parse_variant
 
 
 def study(config: Mapping) -> Sensitivity:
+    """The study of the config, which the other functions take as ``s``."""
     return Sensitivity.from_config(config["sensitivity"])
 
 
-def variant_samples(config: Mapping, wildcards) -> dict:
+def variant_samples(config: Mapping, s: Sensitivity, wildcards) -> dict:
     """The workflow's relaxed samples a variant starts from (none where it prepares its own)."""
     key, value = parse_variant(wildcards.variant)
     if key == "stop_pressure_factor":
         return {}
     n = int(value) if key == "n_disks" else n_disks(config)
-    return {f"seed{s}": sample_path(config, "relax", study(config).mu, n, s)
-            for s in config["samples"]["seeds"]}
+    return {f"seed{seed}": sample_path(config, "relax", s.mu, n, seed)
+            for seed in config["samples"]["seeds"]}
 
 
-def variant_settings(config: Mapping, wildcards) -> dict:
+def variant_settings(config: Mapping, s: Sensitivity, wildcards) -> dict:
     """What one variant job runs: its samples' seeds, the inertia factor, the snapshots (the
     default's, for the stress arm) and, for a stop-criterion variant, its preparation."""
     key, value = parse_variant(wildcards.variant)
-    s = study(config)
     prep = None
     if key == "stop_pressure_factor":
         prep = preparation_config(config,
@@ -39,8 +39,7 @@ def variant_settings(config: Mapping, wildcards) -> dict:
                 orientations=list(config["experiments"]["orientations"]))
 
 
-def variant_experiment(config: Mapping, wildcards) -> dict:
+def variant_experiment(config: Mapping, s: Sensitivity, wildcards) -> dict:
     """Pure shear (e_v = -e_c) at the study's mu and kv, timed by its kv."""
-    s = study(config)
     return experiment_job(config, s.mu, s.kv, -float(config["experiments"]["e_c"]), "x",
                           set="sensitivity")
