@@ -14,5 +14,7 @@ rule aggregate:
         code=ANALYSIS_CODE,
     log:
         "logs/aggregation/{set}.log",
+    benchmark:
+        "benchmarks/aggregation/{set}.tsv"
     script:
         "../scripts/aggregate.py"

@@ -33,6 +33,8 @@ checkpoint calibration_fit:
         code=CALIBRATION_TABLE_CODE,
     log:
         "logs/calibration/fit.log",
+    benchmark:
+        "benchmarks/calibration_fit.tsv"
     script:
         "../scripts/calibration_fit.py"
 
@@ -60,6 +62,8 @@ rule calibration_table:
         code=CALIBRATION_TABLE_CODE,
     log:
         "logs/calibration/table.log",
+    benchmark:
+        "benchmarks/calibration_table.tsv"
     script:
         "../scripts/calibration_table.py"
 
@@ -75,5 +79,7 @@ rule calibrate:
         code=CALIBRATION_TABLE_CODE,
     log:
         "logs/calibration/calibrate.log",
+    benchmark:
+        "benchmarks/calibrate.tsv"
     script:
         "../scripts/calibrate.py"

@@ -14,6 +14,8 @@ rule fig1:
         caption=FIGURES["fig1"].caption,
     log:
         "logs/figures/fig1.log",
+    benchmark:
+        "benchmarks/figures/fig1.tsv"
     script:
         "../scripts/figure.py"
 
@@ -33,5 +35,7 @@ rule yield_curve_figure:
         caption=figure_caption,
     log:
         "logs/figures/{figure}.log",
+    benchmark:
+        "benchmarks/figures/{figure}.tsv"
     script:
         "../scripts/figure.py"

@@ -21,6 +21,8 @@ rule tables:
         code=ANALYSIS_CODE,
     log:
         "logs/figures/tables.log",
+    benchmark:
+        "benchmarks/tables/tables.tsv"
     script:
         "../scripts/tables.py"
 
@@ -40,6 +42,8 @@ rule claims:
         code=CLAIMS_CODE,
     log:
         "logs/tables/claims.log",
+    benchmark:
+        "benchmarks/tables/claims.tsv"
     script:
         "../scripts/claims.py"
 
@@ -54,5 +58,7 @@ rule experiment_flags:
         code=FLAGS_CODE,
     log:
         "logs/tables/experiment_flags.log",
+    benchmark:
+        "benchmarks/tables/experiment_flags.tsv"
     script:
         "../scripts/experiment_flags.py"
