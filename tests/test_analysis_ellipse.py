@@ -111,3 +111,30 @@ def test_bootstrap_spread_of_aspect_ratio():
     assert b.fit.rms == pytest.approx(0.0, abs=1e-8)
     one = an.assemble(ellipse_set(10.0, 2.0, seeds=(0,))[::2], "friction", "mu")
     assert math.isnan(an.analyse_curve(one, "mu=0.5", n_boot=20).e_std)
+
+
+def test_closest_point_newton_on_floats_is_bitwise_numpys():
+    """The closest-point Newton iteration runs on Python floats where every value is finite
+    (ellipse._newton_root): the same IEEE operations as numpy's scalars, bit for bit, on points
+    near the diagonal, far outside, deep inside and at extreme scales."""
+    from floedem.analysis import ellipse
+
+    rng = np.random.default_rng(3)
+    compared = 0
+    for trial in range(300):
+        k = int(rng.integers(1, 30))
+        z1 = np.abs(rng.normal(0, rng.choice([1e-17, 1.0, 1e3]), k)) + 1e-300
+        n0 = np.abs(rng.normal(0, rng.choice([1e-3, 1.0, 1e3]), k)) + 1e-300
+        r0 = float(np.exp(rng.normal(0, 2)) + 1.0)
+        g = (n0 / r0) ** 2 + z1 ** 2 - 1
+        hi = np.where(g < 0, 0.0, np.hypot(n0, z1) - 1.0)
+        with np.errstate(all="ignore"):
+            ref = ellipse._newton_steps(list(n0), list(z1), np.float64(r0), list(hi),
+                                        np.minimum, np.maximum)
+        try:
+            fast = ellipse._newton_steps(n0.tolist(), z1.tolist(), r0, hi.tolist(), min, max)
+        except ZeroDivisionError:  # z1 below the rounding of 1: _newton_root takes numpy's
+            continue
+        compared += 1
+        assert np.array(fast).tobytes() == np.array(ref, dtype=float).tobytes(), trial
+    assert compared > 150

@@ -60,16 +60,8 @@ def _closest_axis_aligned(y0, y1, e0, e1):
         # G(s) = (n0/(s+r0))^2 + (z1/(s+1))^2 - 1 is convex and decreasing for s > -1, and
         # G(z1 - 1) >= 0: Newton from there climbs to the root without overshooting
         # (Eberly bisects the same bracket, slower)
-        s = z1 - 1.0
         hi = np.where(g < 0, 0.0, np.hypot(n0, z1) - 1.0)
-        for _ in range(100):
-            a0, a1 = n0 / (s + r0), z1 / (s + 1)
-            G = a0 ** 2 + a1 ** 2 - 1
-            dG = -2 * (a0 ** 2 / (s + r0) + a1 ** 2 / (s + 1))
-            step = np.where(G > 0, -G / dG, 0.0)
-            s = np.minimum(s + step, hi)
-            if np.all(step <= 1e-15 * np.maximum(np.abs(s), 1.0)):
-                break
+        s = np.array(_newton_root(n0, z1, float(r0), hi))
         x0[a] = r0 * y0[a] / (s + r0)
         x1[a] = y1[a] / (s + 1)
     if np.any(b):
@@ -82,6 +74,41 @@ def _closest_axis_aligned(y0, y1, e0, e1):
         x0[c] = e0 * xde
         x1[c] = e1 * np.sqrt(np.clip(1 - xde ** 2, 0.0, None))
     return x0, x1
+
+
+def _newton_root(n0, z1, r0: float, hi) -> list:
+    """The root s of G(s) = (n0/(s+r0))^2 + (z1/(s+1))^2 - 1 of every point, Newton from
+    s = z1 - 1 capped at ``hi``, all points stepped together until every step is below
+    1e-15 relative. On Python floats, one point at a time: the same IEEE operations as numpy's
+    (x ** 2 in numpy is x * x; min, max and comparisons agree on finite values), at a tenth of
+    the cost on the few points of a fit. Where a value is not finite, or a division is by
+    zero, the points go through numpy's scalars instead, which follow numpy's rules for
+    infinities and NaN."""
+    finite = all(np.all(np.isfinite(v)) for v in (n0, z1, hi)) and math.isfinite(r0)
+    if finite:
+        try:
+            return _newton_steps(n0.tolist(), z1.tolist(), r0, hi.tolist(), min, max)
+        except ZeroDivisionError:
+            pass
+    with np.errstate(all="ignore"):
+        return _newton_steps(list(n0), list(z1), np.float64(r0), list(hi), np.minimum, np.maximum)
+
+
+def _newton_steps(n0: list, z1: list, r0, hi: list, minimum, maximum) -> list:
+    s = [z - 1.0 for z in z1]
+    for _ in range(100):
+        done = True
+        for i, si in enumerate(s):
+            p, q = si + r0, si + 1.0
+            a0, a1 = n0[i] / p, z1[i] / q
+            a0, a1 = a0 * a0, a1 * a1
+            G = a0 + a1 - 1.0
+            step = -G / (-2.0 * (a0 / p + a1 / q)) if G > 0 else 0.0
+            s[i] = minimum(si + step, hi[i])
+            done = done and step <= 1e-15 * maximum(abs(s[i]), 1.0)
+        if done:
+            break
+    return s
 
 
 def ellipse_closest(s1, s2, P, e):
@@ -176,13 +203,22 @@ def fit_hibler_ellipse(s1, s2, max_iter: int = 200) -> EllipseFit:
     if s1.size < 2:
         raise ValueError(f"fit_hibler_ellipse needs at least 2 points, got {s1.size}")
     P0, e0 = _algebraic_start(s1, s2)
+    last = {}
+
+    def closest(th):
+        """ellipse_closest at the log parameters ``th``: MINPACK asks for the residuals and
+        the Jacobian at the same parameters, so the last one is kept."""
+        key = (float(th[0]), float(th[1]))
+        if last.get("th") != key:
+            last.update(th=key, closest=ellipse_closest(s1, s2, math.exp(key[0]), math.exp(key[1])))
+        return last["closest"]
 
     def res(th):
-        return ellipse_closest(s1, s2, math.exp(th[0]), math.exp(th[1]))[2]
+        return closest(th)[2].copy()
 
     def jac(th):
         P, e = math.exp(th[0]), math.exp(th[1])
-        c1, c2, _ = ellipse_closest(s1, s2, P, e)
+        c1, c2, _ = closest(th)
         u, d = c1 + c2, c1 - c2
         grad = 2 * np.hypot((u - P) + e ** 2 * d, (u - P) - e ** 2 * d)
         # dF/dP = -2u, dF/de = 2 e d^2; times P, e for the log parameters
