@@ -348,10 +348,19 @@ def open_dataset(path) -> "xr.Dataset":
     import netCDF4
     import xarray as xr
 
-    with _reading(path, "its header"), netCDF4.Dataset(path) as nc:
-        _check_attributes(path, nc)
-    with _reading(path, "its header or data"), xr.open_dataset(path, engine="netcdf4") as ds:
-        ds = ds.load()
+    # opened once, by netCDF4, and read by xarray through that handle (the path as xarray
+    # would name it, ds.encoding["source"], the file's own name for the flags)
+    source = os.path.abspath(os.path.expanduser(os.fspath(path)))
+    with _reading(path, "its header"):
+        nc = netCDF4.Dataset(source)
+    try:
+        with _reading(path, "its header"):
+            _check_attributes(path, nc)
+        with _reading(path, "its header or data"):
+            ds = xr.open_dataset(xr.backends.NetCDF4DataStore(nc)).load()
+    finally:
+        nc.close()
+    ds.encoding["source"] = source
     ds.attrs.pop(ATTRIBUTES_CHECKSUM, None)
     # A damaged chunk index reads as chunks never written, which HDF5 fills with the fill
     # value (NaN) without any checksum to fail; floedem writes no NaN where it does not say so.

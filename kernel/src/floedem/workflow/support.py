@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import logging
+import resource
 import sys
 import time
 import warnings
@@ -17,7 +18,8 @@ from ..core import KERNEL_HASH
 @contextlib.contextmanager
 def job_log(path):
     """Yields ``log(msg)``, which writes time-stamped lines to ``path`` (and stderr); the last
-    line states the job's wall time, or the error that ended it. Inside the block, Python
+    line states the job's wall time and its process's CPU seconds (:func:`process_cpu`), or the
+    error that ended it. Inside the block, Python
     warnings (every one, each time it is raised: a repeated ChatterWarning names another run)
     and the records of the ``logging`` module (INFO and above) go to the same log."""
     Path(path).parent.mkdir(parents=True, exist_ok=True)
@@ -47,7 +49,15 @@ def job_log(path):
         finally:
             root.removeHandler(handler)
             root.setLevel(level)
-        log(f"done: wall time {time.perf_counter() - t0:.2f} s")
+        log(f"done: wall time {time.perf_counter() - t0:.2f} s, process cpu {process_cpu():.2f} s")
+
+
+def process_cpu() -> float:
+    """CPU seconds (user + system) of this process since it started, its imports included, and
+    of the children it waited for: a job's whole cost, which other processes on the machine
+    disturb far less than its wall time."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
 class _LogHandler(logging.Handler):
