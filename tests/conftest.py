@@ -1,10 +1,12 @@
 """Shared fixtures: small prepared samples, and the quick programme's run, made once per test
 session."""
 
+import json
+
 import pytest
 
 from floedem.runs import samples
-from workflow_runs import QUICK, copy_run, copy_workflow, shared_run, snakemake
+from workflow_runs import PROGRAMME_RUN, QUICK, copy_run, copy_workflow, shared_run, time_programme
 
 
 SMALL = dict(n_disks=100)
@@ -30,8 +32,14 @@ def quick_run(tmp_path_factory):
     """The quick programme (config/quick.yaml), run once end to end in this session and shared
     by every test that reads its products (tests/workflow_runs.py): read it, never write there;
     a test that runs Snakemake on it takes a copy (quick_copy)."""
-    return shared_run(tmp_path_factory, "quick",
-                      lambda cwd: snakemake(copy_workflow(cwd), "-j2", *QUICK))
+    return shared_run(tmp_path_factory, "quick", timed_quick_run)
+
+
+def timed_quick_run(cwd):
+    """The quick programme through kernel/tools/time_programme.py's run, its record (wall and
+    CPU seconds, load, Snakemake's log) kept beside it for tests/test_time_programme.py."""
+    record = time_programme.run(copy_workflow(cwd), 2, tuple(QUICK[1:]))
+    (cwd / PROGRAMME_RUN).write_text(json.dumps(record))
 
 
 @pytest.fixture

@@ -5,6 +5,7 @@ A test that runs Snakemake where a shared run lies, or writes there, takes its o
 run (``copy_run``); the shared folder is only read."""
 
 import fcntl
+import importlib.util
 import json
 import os
 import re
@@ -18,6 +19,19 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 QUICK = ["--configfile", "config/quick.yaml"]
+# the record of the quick run (kernel/tools/time_programme.py's run), beside it
+PROGRAMME_RUN = "programme_run.json"
+
+
+def _tool(name: str):
+    """A script of kernel/tools as a module."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "kernel" / "tools" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+time_programme = _tool("time_programme")
 
 
 def copy_workflow(dest: Path) -> Path:

@@ -13,9 +13,12 @@ The JSON holds:
   job (user + system, from the kernel's accounting of the finished children), the number
   that other processes on the machine disturb least;
 - ``rules``: per rule, its jobs, ``job_s`` (the jobs' wall seconds, Snakemake's
-  ``benchmark:`` records, column ``s``) and ``cpu_s`` (their ``cpu_time``); every rule that
-  runs a job has a ``benchmark:`` directive, and ``unbenchmarked`` lists the jobs that had
-  none (the target rules, which run nothing);
+  ``benchmark:`` records, column ``s``), ``cpu_s`` (their ``cpu_time``, which Snakemake
+  samples, so that a job of a second or two may read 0) and ``process_cpu_s`` (the CPU
+  seconds each job's log ends with: the script's whole process, imports included); every
+  rule that runs a job has a ``benchmark:`` directive, and ``unbenchmarked`` lists the jobs
+  that had none (the target rules, which run nothing); ``cpu_s`` less ``process_cpu_s``
+  at the top is Snakemake's own CPU and the shells it starts the jobs in;
 - ``kernel``: the kernel's own seconds, per stage of the sample preparation and per kv and
   time scheme of the experiments (the ``wall_time_s`` attribute of every file under
   ``results/samples`` and ``results/experiments``; ``step_check_s`` the half-step checks'
@@ -51,6 +54,7 @@ ROOT = Path(__file__).resolve().parents[2]
 # a job's header in Snakemake's log: "rule NAME:" or "localrule NAME:", then indented fields
 _HEADER = re.compile(r"^(?:local)?(?:rule|checkpoint) (\w+):$")
 _FIELD = re.compile(r"^\s+(\w+): (.*)$")
+_PROCESS_CPU = re.compile(r"done: wall time [0-9.]+ s, process cpu ([0-9.]+) s\s*$")
 
 
 def copy_tree(dest: Path, root: Path = ROOT) -> Path:
@@ -98,7 +102,7 @@ def run(cwd: Path, jobs: int = 2, configfiles: tuple = ()) -> dict:
 
 
 def jobs_of(log: str) -> list:
-    """(rule, benchmark file or None) of every job in a Snakemake log."""
+    """(rule, benchmark file or None, log file or None) of every job in a Snakemake log."""
     out, rule, fields = [], None, {}
     for line in log.splitlines() + [""]:
         m = _HEADER.match(line)
@@ -107,7 +111,7 @@ def jobs_of(log: str) -> list:
             fields[f.group(1)] = f.group(2)
             continue
         if rule:
-            out.append((rule, fields.get("benchmark")))
+            out.append((rule, fields.get("benchmark"), fields.get("log")))
             rule, fields = None, {}
         if m:
             rule = m.group(1)
@@ -121,12 +125,21 @@ def benchmark_record(path: Path) -> dict:
     return dict(job_s=float(row["s"]), cpu_s=float(row["cpu_time"]))
 
 
+def process_cpu(path: Path) -> float:
+    """The CPU seconds a job's log ends with (floedem.workflow.support.job_log), 0 if none."""
+    m = _PROCESS_CPU.search(path.read_text()) if path.is_file() else None
+    return float(m.group(1)) if m else 0.0
+
+
 def rule_times(cwd: Path, log: str) -> tuple[dict, list]:
-    """rule -> jobs, job_s, cpu_s; and the rules of the jobs that kept no benchmark record."""
+    """rule -> jobs, job_s, cpu_s (benchmark records) and process_cpu_s (the jobs' logs); and
+    the rules of the jobs that kept no benchmark record."""
     rules, unbenchmarked = {}, []
-    for rule, bench in jobs_of(log):
-        r = rules.setdefault(rule, dict(jobs=0, job_s=0.0, cpu_s=0.0))
+    for rule, bench, job_log in jobs_of(log):
+        r = rules.setdefault(rule, dict(jobs=0, job_s=0.0, cpu_s=0.0, process_cpu_s=0.0))
         r["jobs"] += 1
+        if job_log:
+            r["process_cpu_s"] += process_cpu(cwd / job_log)
         if bench is None:
             unbenchmarked.append(rule)
             continue
@@ -183,6 +196,7 @@ def summary(cwd: Path, record: dict) -> dict:
         configfiles=record["configfiles"],
         jobs=sum(r["jobs"] for r in rules.values()) - len(unbenchmarked),
         job_s=job_s, job_cpu_s=sum(r["cpu_s"] for r in rules.values()),
+        process_cpu_s=sum(r["process_cpu_s"] for r in rules.values()),
         kernel_s=kernel_s, non_kernel_s=job_s - kernel_s,
         rules=dict(sorted(rules.items(), key=lambda kv: -kv[1]["job_s"])),
         unbenchmarked=sorted(set(unbenchmarked)),
@@ -218,11 +232,13 @@ def main(argv=None) -> int:
             shutil.rmtree(cwd, ignore_errors=True)
     a.output.parent.mkdir(parents=True, exist_ok=True)
     a.output.write_text(json.dumps(out, indent=1) + "\n")
-    print(f"{a.output}: wall {out['wall_s']:.1f} s, {out['jobs']} jobs, {out['job_s']:.1f} job-s "
-          f"(kernel {out['kernel_s']:.1f}, non-kernel {out['non_kernel_s']:.1f}), "
-          f"load {out['machine']['load_start'][0]:.2f} -> {out['machine']['load_end'][0]:.2f}")
+    print(f"{a.output}: wall {out['wall_s']:.1f} s, cpu {out['cpu_s']:.1f} s, {out['jobs']} jobs, "
+          f"{out['job_s']:.1f} job-s (kernel {out['kernel_s']:.1f}, non-kernel "
+          f"{out['non_kernel_s']:.1f}), jobs' process cpu {out['process_cpu_s']:.1f} s, load "
+          f"{out['machine']['load_start'][0]:.2f} -> {out['machine']['load_end'][0]:.2f}")
     for rule, r in out["rules"].items():
-        print(f"  {rule:22s} {r['jobs']:4d} jobs {r['job_s']:8.1f} job-s {r['cpu_s']:8.1f} cpu-s")
+        print(f"  {rule:22s} {r['jobs']:4d} jobs {r['job_s']:8.1f} job-s {r['process_cpu_s']:8.1f} "
+              f"process cpu-s")
     return 0
 
 
