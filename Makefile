@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.floedem-installed
 KERNEL_FILES := $(wildcard kernel/cpp/* kernel/src/floedem/*.py kernel/src/floedem/*/*.py) kernel/pyproject.toml kernel/CMakeLists.txt
 
-.PHONY: install reproduce quick test test-slurm benchmarks liggghts siconos calibrate sensitivity report clean-venv
+.PHONY: install reproduce quick test test-slurm benchmarks time-programme liggghts siconos calibrate sensitivity report clean-venv
 
 $(STAMP): requirements.lock $(KERNEL_FILES)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -35,6 +35,12 @@ test-slurm: install
 
 benchmarks: install liggghts
 	$(BIN)/snakemake -j2 benchmarks
+
+# Every part of the programme's time: `snakemake -j2` in a fresh copy of the tree, to
+# results/benchmarks/programme.json (docs/kernel.md); `make time-programme
+# TIME_ARGS="--configfile config/quick.yaml"` times the quick programme.
+time-programme: install
+	$(BIN)/python kernel/tools/time_programme.py $(TIME_ARGS)
 
 # LIGGGHTS, for the side-by-side benchmark (Debian package; as root, if missing)
 liggghts: export DEBIAN_FRONTEND := noninteractive
