@@ -17,7 +17,9 @@ The JSON holds:
   samples, so that a job of a second or two may read 0) and ``process_cpu_s`` (the CPU
   seconds each job's log ends with: the script's whole process, imports included); every
   rule that runs a job has a ``benchmark:`` directive, and ``unbenchmarked`` lists the jobs
-  that had none (the target rules, which run nothing); ``cpu_s`` less ``process_cpu_s``
+  that had none (the target rules, which run nothing, and the rules without outputs, the
+  calibration's check and ``docs``, which a benchmark file would give an output and so stop
+  from running every time: neither is in the programme); ``cpu_s`` less ``process_cpu_s``
   at the top is Snakemake's own CPU and the shells it starts the jobs in;
 - ``kernel``: the kernel's own seconds, per stage of the sample preparation and per kv and
   time scheme of the experiments (the ``wall_time_s`` attribute of every file under

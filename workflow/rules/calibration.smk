@@ -79,7 +79,5 @@ rule calibrate:
         code=CALIBRATION_TABLE_CODE,
     log:
         "logs/calibration/calibrate.log",
-    benchmark:
-        "benchmarks/calibrate.tsv"
     script:
         "../scripts/calibrate.py"
