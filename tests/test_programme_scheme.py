@@ -250,3 +250,38 @@ def test_the_default_kv2000_row_is_the_measured_implicit_setting():
     q = config_row(quick, 2000)
     assert {k: q.get(k) for k in programme.SCHEME_KEYS} == \
         {k: config_row(config, 2000).get(k) for k in programme.SCHEME_KEYS}
+
+
+def with_divergence_timing(config: dict, **timing) -> dict:
+    config = copy.deepcopy(config)
+    config["sets"]["divergence"]["timing"] = timing
+    return config
+
+
+def test_the_divergence_runs_take_their_own_step_and_scheme():
+    """``sets.divergence.timing`` replaces the safety factor and scheme of kv's row for the
+    divergence runs only; a scheme named there comes with its own solver (the defaults here),
+    not the row's; the sweep runs of the same kv keep the row."""
+    base = with_row(shipped(), 2000, **SETTING)
+    config = with_divergence_timing(base, safety_factor=0.25, scheme="implicit")
+    kv = config["sets"]["divergence"]["kv"]
+    wild = SimpleNamespace(mu=0.5, kv=kv, n=1000)
+    for job in programme.experiment_runs(config, "divergence", wild):
+        exp = Experiment(**job)
+        assert (exp.safety_factor, exp.scheme, exp.solver) == (0.25, "implicit", SolverSettings())
+    assert programme.experiment_runs(config, "sweep", wild) == \
+        programme.experiment_runs(base, "sweep", wild)
+    explicit = with_divergence_timing(base, scheme="explicit")
+    for job in programme.experiment_runs(explicit, "divergence", wild):
+        assert "scheme" not in job and "solver" not in job
+    programme.check_programme(config)
+
+
+@pytest.mark.parametrize("timing, match", [
+    (dict(scheme="explicit", solver=dict(max_sweeps=5)), r"sets\.divergence\.timing\.solver"),
+    (dict(scheme="implicit", solver=dict(relaxation=2.5)),
+     r"sets\.divergence\.timing\.solver\.relaxation"),
+])
+def test_a_bad_divergence_timing_is_refused_naming_its_key(timing, match):
+    with pytest.raises(ValueError, match=match):
+        programme.check_programme(with_divergence_timing(shipped(), **timing))

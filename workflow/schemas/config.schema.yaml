@@ -109,6 +109,14 @@ properties:
           mu: {type: number, minimum: 0}
           e_v: {type: array, minItems: 1, items: {$ref: "#/definitions/rate"}}
           times: {type: array, minItems: 1, items: {$ref: "#/definitions/positive"}}
+          timing:             # the divergence runs' own step and scheme, over kv's timing row
+            type: object
+            additionalProperties: false
+            minProperties: 1
+            properties:
+              safety_factor: {$ref: "#/definitions/positive"}
+              scheme: {enum: [explicit, implicit]}
+              solver: {$ref: "#/definitions/solver"}
       size_check:
         type: object
         additionalProperties: false

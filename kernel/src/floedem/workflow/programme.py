@@ -6,7 +6,8 @@ The check runs before the first job: what the schema (workflow/schemas/config.sc
 checks is the types; this checks that the numbers are finite, that every interval divides its
 duration, that every time asked for lies at an interval end within its run, and that every kv
 a run uses has exactly one timing row (``experiments.timing``, the one per-kv table; a study
-may override its rows' duration and interval with ``<study>.timing_override``), and that each
+may override its rows' duration and interval with ``<study>.timing_override``, and the
+divergence runs their step and scheme with ``sets.divergence.timing``), and that each
 row's scheme and solver setting (:data:`SCHEME_KEYS`) makes sense: the implicit solver's block
 on implicit rows only, an explicit row's kv at a number of steps a run can take. The Snakefile
 calls :func:`check_programme` right after validating the schema. Each error is one
@@ -53,6 +54,9 @@ def check_programme(config: dict) -> None:
 
     div = sets["divergence"]
     row = timing[float(div["kv"])]
+    if "timing" in div:
+        _check_scheme(timing_row(config, div["kv"], kind="divergence"), "sets.divergence.timing",
+                      config["constants"])
     for k, t in enumerate(div["times"]):
         _check_interval_end(t, row, f"sets.divergence.times[{k}]", "sets.divergence.kv")
     fig = config["figure1"]
@@ -209,11 +213,13 @@ def fmt(value) -> str:
     return f"{float(value):g}"
 
 
-def timing_row(config: dict, kv, study: Optional[str] = None) -> dict:
+def timing_row(config: dict, kv, study: Optional[str] = None, kind: str = "sweep") -> dict:
     """kv's row of ``experiments.timing`` (duration, interval, safety_factor, and optionally
     the scheme and solver setting, :func:`scheme_settings`); for a study
     (``convergence``), with the duration and interval of its ``timing_override`` row for kv
-    where it has one."""
+    where it has one; for the divergence runs (``kind``), with ``sets.divergence.timing``
+    over it (their own safety factor, scheme and solver: a scheme named there comes with its
+    own solver block or the defaults, never the row's)."""
     row = next((r for r in config["experiments"]["timing"] if float(r["kv"]) == float(kv)), None)
     if row is None:
         raise ValueError(f"experiments.timing has no entry for kv = {kv}")
@@ -221,6 +227,11 @@ def timing_row(config: dict, kv, study: Optional[str] = None) -> dict:
         for over in config[study].get("timing_override", []):
             if float(over["kv"]) == float(kv):
                 row = {**row, **over}
+    if kind == "divergence":
+        over = config["sets"]["divergence"].get("timing", {})
+        if "scheme" in over:
+            row = {k: v for k, v in row.items() if k != "solver"}
+        row = {**row, **over}
     return row
 
 
@@ -248,9 +259,9 @@ def _solver(block, path: str) -> SolverSettings:
     return solver
 
 
-def timing(config: dict, kv) -> dict:
-    """The experiments' timing of kv (:func:`timing_row`)."""
-    return timing_row(config, kv)
+def timing(config: dict, kv, kind: str = "sweep") -> dict:
+    """The timing of kv's experiments of a kind, sweep or divergence (:func:`timing_row`)."""
+    return timing_row(config, kv, kind=kind)
 
 
 def n_disks(config: dict, size: str = "normal") -> int:
@@ -320,12 +331,14 @@ EXPERIMENT_KEYS = ("mu", "kv", "e_c", "e_v", "orientation", "duration", "interva
                    "safety_factor", "margin", "ks", "pstar")
 
 
-def experiment(config: dict, mu, kv, e_v, orientation: str, **changes) -> Experiment:
+def experiment(config: dict, mu, kv, e_v, orientation: str, kind: str = "sweep",
+               **changes) -> Experiment:
     """The experiment of a workflow config at (mu, kv, e_v, orientation): e_c and the
     margin of ``experiments``, the duration, interval, safety factor, scheme and solver
-    setting of kv's row of ``experiments.timing`` (:func:`scheme_settings`), ks and P* of
+    setting of kv's row of ``experiments.timing`` (:func:`scheme_settings`; for the
+    divergence runs, ``kind``, with ``sets.divergence.timing`` over it), ks and P* of
     ``constants``; ``changes`` replace any of them."""
-    t = timing(config, kv)
+    t = timing(config, kv, kind)
     constants = config["constants"]
     fields = dict(mu=float(mu), kv=float(kv), e_c=float(config["experiments"]["e_c"]),
                   e_v=float(e_v), orientation=orientation, duration=float(t["duration"]),
@@ -336,10 +349,11 @@ def experiment(config: dict, mu, kv, e_v, orientation: str, **changes) -> Experi
     return Experiment(**{**fields, **changes})
 
 
-def experiment_job(config: dict, mu, kv, e_v, orientation: str, **changes) -> dict:
+def experiment_job(config: dict, mu, kv, e_v, orientation: str, kind: str = "sweep",
+                   **changes) -> dict:
     """One experiment's params (:func:`experiment`): the configured fields and the changed
     ones, as plain values (``Experiment(**job)``)."""
-    exp = experiment(config, mu, kv, e_v, orientation, **changes)
+    exp = experiment(config, mu, kv, e_v, orientation, kind, **changes)
     scheme = SCHEME_KEYS if exp.scheme != EXPLICIT else ()
     job = {k: getattr(exp, k) for k in (*EXPERIMENT_KEYS, *scheme, *changes)}
     if "solver" in job:
@@ -350,7 +364,7 @@ def experiment_job(config: dict, mu, kv, e_v, orientation: str, **changes) -> di
 def experiment_runs(config: dict, kind: str, wildcards) -> list:
     """One job runs every rate and orientation of one sample and kv (per-job overhead)."""
     size = "doubled" if int(wildcards.n) == n_disks(config, "doubled") else "normal"
-    return [experiment_job(config, wildcards.mu, wildcards.kv, ev, o, size=size)
+    return [experiment_job(config, wildcards.mu, wildcards.kv, ev, o, kind, size=size)
             for ev in rates(config, kind) for o in config["experiments"]["orientations"]]
 
 
