@@ -9,16 +9,21 @@ namespace floedem {
 ImplicitScheme::ImplicitScheme(const Params& p, std::size_t n_disks)
     : kv_(p.kv), pstar_(p.pstar), mu_(p.mu), tol_(p.solver.tolerance * p.pstar),
       omega_(p.solver.relaxation), fail_(p.solver.fail_factor),
-      max_sweeps_(p.solver.max_sweeps), vx_(n_disks), vy_(n_disks) {}
+      tangent_(p.solver.tangential == Tangential::Implicit),
+      max_sweeps_(p.solver.max_sweeps), vx_(n_disks), vy_(n_disks),
+      wz_(p.solver.tangential == Tangential::Implicit ? n_disks : 0) {}
 
-bool ImplicitScheme::forces(const PairArgs& a, double* fn, const double* dt_m, PairSums& sums,
+bool ImplicitScheme::forces(const PairArgs& a, double* fn, const double* dt_m,
+                            const double* dt_i, PairSums& sums,
                             std::vector<ContactRecord>* record) {
-    return mu_ > 0.0 ? solve<true>(a, fn, dt_m, sums, record)
-                     : solve<false>(a, fn, dt_m, sums, record);
+    if (!(mu_ > 0.0)) return solve<false, false>(a, fn, dt_m, dt_i, sums, record);
+    return tangent_ ? solve<true, true>(a, fn, dt_m, dt_i, sums, record)
+                    : solve<true, false>(a, fn, dt_m, dt_i, sums, record);
 }
 
-template <bool Friction>
-bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m, PairSums& sums,
+template <bool Friction, bool TangentImplicit>
+bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m,
+                           const double* dt_i, PairSums& sums,
                            std::vector<ContactRecord>* record) {
     const double* __restrict x = a.x;
     const double* __restrict y = a.y;
@@ -38,6 +43,8 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m, Pa
     std::copy(a.vy, a.vy + n, vy_.begin());
     double* __restrict vx = vx_.data();
     double* __restrict vy = vy_.data();
+    double* __restrict wz = wz_.data();
+    if constexpr (TangentImplicit) std::copy(w, w + n, wz_.begin());
 
     // the contacts at x^n, with the velocities of the warm start,
     // v^{n-1/2} + dt M^-1 J^T (F_n, F_t), F_n the last step's normal forces
@@ -47,7 +54,9 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m, Pa
         pair_.resize(np);
         d_.resize(np);
         ft_trial_.resize(np);
+        if constexpr (TangentImplicit) t_.resize(np);
     }
+    TangentRow* __restrict tw = t_.data();
     Contact* __restrict cw = c_.data();
     std::int64_t* __restrict pair = pair_.data();
     double* __restrict dist = d_.data();
@@ -78,7 +87,24 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m, Pa
         c.B = kv / (1.0 + ak);
         c.fn = f;
         double ft = 0.0;
-        if constexpr (Friction) {
+        if constexpr (TangentImplicit) {
+            // warm start: the last step's tangential force, under the warm cap
+            const double bk = ks_dt * ((dt_m[i] + dt_m[j]) +
+                                       ((r[i] * r[i]) * dt_i[i] + (r[j] * r[j]) * dt_i[j]));
+            TangentRow& t = tw[nc];
+            t.s = along_tangent(n, ScalarPlane{ex * b.x, ey * b.y}, 0.0, 0.0);
+            t.At = bk / (1.0 + bk);
+            t.Bt = ks_dt / (1.0 + bk);
+            t.Ct = ftang[k] / (1.0 + bk);
+            t.ri = r[i];
+            t.rj = r[j];
+            t.qi = r[i] * dt_i[i];
+            t.qj = r[j] * dt_i[j];
+            ft = std::min(mu * f, std::max(-mu * f, ftang[k]));
+            t.ft = ft;
+            wz[i] -= t.qi * ft;
+            wz[j] -= t.qj * ft;
+        } else if constexpr (Friction) {
             // eq. (3), (6): tangential relative velocity at the contact, at v^{n-1/2}
             const ScalarPlane u =
                 relative_velocity<ScalarLane>(a.vx[i], a.vy[i], a.vx[j], a.vy[j], ex, ey, b);
@@ -117,7 +143,15 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m, Pa
         }
         for (int k = 0; k < 64; ++k) start_[k + 1] += start_[k];
         sweep_.resize(nc);
-        for (std::size_t m = 0; m < nc; ++m) sweep_[start_[colour_[m]]++] = cw[m];
+        if constexpr (TangentImplicit) {
+            tsweep_.resize(nc);
+            for (std::size_t m = 0; m < nc; ++m) {
+                tsweep_[start_[colour_[m]]] = tw[m];
+                sweep_[start_[colour_[m]]++] = cw[m];
+            }
+        } else {
+            for (std::size_t m = 0; m < nc; ++m) sweep_[start_[colour_[m]]++] = cw[m];
+        }
     }
     Contact* __restrict cs = sweep_.data();
 
@@ -125,7 +159,9 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m, Pa
     const double omega = omega_;
     sweeps_ = 0;
     residual_ = 0.0;
-    if (nc > 0) {
+    if constexpr (TangentImplicit) {
+        if (nc > 0) sweep_tangent(cs, tsweep_.data(), nc, dt_m);
+    } else if (nc > 0) {
         do {
             double res = 0.0;
             for (std::size_t m = 0; m < nc; ++m) {
@@ -152,7 +188,10 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m, Pa
     {  // back to list order
         for (int k = 63; k >= 0; --k) start_[k + 1] = start_[k];
         start_[0] = 0;
-        for (std::size_t m = 0; m < nc; ++m) c_[m].fn = sweep_[start_[colour_[m]]++].fn;
+        for (std::size_t m = 0; m < nc; ++m) {
+            if constexpr (TangentImplicit) tw[m].ft = tsweep_[start_[colour_[m]]].ft;
+            c_[m].fn = sweep_[start_[colour_[m]]++].fn;
+        }
     }
 
     // the forces of the solution, added as the explicit pair loop adds them (Contacts.h)
@@ -178,7 +217,7 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m, Pa
         double f = 0.0;
         if constexpr (Friction) {
             const double cap = mu * f_n;  // eq. (7), against the new normal force
-            f = std::min(cap, std::max(-cap, ft_trial[m]));
+            f = std::min(cap, std::max(-cap, TangentImplicit ? tw[m].ft : ft_trial[m]));
             // past the tangential limit the spring's period-2 mode grows until the Coulomb
             // cap holds it: the force then jumps from one cap to the other every step
             const double f_old = ftang[k], cap_old = mu * fn[k];
@@ -234,6 +273,48 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m, Pa
     total_sweeps_max_ = std::max(total_sweeps_max_, sweeps_);
     total_residual_max_ = std::max(total_residual_max_, residual_);
     return true;
+}
+
+// nonsmooth Gauss-Seidel of the tangentially implicit variant (Implicit.h): each contact's
+// normal force as in the sweep above, then its tangential force capped against it
+void ImplicitScheme::sweep_tangent(Contact* __restrict cs, TangentRow* __restrict ts,
+                                   std::size_t nc, const double* __restrict dt_m) {
+    double* __restrict vx = vx_.data();
+    double* __restrict vy = vy_.data();
+    double* __restrict wz = wz_.data();
+    const double omega = omega_, pstar = pstar_, mu = mu_;
+    do {
+        double res = 0.0;
+        for (std::size_t m = 0; m < nc; ++m) {
+            Contact& c = cs[m];
+            TangentRow& t = ts[m];
+            const std::int32_t i = c.i, j = c.j;
+            const double nx = c.nx, ny = c.ny, f = c.fn, ft = t.ft;
+            const double dvx = vx[j] - vx[i], dvy = vy[j] - vy[i];
+            const double u = (dvx * nx + dvy * ny) - c.s;
+            const double g = c.A * f - c.B * u;
+            res = std::max(res, std::abs(std::min(pstar, std::max(0.0, g)) - f));
+            const double fnew = std::min(pstar, std::max(0.0, f + omega * (g - f)));
+            // the tangential row: U at the same velocities (the normal update leaves it)
+            const double ut = (((dvy * nx - dvx * ny) - t.s) - wz[i] * t.ri) - wz[j] * t.rj;
+            const double h = (t.At * ft + t.Ct) - t.Bt * ut;
+            const double cap = mu * fnew;
+            res = std::max(res, std::abs(std::min(cap, std::max(-cap, h)) - ft));
+            const double ftnew = std::min(cap, std::max(-cap, ft + omega * (h - ft)));
+            const double df = fnew - f, dft = ftnew - ft;
+            c.fn = fnew;
+            t.ft = ftnew;
+            const double fx = df * nx - dft * ny, fy = df * ny + dft * nx;
+            vx[j] += dt_m[j] * fx;
+            vy[j] += dt_m[j] * fy;
+            vx[i] -= dt_m[i] * fx;
+            vy[i] -= dt_m[i] * fy;
+            wz[i] -= t.qi * dft;
+            wz[j] -= t.qj * dft;
+        }
+        residual_ = res;
+        ++sweeps_;
+    } while (residual_ > tol_ && sweeps_ < max_sweeps_);
 }
 
 bool ImplicitScheme::failed() const { return residual_ > fail_ * tol_; }

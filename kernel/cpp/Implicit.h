@@ -39,6 +39,28 @@
 // of a sweep is the largest |clamp(g) - F_k| it met (N; the diagonally scaled natural
 // residual of the problem above); sweeps stop once it is at most tolerance * P*, or after
 // max_sweeps. One thread, fixed order: bitwise reproducible.
+//
+// The tangentially implicit variant (SolverSettings::tangential = implicit; docs/implicit.md,
+// "The tangentially implicit variant"): the tangential spring of eq. (6) taken at the new
+// velocity too, backward Euler in both directions,
+//
+//     F_k = clamp(kv c_k(v), 0, P*),   T_k = clamp(T_k^{n-1} - ks dt U_k(v), -mu F_k, mu F_k),
+//     v = v^{n-1/2} + dt M^-1 J^T (F, T),  omega = omega^{n-1/2} - dt I^-1 (r_i T, r_j T),
+//
+// U_k the tangential relative speed at the contact point (rotation included), T^{n-1} the
+// contact's last tangential force. Solved by nonsmooth Gauss-Seidel over the contacts (as in
+// Moreau-Jean contact dynamics), each contact's 2-D problem exactly with the others held: the
+// two-disk block of W is diagonal (the normal and tangential rows are orthogonal in
+// translation and the rotation enters the tangential row only), so F_k is today's scalar
+// solution g above and T_k, with b_k = ks dt (dt/m_i + dt/m_j + r_i^2 dt/I_i + r_j^2 dt/I_j),
+//
+//     h = (b_k T_k + T_k^{n-1} - ks dt U_k) / (1 + b_k),  T_k <- clamp(T_k + omega (h - T_k), +-mu F_k),
+//
+// the exact solution of the scalar problem T = clamp(T^{n-1} - ks dt U(T), +-mu F_k) (the
+// unconstrained root, projected: the map is a contraction composed with a projection). The
+// two couple only through the cap. Warm start: the last step's F and T; the residual also
+// takes |clamp(h) - T_k|. The spring's period-2 mode is gone (backward Euler damps it), so no
+// stability bound remains: what bounds the step is the accuracy (docs/implicit.md).
 #pragma once
 
 #include <cstdint>
@@ -59,9 +81,10 @@ public:
     // The contact forces of one step from the positions x^n and velocities v^{n-1/2} of a:
     // forces and torques into a.f4, stress sums and counts into sums, the contact history
     // (a.ft, a.fstate, fn: one per listed pair) updated, as contact_forces does for the
-    // explicit scheme. dt_m: dt / mass per disk. Returns false on coincident centres.
-    bool forces(const PairArgs& a, double* fn, const double* dt_m, PairSums& sums,
-                std::vector<ContactRecord>* record);
+    // explicit scheme. dt_m, dt_i: dt / mass and dt / moment of inertia per disk. Returns
+    // false on coincident centres.
+    bool forces(const PairArgs& a, double* fn, const double* dt_m, const double* dt_i,
+                PairSums& sums, std::vector<ContactRecord>* record);
 
     // The last solve ended far above its tolerance (residual > fail_factor * tolerance).
     bool failed() const;
@@ -72,9 +95,13 @@ public:
     void totals(PhaseResult& out) const;
 
 private:
-    template <bool Friction>
-    bool solve(const PairArgs& a, double* fn, const double* dt_m, PairSums& sums,
-               std::vector<ContactRecord>* record);
+    template <bool Friction, bool TangentImplicit>
+    bool solve(const PairArgs& a, double* fn, const double* dt_m, const double* dt_i,
+               PairSums& sums, std::vector<ContactRecord>* record);
+
+    struct Contact;
+    struct TangentRow;
+    void sweep_tangent(Contact* cs, TangentRow* ts, std::size_t nc, const double* dt_m);
 
     // what a sweep reads of one contact, in one cache line
     struct Contact {
@@ -84,14 +111,25 @@ private:
         double A, B;  // g = A F - B u: a / (1 + a) and kv / (1 + a), a = kv dt W_kk
         double fn;    // the iterate
     };
+    // what the tangentially implicit variant reads besides (h = At T + Ct - Bt U)
+    struct TangentRow {
+        double s;       // deformation of space along the tangent: (ex dx, ey dy) . t
+        double At, Bt, Ct;  // b / (1 + b), ks dt / (1 + b), T^{n-1} / (1 + b)
+        double ri, rj;  // lever arms
+        double qi, qj;  // r dt / I of each disk: the spin change per unit tangential force
+        double ft;      // the iterate
+    };
 
     double kv_, pstar_, mu_, tol_, omega_, fail_;
+    bool tangent_;  // the tangentially implicit variant
     std::int64_t max_sweeps_;
     std::vector<Contact> c_;
     std::vector<std::int64_t> pair_;  // listed pair of each contact
     std::vector<double> d_;           // centre distance of each contact (snapshots)
     std::vector<double> ft_trial_;    // explicit spring of each contact, eq. (6), uncapped
     std::vector<double> vx_, vy_;     // the velocities of the iterate
+    std::vector<double> wz_;          // its spins (the tangentially implicit variant)
+    std::vector<TangentRow> t_, tsweep_; // its tangential data, list and sweep order
     std::vector<Contact> sweep_;      // the contacts in sweep order
     std::vector<std::uint64_t> mask_; // colours used by each disk's contacts
     std::vector<std::int32_t> colour_, start_;

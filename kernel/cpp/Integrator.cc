@@ -183,11 +183,11 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
         if (snap) {
             out.snapshots.push_back({step, s.time, s.lx, s.ly, {}, s.x, s.y});
             std::vector<ContactRecord>* rec = &out.snapshots.back().contacts;
-            ok = implicit ? scheme.forces(pa, s.fn.data(), dt_m.data(), ps, rec)
+            ok = implicit ? scheme.forces(pa, s.fn.data(), dt_m.data(), dt_i.data(), ps, rec)
                           : contact_forces<Law, Friction, true>(pa, 0, ps, rec);
             ++next_snapshot;
         } else if (implicit) {
-            ok = scheme.forces(pa, s.fn.data(), dt_m.data(), ps, nullptr);
+            ok = scheme.forces(pa, s.fn.data(), dt_m.data(), dt_i.data(), ps, nullptr);
         } else {
             const std::int64_t done = simd_pairs(path, pa, Law, Friction, ps);
             ok = done >= 0 && contact_forces<Law, Friction, false>(pa, done, ps, nullptr);

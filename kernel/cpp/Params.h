@@ -17,6 +17,12 @@ enum class ForceLaw : int {
 // velocity) or implicit (the force at the velocity it produces; Implicit.h).
 enum class Scheme : int { Explicit = 0, Implicit = 1 };
 
+// How the implicit scheme takes the tangential force (Implicit.h): lagged (the explicit spring
+// of eq. 6 at the old velocity, capped by eq. 7 against the new normal force; the step bound
+// by that spring) or implicit (the spring at the new velocity too, solved with the normal
+// force contact by contact; no stability bound of its own).
+enum class Tangential : int { Lagged = 0, Implicit = 1 };
+
 // Settings of the implicit scheme's contact solver (projected Gauss-Seidel, Implicit.h). The
 // only place their defaults are written: floedem.core.SolverSettings reads them from here
 // (measured: docs/implicit.md).
@@ -25,6 +31,7 @@ struct SolverSettings {
     std::int64_t max_sweeps = 200; // most sweeps per step
     double relaxation = 1.4;       // over-relaxation factor, in (0, 2)
     double fail_factor = 100.0;    // fail where the residual ends above this many tolerances
+    Tangential tangential = Tangential::Lagged;
 };
 
 // A phase stops early, at the end of an interval, once every enabled bound holds.

@@ -274,7 +274,19 @@ void bind_params(py::module_& m) {
         .def_readwrite("tolerance", &SolverSettings::tolerance)
         .def_readwrite("max_sweeps", &SolverSettings::max_sweeps)
         .def_readwrite("relaxation", &SolverSettings::relaxation)
-        .def_readwrite("fail_factor", &SolverSettings::fail_factor);
+        .def_readwrite("fail_factor", &SolverSettings::fail_factor)
+        // a string, as floedem.core.SolverSettings spells it
+        .def_property(
+            "tangential",
+            [](const SolverSettings& s) {
+                return std::string(s.tangential == Tangential::Implicit ? "implicit" : "lagged");
+            },
+            [](SolverSettings& s, const std::string& v) {
+                if (v == "lagged") s.tangential = Tangential::Lagged;
+                else if (v == "implicit") s.tangential = Tangential::Implicit;
+                else throw std::invalid_argument("solver.tangential must be 'lagged' or "
+                                                 "'implicit', got '" + v + "'");
+            });
     py::class_<StopCriteria>(m, "StopCriteria")
         .def(py::init<>())
         .def_readwrite("enabled", &StopCriteria::enabled)

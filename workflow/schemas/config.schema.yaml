@@ -14,6 +14,7 @@ definitions:
       max_sweeps: {type: integer, minimum: 1}
       relaxation: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 2}
       fail_factor: {type: number, minimum: 1}   # .inf: never fail
+      tangential: {enum: [lagged, implicit]}   # optional: lagged unless given
 required: [constants, preparation, samples, experiments, sets, figure1, calibration, sensitivity, claims,
            convergence]
 properties:

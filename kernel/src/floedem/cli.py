@@ -120,6 +120,9 @@ HELP = {
     "solver_relaxation": "implicit solve: over-relaxation factor, in (0, 2)",
     "solver_fail_factor": ("implicit solve: fail where the residual ends above this many "
                            "tolerances (inf: never, for a fixed number of sweeps)"),
+    "solver_tangential": ("implicit scheme: the tangential force lagged (explicit spring, the "
+                          "step bound by it) or implicit (solved with the normal force; the "
+                          "step bound by accuracy only, docs/implicit.md)"),
     "step_check": "the half-step check of the final state (floedem.runs.step_check)",
 }
 
@@ -140,8 +143,11 @@ def experiment_options(ap: argparse.ArgumentParser) -> None:
             solver_types = typing.get_type_hints(SolverSettings)
             for g in dataclasses.fields(SolverSettings):
                 name = f"solver_{g.name}"
+                kind = solver_types[g.name]
+                choices = typing.get_args(kind) or None  # (a Literal: its choices)
                 ap.add_argument(option_name(name), dest=name, help=HELP.get(name),
-                                type=solver_types[g.name], default=g.default)
+                                type=str if choices else kind, choices=choices,
+                                default=g.default)
             continue
         kw = dict(dest=f.name, help=HELP.get(f.name), choices=CHOICES.get(f.name))
         if f.name == "snapshot_times":

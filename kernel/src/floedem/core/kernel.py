@@ -12,7 +12,7 @@ from importlib.metadata import version as _version
 from typing import Callable, Optional
 
 from .. import _kernel
-from .phase import Phase, PhaseResult, validate_phase
+from .phase import Phase, PhaseResult, tangent_implicit, validate_phase
 from .state import State, validate_state
 from .steps import interaction_range, margin_length, time_step
 
@@ -59,7 +59,8 @@ KERNEL_FIELDS = {
     "stop": ("stop.enabled", "stop.pressure_min", "stop.pressure_max", "stop.coordination_min",
              "stop.kinetic_energy_max", "stop.speed_max"),
     "scheme": ("scheme",),
-    "solver": ("solver.tolerance", "solver.max_sweeps", "solver.relaxation", "solver.fail_factor"),
+    "solver": ("solver.tolerance", "solver.max_sweeps", "solver.relaxation", "solver.fail_factor",
+               "solver.tangential"),
     **{name: (name,) for name in ("mu", "kv", "ks", "pstar", "kn", "cn", "max_move_fraction",
                                   "energy_tolerance", "servo_pressure", "drag")},
 }
@@ -89,6 +90,7 @@ def kernel_params(state: State, phase: Phase, step: Optional[tuple] = None) -> "
     p.solver.max_sweeps = int(phase.solver.max_sweeps)
     p.solver.relaxation = float(phase.solver.relaxation)
     p.solver.fail_factor = float(phase.solver.fail_factor)
+    p.solver.tangential = str(phase.solver.tangential)
     return p
 
 
@@ -140,5 +142,6 @@ def run_phase(
                             if res["solver_steps"] else 0.0),
         solver_sweeps_max=int(res["solver_sweeps_max"]),
         solver_residual_max=float(res["solver_residual_max"]),
+        limit_is_stability=not tangent_implicit(phase),
     )
     return State.from_kernel(out_state), result

@@ -36,6 +36,12 @@ MAX_STEPS = 2**62
 
 _SOLVER = _kernel.SolverSettings()  # the defaults of kernel/cpp/Params.h
 
+# How the implicit scheme takes the tangential force (kernel/cpp/Implicit.h): lagged, the
+# explicit spring (the step bound by it, floedem.implicit_time_step), or implicit, the spring
+# at the new velocity too (no stability bound: the step is set by accuracy; docs/implicit.md)
+Tangential = Literal["lagged", "implicit"]
+TANGENTIAL: tuple = get_args(Tangential)
+
 
 @dataclass(frozen=True)
 class SolverSettings:
@@ -44,12 +50,15 @@ class SolverSettings:
     only ones (measured in docs/implicit.md): the residual that ends a step's sweeps, in units
     of P*; the most sweeps per step; the over-relaxation factor; and the residual over the
     tolerance at the sweep limit above which the phase fails (math.inf: never, for a fixed
-    number of sweeps). The config spells it the same, as a ``solver:`` block."""
+    number of sweeps); and how the tangential force is taken (``"lagged"``: explicit, or
+    ``"implicit"``: solved with the normal force). The config spells it the same, as a
+    ``solver:`` block."""
 
     tolerance: float = _SOLVER.tolerance
     max_sweeps: int = _SOLVER.max_sweeps
     relaxation: float = _SOLVER.relaxation
     fail_factor: float = _SOLVER.fail_factor
+    tangential: Tangential = _SOLVER.tangential
 
     @classmethod
     def of(cls, value: Union["SolverSettings", Mapping, None], **changes) -> "SolverSettings":
@@ -89,12 +98,15 @@ class SolverSettings:
         if not (is_real(f) and not math.isnan(f) and f >= 1):
             raise ValueError(f"solver.fail_factor must be at least 1 (math.inf: never fail), "
                              f"got {f!r}")
+        if not (isinstance(self.tangential, str) and self.tangential in TANGENTIAL):
+            raise ValueError(f"solver.tangential must be one of {TANGENTIAL}, got "
+                             f"{self.tangential!r}")
 
 
 def _typed(name: str, value):
     """A config's number as the field's type (YAML reads 100 as an int); anything else is
     left for :meth:`SolverSettings.validate` to refuse."""
-    if name == "max_sweeps":
+    if name in ("max_sweeps", "tangential"):
         return value
     return float(value) if is_real(value) else value
 
@@ -180,12 +192,16 @@ class PhaseResult:
     solver_sweeps_mean: float = 0.0
     solver_sweeps_max: int = 0
     solver_residual_max: float = 0.0
+    # the step's rule is a stability limit (False for the tangentially implicit variant, whose
+    # dt_limit, :func:`implicit_time_step`, is a unit of the step only)
+    limit_is_stability: bool = True
 
     @property
     def above_stable_limit(self) -> bool:
         """The step is past the stability limit of its scheme's rule (eq. 10 for the explicit
-        scheme, :func:`implicit_time_step` for the implicit one)."""
-        return self.safety_factor > 1.0
+        scheme, :func:`implicit_time_step` for the implicit one with the lagged tangential
+        force; the tangentially implicit variant has none)."""
+        return self.limit_is_stability and self.safety_factor > 1.0
 
 
 def validate_phase(phase: Phase) -> None:
@@ -238,6 +254,12 @@ def validate_phase(phase: Phase) -> None:
             infinite = isinstance(v, (float, np.floating)) and math.isinf(v)  # no bound
             if not (is_real(v) and (is_finite(v) or infinite)):
                 raise ValueError(f"stop.{f.name} must be a number, got {v!r}")
+
+
+def tangent_implicit(phase: Phase) -> bool:
+    """The phase runs the tangentially implicit variant (implicit scheme, ``solver.tangential
+    = "implicit"``): its step has no stability bound, only an accuracy one."""
+    return phase.scheme == IMPLICIT and phase.solver.tangential == "implicit"
 
 
 def validate_solver(phase: Phase) -> None:

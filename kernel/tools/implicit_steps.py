@@ -1,0 +1,141 @@
+"""Sweeps per step and stress error against the step for the implicit scheme's variants, one
+table row per run (docs/implicit.md, "The tangentially implicit variant"):
+
+    python kernel/tools/implicit_steps.py --kv 2000 --ratios -1 1 \\
+        --settings lagged:0.3 tangent:1 tangent:3:max_sweeps=10,fail_factor=inf
+
+A setting is ``SCHEME:SAFETY[:SOLVER]``: SCHEME ``explicit``, ``lagged`` (the implicit scheme,
+tangential force lagged) or ``tangent`` (the implicit scheme, ``solver.tangential =
+implicit``); SAFETY the safety factor of the scheme's rule (eq. 10, or
+floedem.implicit_time_step for both implicit ones); SOLVER ``key=value`` pairs of a
+``solver:`` block (floedem.core.SolverSettings). Each kv's duration and interval are the
+programme's (config/config.yaml, experiments.timing), e_c = 0.02 1/s, e_v = ratio * e_c, the
+sample results/samples/relax/mu<mu>_N1000_seed<seed>.nc. The reference of each (kv, ratio) is
+the explicit scheme at ``--reference`` (default 0.05); the row ``floor`` is that reference from
+positions scaled by 1 + 1e-12, against it (the sensitivity floor the errors are read against).
+Errors (%, relative to the reference's mean stress, floedem.runs.stress_error): of the mean
+stress, of sigma1' and of sigma1''s tangential-force part; kernel s is the kernel's own wall
+time, cpu s the process time of the run (this process alone: read it on a loaded machine).
+``--out FILE`` also writes the rows as JSON lines.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+COLUMNS = ("kv", "ratio", "setting", "sf", "dt", "steps", "sweeps", "kernel_s", "cpu_s",
+           "err_mean", "err_dev", "err_tan", "flagged")
+
+
+def timing(kv: float) -> dict:
+    import yaml
+
+    rows = yaml.safe_load(open(ROOT / "config" / "config.yaml"))["experiments"]["timing"]
+    row = next(r for r in rows if float(r["kv"]) == kv)
+    return dict(duration=float(row["duration"]), interval=float(row["interval"]))
+
+
+def parse_setting(text: str) -> dict:
+    """``tangent:3:max_sweeps=10,relaxation=1`` -> Experiment fields."""
+    parts = text.split(":")
+    scheme, sf = parts[0], float(parts[1])
+    solver = {}
+    for kv in (parts[2].split(",") if len(parts) > 2 and parts[2] else ()):
+        k, v = kv.split("=")
+        solver[k] = int(v) if k == "max_sweeps" else float(v)
+    if scheme == "explicit":
+        return dict(safety_factor=sf)
+    if scheme not in ("lagged", "tangent"):
+        raise SystemExit(f"setting {text!r}: the scheme must be explicit, lagged or tangent")
+    solver["tangential"] = "implicit" if scheme == "tangent" else "lagged"
+    return dict(scheme="implicit", safety_factor=sf, solver=solver)
+
+
+def run(sample, base: dict, fields: dict) -> dict:
+    from floedem.analysis import yield_point
+    from floedem.runs.experiment import Experiment, run_experiment
+
+    exp = Experiment(**base, **fields, step_check=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        t = time.process_time()
+        ds = run_experiment(sample, exp)
+        cpu = time.process_time() - t
+    p, a = yield_point(ds), ds.attrs
+    return dict(sigma_c=p["sigma_c"], sigma_v=p["sigma_v"], tan=p["sigma_dev_tangential"],
+                dt=float(a["dt"]), steps=int(a["steps"]),
+                sweeps=float(a.get("solver_sweeps_mean", 0.0) or 0.0),
+                kernel_s=float(a["wall_time_s"]), cpu_s=cpu, flagged=int(a["flagged"]))
+
+
+def errors(r: dict, ref: dict) -> dict:
+    from floedem.runs.stress_error import rel_errors, relative_to
+
+    mean, dev = rel_errors(r["sigma_c"], r["sigma_v"], ref["sigma_c"], ref["sigma_v"])
+    scale = 0.5 * (ref["sigma_c"] + ref["sigma_v"])
+    tan = relative_to(abs(r["tan"] - ref["tan"]), scale)
+    return dict(err_mean=100 * float(mean), err_dev=100 * float(dev), err_tan=100 * float(tan))
+
+
+def line(row: dict) -> str:
+    return (f"{row['kv']:>6g} {row['ratio']:>5g} {row['setting']:<44} {row['sf']:>5g} "
+            f"{row['dt']:>9.3g} {row['steps']:>7d} {row['sweeps']:>6.1f} {row['kernel_s']:>7.3f} "
+            f"{row['cpu_s']:>6.2f} {row['err_mean']:>7.3f} {row['err_dev']:>7.3f} "
+            f"{row['err_tan']:>7.3f} {row['flagged']:>3d}")
+
+
+def main(argv=None) -> int:
+    from floedem.data import io
+
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--kv", type=float, nargs="+", default=[2000.0])
+    ap.add_argument("--ratios", type=float, nargs="+", default=[-1.0, 1.0])
+    ap.add_argument("--settings", nargs="+", required=True)
+    ap.add_argument("--reference", type=float, default=0.05,
+                    help="safety factor of the explicit reference (eq. 10)")
+    ap.add_argument("--mu", type=float, default=0.5)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--samples", default=str(ROOT / "results" / "samples" / "relax"))
+    ap.add_argument("--no-floor", action="store_true", help="skip the perturbed reference")
+    ap.add_argument("--out", default=None)
+    a = ap.parse_args(argv)
+    sample = io.read_sample(f"{a.samples}/mu{a.mu:g}_N1000_seed{a.seed}.nc")
+    state = sample.state.copy()
+    state.x = state.x * (1.0 + 1e-12)
+    perturbed = dataclasses.replace(sample, state=state)
+    out = open(a.out, "w") if a.out else None
+    print(f"{'kv':>6} {'ratio':>5} {'setting':<44} {'sf':>5} {'dt':>9} {'steps':>7} "
+          f"{'sweeps':>6} {'kern_s':>7} {'cpu_s':>6} {'e_mean%':>7} {'e_dev%':>7} "
+          f"{'e_tan%':>7} {'flg':>3}", flush=True)
+    for kv in a.kv:
+        for ratio in a.ratios:
+            base = dict(mu=a.mu, kv=kv, e_c=0.02, e_v=0.02 * ratio, orientation="x",
+                        **timing(kv))
+            ref = run(sample, base, dict(safety_factor=a.reference))
+            todo = [] if a.no_floor else [("floor", perturbed, dict(safety_factor=a.reference))]
+            todo += [(s, sample, parse_setting(s)) for s in a.settings]
+            for name, smp, fields in todo:
+                r = run(smp, base, fields)
+                row = dict(kv=kv, ratio=ratio, setting=name, sf=fields["safety_factor"],
+                           **{k: r[k] for k in ("dt", "steps", "sweeps", "kernel_s", "cpu_s",
+                                                "flagged")}, **errors(r, ref))
+                print(line(row), flush=True)
+                if out:
+                    out.write(json.dumps(row) + "\n")
+                    out.flush()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
