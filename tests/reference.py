@@ -221,6 +221,31 @@ class Reference:
         a = (jn * minv) @ jn.T + np.eye(m) / (law.kv * law.dt)
         return dict(c=c, A=a, q=un_star / law.dt, ft_trial=ft_trial, ex=ex, ey=ey)
 
+    def tangent_problem(self, law: Law) -> dict:
+        """The tangentially implicit step's problem at the current state (kernel/cpp/Implicit.h):
+        with generalized velocities V = (vx, vy, w) per disk, J the normal rows (un = J_n V +
+        space part) and the tangential ones (ut = J_t V + space part, the rotation in),
+        u = u0 + dt W (F, T) with W = J M^-1 J^T; the law F = clamp(-kv un, 0, P*),
+        T = clamp(T_old - ks dt ut, -mu F, mu F) at the new velocity. Returns the contacts
+        ``c``, W (2m x 2m, normal rows first), u0 (2m), T_old and the rates."""
+        ex, ey = self.rate(law)
+        c = self.contacts(law, ex, ey)
+        i, j, n, t, r = c["i"], c["j"], c["n"], c["t"], self.r
+        m, nd = len(i), len(self.r)
+        rows = np.arange(m)
+        jac = np.zeros((2 * m, 3 * nd))
+        for a, dirs in ((0, n), (1, t)):
+            jac[a * m + rows, 3 * j], jac[a * m + rows, 3 * j + 1] = dirs[:, 0], dirs[:, 1]
+            jac[a * m + rows, 3 * i], jac[a * m + rows, 3 * i + 1] = -dirs[:, 0], -dirs[:, 1]
+        jac[m + rows, 3 * i + 2] = -r[i]
+        jac[m + rows, 3 * j + 2] = -r[j]
+        minv = np.stack([1.0 / self.m, 1.0 / self.m, 1.0 / self.inertia], axis=1).reshape(-1)
+        vel = np.concatenate([self.v, self.w[:, None]], axis=1).reshape(-1)
+        space = np.array([-ex, -ey]) * self._sep(i, j)
+        u0 = jac @ vel + np.concatenate([np.sum(space * n, axis=1), np.sum(space * t, axis=1)])
+        return dict(c=c, W=(jac * minv) @ jac.T, u0=u0, t_old=self.ft[c["k"]].copy(),
+                    jac=jac, minv=minv, ex=ex, ey=ey)
+
     def _sep(self, i, j):
         sep = self.x[j] - self.x[i]
         return sep - self.cell * np.round(sep / self.cell)
@@ -345,6 +370,61 @@ class Reference:
         result = {k: np.array(v) for k, v in out.items()}
         result["steps"] = steps
         return result
+
+
+def tangent_nsgs(prob: dict, law: Law, warm_f, warm_t, sweeps: int = 100000,
+                 tol: float = 1e-15) -> tuple:
+    """Plain nonsmooth Gauss-Seidel (no colouring, no over-relaxation) on the assembled
+    problem of :meth:`Reference.tangent_problem`: per contact, the normal force with the
+    others held, then the tangential force capped against it. Returns (F, T, sweeps)."""
+    w, u0, m, dt = prob["W"], prob["u0"], len(prob["t_old"]), law.dt
+    x = np.concatenate([np.clip(warm_f, 0.0, law.pstar), warm_t])
+    x[m:] = np.clip(x[m:], -law.mu * x[:m], law.mu * x[:m])
+    for sweep in range(1, sweeps + 1):
+        change = 0.0
+        for k in range(m):
+            u = u0[k] + dt * (w[k] @ x)  # the normal row with contact k's own force in
+            a = law.kv * dt * w[k, k]
+            f = min(law.pstar, max(0.0, (a * x[k] - law.kv * u) / (1 + a)))
+            change, x[k] = max(change, abs(f - x[k])), f
+            kt = m + k
+            ut = u0[kt] + dt * (w[kt] @ x)
+            b = law.ks * dt * dt * w[kt, kt]
+            g = (b * x[kt] + prob["t_old"][k] - law.ks * dt * ut) / (1 + b)
+            g = min(law.mu * f, max(-law.mu * f, g))
+            change, x[kt] = max(change, abs(g - x[kt])), g
+        if change <= tol * law.pstar:
+            break
+    return x[:m], x[m:], sweep
+
+
+def tangent_lcp(prob: dict, law: Law) -> tuple:
+    """The tangentially implicit step as a linear complementarity problem 0 <= z _|_ M z + q
+    >= 0 (the 2-D Coulomb cap is polyhedral), in z = (F, T+, T-, lam, nu), T = T+ - T-:
+
+        w_F   = A_nn F + A_nt T + q_n + nu    _|_ F
+        w_T+  =  (A_tn F + A_tt T + q_t) + lam _|_ T+
+        w_T-  = -(A_tn F + A_tt T + q_t) + lam _|_ T-
+        w_lam = mu F - T+ - T-                 _|_ lam   (the cap)
+        w_nu  = P* - F                         _|_ nu    (the plastic limit)
+
+    with A = W + diag(I / (kv dt), I / (ks dt^2)), q_n = un0 / dt, q_t = ut0 / dt - T_old /
+    (ks dt^2): the law of :meth:`Reference.tangent_problem` divided by dt (lam: the slip rate
+    where the cap holds). Returns (M, q)."""
+    w, u0, m, dt = prob["W"], prob["u0"], len(prob["t_old"]), law.dt
+    a = w + np.diag(np.concatenate([np.full(m, 1.0 / (law.kv * dt)),
+                                    np.full(m, 1.0 / (law.ks * dt * dt))]))
+    q_n = u0[:m] / dt
+    q_t = u0[m:] / dt - prob["t_old"] / (law.ks * dt * dt)
+    ann, ant, atn, att = a[:m, :m], a[:m, m:], a[m:, :m], a[m:, m:]
+    e, o = np.eye(m), np.zeros((m, m))
+    mat = np.block([[ann, ant, -ant, o, e],
+                    [atn, att, -att, e, o],
+                    [-atn, -att, att, e, o],
+                    [law.mu * e, -e, -e, o, o],
+                    [-e, o, o, o, o]])
+    q = np.concatenate([q_n, q_t, -q_t, np.zeros(m), np.full(m, law.pstar)])
+    return mat, q
 
 
 def box_lcp(a, q, upper):

@@ -180,10 +180,10 @@ def test_large_kv_two_disks_decelerate_at_the_plastic_limit():
 # --------------------------------------------------------------------------------------
 
 
-def warm_state(seed, nx=5, ny=5):
+def warm_state(seed, nx=5, ny=5, speed=0.05, spin=5.0):
     """A dense sample with a neighbour block, contact history and warm-start forces."""
     state = State.from_kernel(_kernel.refresh_neighbours(
-        samples.dense(nx, ny, seed=seed, speed=0.05, spin=5.0).to_kernel(), 0.1 * D))
+        samples.dense(nx, ny, seed=seed, speed=speed, spin=spin).to_kernel(), 0.1 * D))
     rng = np.random.default_rng(seed)
     p = state.pairs.shape[0]
     state.fn = rng.uniform(0.0, PSTAR, p) * (rng.random(p) < 0.7)

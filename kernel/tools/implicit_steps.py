@@ -15,7 +15,9 @@ the explicit scheme at ``--reference`` (default 0.05); the row ``floor`` is that
 positions scaled by 1 + 1e-12, against it (the sensitivity floor the errors are read against).
 Errors (%, relative to the reference's mean stress, floedem.runs.stress_error): of the mean
 stress, of sigma1' and of sigma1''s tangential-force part; kernel s is the kernel's own wall
-time, cpu s the process time of the run (this process alone: read it on a loaded machine).
+time, cpu s the process time of the run (this process alone: read it on a loaded machine);
+hstep the half-step check's change (with ``--step-check``), resid the largest final residual
+of a step's solve (P*), flg the programme's flag.
 ``--out FILE`` also writes the rows as JSON lines.
 """
 
@@ -33,8 +35,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-COLUMNS = ("kv", "ratio", "setting", "sf", "dt", "steps", "sweeps", "kernel_s", "cpu_s",
-           "err_mean", "err_dev", "err_tan", "flagged")
 
 
 def timing(kv: float) -> dict:
@@ -61,11 +61,11 @@ def parse_setting(text: str) -> dict:
     return dict(scheme="implicit", safety_factor=sf, solver=solver)
 
 
-def run(sample, base: dict, fields: dict) -> dict:
+def run(sample, base: dict, fields: dict, step_check: bool) -> dict:
     from floedem.analysis import yield_point
     from floedem.runs.experiment import Experiment, run_experiment
 
-    exp = Experiment(**base, **fields, step_check=False)
+    exp = Experiment(**base, **fields, step_check=step_check)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         t = time.process_time()
@@ -75,7 +75,9 @@ def run(sample, base: dict, fields: dict) -> dict:
     return dict(sigma_c=p["sigma_c"], sigma_v=p["sigma_v"], tan=p["sigma_dev_tangential"],
                 dt=float(a["dt"]), steps=int(a["steps"]),
                 sweeps=float(a.get("solver_sweeps_mean", 0.0) or 0.0),
-                kernel_s=float(a["wall_time_s"]), cpu_s=cpu, flagged=int(a["flagged"]))
+                kernel_s=float(a["wall_time_s"]), cpu_s=cpu, flagged=int(a["flagged"]),
+                step_check=float(a.get("step_check_change", math.nan)),
+                residual=float(a.get("solver_residual_max", 0.0) or 0.0))
 
 
 def errors(r: dict, ref: dict) -> dict:
@@ -91,7 +93,8 @@ def line(row: dict) -> str:
     return (f"{row['kv']:>6g} {row['ratio']:>5g} {row['setting']:<44} {row['sf']:>5g} "
             f"{row['dt']:>9.3g} {row['steps']:>7d} {row['sweeps']:>6.1f} {row['kernel_s']:>7.3f} "
             f"{row['cpu_s']:>6.2f} {row['err_mean']:>7.3f} {row['err_dev']:>7.3f} "
-            f"{row['err_tan']:>7.3f} {row['flagged']:>3d}")
+            f"{row['err_tan']:>7.3f} {row['step_check']:>7.4f} {row['residual']:>7.3g} "
+            f"{row['flagged']:>3d}")
 
 
 def main(argv=None) -> int:
@@ -108,6 +111,9 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--samples", default=str(ROOT / "results" / "samples" / "relax"))
     ap.add_argument("--no-floor", action="store_true", help="skip the perturbed reference")
+    ap.add_argument("--step-check", action="store_true",
+                    help="the settings' runs with the half-step check, as the programme runs "
+                         "them (its change: column hstep; flagged as the programme flags)")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
     sample = io.read_sample(f"{a.samples}/mu{a.mu:g}_N1000_seed{a.seed}.nc")
@@ -117,19 +123,20 @@ def main(argv=None) -> int:
     out = open(a.out, "w") if a.out else None
     print(f"{'kv':>6} {'ratio':>5} {'setting':<44} {'sf':>5} {'dt':>9} {'steps':>7} "
           f"{'sweeps':>6} {'kern_s':>7} {'cpu_s':>6} {'e_mean%':>7} {'e_dev%':>7} "
-          f"{'e_tan%':>7} {'flg':>3}", flush=True)
+          f"{'e_tan%':>7} {'hstep':>7} {'resid':>7} {'flg':>3}", flush=True)
     for kv in a.kv:
         for ratio in a.ratios:
             base = dict(mu=a.mu, kv=kv, e_c=0.02, e_v=0.02 * ratio, orientation="x",
                         **timing(kv))
-            ref = run(sample, base, dict(safety_factor=a.reference))
+            ref = run(sample, base, dict(safety_factor=a.reference), False)
             todo = [] if a.no_floor else [("floor", perturbed, dict(safety_factor=a.reference))]
             todo += [(s, sample, parse_setting(s)) for s in a.settings]
             for name, smp, fields in todo:
-                r = run(smp, base, fields)
+                r = run(smp, base, fields, a.step_check and name != "floor")
                 row = dict(kv=kv, ratio=ratio, setting=name, sf=fields["safety_factor"],
                            **{k: r[k] for k in ("dt", "steps", "sweeps", "kernel_s", "cpu_s",
-                                                "flagged")}, **errors(r, ref))
+                                                "flagged", "step_check", "residual")},
+                           **errors(r, ref))
                 print(line(row), flush=True)
                 if out:
                     out.write(json.dumps(row) + "\n")
