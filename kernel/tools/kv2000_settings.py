@@ -30,6 +30,12 @@ SETTINGS = {
     "implicit0.3_s5": dict(scheme="implicit", safety_factor=0.3, solver=FIVE_SWEEPS),
     "implicit0.6_s5": dict(scheme="implicit", safety_factor=0.6, solver=FIVE_SWEEPS),
 }
+# the tangentially implicit variant (solver.tangential = implicit, docs/implicit.md) at
+# safety factors of floedem.implicit_time_step past 1, a fixed number of sweeps
+for _sf, _sweeps in ((3, 20), (5, 10), (10, 10), (10, 20)):
+    SETTINGS[f"tangent{_sf}_s{_sweeps}"] = dict(
+        scheme="implicit", safety_factor=float(_sf),
+        solver=dict(max_sweeps=_sweeps, fail_factor=math.inf, tangential="implicit"))
 E_V = (0.02, 0.01, 0.005, 0.0, -0.01, -0.02, -0.03, -0.04, -0.05, -0.076, -0.10)
 
 

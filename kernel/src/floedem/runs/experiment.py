@@ -18,7 +18,7 @@ from .checks import (ChatterWarning, SlipWarning, chatter_message, chatter_stati
                      check_chatter, check_slip, slip_message)
 from .flags import is_flagged
 from ..core import (CONSTANTS, EXPLICIT, IMPLICIT, Phase, Scheme, SolverSettings, State,
-                    run_phase)
+                    run_phase, tangent_implicit)
 from ..core.numbers import is_finite
 from .step_check import StepCheckWarning, check_step, half_step_check, step_check_message
 
@@ -156,9 +156,11 @@ def run_experiment_state(sample: io.Sample, exp: Experiment,
     else:
         # The implicit normal force is stable at any step: a force that flips between 0 and P*
         # from one step to the next is no sign of instability there (it is still counted).
-        # Its own flag: slip reversals, past the explicit tangential spring's limit.
+        # Its own flag: slip reversals, past the explicit tangential spring's limit; the
+        # tangentially implicit variant has no such limit (no period-2 mode), so a reversal
+        # there is a slip that turned, counted and not flagged.
         ds.attrs["chatter_flagged"] = 0
-        ds.attrs["slip_flagged"] = int(check_slip(ds))
+        ds.attrs["slip_flagged"] = 0 if tangent_implicit(phase) else int(check_slip(ds))
         if ds.attrs["slip_flagged"]:
             warnings.warn(slip_message(ds), SlipWarning, stacklevel=3)
     ds.attrs["step_check_flagged"] = 0
