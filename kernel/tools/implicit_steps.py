@@ -10,7 +10,7 @@ implicit``); SAFETY the safety factor of the scheme's rule (eq. 10, or
 floedem.implicit_time_step for both implicit ones); SOLVER ``key=value`` pairs of a
 ``solver:`` block (floedem.core.SolverSettings). Each kv's duration and interval are the
 programme's (config/config.yaml, experiments.timing), e_c = 0.02 1/s, e_v = ratio * e_c, the
-sample results/samples/relax/mu<mu>_N1000_seed<seed>.nc. The reference of each (kv, ratio) is
+samples results/samples/relax/mu<mu>_N1000_seed<seed>.nc. The reference of each case is
 the explicit scheme at ``--reference`` (default 0.05); the row ``floor`` is that reference from
 positions scaled by 1 + 1e-12, against it (the sensitivity floor the errors are read against).
 Errors (%, relative to the reference's mean stress, floedem.runs.stress_error): of the mean
@@ -18,7 +18,8 @@ stress, of sigma1' and of sigma1''s tangential-force part; kernel s is the kerne
 time, cpu s the process time of the run (this process alone: read it on a loaded machine);
 hstep the half-step check's change (with ``--step-check``), resid the largest final residual
 of a step's solve (P*), flg the programme's flag.
-``--out FILE`` also writes the rows as JSON lines.
+``--out FILE`` also writes the rows as JSON lines; with more than one case (seeds x kv x
+ratios x orientations) a summary per kv and setting follows.
 """
 
 from __future__ import annotations
@@ -108,7 +109,8 @@ def main(argv=None) -> int:
     ap.add_argument("--reference", type=float, default=0.05,
                     help="safety factor of the explicit reference (eq. 10)")
     ap.add_argument("--mu", type=float, default=0.5)
-    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1])
+    ap.add_argument("--orientations", nargs="+", default=["x"], choices=["x", "y"])
     ap.add_argument("--samples", default=str(ROOT / "results" / "samples" / "relax"))
     ap.add_argument("--no-floor", action="store_true", help="skip the perturbed reference")
     ap.add_argument("--step-check", action="store_true",
@@ -116,31 +118,45 @@ def main(argv=None) -> int:
                          "them (its change: column hstep; flagged as the programme flags)")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
-    sample = io.read_sample(f"{a.samples}/mu{a.mu:g}_N1000_seed{a.seed}.nc")
-    state = sample.state.copy()
-    state.x = state.x * (1.0 + 1e-12)
-    perturbed = dataclasses.replace(sample, state=state)
     out = open(a.out, "w") if a.out else None
     print(f"{'kv':>6} {'ratio':>5} {'setting':<44} {'sf':>5} {'dt':>9} {'steps':>7} "
           f"{'sweeps':>6} {'kern_s':>7} {'cpu_s':>6} {'e_mean%':>7} {'e_dev%':>7} "
           f"{'e_tan%':>7} {'hstep':>7} {'resid':>7} {'flg':>3}", flush=True)
-    for kv in a.kv:
-        for ratio in a.ratios:
-            base = dict(mu=a.mu, kv=kv, e_c=0.02, e_v=0.02 * ratio, orientation="x",
-                        **timing(kv))
-            ref = run(sample, base, dict(safety_factor=a.reference), False)
-            todo = [] if a.no_floor else [("floor", perturbed, dict(safety_factor=a.reference))]
-            todo += [(s, sample, parse_setting(s)) for s in a.settings]
-            for name, smp, fields in todo:
-                r = run(smp, base, fields, a.step_check and name != "floor")
-                row = dict(kv=kv, ratio=ratio, setting=name, sf=fields["safety_factor"],
-                           **{k: r[k] for k in ("dt", "steps", "sweeps", "kernel_s", "cpu_s",
-                                                "flagged", "step_check", "residual")},
-                           **errors(r, ref))
-                print(line(row), flush=True)
-                if out:
-                    out.write(json.dumps(row) + "\n")
-                    out.flush()
+    cases = [(seed, kv, ratio, o) for seed in a.seeds for kv in a.kv for ratio in a.ratios
+             for o in a.orientations]
+    rows = []
+    for seed, kv, ratio, orientation in cases:
+        sample = io.read_sample(f"{a.samples}/mu{a.mu:g}_N1000_seed{seed}.nc")
+        state = sample.state.copy()
+        state.x = state.x * (1.0 + 1e-12)
+        perturbed = dataclasses.replace(sample, state=state)
+        base = dict(mu=a.mu, kv=kv, e_c=0.02, e_v=0.02 * ratio, orientation=orientation,
+                    **timing(kv))
+        ref = run(sample, base, dict(safety_factor=a.reference), False)
+        todo = [] if a.no_floor else [("floor", perturbed, dict(safety_factor=a.reference))]
+        todo += [(s, sample, parse_setting(s)) for s in a.settings]
+        for name, smp, fields in todo:
+            r = run(smp, base, fields, a.step_check and name != "floor")
+            row = dict(seed=seed, orientation=orientation, kv=kv, ratio=ratio, setting=name,
+                       sf=fields["safety_factor"],
+                       **{k: r[k] for k in ("dt", "steps", "sweeps", "kernel_s", "cpu_s",
+                                            "flagged", "step_check", "residual")},
+                       **errors(r, ref))
+            rows.append(row)
+            print(line(row), flush=True)
+            if out:
+                out.write(json.dumps(row) + "\n")
+                out.flush()
+    if len(cases) > 1:
+        print("\nper kv and setting, over the cases: largest errors (%), flagged, mean cpu s")
+        for kv in a.kv:
+            for name in (["floor"] if not a.no_floor else []) + list(a.settings):
+                g = [r for r in rows if r["kv"] == kv and r["setting"] == name]
+                print(f"{kv:>6g} {name:<44} e_mean {max(r['err_mean'] for r in g):6.3f} "
+                      f"e_dev {max(r['err_dev'] for r in g):6.3f} "
+                      f"e_tan {max(r['err_tan'] for r in g):6.3f} "
+                      f"flagged {sum(r['flagged'] for r in g):2d}/{len(g)} "
+                      f"cpu_s {np.mean([r['cpu_s'] for r in g]):6.3f}", flush=True)
     return 0
 
 

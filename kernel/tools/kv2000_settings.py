@@ -32,7 +32,8 @@ SETTINGS = {
 }
 # the tangentially implicit variant (solver.tangential = implicit, docs/implicit.md) at
 # safety factors of floedem.implicit_time_step past 1, a fixed number of sweeps
-for _sf, _sweeps in ((3, 20), (5, 10), (10, 10), (10, 20)):
+for _sf, _sweeps in ((0.5, 5), (0.5, 10), (0.7, 10), (1, 10), (2, 10), (2, 20), (3, 10), (3, 20),
+                     (5, 10), (10, 10), (10, 20)):
     SETTINGS[f"tangent{_sf}_s{_sweeps}"] = dict(
         scheme="implicit", safety_factor=float(_sf),
         solver=dict(max_sweeps=_sweeps, fail_factor=math.inf, tangential="implicit"))
