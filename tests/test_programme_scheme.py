@@ -74,6 +74,17 @@ def test_an_implicit_row_reaches_the_phase_of_every_programme_experiment():
     assert_phase_has(exp.phase(), SETTING)
 
 
+def test_a_tangentially_implicit_row_reaches_the_phase():
+    """``tangential: implicit`` in a row's solver: block, at a safety factor past 1 (no
+    stable limit for that variant)."""
+    setting = dict(scheme="implicit", safety_factor=10.0,
+                   solver=dict(max_sweeps=10, fail_factor=math.inf, tangential="implicit"))
+    config = with_row(shipped(), 2000, **setting)
+    programme.check_programme(config)
+    exp = programme.experiment(config, 0.5, 2000, -0.02, "x")
+    assert_phase_has(exp.phase(), setting)
+
+
 def test_the_solver_defaults_are_the_kernels_own():
     """A row without a solver: block takes SolverSettings' defaults, which are the C++
     struct's (kernel/cpp/Params.h), typed as there."""
@@ -177,6 +188,8 @@ BAD = {
                             f"{K2000}.solver.fail_factor"),
     "fail factor nan": (dict(scheme="implicit", solver=dict(fail_factor=math.nan)),
                         f"{K2000}.solver.fail_factor"),
+    "unknown tangential": (dict(scheme="implicit", solver=dict(tangential="explicit")),
+                           f"{K2000}.solver.tangential"),
     "unknown solver key": (dict(scheme="implicit", solver=dict(sweeps=5)),
                            f"{K2000}.solver.sweeps"),
     "unknown scheme": (dict(scheme="semi"), f"{K2000}.scheme"),
