@@ -90,12 +90,23 @@ def errors(r: dict, ref: dict) -> dict:
     return dict(err_mean=100 * float(mean), err_dev=100 * float(dev), err_tan=100 * float(tan))
 
 
-def line(row: dict) -> str:
-    return (f"{row['kv']:>6g} {row['ratio']:>5g} {row['setting']:<44} {row['sf']:>5g} "
-            f"{row['dt']:>9.3g} {row['steps']:>7d} {row['sweeps']:>6.1f} {row['kernel_s']:>7.3f} "
-            f"{row['cpu_s']:>6.2f} {row['err_mean']:>7.3f} {row['err_dev']:>7.3f} "
-            f"{row['err_tan']:>7.3f} {row['step_check']:>7.4f} {row['residual']:>7.3g} "
-            f"{row['flagged']:>3d}")
+# the table's columns: (row key, heading, width, format)
+COLUMNS = (("kv", "kv", 6, "g"), ("ratio", "ratio", 5, "g"), ("setting", "setting", -44, ""),
+           ("sf", "sf", 5, "g"), ("dt", "dt", 9, ".3g"), ("steps", "steps", 7, "d"),
+           ("sweeps", "sweeps", 6, ".1f"), ("kernel_s", "kern_s", 7, ".3f"),
+           ("cpu_s", "cpu_s", 6, ".2f"), ("err_mean", "e_mean%", 7, ".3f"),
+           ("err_dev", "e_dev%", 7, ".3f"), ("err_tan", "e_tan%", 7, ".3f"),
+           ("step_check", "hstep", 7, ".4f"), ("residual", "resid", 7, ".3g"),
+           ("flagged", "flg", 3, "d"))
+
+
+def line(row=None) -> str:
+    """One row of the table, or its heading."""
+    cells = []
+    for key, head, width, fmt in COLUMNS:
+        align = "<" if width < 0 else ">"
+        cells.append(f"{head if row is None else format(row[key], fmt):{align}{abs(width)}}")
+    return " ".join(cells)
 
 
 def main(argv=None) -> int:
@@ -119,9 +130,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
     out = open(a.out, "w") if a.out else None
-    print(f"{'kv':>6} {'ratio':>5} {'setting':<44} {'sf':>5} {'dt':>9} {'steps':>7} "
-          f"{'sweeps':>6} {'kern_s':>7} {'cpu_s':>6} {'e_mean%':>7} {'e_dev%':>7} "
-          f"{'e_tan%':>7} {'hstep':>7} {'resid':>7} {'flg':>3}", flush=True)
+    print(line(), flush=True)
     cases = [(seed, kv, ratio, o) for seed in a.seeds for kv in a.kv for ratio in a.ratios
              for o in a.orientations]
     rows = []
