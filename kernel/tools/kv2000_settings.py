@@ -32,8 +32,9 @@ SETTINGS = {
 }
 # the tangentially implicit variant (solver.tangential = implicit, docs/implicit.md) at
 # safety factors of floedem.implicit_time_step past 1, a fixed number of sweeps
-SETTINGS["tangent0.3"] = dict(scheme="implicit", safety_factor=0.3,
-                              solver=dict(tangential="implicit"))  # the solver's defaults
+# to the default tolerance at omega = 1 (at the default 1.4 its sweeps can stall, docs/implicit.md)
+SETTINGS["tangent0.3_w1"] = dict(scheme="implicit", safety_factor=0.3,
+                                 solver=dict(tangential="implicit", relaxation=1.0))
 for _sf, _sweeps in ((0.5, 5), (0.5, 10), (0.7, 10), (1, 10), (2, 10), (2, 20), (3, 10), (3, 20),
                      (5, 10), (10, 10), (10, 20)):
     SETTINGS[f"tangent{_sf}_s{_sweeps}"] = dict(
