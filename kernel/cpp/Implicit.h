@@ -60,7 +60,10 @@
 // unconstrained root, projected: the map is a contraction composed with a projection). The
 // two couple only through the cap. Warm start: the last step's F and T; the residual also
 // takes |clamp(h) - T_k|. The spring's period-2 mode is gone (backward Euler damps it), so no
-// stability bound remains: what bounds the step is the accuracy (docs/implicit.md).
+// stability bound remains: what bounds the step is the accuracy (docs/implicit.md). The
+// problem is not symmetric (the cap follows F): at omega = 1.4 the sweeps can stall at
+// residuals of 0.4 P* (measured, docs/implicit.md); at omega = 1 or with a fixed number of
+// sweeps they do not hold the run up.
 #pragma once
 
 #include <cstdint>
