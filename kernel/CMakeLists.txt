@@ -16,6 +16,9 @@ endif()
 
 find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 CONFIG REQUIRED)
+# std::thread (Threaded.h): the compiler's own threads library, nothing to install
+set(THREADS_PREFER_PTHREAD_FLAG ON)
+find_package(Threads REQUIRED)
 
 # Eigen's headers: from the cmeel-eigen wheel (its prefix is not on CMake's search path by
 # itself), else from the system (Debian's libeigen3-dev).
@@ -28,11 +31,11 @@ find_package(Eigen3 3.3 CONFIG REQUIRED NO_MODULE)
 
 set(FLOEDEM_SOURCES
   cpp/Energy.cc cpp/Implicit.cc cpp/Integrator.cc cpp/Neighbours.cc cpp/Overlaps.cc cpp/Paths.cc
-  cpp/Simd_avx2.cc cpp/Simd_avx512.cc cpp/module.cc)
+  cpp/Threaded.cc cpp/Simd_avx2.cc cpp/Simd_avx512.cc cpp/module.cc)
 set(FLOEDEM_HEADERS
   cpp/ContactGeometry.h cpp/Contacts.h cpp/Energy.h cpp/Implicit.h cpp/Integrator.h
   cpp/Neighbours.h cpp/Overlaps.h
-  cpp/Params.h cpp/Paths.h cpp/SimdKernels.h cpp/State.h)
+  cpp/Params.h cpp/Paths.h cpp/SimdKernels.h cpp/State.h cpp/Threaded.h)
 
 # The SIMD paths: one translation unit per instruction set, picked at run time (Paths.cc), so
 # the rest of the build stays generic. No -mfma: every path does the same IEEE operations.
@@ -61,7 +64,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${FLOEDEM_SOURCES
 
 pybind11_add_module(_kernel ${FLOEDEM_SOURCES})
 target_include_directories(_kernel PRIVATE cpp "${CMAKE_CURRENT_BINARY_DIR}/generated")
-target_link_libraries(_kernel PRIVATE Eigen3::Eigen)
+target_link_libraries(_kernel PRIVATE Eigen3::Eigen Threads::Threads)
 # Replace CMake's per-configuration optimisation flags with ours.
 set(CMAKE_CXX_FLAGS_RELEASE "")
 target_compile_options(_kernel PRIVATE ${FLOEDEM_FLAGS} -Wall -Wextra)

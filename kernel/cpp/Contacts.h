@@ -73,11 +73,21 @@ inline StepSums reduce(const PairSums& t) {
 }
 
 // Forces on every disk from the listed pairs begin, begin + 1, ...: adds to the forces and
-// torques (f4, see Paths.h) and to the partial sums. Returns false on coincident centres.
-// Friction = false skips the tangential spring and the torques (mu = 0).
+// torques (f4, see Paths.h) and to the partial sums; where a.fk is set, stores each pair's
+// force there instead, and where a.terms is set too, each pair's terms of the sums (Paths.h,
+// PairArgs). Returns false on coincident centres. Friction = false skips the tangential
+// spring and the torques (mu = 0).
 template <ForceLaw Law, bool Friction, bool Record>
 inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums,
                            std::vector<ContactRecord>* record) {
+    double* const fk = a.fk;
+    double* const terms = a.terms;
+    const std::int64_t stride = a.term_stride;
+    // a sum's term of pair k: into its partial sum (lane k mod 8), or stored
+    auto add = [terms, stride](double* partial, int c, std::int64_t k, double x) {
+        if (terms) terms[c * stride + k] = x;
+        else partial[k & 7] += x;
+    };
     const double* __restrict x = a.x;
     const double* __restrict y = a.y;
     const double* __restrict vx = a.vx;
@@ -92,7 +102,6 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
     const double ks_dt = a.ks_dt;
 
     for (std::int64_t k = begin; k < a.n_pairs; ++k) {
-        const int lane = static_cast<int>(k & 7);
         const std::int32_t i = a.pi[k], j = a.pj[k];
         const ScalarPlane b = branch<ScalarLane>(x[i], y[i], x[j], y[j], a.shx[k], a.shy[k],
                                                  lx, ly);
@@ -100,6 +109,11 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
         if (g.d2 >= g.reach * g.reach) {  // open: the contact history is dropped
             ftang[k] = 0.0;
             fstate[k] = 0;
+            if (fk) {  // no force, and terms that add nothing
+                for (int c = 0; c < 8; ++c) fk[8 * k + c] = 0.0;
+                if (terms)
+                    for (int c = 0; c < kSumTerms; ++c) terms[c * stride + k] = 0.0;
+            }
             continue;
         }
         if (g.d2 == 0.0) return false;
@@ -147,37 +161,51 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
             if (cap < f) f = cap;
             if (-cap > f) f = -cap;
             ftang[k] = f;
-            f4[4 * i + 2] -= r[i] * f;
-            f4[4 * j + 2] -= r[j] * f;
+            if (!fk) {
+                f4[4 * i + 2] -= r[i] * f;
+                f4[4 * j + 2] -= r[j] * f;
+            }
         }
         const double fxk = fn * nx + f * tx;
         const double fyk = fn * ny + f * ty;
-        f4[4 * j] += fxk;
-        f4[4 * j + 1] += fyk;
-        f4[4 * i] -= fxk;
-        f4[4 * i + 1] -= fyk;
+        if (fk) {
+            double* row = fk + 8 * k;
+            row[0] = fxk;
+            row[1] = fyk;
+            row[2] = f;
+            row[3] = 0.0;
+            row[4] = -fxk;
+            row[5] = -fyk;
+            row[6] = f;
+            row[7] = 0.0;
+        } else {
+            f4[4 * j] += fxk;
+            f4[4 * j + 1] += fyk;
+            f4[4 * i] -= fxk;
+            f4[4 * i + 1] -= fyk;
+        }
 
         // eq. (8): both disks together contribute (r_i + r_j) n_a F_b, F the force on j
         const double rfn = g.reach * fn;
-        sums.sn_xx[lane] += rfn * nx * nx;
-        sums.sn_xy[lane] += rfn * nx * ny;
-        sums.sn_yy[lane] += rfn * ny * ny;
+        add(sums.sn_xx, kSnXx, k, rfn * nx * nx);
+        add(sums.sn_xy, kSnXy, k, rfn * nx * ny);
+        add(sums.sn_yy, kSnYy, k, rfn * ny * ny);
         if constexpr (Friction) {
             const double rft = g.reach * f;
-            sums.st_xx[lane] += rft * nx * tx;
-            sums.st_xy[lane] += rft * nx * ty;
-            sums.st_yx[lane] += rft * ny * tx;
-            sums.st_yy[lane] += rft * ny * ty;
+            add(sums.st_xx, kStXx, k, rft * nx * tx);
+            add(sums.st_xy, kStXy, k, rft * nx * ty);
+            add(sums.st_yx, kStYx, k, rft * ny * tx);
+            add(sums.st_yy, kStYy, k, rft * ny * ty);
         }
         if constexpr (Law == ForceLaw::Elastic) {  // the energy balance (Energy.h)
             EnergySums& e = *a.energy;
-            e.spring[lane] += spring * delta;
-            e.dashpot[lane] += (spring - fn) * un;
-            e.virial_x[lane] += fxk * b.x;
-            e.virial_y[lane] += fyk * b.y;
+            add(e.spring, kSpring, k, spring * delta);
+            add(e.dashpot, kDashpot, k, (spring - fn) * un);
+            add(e.virial_x, kVirialX, k, fxk * b.x);
+            add(e.virial_y, kVirialY, k, fyk * b.y);
             if constexpr (Friction) {
-                e.tangent2[lane] += f * f;
-                e.slip[lane] += f * (f_trial - f);
+                add(e.tangent2, kTangent2, k, f * f);
+                add(e.slip, kSlip, k, f * (f_trial - f));
             }
         }
         if constexpr (Record) {

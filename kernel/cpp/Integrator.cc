@@ -9,6 +9,7 @@
 #include "Implicit.h"
 #include "Neighbours.h"
 #include "Overlaps.h"
+#include "Threaded.h"
 
 namespace floedem {
 
@@ -115,7 +116,9 @@ std::int64_t advance_disks(const DiskArgs& a, std::int64_t begin, DiskSums& out,
         disp2 = std::max(disp2, dxi * dxi + dyi * dyi);
         const double v2 = vxi * vxi + vyi * vyi;
         speed2 = std::max(speed2, v2);
-        out.ke[i & 7] += a.half_m[i] * v2 + a.half_i[i] * wi * wi;
+        const double ke = a.half_m[i] * v2 + a.half_i[i] * wi * wi;
+        if (a.ke_out) a.ke_out[i] = ke;
+        else out.ke[i & 7] += ke;
         fi[0] = 0.0;
         fi[1] = 0.0;
         fi[2] = 0.0;
@@ -159,6 +162,21 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
     auto last_poll = std::chrono::steady_clock::now();
     const bool implicit = p.scheme == Scheme::Implicit;
     ImplicitScheme scheme(p, implicit ? n : 0);
+    std::optional<ThreadedLoops> par;  // Threaded.h; none on one thread
+    const int threads = threads_for(p.threads, n);
+    if (threads > 1) {
+        par.emplace(threads, path, n);
+        par->list_changed(s);
+    }
+    // the pair loop over a's pairs, and the disk update over a's disks (eq. 2 then eq. 1)
+    auto pair_range = [path](const PairArgs& a, PairSums& sums) {
+        const std::int64_t done = simd_pairs(path, a, Law, Friction, sums);
+        return done >= 0 && contact_forces<Law, Friction, false>(a, done, sums, nullptr);
+    };
+    auto disk_range = [path, drag_dt](const DiskArgs& a, DiskSums& sums, bool& finite) {
+        return advance_disks<Friction>(a, simd_disks(path, a, Friction, drag_dt > 0.0, sums),
+                                       sums, finite);
+    };
 
     auto fail = [&](std::int64_t step, std::int64_t disk, const std::string& what) {
         out.status = Status::Unstable;
@@ -177,6 +195,15 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
         if constexpr (Law == ForceLaw::Elastic) energy = balance->begin_step();
         const PairArgs pa = pair_args(s, p, ex, ey, f4, energy);
         PairSums ps{};
+        const double dex = dt * ex, dey = dt * ey;
+        const double ax = 1.0 - dex, ay = 1.0 - dey;
+        const DiskArgs da{s.x.data(), s.y.data(), s.vx.data(), s.vy.data(), s.omega.data(),
+                          s.disp_x.data(), s.disp_y.data(), f4,
+                          dt_m.data(), dt_i.data(), lim2.data(), half_m.data(), half_i.data(),
+                          static_cast<std::int64_t>(n), dt, dex, dey, ax, ay, drag_dt};
+        DiskSums ds{};
+        bool finite = true, moved = false;
+        std::int64_t bad = -1;
         const bool snap = next_snapshot < p.snapshot_steps.size() &&
                           p.snapshot_steps[next_snapshot] == step;
         bool ok;
@@ -188,9 +215,12 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
             ++next_snapshot;
         } else if (implicit) {
             ok = scheme.forces(pa, s.fn.data(), dt_m.data(), ps, nullptr);
+        } else if (par) {  // the pairs and the disks together (Threaded.h)
+            ok = par->step(pa, ps, da, ds, bad, finite, Friction, Law == ForceLaw::Elastic,
+                           pair_range, disk_range);
+            moved = true;
         } else {
-            const std::int64_t done = simd_pairs(path, pa, Law, Friction, ps);
-            ok = done >= 0 && contact_forces<Law, Friction, false>(pa, done, ps, nullptr);
+            ok = pair_range(pa, ps);
         }
         if (!ok) return fail(step, -1, "two disks with coincident centres");
         if (implicit && scheme.failed()) {
@@ -215,16 +245,10 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
         s.pressure_prev = 0.5 * (sn[0] + sn[3] + st[0] + st[3]) / area;
 
         // eq. (2) then eq. (1): velocities to n + 1/2, positions to n + 1
-        const double dex = dt * ex, dey = dt * ey;
-        const double ax = 1.0 - dex, ay = 1.0 - dey;
-        const DiskArgs da{s.x.data(), s.y.data(), s.vx.data(), s.vy.data(), s.omega.data(),
-                          s.disp_x.data(), s.disp_y.data(), f4,
-                          dt_m.data(), dt_i.data(), lim2.data(), half_m.data(), half_i.data(),
-                          static_cast<std::int64_t>(n), dt, dex, dey, ax, ay, drag_dt};
-        DiskSums ds{};
-        bool finite = true;
-        const std::int64_t bad = advance_disks<Friction>(
-            da, simd_disks(path, da, Friction, drag_dt > 0.0, ds), ds, finite);
+        if (!moved) {
+            if (par) par->disks(da, ds, bad, finite, disk_range);
+            else bad = disk_range(da, ds, finite);
+        }
         if (bad >= 0)
             return fail(step, bad,
                         finite ? "a disk moved more than the allowed fraction of its "
@@ -299,6 +323,7 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
             if (s.lx < 2.0 * range || s.ly < 2.0 * range)
                 return fail(step, -1, "the cell has shrunk below twice the interaction range");
             list.refresh(s, p.margin);
+            if (par) par->list_changed(s);
         }
         if ((step & 255) == 255 && hooks.keep_going) {
             const auto now = std::chrono::steady_clock::now();

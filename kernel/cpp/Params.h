@@ -62,6 +62,9 @@ struct Params {
     Scheme scheme = Scheme::Explicit;
     SolverSettings solver;
     std::vector<std::int64_t> snapshot_steps;  // step indices within the phase, sorted
+    // Threads of the explicit pair loop and the disk update (Threaded.h): not a result-changing
+    // setting, every count gives bitwise the same results.
+    int threads = 1;
 };
 
 }  // namespace floedem

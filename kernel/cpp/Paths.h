@@ -12,6 +12,10 @@
 //   ((p0 + p1) + (p2 + p3)) + ((p4 + p5) + (p6 + p7));
 // - the kinetic energy: likewise over disks, disk i into partial i mod 8;
 // - the energy balance of the elastic law (EnergySums): as the stress sums.
+// On T threads (Threaded.h) every sum keeps this order: the pair forces are stored per pair
+// (PairArgs::fk) and gathered per disk in list order (GatherArgs), and the pairs of threads
+// 1 .. T-1 store their sums' terms (PairArgs::terms), which continue thread 0's partial sums
+// pair by pair.
 //
 // This header is shared by the generic and the SIMD translation units, so it holds plain data
 // only: an inline function compiled with -mavx512f could otherwise be picked by the linker for
@@ -57,6 +61,36 @@ struct PairArgs {
     double lx, ly, ex, ey;
     double kv, pstar, kn, cn, mu, ks_dt;
     EnergySums* energy;       // the elastic law's energy sums; unused by viscous-plastic
+    // Threaded.h: where fk is set, each pair's force goes there, not into f4: fk[8 k ..] =
+    // fx, fy, f, 0 (what j gets: F on j and the tangential force) and fk[8 k + 4 ..] = -fx,
+    // -fy, f, 0 (what i gets), 32-byte aligned; where terms is set too,
+    // each pair's terms of the sums go to terms[c * term_stride + k] (c: SumTerm, 64-byte
+    // aligned, term_stride a multiple of 8), not into the partial sums.
+    double* fk = nullptr;
+    double* terms = nullptr;
+    std::int64_t term_stride = 0;
+};
+
+// The sums' terms as PairArgs::terms holds them, one row of term_stride each.
+enum SumTerm : int {
+    kSnXx, kSnXy, kSnYy, kStXx, kStXy, kStYx, kStYy,                      // eq. (8)
+    kSpring, kDashpot, kVirialX, kVirialY, kTangent2, kSlip, kSumTerms,  // EnergySums
+};
+
+// The forces on disks begin .. end - 1 gathered from the pairs' rows (PairArgs::fk) in list
+// order, into f4 (overwritten): disk d's rows are fk + 4 slots[kGatherSlots d + s], s = 0 ..
+// kGatherSlots - 1, then fk + 4 more[more_start[d] ..  more_start[d + 1] - 1]; unused slots
+// name a row of zeros (adding +-0 to a force sum changes no bit, as in the pair loop). Each
+// row adds itself times (1, 1, -r_d, 0).
+constexpr int kGatherSlots = 8;
+struct GatherArgs {
+    const double* fk;
+    const double* r;
+    const std::int32_t* slots;
+    const std::int64_t* more_start;
+    const std::int32_t* more;
+    double* f4;
+    std::int64_t begin, end;
 };
 
 // eq. (8) before division by the area: eight partial sums per component (see above).
@@ -73,6 +107,8 @@ struct DiskArgs {
     const double *dt_m, *dt_i, *lim2, *half_m, *half_i;
     std::int64_t n;
     double dt, dex, dey, ax, ay, drag_dt;
+    // where set, each disk's kinetic energy term goes to ke_out[i], not into DiskSums::ke
+    double* ke_out = nullptr;
 };
 
 struct DiskSums {
@@ -88,6 +124,7 @@ struct DiskSums {
 struct SimdLoops {
     std::int64_t (*pairs)(const PairArgs& a, int law, bool friction, PairSums& s);
     std::int64_t (*disks)(const DiskArgs& a, bool friction, bool drag, DiskSums& s);
+    void (*gather)(const GatherArgs& a);  // every disk of a
 };
 // defined by Simd_avx2.cc and Simd_avx512.cc on x86-64, elsewhere by Paths.cc (never called)
 extern const SimdLoops avx2_loops, avx512_loops;

@@ -76,6 +76,11 @@ struct EnergyAcc {
     typename T::V spring, dashpot, virial_x, virial_y, tangent2, slip;
 };
 
+// Where a pair's force and sums' terms go (PairArgs::fk, terms): into f4 and the partial sums
+// (one thread), into fk and the partial sums (thread 0 of several), into fk and terms (the
+// others).
+enum PairOut : int { kScatter = 0, kRows = 1, kRowsTerms = 2 };
+
 // vectors a block of eight pairs (disks), the unit of the partial sums (Paths.h)
 template <class T>
 constexpr int kVectors = 8 / T::W;
@@ -117,6 +122,14 @@ FLOEDEM_SIMD_INLINE typename T::I index(const std::int32_t* p) {  // T::W int32
     return reinterpret_cast<const UnalignedI<T>*>(p)->x;
 }
 
+// a sum's term of one vector of pairs: added to its lanes' partial sums, or stored
+template <class T, int Out>
+FLOEDEM_SIMD_INLINE void add_term(typename T::V& acc, const PairArgs& a, int c, std::int64_t k,
+                                  typename T::V x) {
+    if constexpr (Out == kRowsTerms) store<T>(a.terms + c * a.term_stride + k, x);
+    else acc = acc + x;
+}
+
 // pass 1 for pairs k .. k + W - 1 (chunk slots q ..)
 template <class T, bool Friction>
 FLOEDEM_SIMD_INLINE void geometry(const PairArgs& a, const PairConsts<T>& p,
@@ -149,7 +162,7 @@ FLOEDEM_SIMD_INLINE void geometry(const PairArgs& a, const PairConsts<T>& p,
 
 // pass 2 for pairs k .. k + W - 1 (chunk slots q ..), into the partial sums of their lanes.
 // False on coincident centres.
-template <class T, int Law, bool Friction>
+template <class T, int Law, bool Friction, int Out>
 FLOEDEM_SIMD_INLINE bool force_law(const PairArgs& a, const PairConsts<T>& p,
                                    std::int64_t k, std::int64_t q, PairChunk& c,
                                    StressAcc<T>& acc, EnergyAcc<T>& en, Counts& count) {
@@ -193,43 +206,50 @@ FLOEDEM_SIMD_INLINE bool force_law(const PairArgs& a, const PairConsts<T>& p,
         f = T::max(-cap_f, f);  // (-cap > f) ? -cap : f
         f = T::keep(closed, f);  // open: the history is dropped
         storeu<T>(a.ft + k, f);
-        ti = -(ri * f);
-        tj = -(rj * f);
+        if constexpr (Out == kScatter) {
+            ti = -(ri * f);
+            tj = -(rj * f);
+        }
     } else {
         T::store_zero_unless(a.ft + k, closed);
     }
     const V fx = fn * nx + f * tx;
     const V fy = fn * ny + f * ty;
-    T::rows(c.rowj + 4 * q, fx, fy, tj);
-    T::rows(c.rowi + 4 * q, -fx, -fy, ti);
+    if constexpr (Out == kScatter) {
+        T::rows(c.rowj + 4 * q, fx, fy, tj);
+        T::rows(c.rowi + 4 * q, -fx, -fy, ti);
+    } else {  // PairArgs::fk
+        T::rows(c.rowj + 4 * q, fx, fy, f);
+        T::rows(c.rowi + 4 * q, -fx, -fy, f);
+    }
 
     // eq. (8); an open pair adds zeros, which leaves the sums' bits unchanged
     const V rfn = g.reach * fn;
-    acc.sn_xx = acc.sn_xx + (rfn * nx) * nx;
-    acc.sn_xy = acc.sn_xy + (rfn * nx) * ny;
-    acc.sn_yy = acc.sn_yy + (rfn * ny) * ny;
+    add_term<T, Out>(acc.sn_xx, a, kSnXx, k, (rfn * nx) * nx);
+    add_term<T, Out>(acc.sn_xy, a, kSnXy, k, (rfn * nx) * ny);
+    add_term<T, Out>(acc.sn_yy, a, kSnYy, k, (rfn * ny) * ny);
     if constexpr (Friction) {
         const V rft = g.reach * f;
-        acc.st_xx = acc.st_xx + (rft * nx) * tx;
-        acc.st_xy = acc.st_xy + (rft * nx) * ty;
-        acc.st_yx = acc.st_yx + (rft * ny) * tx;
-        acc.st_yy = acc.st_yy + (rft * ny) * ty;
+        add_term<T, Out>(acc.st_xx, a, kStXx, k, (rft * nx) * tx);
+        add_term<T, Out>(acc.st_xy, a, kStXy, k, (rft * nx) * ty);
+        add_term<T, Out>(acc.st_yx, a, kStYx, k, (rft * ny) * tx);
+        add_term<T, Out>(acc.st_yy, a, kStYy, k, (rft * ny) * ty);
     }
     if constexpr (Law == 1) {  // the energy balance; an open pair adds zeros (as above)
-        en.spring = en.spring + T::keep(closed, spring * delta);
-        en.dashpot = en.dashpot + T::keep(closed, (spring - fn) * un);
-        en.virial_x = en.virial_x + fx * b.x;
-        en.virial_y = en.virial_y + fy * b.y;
+        add_term<T, Out>(en.spring, a, kSpring, k, T::keep(closed, spring * delta));
+        add_term<T, Out>(en.dashpot, a, kDashpot, k, T::keep(closed, (spring - fn) * un));
+        add_term<T, Out>(en.virial_x, a, kVirialX, k, fx * b.x);
+        add_term<T, Out>(en.virial_y, a, kVirialY, k, fy * b.y);
         if constexpr (Friction) {
-            en.tangent2 = en.tangent2 + f * f;
-            en.slip = en.slip + T::keep(closed, f * (f_trial - f));
+            add_term<T, Out>(en.tangent2, a, kTangent2, k, f * f);
+            add_term<T, Out>(en.slip, a, kSlip, k, T::keep(closed, f * (f_trial - f)));
         }
     }
     return true;
 }
 
 // The leading multiple of 8 pairs (Paths.h); -1 on coincident centres.
-template <class T, int Law, bool Friction>
+template <class T, int Law, bool Friction, int Out>
 std::int64_t pairs(const PairArgs& args, PairSums& s) {
     using V = typename T::V;
     constexpr int W = T::W;
@@ -250,9 +270,18 @@ std::int64_t pairs(const PairArgs& args, PairSums& s) {
         for (std::int64_t q = 0; q < m; q += 8) {
 #pragma GCC unroll 8  // the partial sums stay in registers
             for (int h = 0; h < kVectors<T>; ++h)
-                if (!force_law<T, Law, Friction>(a, p, k0 + q + W * h, q + W * h, c, acc[h],
-                                                 en[h], n))
+                if (!force_law<T, Law, Friction, Out>(a, p, k0 + q + W * h, q + W * h, c,
+                                                      acc[h], en[h], n))
                     return -1;
+        }
+        if constexpr (Out != kScatter) {  // pass 3: the forces to fk, in list order
+            for (std::int64_t q = 0; q < m; ++q) {
+                const std::int64_t row = 4 * T::row(q);
+                double* out = a.fk + 8 * (k0 + q);
+                _mm256_store_pd(out, _mm256_load_pd(c.rowj + row));
+                _mm256_store_pd(out + 4, _mm256_load_pd(c.rowi + row));
+            }
+            continue;
         }
         // pass 3: the forces in list order. An open pair adds zeros (a force sum is never -0,
         // so adding +-0 changes no bit).
@@ -349,7 +378,9 @@ std::int64_t disks(const DiskArgs& args, DiskSums& s) {
             disp2 = T::max(dxi * dxi + dyi * dyi, disp2);
             const V v2 = vxi * vxi + vyi * vyi;
             speed2 = T::max(v2, speed2);
-            ke[h] = ke[h] + (loadu<T>(a.half_m + b) * v2 + (loadu<T>(a.half_i + b) * wi) * wi);
+            const V ke_b = loadu<T>(a.half_m + b) * v2 + (loadu<T>(a.half_i + b) * wi) * wi;
+            if (a.ke_out) storeu<T>(a.ke_out + b, ke_b);
+            else ke[h] = ke[h] + ke_b;
             double* f = a.f4 + 4 * b;  // zeroed for the next step
             for (int r = 0; r < 4; ++r) store<T>(f + W * r, zero);
         }
@@ -361,10 +392,35 @@ std::int64_t disks(const DiskArgs& args, DiskSums& s) {
 }
 
 // The entry points (SimdLoops, Paths.h): dispatch on the force law, friction and drag.
+template <class T, int Out>
+std::int64_t pair_loop_to(const PairArgs& a, int law, bool friction, PairSums& s) {
+    if (law == 0) return friction ? pairs<T, 0, true, Out>(a, s) : pairs<T, 0, false, Out>(a, s);
+    return friction ? pairs<T, 1, true, Out>(a, s) : pairs<T, 1, false, Out>(a, s);
+}
+
 template <class T>
 std::int64_t pair_loop(const PairArgs& a, int law, bool friction, PairSums& s) {
-    if (law == 0) return friction ? pairs<T, 0, true>(a, s) : pairs<T, 0, false>(a, s);
-    return friction ? pairs<T, 1, true>(a, s) : pairs<T, 1, false>(a, s);
+    if (!a.fk) return pair_loop_to<T, kScatter>(a, law, friction, s);
+    if (!a.terms) return pair_loop_to<T, kRows>(a, law, friction, s);
+    return pair_loop_to<T, kRowsTerms>(a, law, friction, s);
+}
+
+// The forces on the disks from the pairs' rows (GatherArgs, Paths.h): each pair adds (fx, fy,
+// -(r f)) to j and (-fx, -fy, -(r f)) to i (a row times (1, 1, -r, 0), bit for bit), in list
+// order from +0, as the pair loop's pass 3 adds them; a fixed number of slots a disk, so that
+// the loop does not branch on the disk's count.
+void gather_forces(const GatherArgs& a) {
+    for (std::int64_t d = a.begin; d < a.end; ++d) {
+        const __m256d m = _mm256_setr_pd(1.0, 1.0, -a.r[d], 0.0);
+        const std::int32_t* slot = a.slots + kGatherSlots * d;
+        __m256d f = _mm256_setzero_pd();
+#pragma GCC unroll 8
+        for (int s = 0; s < kGatherSlots; ++s)
+            f = _mm256_add_pd(f, _mm256_mul_pd(_mm256_load_pd(a.fk + 4 * std::int64_t(slot[s])), m));
+        for (std::int64_t e = a.more_start[d]; e < a.more_start[d + 1]; ++e)
+            f = _mm256_add_pd(f, _mm256_mul_pd(_mm256_load_pd(a.fk + 4 * std::int64_t(a.more[e])), m));
+        _mm256_store_pd(a.f4 + 4 * d, f);
+    }
 }
 
 template <class T>

@@ -105,7 +105,8 @@ struct SimdAvx2Traits {
 
 }  // namespace
 
-const SimdLoops avx2_loops = {pair_loop<SimdAvx2Traits>, disk_update<SimdAvx2Traits>};
+const SimdLoops avx2_loops = {pair_loop<SimdAvx2Traits>, disk_update<SimdAvx2Traits>,
+                               gather_forces};
 
 }  // namespace floedem
 

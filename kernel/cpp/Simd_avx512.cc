@@ -100,7 +100,8 @@ struct SimdAvx512Traits {
 
 }  // namespace
 
-const SimdLoops avx512_loops = {pair_loop<SimdAvx512Traits>, disk_update<SimdAvx512Traits>};
+const SimdLoops avx512_loops = {pair_loop<SimdAvx512Traits>, disk_update<SimdAvx512Traits>,
+                                 gather_forces};
 
 }  // namespace floedem
 

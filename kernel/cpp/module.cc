@@ -305,7 +305,8 @@ void bind_params(py::module_& m) {
         .def_readwrite("stop", &Params::stop)
         .def_readwrite("scheme", &Params::scheme)
         .def_readwrite("solver", &Params::solver)
-        .def_readwrite("snapshot_steps", &Params::snapshot_steps);
+        .def_readwrite("snapshot_steps", &Params::snapshot_steps)
+        .def_readwrite("threads", &Params::threads);
 }
 
 }  // namespace

@@ -1,7 +1,7 @@
 """sha256 digests of every output array of a fixed set of kernel runs, on every instruction-set
 path this CPU has, to show that a change to the kernel leaves every bit where it was.
 
-    python kernel/tools/simd_digests.py [--out FILE] [--compare FILE]
+    python kernel/tools/simd_digests.py [--out FILE] [--compare FILE] [--threads T]
 
 Runs each case on every path (``FLOEDEM_SIMD`` = scalar, avx2, avx512), checks that the
 paths agree, and prints one line per case (its digest over every array of the final state,
@@ -9,7 +9,9 @@ the interval series, the snapshots and the run's counts; or over the error of a 
 run). ``--out`` writes the digests, array by array, as JSON; ``--compare`` checks them
 against such a file written by another build (for example the parent commit's, installed in
 a second virtual environment) and exits 1 on any difference, naming the arrays (arrays that
-only the new build writes are listed, and are no difference).
+only the new build writes are listed, and are no difference). ``--threads T`` runs every
+kernel call of every case, the preparation's included, on T threads (``Phase.threads``, which
+must leave every bit where it was: kernel/cpp/Threaded.h).
 """
 
 from __future__ import annotations
@@ -175,11 +177,26 @@ def added(new: dict, old: dict) -> list:
     return out
 
 
+def on_threads(threads: int) -> None:
+    """Every later kernel call on ``threads`` threads, whatever its Phase says."""
+    run = _kernel.run_phase
+
+    def threaded(state, params, progress):
+        params.threads = threads
+        return run(state, params, progress)
+
+    _kernel.run_phase = threaded
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", help="write the digests here (JSON)")
     ap.add_argument("--compare", help="digests written by another build (JSON)")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="every kernel call on this many threads (default 1)")
     a = ap.parse_args(argv)
+    if a.threads != 1:
+        on_threads(a.threads)
     result = run_all()
     if a.out:
         with open(a.out + ".tmp", "w") as fh:

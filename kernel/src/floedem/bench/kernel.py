@@ -1,10 +1,10 @@
-"""The kernel benchmark: ``python -m floedem.bench.kernel``.
+"""The kernel benchmark: ``python -m floedem.bench.kernel`` (or ``python -m floedem.bench``).
 
 Dense, jammed, random periodic samples of N = 1000, 4000 and 16000 disks are made on the fly
 (loose fill, then the elastic servo compaction of ``floedem.runs.samples`` with mu = 0.5 to its
 densest state; nothing is cached), their velocities are set to zero, and each runs the same
-fixed number of viscous-plastic steps under a mixed strain rate on one thread. The last line
-printed is one JSON object.
+fixed number of viscous-plastic steps under a mixed strain rate, on one thread or on each
+count of ``--threads`` (``Phase.threads``). The last line printed is one JSON object.
 
 Definitions (per disk, averaged over the timed steps):
 
@@ -16,7 +16,14 @@ Definitions (per disk, averaged over the timed steps):
 
 Each size repeats its run (from the same state, so with the same bits) at least ``MIN_REPEATS``
 times and until it has run about ``min_particle_steps``; the rates come from the fastest
-repeat, ``*_median`` from the median. The kernel picks its widest instruction-set path (see
+repeat, ``*_median`` from the median. With several thread counts (``--threads 1 2``) each size
+runs on each count, and the per-size numbers are those of the first count;
+``particle_steps_per_s_by_threads`` (``{"1": ..., "2": ...}``) and ``speedup_by_threads``
+(over the first count) are the largest size's, ``by_threads`` every size's, and
+``bitwise_equal_across_threads`` says whether every count gave bitwise the same final state
+(it must: ``kernel/cpp/Threaded.h``). ``load_average`` is the machine's (``os.getloadavg``)
+at the start and the end: timings on a machine busy with other work are low, and more so on
+several threads. The kernel picks its widest instruction-set path (see
 ``floedem._kernel.simd_paths()``; FLOEDEM_SIMD forces one); ``by_path`` times N = 4000 on every
 path this CPU has, and checks that they give bitwise the same state.
 
@@ -44,6 +51,7 @@ import numpy as np
 from .. import _kernel
 from ..runs import samples
 from ..core import BUILD_FLAGS, KERNEL_HASH, Phase, State, run_phase, step_limit
+from ..core.phase import validate_threads
 
 logger = logging.getLogger(__name__)
 
@@ -56,6 +64,7 @@ MIN_REPEATS = 3
 PATH_SIZE = 4000  # the size timed on every instruction-set path
 SAFETY_FACTOR = 0.5
 SEED = 1
+STATE_ARRAYS = ("x", "v", "omega", "ft", "fstate", "disp", "pairs")  # what carries a run on
 
 
 def make_sample(n: int, seed: int = SEED) -> State:
@@ -77,13 +86,13 @@ def make_sample(n: int, seed: int = SEED) -> State:
     return state
 
 
-def bench_phase(state: State, steps: int) -> Phase:
+def bench_phase(state: State, steps: int, threads: int = 1) -> Phase:
     """A phase of exactly ``steps`` steps at the safety factor's step, four intervals."""
     dt_limit = step_limit(state, strain_rate=STRAIN_RATE, kv=KV, mu=MU)
     n_int = 4 if steps % 4 == 0 else 1
     interval = (steps // n_int) * SAFETY_FACTOR * dt_limit
     return Phase(duration=n_int * interval, interval=interval, strain_rate=STRAIN_RATE, kv=KV,
-                 mu=MU, safety_factor=SAFETY_FACTOR)
+                 mu=MU, safety_factor=SAFETY_FACTOR, threads=threads)
 
 
 def time_repeats(state: State, phase: Phase, repeats: int) -> tuple:
@@ -109,12 +118,14 @@ def timing(n: int, steps: int, repeats: int, dt: float, best: float, median: flo
                 particle_steps_per_s_median=n * steps / median)
 
 
-def time_size(state: State, steps: int, min_particle_steps: float, label: str = "") -> dict:
-    """The benchmark phase of ``steps`` steps from ``state``, repeated (:func:`time_repeats`)
-    until about ``min_particle_steps``; its numbers, logged with ``label`` in front."""
+def time_size(state: State, steps: int, min_particle_steps: float, label: str = "",
+              threads: int = 1) -> dict:
+    """The benchmark phase of ``steps`` steps from ``state`` on ``threads`` threads, repeated
+    (:func:`time_repeats`) until about ``min_particle_steps``; its numbers, logged with
+    ``label`` in front."""
     n = state.n
     repeats = max(MIN_REPEATS, int(round(min_particle_steps / (n * steps))))
-    out, res, best, median = time_repeats(state, bench_phase(state, steps), repeats)
+    out, res, best, median = time_repeats(state, bench_phase(state, steps, threads), repeats)
     if res.steps != steps:
         raise RuntimeError(f"the benchmark ran {res.steps} steps, expected {steps}")
     contacts = float(np.mean(res.intervals["contacts"]))  # mean over every step
@@ -129,7 +140,7 @@ def time_size(state: State, steps: int, min_particle_steps: float, label: str = 
         failing_fraction=float(np.mean(res.intervals["failing_fraction"])),
     )
     row["final_state"] = out
-    logger.info(f"{label}N = {n}: {steps} steps x {repeats}, best {best:.3f} s, median "
+    logger.info(f"{label}N = {n}, {threads} thread(s): {steps} steps x {repeats}, best {best:.3f} s, median "
                 f"{median:.3f} s: {row['particle_steps_per_s']:.3e} particle-steps/s, "
                 f"{row['contact_updates_per_s']:.3e} contact updates/s, "
                 f"{row['contacts_per_disk']:.3f} contacts and "
@@ -152,7 +163,7 @@ def time_paths(state: State, steps: int, row: dict, default_path: str) -> dict:
             del os.environ["FLOEDEM_SIMD"]
         other = r.pop("final_state")
         ref = row["final_state"]
-        for name in ("x", "v", "omega", "ft", "fstate", "disp", "pairs"):
+        for name in STATE_ARRAYS:
             if getattr(other, name).tobytes() != getattr(ref, name).tobytes():
                 raise RuntimeError(f"the {path} path gives other bits than {default_path} ({name})")
         out[path] = r["particle_steps_per_s"]
@@ -187,20 +198,39 @@ def log_to_stdout() -> None:
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stdout)
 
 
+def same_bits(a: State, b: State) -> bool:
+    """Whether two final states agree bit for bit in every array that carries a run on."""
+    return all(getattr(a, k).tobytes() == getattr(b, k).tobytes() for k in STATE_ARRAYS)
+
+
+def by_threads(state: State, steps: int, min_particle_steps: float,
+               threads: Sequence[int]) -> tuple:
+    """The benchmark phase from ``state`` on each thread count: (rows by count as strings,
+    whether every count's final state has the first count's bits)."""
+    rows = {str(t): time_size(state, steps, min_particle_steps, threads=t) for t in threads}
+    first = rows[str(threads[0])]["final_state"]
+    return rows, all(same_bits(r["final_state"], first) for r in rows.values())
+
+
 def run(sizes: Sequence[int] = SIZES, steps: int = STEPS,
-        min_particle_steps: float = MIN_PARTICLE_STEPS, seed: int = SEED) -> dict:
-    """Run the benchmark and return its numbers (also logged, one line per size: ``logging``,
-    INFO)."""
+        min_particle_steps: float = MIN_PARTICLE_STEPS, seed: int = SEED,
+        threads: Sequence[int] = (1,)) -> dict:
+    """Run the benchmark and return its numbers (also logged, one line per size and thread
+    count: ``logging``, INFO)."""
     t_start = time.perf_counter()
-    rows, by_path = {}, {}
+    load_start = os.getloadavg()
+    rows, by_path, threaded, equal = {}, {}, {}, True
     default_path = simd_path()
     for n in sizes:
         state = make_sample(n, seed)
-        rows[str(n)] = time_size(state, steps, min_particle_steps)
+        threaded[str(n)], same = by_threads(state, steps, min_particle_steps, threads)
+        equal = equal and same
+        rows[str(n)] = threaded[str(n)][str(threads[0])]
         if n == PATH_SIZE and "FLOEDEM_SIMD" not in os.environ:
             by_path = time_paths(state, steps, rows[str(n)], default_path)
-    for r in rows.values():
-        r.pop("final_state")
+    for per_size in threaded.values():
+        for r in per_size.values():
+            r.pop("final_state", None)
     keys = ("particle_steps_per_s", "particle_steps_per_s_median", "contact_updates_per_s",
             "pair_updates_per_s", "contacts_per_disk", "neighbour_entries_per_disk",
             "neighbour_refreshes", "wall_s", "steps", "repeats")
@@ -217,8 +247,17 @@ def run(sizes: Sequence[int] = SIZES, steps: int = STEPS,
         simd_paths=simd_paths(),
         particle_steps_per_s_by_path=by_path,
         strain_rate=list(STRAIN_RATE), kv=KV, mu=MU, safety_factor=SAFETY_FACTOR, seed=seed,
-        threads=1, cpu=cpu_model(), python=sys.version.split()[0],
-        total_wall_s=time.perf_counter() - t_start,
+        threads=list(threads), cpu=cpu_model(), cores=os.cpu_count(),
+        python=sys.version.split()[0], total_wall_s=time.perf_counter() - t_start,
+    )
+    rates = {n: {t: r["particle_steps_per_s"] for t, r in per_size.items()}
+             for n, per_size in threaded.items()}
+    result.update(
+        by_threads=rates,
+        particle_steps_per_s_by_threads=rates[large],
+        speedup_by_threads={t: v / rates[large][str(threads[0])] for t, v in rates[large].items()},
+        bitwise_equal_across_threads=equal,
+        load_average=dict(start=list(load_start), end=list(os.getloadavg())),
     )
     return result
 
@@ -229,10 +268,14 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=STEPS)
     ap.add_argument("--min-particle-steps", type=float, default=MIN_PARTICLE_STEPS)
     ap.add_argument("--seed", type=int, default=SEED)
+    ap.add_argument("--threads", type=int, nargs="+", default=[1],
+                    help="thread counts of each size's runs (Phase.threads), e.g. 1 2")
     args = ap.parse_args(argv)
+    for t in args.threads:
+        validate_threads(t)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     log_to_stdout()
-    result = run(args.sizes, args.steps, args.min_particle_steps, args.seed)
+    result = run(args.sizes, args.steps, args.min_particle_steps, args.seed, args.threads)
     print(json.dumps(result), flush=True)
     return 0
 

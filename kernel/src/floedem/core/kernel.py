@@ -59,6 +59,7 @@ KERNEL_FIELDS = {
     "stop": ("stop.enabled", "stop.pressure_min", "stop.pressure_max", "stop.coordination_min",
              "stop.kinetic_energy_max", "stop.speed_max"),
     "scheme": ("scheme",),
+    "threads": ("threads",),
     "solver": ("solver.tolerance", "solver.max_sweeps", "solver.relaxation", "solver.fail_factor"),
     **{name: (name,) for name in ("mu", "kv", "ks", "pstar", "kn", "cn", "max_move_fraction",
                                   "energy_tolerance", "servo_pressure", "drag")},
@@ -85,6 +86,7 @@ def kernel_params(state: State, phase: Phase, step: Optional[tuple] = None) -> "
         for f in dataclasses.fields(phase.stop):
             setattr(p.stop, f.name, float(getattr(phase.stop, f.name)))
     p.scheme = getattr(_kernel.Scheme, phase.scheme)
+    p.threads = int(phase.threads)
     p.solver.tolerance = float(phase.solver.tolerance)
     p.solver.max_sweeps = int(phase.solver.max_sweeps)
     p.solver.relaxation = float(phase.solver.relaxation)

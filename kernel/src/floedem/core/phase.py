@@ -33,6 +33,10 @@ ENERGY_TOLERANCE = 0.2
 # int64.
 MAX_STEPS = 2**62
 
+# Most threads one phase may use (Phase.threads): far beyond any machine's cores, it catches
+# a typo before the kernel starts that many.
+MAX_THREADS = 1024
+
 
 _SOLVER = _kernel.SolverSettings()  # the defaults of kernel/cpp/Params.h
 
@@ -138,6 +142,9 @@ class Phase:
     snapshot_times: tuple = ()
     scheme: Scheme = EXPLICIT
     solver: SolverSettings = SolverSettings()  # the implicit scheme's solve
+    # threads of the kernel's pair loop and disk update (kernel/cpp/Threaded.h): not a
+    # result-changing setting, every count gives bitwise the same results
+    threads: int = 1
 
     def __post_init__(self):  # a mapping of the solver's fields (a config's block) becomes one
         object.__setattr__(self, "solver", SolverSettings.of(self.solver))
@@ -210,6 +217,7 @@ def validate_phase(phase: Phase) -> None:
             f"interval {phase.interval!r} must divide duration {phase.duration!r} a whole number of times"
         )
     validate_solver(phase)
+    validate_threads(phase.threads)
     for name in ("mu", "kv", "ks", "pstar", "kn", "cn", "servo_pressure", "drag"):
         check_finite_positive(name, getattr(phase, name), allow_zero=True)
     if phase.law == "viscous_plastic":
@@ -238,6 +246,12 @@ def validate_phase(phase: Phase) -> None:
             infinite = isinstance(v, (float, np.floating)) and math.isinf(v)  # no bound
             if not (is_real(v) and (is_finite(v) or infinite)):
                 raise ValueError(f"stop.{f.name} must be a number, got {v!r}")
+
+
+def validate_threads(threads) -> None:
+    """A thread count: a whole number from 1 to MAX_THREADS."""
+    if not (is_integer(threads) and 1 <= threads <= MAX_THREADS):
+        raise ValueError(f"threads must be a whole number from 1 to {MAX_THREADS}, got {threads!r}")
 
 
 def validate_solver(phase: Phase) -> None:

@@ -1,0 +1,238 @@
+// One phase on T threads with the bits of one thread (Params::threads): every floating-point
+// sum keeps the order of Paths.h, so the state, the stresses and every other output are
+// bitwise the same for any T.
+//
+// A step of the explicit scheme on T threads:
+// 1. the pairs in T contiguous ranges (boundaries on blocks of eight, so a pair keeps its
+//    lane k mod 8): each pair's force stored per pair (PairArgs::fk); thread 0 adds its pairs'
+//    terms of the stress sums (and of the elastic law's energy sums) to the eight partial sums
+//    as one thread does, the other threads store theirs per pair (PairArgs::terms);
+// 2. after a barrier: the partial sums continued over the stored terms pair by pair in list
+//    order, one sum a thread (each sum's order is one thread's); the forces gathered per disk
+//    in list order (DiskPairs: first the pairs where the disk is j, then those where it is i,
+//    as one thread adds them) over T contiguous ranges of disks, and each range's disk update
+//    (eq. 1-2) right after its gather; thread 0's disks add their kinetic energy to its
+//    partial sums, the others store theirs per disk, which then continue the sums in disk
+//    order. The largest displacement and speed are maxima (exact in any order).
+// The implicit scheme's contact solve (Implicit.h) and the steps with a snapshot of the
+// contacts run on one thread, and their disk update on T (step 2 without the gather).
+//
+// After an instability the phase reports the same step, disk and message for any T; the
+// state it stopped in is not a result (the Python layer raises InstabilityError) and may
+// differ past the bad pair or disk.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "Paths.h"
+#include "State.h"
+
+namespace floedem {
+
+// T - 1 threads that wait for work, and the caller as thread 0: run(f) calls f(0) .. f(T - 1),
+// one a thread, and returns once every call has. Waiting threads spin for a while (the steps
+// come every few hundred microseconds), then sleep. With the environment variable
+// FLOEDEM_THREADS_SERIAL=1 the caller makes the T calls one after the other (a measurement
+// aid: the work of T threads on one core, free of the machine's other load; the same bits).
+class Workers {
+public:
+    explicit Workers(int threads);
+    ~Workers();
+    Workers(const Workers&) = delete;
+    Workers& operator=(const Workers&) = delete;
+    int size() const { return size_; }
+
+    template <class F>
+    void run(F& f) {
+        start(&f, [](void* obj, int t) { (*static_cast<F*>(obj))(t); });
+    }
+
+private:
+    void start(void* obj, void (*call)(void*, int));
+    void serve(int t);
+
+    int size_;
+    bool serial_ = false;
+    void* obj_ = nullptr;
+    void (*call_)(void*, int) = nullptr;
+    std::atomic<std::uint64_t> generation_{0};
+    std::atomic<int> pending_{0};
+    std::atomic<bool> stop_{false};
+    std::mutex mutex_;
+    std::condition_variable wake_, done_;
+    bool sleeping_ = false;  // the caller waits on done_ (under mutex_)
+    std::vector<std::thread> threads_;
+};
+
+// The threads a phase of n disks runs on, of the `threads` asked for: at least
+// kDisksPerThread disks a thread, as a step of fewer takes about as long as the threads take
+// to meet (a few microseconds).
+constexpr std::size_t kDisksPerThread = 256;
+inline int threads_for(int threads, std::size_t n) {
+    const std::size_t most = n / kDisksPerThread;
+    return most < 2 ? 1 : (static_cast<std::size_t>(threads) < most ? threads : static_cast<int>(most));
+}
+
+// Range t of n items split in `parts`, its boundaries multiples of 8: [split(t), split(t + 1)).
+std::int64_t split(std::int64_t n, int parts, int t);
+
+// The pair list seen from the disks, for the gather (GatherArgs, Paths.h): each disk's rows
+// in list order, built again with the list. zero_row: the index of a row of zeros.
+struct DiskPairs {
+    std::vector<std::int32_t> slots, more;
+    std::vector<std::int64_t> more_start;
+    void build(const State& s, std::int32_t zero_row);
+};
+
+// partial[k mod 8] += terms[k] for k = begin .. end - 1 in order, begin a multiple of 8
+void continue_sums(double* partial, const double* terms, std::int64_t begin, std::int64_t end);
+
+// The scalar path's gather (the SIMD paths': SimdLoops::gather).
+void gather_forces_scalar(const GatherArgs& a);
+
+// The threads of one phase and their scratch.
+class ThreadedLoops {
+public:
+    ThreadedLoops(int threads, Path path, std::size_t n_disks);
+    int threads() const { return workers_.size(); }
+
+    // After every refresh of the list (and before the first step).
+    void list_changed(const State& s);
+
+    // Step 1 and 2 of the explicit scheme (above). pair_range(a, sums) runs the pair loop over
+    // a's pairs (false on coincident centres); disk_range(a, sums, finite) the disk update
+    // over a's disks (the index in a of the first disk that moved too far, or -1). Fills ps
+    // (thread 0's partial sums continued, every thread's counts) and ds, and bad (the first
+    // bad disk, or -1, with its `finite`); false on coincident centres (then no disk moves).
+    template <class PairRange, class DiskRange>
+    bool step(const PairArgs& pa, PairSums& ps, const DiskArgs& da, DiskSums& ds,
+              std::int64_t& bad, bool& finite, bool friction, bool elastic,
+              PairRange& pair_range, DiskRange& disk_range);
+
+    // Step 2 without the sums and the gather, for forces already in f4.
+    template <class DiskRange>
+    void disks(const DiskArgs& da, DiskSums& ds, std::int64_t& bad, bool& finite,
+               DiskRange& disk_range) {
+        run_disks(da, ds, bad, finite, disk_range, false, nullptr, nullptr, 0);
+    }
+
+private:
+    template <class DiskRange>
+    void run_disks(const DiskArgs& da, DiskSums& ds, std::int64_t& bad, bool& finite,
+                   DiskRange& disk_range, bool gather, double* const* partial,
+                   const int* sums, int n_sums);
+
+    Workers workers_;
+    void (*gather_)(const GatherArgs&);
+    DiskPairs adj_;
+    const double* r_ = nullptr;  // the radii (State::radius)
+    std::int64_t n_pairs_ = 0, stride_ = 0;
+    std::vector<double> fk_store_, terms_store_, ke_terms_;
+    double *fk_ = nullptr, *terms_ = nullptr;
+    std::vector<PairSums> pair_sums_;
+    std::vector<EnergySums> energy_;
+    std::vector<DiskSums> disk_sums_;
+    std::vector<std::int64_t> bad_;
+    std::vector<char> ok_, finite_;
+};
+
+template <class PairRange, class DiskRange>
+bool ThreadedLoops::step(const PairArgs& pa, PairSums& ps, const DiskArgs& da, DiskSums& ds,
+                         std::int64_t& bad, bool& finite, bool friction, bool elastic,
+                         PairRange& pair_range, DiskRange& disk_range) {
+    const int nt = threads();
+    const std::int64_t np = pa.n_pairs;
+    auto pairs = [&](int t) {
+        const std::int64_t k0 = split(np, nt, t), k1 = split(np, nt, t + 1);
+        PairArgs a = pa;
+        a.pi += k0; a.pj += k0; a.shx += k0; a.shy += k0; a.ft += k0; a.fstate += k0;
+        a.n_pairs = k1 - k0;
+        a.fk = fk_ + 8 * k0;
+        PairSums& s = t == 0 ? ps : pair_sums_[t];
+        if (t > 0) {
+            s = PairSums{};
+            a.terms = terms_ + k0;
+            a.term_stride = stride_;
+            a.energy = &energy_[t];
+        }
+        ok_[t] = pair_range(a, s);
+    };
+    workers_.run(pairs);
+    for (int t = 0; t < nt; ++t)
+        if (!ok_[t]) return false;
+    for (int t = 1; t < nt; ++t) {
+        ps.contacts += pair_sums_[t].contacts;
+        ps.failing += pair_sums_[t].failing;
+        ps.chatter += pair_sums_[t].chatter;
+    }
+    // the sums to continue: SumTerm c's partial sums
+    double* partial[kSumTerms] = {ps.sn_xx, ps.sn_xy, ps.sn_yy, ps.st_xx, ps.st_xy,
+                                  ps.st_yx, ps.st_yy, nullptr, nullptr, nullptr,
+                                  nullptr, nullptr, nullptr};
+    if (elastic) {
+        EnergySums& e = *pa.energy;
+        double* energy[] = {e.spring, e.dashpot, e.virial_x, e.virial_y, e.tangent2, e.slip};
+        for (int c = kSpring; c < kSumTerms; ++c) partial[c] = energy[c - kSpring];
+    }
+    int sums[kSumTerms], n_sums = 0;
+    for (int c = 0; c < kSumTerms; ++c) {
+        const bool tangential = (c >= kStXx && c <= kStYy) || c == kTangent2 || c == kSlip;
+        if (c >= kSpring && !elastic) continue;
+        if (tangential && !friction) continue;
+        sums[n_sums++] = c;
+    }
+    run_disks(da, ds, bad, finite, disk_range, true, partial, sums, n_sums);
+    return true;
+}
+
+template <class DiskRange>
+void ThreadedLoops::run_disks(const DiskArgs& da, DiskSums& ds, std::int64_t& bad,
+                              bool& finite, DiskRange& disk_range, bool gather,
+                              double* const* partial, const int* sums, int n_sums) {
+    const int nt = threads();
+    const std::int64_t n = da.n;
+    const std::int64_t k1 = split(n_pairs_, nt, 1);
+    auto disks = [&](int t) {
+        for (int m = t; m < n_sums; m += nt)  // the sums' continuation, one sum a thread
+            continue_sums(partial[sums[m]], terms_ + sums[m] * stride_, k1, n_pairs_);
+        const std::int64_t d0 = split(n, nt, t), d1 = split(n, nt, t + 1);
+        if (gather)
+            gather_({fk_, r_, adj_.slots.data(), adj_.more_start.data(), adj_.more.data(),
+                     da.f4, d0, d1});
+        DiskArgs a = da;
+        a.x += d0; a.y += d0; a.vx += d0; a.vy += d0; a.w += d0;
+        a.disp_x += d0; a.disp_y += d0; a.f4 += 4 * d0;
+        a.dt_m += d0; a.dt_i += d0; a.lim2 += d0; a.half_m += d0; a.half_i += d0;
+        a.n = d1 - d0;
+        DiskSums& s = t == 0 ? ds : disk_sums_[t];
+        if (t > 0) {
+            s = DiskSums{};
+            a.ke_out = ke_terms_.data() + d0;
+        }
+        bool fin = true;
+        const std::int64_t b = disk_range(a, s, fin);
+        bad_[t] = b < 0 ? -1 : d0 + b;
+        finite_[t] = fin;
+    };
+    workers_.run(disks);
+    bad = -1;
+    for (int t = 0; t < nt; ++t) {
+        if (bad_[t] >= 0) {
+            bad = bad_[t];
+            finite = finite_[t];
+            return;
+        }
+    }
+    continue_sums(ds.ke, ke_terms_.data(), split(n, nt, 1), n);
+    for (int t = 1; t < nt; ++t) {
+        ds.disp2 = ds.disp2 < disk_sums_[t].disp2 ? disk_sums_[t].disp2 : ds.disp2;
+        ds.speed2 = ds.speed2 < disk_sums_[t].speed2 ? disk_sums_[t].speed2 : ds.speed2;
+    }
+}
+
+}  // namespace floedem
