@@ -34,6 +34,14 @@ preparation:
   safety_factor: 0.2          # time-step safety factor while preparing
   margin: 0.1                 # neighbour-list skin over the mean diameter
 
+# Threads of one kernel run (floedem.core.Phase.threads; the same bits on any count, so no file
+# name or attribute of a result depends on it): jobs of cells of at least from_disks disks
+# (preparation and experiments) ask Snakemake for `large` threads, the others for one, so
+# that `snakemake -j2` keeps running two jobs of the programme's N = 1000 at once.
+threads:
+  large: 2
+  from_disks: 4000
+
 samples:
   seeds: [1, 2, 3]            # docs/model.md section 7: three samples per friction value (and per set)
 

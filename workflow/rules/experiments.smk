@@ -15,6 +15,7 @@ rule run_sweep:
         "logs/experiments/sweep/mu{mu}_kv{kv}_N{n}_seed{seed}.log",
     benchmark:
         "benchmarks/experiments/sweep/mu{mu}_kv{kv}_N{n}_seed{seed}.tsv"
+    threads: job_threads
     group:
         "experiments"
     script:
@@ -34,6 +35,7 @@ rule run_divergence:
         "logs/experiments/divergence/mu{mu}_kv{kv}_N{n}_seed{seed}.log",
     benchmark:
         "benchmarks/experiments/divergence/mu{mu}_kv{kv}_N{n}_seed{seed}.tsv"
+    threads: job_threads
     group:
         "experiments"
     script:

@@ -32,6 +32,7 @@ rule prepare_compact:
         "logs/samples/compact/mu{cmu}_N{n}_seed{seed}.log",
     benchmark:
         "benchmarks/samples/compact/mu{cmu}_N{n}_seed{seed}.tsv"
+    threads: job_threads
     script:
         "../scripts/prepare_sample.py"
 
@@ -49,5 +50,6 @@ rule prepare_relax:
         "logs/samples/relax/mu{mu}_N{n}_seed{seed}.log",
     benchmark:
         "benchmarks/samples/relax/mu{mu}_N{n}_seed{seed}.tsv"
+    threads: job_threads
     script:
         "../scripts/prepare_sample.py"

@@ -14,8 +14,8 @@ definitions:
       max_sweeps: {type: integer, minimum: 1}
       relaxation: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 2}
       fail_factor: {type: number, minimum: 1}   # .inf: never fail
-required: [constants, preparation, samples, experiments, sets, figure1, calibration, sensitivity, claims,
-           convergence]
+required: [constants, preparation, threads, samples, experiments, sets, figure1, calibration, sensitivity,
+           claims, convergence]
 properties:
   constants:
     type: object
@@ -51,6 +51,13 @@ properties:
       rest_speed: {$ref: "#/definitions/positive"}
       safety_factor: {$ref: "#/definitions/positive"}
       margin: {$ref: "#/definitions/positive"}
+  threads:
+    type: object
+    additionalProperties: false
+    required: [large, from_disks]
+    properties:
+      large: {type: integer, minimum: 1, maximum: 1024}
+      from_disks: {type: integer, minimum: 1}
   samples:
     type: object
     additionalProperties: false

@@ -1,4 +1,5 @@
-"""One stage of a sample (rules prepare_fill, prepare_compact, prepare_relax)."""
+"""One stage of a sample (rules prepare_fill, prepare_compact, prepare_relax), on the rule's
+threads (the same bits on any count)."""
 
 from floedem.data import io
 from floedem.runs import samples
@@ -18,5 +19,5 @@ with job_log(snakemake.log[0]):
     else:
         mu = float(w.mu) if stage == "relax" else None
     source = io.read_sample(snakemake.input[0]) if snakemake.input else None
-    sample = samples.prepare_stage(stage, prep, mu, int(w.seed), source)
+    sample = samples.prepare_stage(stage, prep, mu, int(w.seed), source, snakemake.threads)
     io.write_sample(sample, snakemake.output[0])

@@ -21,6 +21,7 @@ from .data import io
 from .runs import samples
 from .runs.experiment import ORIENTATIONS, Experiment
 from .core import IMPLICIT, SCHEMES, SolverSettings
+from .core.phase import validate_threads
 
 
 def _log(msg: str) -> None:
@@ -77,6 +78,7 @@ def prepare_parser(ap: argparse.ArgumentParser) -> None:
                     help="override one preparation parameter (repeatable)")
     ap.add_argument("--input", help="the previous stage's sample (compact, relax)")
     ap.add_argument("--output", required=True)
+    ap.add_argument("--threads", type=int, default=1, help=HELP["threads"])
 
 
 def prepare(a: argparse.Namespace) -> int:
@@ -85,6 +87,7 @@ def prepare(a: argparse.Namespace) -> int:
         raise ValueError(f"--mu (friction) must be a finite number >= 0, got {a.mu!r}")
     if a.seed < 0:
         raise ValueError(f"--seed must be a non-negative integer, got {a.seed!r}")
+    validate_threads(a.threads)
     from .workflow.programme import preparation_config
 
     cfg = {}
@@ -98,7 +101,7 @@ def prepare(a: argparse.Namespace) -> int:
         cfg[key] = value
     prep = samples.Preparation.from_config(cfg)
     source = io.read_sample(a.input) if a.input else None
-    sample = samples.prepare_stage(a.stage, prep, a.mu, a.seed, source)
+    sample = samples.prepare_stage(a.stage, prep, a.mu, a.seed, source, a.threads)
     io.write_sample(sample, a.output)
     _log(f"wrote {a.output}")
     return 0
@@ -121,6 +124,8 @@ HELP = {
     "solver_fail_factor": ("implicit solve: fail where the residual ends above this many "
                            "tolerances (inf: never, for a fixed number of sweeps)"),
     "step_check": "the half-step check of the final state (floedem.runs.step_check)",
+    "threads": ("threads of the kernel (the same bits on any count; a cell uses at most one "
+                "a 256 disks)"),
 }
 
 

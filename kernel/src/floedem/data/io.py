@@ -48,9 +48,10 @@ def provenance() -> dict:
     }
 
 
-# Attributes that change from run to run of the same inputs; comparisons ignore them.
+# Attributes that change from run to run of the same inputs; comparisons ignore them (the
+# kernel's threads change the wall time only).
 RUNTIME_ATTRS = ("created", "host", "wall_time_s", "wall_time_fill_s", "wall_time_compact_s",
-                 "wall_time_relax_s")
+                 "wall_time_relax_s", "threads")
 
 
 @dataclass

@@ -20,6 +20,7 @@ from .flags import is_flagged
 from ..core import (CONSTANTS, EXPLICIT, IMPLICIT, Phase, Scheme, SolverSettings, State,
                     run_phase)
 from ..core.numbers import is_finite
+from ..core.phase import validate_threads
 from .step_check import StepCheckWarning, check_step, half_step_check, step_check_message
 
 ORIENTATIONS = ("x", "y")
@@ -50,18 +51,24 @@ class Experiment:
     # the half-step check (floedem.runs.step_check) of the final state: about 12% more steps
     # with five intervals, 4% with fifteen; it sets step_check_flagged
     step_check: bool = True
+    # threads of the kernel (floedem.core.Phase.threads): the same bits on any count, so not a
+    # parameter of the result (attributes() leaves it out; the file records it beside the
+    # wall time)
+    threads: int = Phase.threads
 
     def __post_init__(self):  # a mapping of the solver's fields (a config's block) becomes one
         object.__setattr__(self, "solver", SolverSettings.of(self.solver))
 
     def attributes(self) -> dict:
         """The fields as netCDF attributes: the solver's as ``solver_<field>``, without the
-        snapshot times (a file's snapshots carry their own)."""
+        snapshot times (a file's snapshots carry their own) and the threads (no parameter of
+        the result)."""
         a = dataclasses.asdict(self)
-        del a["snapshot_times"], a["solver"]
+        del a["snapshot_times"], a["solver"], a["threads"]
         return {**a, **self.solver.flat()}
 
     def validate(self) -> None:
+        validate_threads(self.threads)
         if not isinstance(self.step_check, (bool, np.bool_)):
             raise ValueError(f"step_check must be True or False, got {self.step_check!r}")
         if self.orientation not in ORIENTATIONS:
@@ -83,6 +90,7 @@ class Experiment:
             strain_rate=self.strain_rate, mu=self.mu, kv=self.kv, ks=self.ks, pstar=self.pstar,
             safety_factor=self.safety_factor, margin=self.margin,
             snapshot_times=tuple(self.snapshot_times), scheme=self.scheme, solver=self.solver,
+            threads=self.threads,
         )
 
 
@@ -141,7 +149,7 @@ def run_experiment_state(sample: io.Sample, exp: Experiment,
         dt=res.dt, dt_limit=res.dt_limit, steps=res.steps, interval_steps=res.interval_steps,
         neighbour_refreshes=res.refreshes, above_stable_limit=int(res.above_stable_limit),
         K=float(sample.attrs["prep_mean_diameter"]) * exp.e_c * exp.kv / exp.pstar,
-        wall_time_s=wall,
+        wall_time_s=wall, threads=exp.threads,
         solver_sweeps_mean=res.solver_sweeps_mean, solver_sweeps_max=res.solver_sweeps_max,
         solver_residual_max=res.solver_residual_max,
     )

@@ -232,13 +232,14 @@ def compaction_phase(state: State, prep: Preparation, mu: Optional[float] = None
 
 
 def compact(state: State, prep: Preparation, mu: Optional[float] = None,
-            progress: Optional[Callable[[dict], None]] = None) -> tuple[State, dict]:
+            progress: Optional[Callable[[dict], None]] = None,
+            threads: int = 1) -> tuple[State, dict]:
     """Elastic isotropic compaction under the pressure servo to the densest state, with the
     friction :func:`compaction_friction` (none by default: the sample's ``mu`` is used only
     when ``prep.compaction_mu`` is None). With friction 0 the kernel skips the tangential
     spring, so no tangential force or spin builds up. A time step too long for the elastic
     contacts raises :class:`~floedem.InstabilityError` (the kernel's energy balance)."""
-    phase = compaction_phase(state, prep, mu)
+    phase = dataclasses.replace(compaction_phase(state, prep, mu), threads=threads)
     p_target = phase.servo_pressure
     out, res = run_phase(state, phase, progress)
     iv = res.intervals
@@ -260,15 +261,16 @@ def compact(state: State, prep: Preparation, mu: Optional[float] = None,
 
 
 def relax(state: State, prep: Preparation, mu: float,
-          progress: Optional[Callable[[dict], None]] = None) -> tuple[State, dict]:
+          progress: Optional[Callable[[dict], None]] = None,
+          threads: int = 1) -> tuple[State, dict]:
     """Viscous-plastic relaxation at zero strain rate until every disk is slower than
-    ``rest_speed``."""
+    ``rest_speed``. ``threads``: the kernel's (Phase.threads; the same bits on any count)."""
     n_int = max(1, round(prep.relax_max_time / prep.relax_interval))
     phase = Phase(
         law="viscous_plastic", duration=n_int * prep.relax_interval,
         interval=prep.relax_interval, strain_rate=(0.0, 0.0), mu=mu, kv=prep.kv, ks=prep.ks,
         pstar=prep.pstar, safety_factor=prep.safety_factor, margin=prep.margin,
-        drag=prep.drag, stop=Stop(speed_max=prep.rest_speed),
+        drag=prep.drag, stop=Stop(speed_max=prep.rest_speed), threads=threads,
     )
     out, res = run_phase(state, phase, progress)
     if res.status != "stopped":
@@ -353,7 +355,7 @@ def prepare(prep: Preparation, mu: float, seed: int) -> io.Sample:
 
 
 def prepare_stage(stage: str, prep: Preparation, mu: Optional[float], seed: int,
-                  source: Optional[io.Sample] = None) -> io.Sample:
+                  source: Optional[io.Sample] = None, threads: int = 1) -> io.Sample:
     """Run one stage (``fill`` from nothing; ``compact`` and ``relax`` from the previous
     stage's sample) and return its sample, ready to write with :func:`floedem.data.io.write_sample`.
 
@@ -361,7 +363,7 @@ def prepare_stage(stage: str, prep: Preparation, mu: Optional[float], seed: int,
     ``prep.compaction_mu`` is None; the fill never (None is accepted where it is not used).
     The source must have the same seed and have been made with the same preparation
     (:func:`check_source`). Progress goes to this module's logger (INFO), at most a line a
-    second."""
+    second. ``threads``: the kernel's (Phase.threads; the same bits on any count)."""
     if stage not in STAGES:
         raise ValueError(f"stage must be one of {STAGES}, got {stage!r}")
     if stage == "relax" and mu is None:
@@ -388,9 +390,9 @@ def prepare_stage(stage: str, prep: Preparation, mu: Optional[float], seed: int,
         check_source(source, prep, mu, seed, STAGES[STAGES.index(stage) - 1])
         state = source.state.copy()
         if stage == "compact":
-            state, extra = compact(state, prep, mu, report)
+            state, extra = compact(state, prep, mu, report, threads)
         else:
-            state, extra = relax(state, prep, mu, report)
+            state, extra = relax(state, prep, mu, report, threads)
             extra["history"] = source.history
     inherited = {} if source is None else {
         k: v for k, v in source.attrs.items()

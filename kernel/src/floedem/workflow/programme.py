@@ -253,6 +253,14 @@ def timing(config: dict, kv) -> dict:
     return timing_row(config, kv)
 
 
+def job_threads(config: dict, wildcards) -> int:
+    """The threads of a job that runs a cell of ``wildcards.n`` disks (config ``threads``):
+    ``large`` from ``from_disks`` disks on, else one (Phase.threads: the same bits on any
+    count)."""
+    t = config["threads"]
+    return int(t["large"]) if int(wildcards.n) >= int(t["from_disks"]) else 1
+
+
 def n_disks(config: dict, size: str = "normal") -> int:
     n = config["preparation"]["n_disks"]
     return 2 * n if size == "doubled" else n
