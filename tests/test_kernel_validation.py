@@ -244,7 +244,7 @@ def test_the_kernel_params_read_back_as_the_phase_gave_them():
                             kinetic_energy_max=0.73, speed_max=0.79),
                   snapshot_times=(0.05,), scheme="implicit",
                   solver=SolverSettings(tolerance=2e-3, max_sweeps=37, relaxation=1.3,
-                                        fail_factor=41.0))
+                                        fail_factor=41.0), threads=3)
     defaults = Phase(duration=1.0, interval=1.0)
     unchanged = [f.name for f in dataclasses.fields(Phase)
                  if getattr(phase, f.name) == getattr(defaults, f.name)]
