@@ -1,6 +1,8 @@
 // The AVX2 path (compiled with -mavx2, without FMA; called only where the CPU has AVX2): the
 // pair loop and the disk update of SimdKernels.h on four doubles a vector, two vectors a block
-// of eight pairs (disks), each with its own partial sums (lanes 0-3, 4-7).
+// of eight pairs (disks), each with its own partial sums (lanes 0-3, 4-7). Its gathers are
+// four scalar loads: the same values as vgatherdpd, and measured faster on an AMD EPYC
+// (docs/kernel.md, the pair loop's gathers on AVX2).
 #include "Paths.h"
 
 #if defined(__x86_64__)  // elsewhere Paths.cc has the entry points
@@ -23,7 +25,13 @@ struct SimdAvx2Traits {
         return _mm256_and_pd(a, _mm256_castsi256_pd(_mm256_set1_epi64x(INT64_C(0x7fffffffffffffff))));
     }
 
-    static V gather(const double* base, I i) { return _mm256_i32gather_pd(base, i, 8); }
+    static V gather(const double* base, I i) {  // four loads: the same values as vgatherdpd
+        const __m128d lo = _mm_loadh_pd(_mm_load_sd(base + _mm_cvtsi128_si32(i)),
+                                        base + _mm_extract_epi32(i, 1));
+        const __m128d hi = _mm_loadh_pd(_mm_load_sd(base + _mm_extract_epi32(i, 2)),
+                                        base + _mm_extract_epi32(i, 3));
+        return _mm256_insertf128_pd(_mm256_castpd128_pd256(lo), hi, 1);
+    }
     static V to_double(I i) { return _mm256_cvtepi32_pd(i); }
     static void store_offsets(std::int64_t* p, I i) {  // 32 i: bytes in f4
         _mm256_store_si256(reinterpret_cast<__m256i*>(p),

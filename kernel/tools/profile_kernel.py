@@ -96,7 +96,7 @@ def main(argv=None) -> int:
                         "--no-deps", "--target", site, "-C", "install.strip=false",
                         "-C", "cmake.build-type=RelWithDebInfo",
                         "-C", f"build-dir={os.path.join(tmp, 'build')}", str(KERNEL)], check=True)
-        state = bench.make_sample(a.n, log=lambda m: print(m, file=sys.stderr))
+        state = bench.make_sample(a.n)
         if a.shuffle:
             order = np.random.default_rng(0).permutation(state.n)
             state = state.without_history()
