@@ -15,8 +15,8 @@ definitions:
       relaxation: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 2}
       fail_factor: {type: number, minimum: 1}   # .inf: never fail
       tangential: {enum: [lagged, implicit]}   # optional: lagged unless given
-required: [constants, preparation, samples, experiments, sets, figure1, calibration, sensitivity, claims,
-           convergence]
+required: [constants, preparation, threads, samples, experiments, sets, figure1, calibration, sensitivity,
+           claims, convergence]
 properties:
   constants:
     type: object
@@ -52,6 +52,13 @@ properties:
       rest_speed: {$ref: "#/definitions/positive"}
       safety_factor: {$ref: "#/definitions/positive"}
       margin: {$ref: "#/definitions/positive"}
+  threads:
+    type: object
+    additionalProperties: false
+    required: [large, from_disks]
+    properties:
+      large: {type: integer, minimum: 1, maximum: 1024}
+      from_disks: {type: integer, minimum: 1}
   samples:
     type: object
     additionalProperties: false
