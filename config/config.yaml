@@ -54,16 +54,19 @@ experiments:
                               #   above_stable_limit) stop every product with an error naming
                               #   them; true carries them, marked flagged (floedem.runs.flags)
   # per kv: duration and averaging interval (docs/model.md section 7), time-step safety factor
-  # (choice, docs/choices.md: the fastest with stress error < 1% and chatter under a tenth of
-  # the flag threshold, results/tables/runtime_vs_error.csv, results/tables/stability.csv),
-  # and the scheme (explicit unless given) with the implicit solver's setting (a solver:
-  # block of floedem.core.SolverSettings, its defaults unless given; on implicit rows only). kv = 2000 is implicit (docs/implicit.md,
-  # "The programme's defaults": 3x less kernel time than explicit at 0.3, no run flagged; its
-  # safety factor of floedem.implicit_time_step, the solver to its tolerance 1e-3 P*)
+  # (choice), and the scheme (explicit unless given) with the implicit solver's setting (a
+  # solver: block of floedem.core.SolverSettings, its defaults unless given; implicit rows only).
+  # Every kv runs the tangentially implicit variant (docs/implicit.md, "The programme's
+  # defaults": the fastest setting measured within 1% of the explicit reference on every sweep
+  # run, none flagged) at a safety factor of floedem.implicit_time_step past 1 (the variant has
+  # no stability limit; 4 to 40 steps per averaging interval) with a fixed number of sweeps
   timing:
-    - {kv: 25, duration: 0.1, interval: 0.02, safety_factor: 0.3}
-    - {kv: 100, duration: 0.1, interval: 0.02, safety_factor: 0.2}
-    - {kv: 2000, duration: 0.03, interval: 0.002, safety_factor: 0.3, scheme: implicit}
+    - {kv: 25, duration: 0.1, interval: 0.02, safety_factor: 30, scheme: implicit,
+       solver: {tangential: implicit, max_sweeps: 20, fail_factor: .inf}}
+    - {kv: 100, duration: 0.1, interval: 0.02, safety_factor: 5, scheme: implicit,
+       solver: {tangential: implicit, max_sweeps: 20, fail_factor: .inf}}
+    - {kv: 2000, duration: 0.03, interval: 0.002, safety_factor: 10, scheme: implicit,
+       solver: {tangential: implicit, max_sweeps: 10, fail_factor: .inf}}
 
 sets:
   friction: {kv: [100], mu: [0.1, 0.5, 1.0]}        # Figure 2
@@ -73,6 +76,10 @@ sets:
     mu: 0.5
     e_v: [-0.03, -0.04, -0.05, -0.076, -0.10]
     times: [0.01, 0.02, 0.03]
+    # the loosening network of these runs needs the lagged scheme's small step: the
+    # tangentially implicit variant damps its collisions and misses by 4 to 7% at any step
+    # tried (docs/implicit.md); the solver to its tolerance 1e-3 P*
+    timing: {safety_factor: 0.3, scheme: implicit}
   size_check: {kv: 100, mu: 0.5}                    # doubled CA against the normal CA
 
 figure1:                      # the snapshot drawn in Figure 1

@@ -12,10 +12,14 @@ experiments:
   margin: 0.1
   allow_flagged: false
   timing:
-    - {kv: 25, duration: 0.04, interval: 0.01, safety_factor: 0.3}
+    # the full programme's schemes (config/config.yaml) but at kv = 100
+    - {kv: 25, duration: 0.04, interval: 0.01, safety_factor: 30, scheme: implicit,
+       solver: {tangential: implicit, max_sweeps: 20, fail_factor: .inf}}
+    # kv = 100 explicit, as before: at N = 200 the variant's half-step check flags mu = 1 pure
+    # shear at every safety factor tried (10, 5, 2, 1), the chaos of so small a sample
     - {kv: 100, duration: 0.04, interval: 0.01, safety_factor: 0.2}
-    - {kv: 2000, duration: 0.006, interval: 0.002, safety_factor: 0.3,
-       scheme: implicit}    # the full programme's scheme (config/config.yaml)
+    - {kv: 2000, duration: 0.006, interval: 0.002, safety_factor: 3, scheme: implicit,
+       solver: {tangential: implicit, max_sweeps: 10, fail_factor: .inf}}   # 10 flags N = 200
 sets:
   friction: {kv: [100], mu: [0.1, 0.5, 1.0]}
   damping: {kv: [25, 100, 2000], mu: [0.5]}

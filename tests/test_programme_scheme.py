@@ -140,12 +140,12 @@ def test_the_sensitivity_variants_run_the_rows_scheme(monkeypatch):
 
 @pytest.mark.parametrize("base", ["config/config.yaml", "config/quick.yaml"])
 def test_an_explicit_jobs_params_do_not_name_the_scheme(base):
-    """A kv = 25 or 100 job's params are those of a programme without the scheme keys (so it
-    does not rerun when the kv = 2000 row changes); an implicit job's name every key."""
-    config = shipped(base)
+    """With kv = 25 and 100 explicit, their jobs' params are those of a programme without the
+    scheme keys (so they do not rerun when the kv = 2000 row changes); an implicit job's name
+    every key."""
+    config = with_row(explicit_only(shipped(base)), 2000, **SETTING)
     before = explicit_only(config)
     for kv in (25, 100):
-        assert config_row(config, kv).get("scheme", "explicit") == "explicit"
         args = (0.5, kv, -0.02, "x")
         assert programme.experiment_job(config, *args) == programme.experiment_job(before, *args)
         assert "scheme" not in programme.experiment_job(config, *args)
@@ -252,17 +252,27 @@ def test_the_sf5_overlay_pins_the_explicit_scheme_for_kv_2000():
     assert row["scheme"] == "explicit" and row["safety_factor"] > 1
 
 
-def test_the_default_kv2000_row_is_the_measured_implicit_setting():
-    """docs/implicit.md ("The programme's defaults"): kv = 2000 implicit; kv = 25 and 100
-    explicit at 0.3 and 0.2."""
+def test_the_default_rows_are_the_measured_settings():
+    """docs/implicit.md ("The programme's defaults"): every kv the tangentially implicit
+    variant with a fixed number of sweeps, at safety factors 30, 5 and 10; the divergence
+    runs the lagged scheme at 0.3, solved to its tolerance. The quick programme runs the same
+    schemes and solvers at kv = 25 and 2000 (kv = 2000 at a smaller step, kv = 100 explicit:
+    N = 200, config/quick.yaml)."""
     config = shipped()
-    assert config_row(config, 2000)["scheme"] == "implicit"
-    assert config_row(config, 25)["safety_factor"] == 0.3
-    assert config_row(config, 100)["safety_factor"] == 0.2
+    for kv, factor, sweeps in ((25, 30, 20), (100, 5, 20), (2000, 10, 10)):
+        row = config_row(config, kv)
+        assert (row["scheme"], row["safety_factor"]) == ("implicit", factor)
+        assert SolverSettings.of(row["solver"]) == SolverSettings(
+            tangential="implicit", max_sweeps=sweeps, fail_factor=math.inf)
+    div = programme.timing_row(config, 2000, kind="divergence")
+    assert (div["scheme"], div["safety_factor"], "solver" in div) == ("implicit", 0.3, False)
     quick = shipped("config/quick.yaml")
-    q = config_row(quick, 2000)
-    assert {k: q.get(k) for k in programme.SCHEME_KEYS} == \
-        {k: config_row(config, 2000).get(k) for k in programme.SCHEME_KEYS}
+    assert config_row(quick, 100).get("scheme", "explicit") == "explicit"
+    for kv in (25, 2000):
+        assert {k: config_row(quick, kv).get(k) for k in programme.SCHEME_KEYS} == \
+            {k: config_row(config, kv).get(k) for k in programme.SCHEME_KEYS}
+    q = programme.timing_row(quick, 2000, kind="divergence")
+    assert (q["scheme"], q["safety_factor"], "solver" in q) == ("implicit", 0.3, False)
 
 
 def with_divergence_timing(config: dict, **timing) -> dict:
