@@ -38,9 +38,9 @@ preparation:
 # name or attribute of a result depends on it): jobs of cells of at least from_disks disks
 # (preparation and experiments) ask Snakemake for `large` threads, the others for one, so
 # that `snakemake -j2` keeps running two jobs of the programme's N = 1000 at once.
-threads:
-  large: 2
-  from_disks: 4000
+threads:                      # threads of one experiment or preparation job (Phase.threads; the
+  large: 2                    #   bits do not depend on them, docs/kernel.md): cells of from_disks
+  from_disks: 4000            #   disks or more take `large` threads, smaller ones one
 
 samples:
   seeds: [1, 2, 3]            # docs/model.md section 7: three samples per friction value (and per set)
@@ -99,8 +99,9 @@ calibration:                  # `snakemake -j2 calibrate` (docs/model.md section
   significant_digits: 3       # the chosen value: the root to this many significant digits
   tolerance: 0.02             # the confirmation at the chosen value: within 2% of the target, or
                               #   its standard error (seeds x orientations) where that is larger
-  enforce: true               # fail when preparation.stop_pressure is not the chosen value or
-                              #   the confirmation misses the tolerance
+  enforce: true               # fail when preparation.stop_pressure is not the chosen value and
+                              #   its own run misses the tolerance, or when the confirmation
+                              #   misses it (floedem.studies.calibration.calibration_problems)
   sensitivity:                # one parameter changed at a time from the defaults above
     kn: [1.0e+5, 1.0e+6]
     compaction_rate: [0.3, 3.0]

@@ -248,3 +248,36 @@ def test_a_variant_measures_what_a_direct_run_measures(small_prep, small_stages)
         assert sum(parts) == pytest.approx(got, rel=1e-12)
     assert ds["area_fraction"].item() == small_stages["relax"].attrs["area_fraction"]
     assert ds.attrs["prep_compaction_mu"] == 0.0
+
+
+def with_configured_run(confirmation_dev, configured_dev, configured=0.041):
+    """The synthetic calibration with the config at another value than the chosen one, and
+    that value's own run."""
+    summary, scan, confirmation, fit = synthetic_calibration(confirmation_dev)
+    own = cal.summarize({cal.variant_name("stop_pressure", configured):
+                         variant_dataset(configured_dev)}, TARGET, 0.05)
+    return pd.concat([summary, own], ignore_index=True), scan, confirmation, fit
+
+
+def test_a_configured_value_within_its_tolerance_stays(caplog):
+    """The root moved past the configured value's last digit, but the configured value's own
+    run is within the tolerance: no problem, the table shows that run as ``configured``."""
+    summary, scan, confirmation, fit = with_configured_run([[6.85, 6.95]] * 3, [[6.95, 7.05]] * 3)
+    assert fit["chosen"] == 0.0407
+    table = cal.calibration_table(summary, scan, confirmation, fit, 0.02, 0.041)
+    own = table[table.role == "configured"].iloc[0]
+    assert own.stop_pressure == 0.041 and own.meets_tolerance
+    assert own.dev_pure_shear == pytest.approx(7.0)
+    assert cal.calibration_problems(table, 0.041) == []
+    with caplog.at_level(logging.INFO, logger="floedem.studies.calibration"):
+        cal.check_calibration(table, 0.041)
+    assert any("0.041 stays" in m for m in caplog.messages)
+
+
+def test_a_configured_value_outside_its_tolerance_fails_naming_its_run():
+    summary, scan, confirmation, fit = with_configured_run([[6.85, 6.95]] * 3, [[7.2, 7.3]] * 3)
+    table = cal.calibration_table(summary, scan, confirmation, fit, 0.02, 0.041)
+    assert not table[table.role == "configured"].iloc[0].meets_tolerance
+    with pytest.raises(ValueError, match=r"chose 0\.0407 .*its own run gives 7\.250 P\*/m\^2, "
+                                         r"misfit \+5\.07%, outside the tolerance"):
+        cal.check_calibration(table, 0.041)

@@ -247,8 +247,10 @@ def calibration_table(summary: pd.DataFrame, scan: list, confirmation: str, fit:
     """The rows of results/calibration/calibration.csv: the scan (``role`` scan, with the
     fitted curve at each point), the fitted root (``root``, unrounded) and the confirmation at
     the chosen (rounded) value (``confirmation``: its mean, std, standard error, misfit, the
-    tolerance it must meet, whether it does, and the value the config holds); ``flagged``
-    where a run of the variant is (the root: where a run of the scan is)."""
+    tolerance it must meet, whether it does, and the value the config holds); where the
+    config holds another value and the summary has its run, that run as ``configured``, with
+    its own tolerance test (:func:`calibration_problems`); ``flagged`` where a run of the
+    variant is (the root: where a run of the scan is)."""
     by = summary.set_index("variant")
     keep = ["dev_pure_shear", "dev_pure_shear_std", "dev_pure_shear_se", "n_runs", "misfit",
             "area_fraction", "coordination", "overlap_mean", "overlap_max", "sensible", "flagged"]
@@ -269,22 +271,39 @@ def calibration_table(summary: pd.DataFrame, scan: list, confirmation: str, fit:
                      meets_tolerance=meets_tolerance(r.dev_pure_shear, r.dev_pure_shear_se,
                                                      fit["target"], tolerance),
                      config_stop_pressure=float(configured), **{k: r[k] for k in keep}))
+    own = variant_name("stop_pressure", configured)
+    if float(configured) != fit["chosen"] and own in by.index:
+        r = by.loc[own]
+        rows.append(dict(role="configured", variant=own, stop_pressure=float(configured),
+                         fitted=float(evaluate_fit(fit, float(configured))),
+                         tolerance=tolerance_band(fit["target"], r.dev_pure_shear_se, tolerance),
+                         meets_tolerance=meets_tolerance(r.dev_pure_shear, r.dev_pure_shear_se,
+                                                         fit["target"], tolerance),
+                         config_stop_pressure=float(configured), **{k: r[k] for k in keep}))
     return pd.DataFrame(rows, columns=list(TABLE_COLUMNS))
 
 
 def calibration_problems(table: pd.DataFrame, configured: float) -> list:
     """What is wrong with a calibration (empty when it holds): the config holds another value
-    than the chosen one, the confirmation misses the tolerance, or its samples are not
-    physically sensible (mean overlap above the limit)."""
+    than the chosen one and that value's own run (the ``configured`` row) misses the tolerance
+    or is not in the table, the confirmation misses the tolerance, or its samples are not
+    physically sensible (mean overlap above the limit). A configured value whose own run is
+    within the tolerance stays, although the root has moved past its last digit (a change
+    elsewhere, such as the experiments' scheme, moves the root by its noise; recalibrating
+    then would change every sample for nothing the tolerance can see)."""
     c = table[table.role == "confirmation"]
     if len(c) != 1:
         raise ValueError(f"calibration table: expected one confirmation row, got {len(c)}")
     c = c.iloc[0]
+    own = table[(table.role == "configured") & (table.stop_pressure == float(configured))]
+    kept = len(own) == 1 and bool(own.iloc[0].meets_tolerance) and bool(own.iloc[0].sensible)
     out = []
-    if float(configured) != float(c.stop_pressure):
+    if float(configured) != float(c.stop_pressure) and not kept:
         out.append(f"config/config.yaml has preparation.stop_pressure = {float(configured):g}, but "
                    f"the calibration chose {c.stop_pressure:g} (root {float(table[table.role == 'root'].stop_pressure.iloc[0]):.6g}): "
-                   f"set stop_pressure: {c.stop_pressure:g} by hand and run again")
+                   f"set stop_pressure: {c.stop_pressure:g} by hand and run again"
+                   + (f" (its own run gives {own.iloc[0].dev_pure_shear:.3f} P*/m^2, misfit "
+                      f"{100 * own.iloc[0].misfit:+.2f}%, outside the tolerance)" if len(own) else ""))
     if not bool(c.meets_tolerance):
         out.append(f"the confirmation at stop_pressure = {c.stop_pressure:g} gives "
                    f"{c.dev_pure_shear:.3f} +- {c.dev_pure_shear_se:.3f} P*/m^2 (standard error), "
@@ -305,6 +324,12 @@ def check_calibration(table: pd.DataFrame, configured: float, enforce: bool = Tr
         f"{c.dev_pure_shear_se:.3f} P*/m^2, misfit {100 * c.misfit:+.2f}% (tolerance "
         f"+-{100 * c.tolerance:.2f}%), mean overlap {c.overlap_mean:.4f} d; config has "
         f"{float(configured):g}")
+    own = table[table.role == "configured"]
+    if len(own) and not problems:
+        o = own.iloc[0]
+        logger.info(f"the configured stop_pressure {o.stop_pressure:g} stays: its own run gives "
+                    f"{o.dev_pure_shear:.3f} +- {o.dev_pure_shear_se:.3f} P*/m^2, misfit "
+                    f"{100 * o.misfit:+.2f}%, within the tolerance")
     if problems and enforce:
         raise ValueError("calibration fails: " + "; ".join(problems))
     for p in problems:
