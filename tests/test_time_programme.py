@@ -29,7 +29,7 @@ def test_programme_json_has_every_part(timing):
     assert len(out["commit"]) == 40
     # every stage of the preparation and every kv and scheme of the quick programme
     assert set(out["kernel"]) == {"samples/fill", "samples/compact", "samples/relax",
-                                  "experiments/kv25/explicit", "experiments/kv100/explicit",
+                                  "experiments/kv25/implicit", "experiments/kv100/explicit",
                                   "experiments/kv2000/implicit"}
     assert all(v["runs"] > 0 and v["kernel_s"] > 0 for v in out["kernel"].values())
 

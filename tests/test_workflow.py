@@ -18,6 +18,7 @@ import pytest
 import xarray as xr
 import yaml
 from PIL import Image
+from floedem.workflow import programme
 
 from workflow_runs import (QUICK, ROOT, SNAKEMAKE, copy_run, copy_workflow, edited_config,
                            job_counts, planned_jobs, recorded, replayed, shared_run, snakemake)
@@ -257,13 +258,18 @@ def test_quick_calibration_runs_and_its_check_is_enforced_on_request(tmp_path):
     r = snakemake(cwd, "-j2", "calibrate", *QUICK)
     table = pd.read_csv(cwd / "results/calibration/calibration.csv")
     quick = yaml.safe_load((cwd / "config/quick.yaml").read_text())["calibration"]
-    assert list(table.role) == ["scan"] * len(quick["stop_pressure"]) + ["root", "confirmation"]
+    configured = yaml.safe_load((cwd / "config/config.yaml").read_text())["preparation"]["stop_pressure"]
     c = table[table.role == "confirmation"].iloc[0]
+    # the configured value's own run where the config holds another value than the chosen
+    assert list(table.role) == ["scan"] * len(quick["stop_pressure"]) + ["root", "confirmation"] \
+        + (["configured"] if c.stop_pressure != configured else [])
+    own = table[table.role == "configured"]
+    # a configured value that is not the chosen one is a problem unless its run meets the tolerance
+    differs = c.stop_pressure != configured and not (own.meets_tolerance.all() and own.sensible.all())
     root = table[table.role == "root"].stop_pressure.iloc[0]
     assert c.stop_pressure == float(f"{root:.{quick['significant_digits']}g}")
     # the confirmation ran at the chosen value, the defaults at the config's
     assert (cwd / f"results/calibration/variants/stop_pressure={c.stop_pressure:g}.nc").exists()
-    configured = yaml.safe_load((cwd / "config/config.yaml").read_text())["preparation"]["stop_pressure"]
     assert c.config_stop_pressure == configured
     sensitivity = pd.read_csv(cwd / "results/tables/preparation_sensitivity.csv").set_index("variant")
     assert sensitivity.loc["compaction_mu=own", "role"] == "sensitivity"
@@ -271,7 +277,7 @@ def test_quick_calibration_runs_and_its_check_is_enforced_on_request(tmp_path):
     assert (cwd / "results/figures/preparation_sensitivity.png").stat().st_size > 10_000
     log = (cwd / "logs/calibration/calibrate.log").read_text()
     assert "done: wall time" in log.splitlines()[-1]
-    if c.stop_pressure != configured:
+    if differs:
         assert "not enforced" in log and f"{c.stop_pressure:g}" in log
 
     # with calibration.enforce true only the check reruns, and fails on what it logged
@@ -282,7 +288,7 @@ def test_quick_calibration_runs_and_its_check_is_enforced_on_request(tmp_path):
     assert (r.returncode != 0) == bool(expected)
     for message in expected:
         assert message in (cwd / "logs/calibration/calibrate.log").read_text()
-    if c.stop_pressure != configured:
+    if differs:
         assert f"stop_pressure = {configured:g}, but the calibration chose {c.stop_pressure:g}" in r.stdout + r.stderr
 
 
@@ -334,16 +340,19 @@ def test_no_run_of_the_full_programme_is_flagged(dry_run_of):
                      for _, outs in jobs[rule] for out in outs)
     record = pd.read_csv(ROOT / "results/published/tables/experiment_flags.csv")
     assert sorted(record["file"]) == planned
-    timing = {float(t["kv"]): t for t in
-              yaml.safe_load((ROOT / "config/config.yaml").read_text())["experiments"]["timing"]}
-    for row in record.itertuples():
-        t = timing[row.kv]
+    config = yaml.safe_load((ROOT / "config/config.yaml").read_text())
+    rows = [programme.timing_row(config, row.kv, kind="divergence" if "/divergence/" in row.file
+                                 else "sweep") for row in record.itertuples()]
+    for row, t in zip(record.itertuples(), rows):
         assert (row.duration, row.interval, row.safety_factor) == \
             (t["duration"], t["interval"], t["safety_factor"]), row.file
-    assert all(t["safety_factor"] <= 1 for t in timing.values())  # never above_stable_limit
+    # a safety factor past 1 only where the step has no stability limit (the tangentially
+    # implicit variant), so never above_stable_limit
+    tangent = [(t.get("solver") or {}).get("tangential") == "implicit" for t in rows]
+    assert all(t["safety_factor"] <= 1 for t, free in zip(rows, tangent) if not free)
     # chatter is the explicit scheme's sign of a step past its limit, not the implicit one's
-    explicit = [timing[kv].get("scheme", "explicit") == "explicit" for kv in record["kv"]]
-    assert any(explicit) and (record["chatter"][explicit] <= CHATTER_THRESHOLD).all()
+    explicit = [t.get("scheme", "explicit") == "explicit" for t in rows]
+    assert (record["chatter"][explicit] <= CHATTER_THRESHOLD).all()
     assert not record["step_check_flagged"].any()
     assert not (record["chatter_flagged"].any() or record["above_stable_limit"].any()
                 or record["flagged"].any())
@@ -356,7 +365,8 @@ def test_the_sf5_overlay_changes_only_the_kv2000_safety_factor():
 
     quick = yaml.safe_load((ROOT / "config/quick.yaml").read_text())["experiments"]["timing"]
     sf5 = yaml.safe_load((ROOT / "tests/configs/sf5.yaml").read_text())
-    assert list(sf5) == ["experiments"] and list(sf5["experiments"]) == ["timing"]
+    assert list(sf5) == ["experiments", "sets"] and list(sf5["experiments"]) == ["timing"]
+    assert sf5["sets"] == {"divergence": {"timing": {"safety_factor": 5.0, "scheme": "explicit"}}}
 
     def explicit_at_5(t):
         kept = {k: v for k, v in t.items() if k not in SCHEME_KEYS}

@@ -310,9 +310,13 @@ def compacted_sample(config: dict, wildcards) -> str:
 def flag_policy(config: dict) -> dict:
     """What a product does with flagged experiments (floedem.runs.flags): refuse them unless
     experiments.allow_flagged; the timing and the stability table name the fix. The timing
-    rows in a fixed key order (a param compares by its text)."""
+    rows in a fixed key order, their solver: blocks too (a param compares by its text, and a
+    config written back by a tool may order a block's keys otherwise)."""
+    def ordered(node):
+        return {k: ordered(v) for k, v in sorted(node.items())} if isinstance(node, dict) else node
+
     return dict(allow=bool(config["experiments"]["allow_flagged"]),
-                timing=[dict(sorted(row.items())) for row in config["experiments"]["timing"]],
+                timing=[ordered(row) for row in config["experiments"]["timing"]],
                 stability="results/tables/stability.csv")
 
 
