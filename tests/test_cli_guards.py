@@ -116,7 +116,7 @@ def test_ctrl_c_exits_130_with_one_line(tmp_path, small_stages):
     sample = io.write_sample(small_stages["relax"], tmp_path / "s.nc")
     out = tmp_path / "run.nc"
     p = subprocess.Popen([sys.executable, "-m", "floedem", "experiment", "--sample", str(sample),
-                          "--output", str(out), "--duration", "10", "--interval", "0.0005"],
+                          "--output", str(out), "--duration", "100", "--interval", "0.0005"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         assert "interval 1:" in p.stdout.readline()  # the kernel is running

@@ -14,7 +14,9 @@ samples results/samples/relax/mu<mu>_N1000_seed<seed>.nc. The reference of each 
 the explicit scheme at ``--reference`` (default 0.05); the row ``floor`` is that reference from
 positions scaled by 1 + 1e-12, against it (the sensitivity floor the errors are read against).
 Errors (%, relative to the reference's mean stress, floedem.runs.stress_error): of the mean
-stress, of sigma1' and of sigma1''s tangential-force part; kernel s is the kernel's own wall
+stress, of sigma1' and of sigma1''s tangential-force part; e_fail the failing fraction's
+signed change relative to the reference's failing fraction (the summary: its mean over the
+cases, so a bias shows); kernel s is the kernel's own wall
 time, cpu s the process time of the run (this process alone: read it on a loaded machine);
 hstep the half-step check's change (with ``--step-check``), resid the largest final residual
 of a step's solve (P*), flg the programme's flag.
@@ -74,6 +76,7 @@ def run(sample, base: dict, fields: dict, step_check: bool) -> dict:
         cpu = time.process_time() - t
     p, a = yield_point(ds), ds.attrs
     return dict(sigma_c=p["sigma_c"], sigma_v=p["sigma_v"], tan=p["sigma_dev_tangential"],
+                failing=float(p["failing_fraction"]),
                 dt=float(a["dt"]), steps=int(a["steps"]),
                 sweeps=float(a.get("solver_sweeps_mean", 0.0) or 0.0),
                 kernel_s=float(a["wall_time_s"]), cpu_s=cpu, flagged=int(a["flagged"]),
@@ -87,7 +90,10 @@ def errors(r: dict, ref: dict) -> dict:
     mean, dev = rel_errors(r["sigma_c"], r["sigma_v"], ref["sigma_c"], ref["sigma_v"])
     scale = 0.5 * (ref["sigma_c"] + ref["sigma_v"])
     tan = relative_to(abs(r["tan"] - ref["tan"]), scale)
-    return dict(err_mean=100 * float(mean), err_dev=100 * float(dev), err_tan=100 * float(tan))
+    # the failing fraction relative to its own reference value (not to the mean stress)
+    fail = relative_to(r["failing"] - ref["failing"], ref["failing"])
+    return dict(err_mean=100 * float(mean), err_dev=100 * float(dev), err_tan=100 * float(tan),
+                err_fail=100 * float(fail))
 
 
 # the table's columns: (row key, heading, width, format)
@@ -96,6 +102,7 @@ COLUMNS = (("kv", "kv", 6, "g"), ("ratio", "ratio", 5, "g"), ("setting", "settin
            ("sweeps", "sweeps", 6, ".1f"), ("kernel_s", "kern_s", 7, ".3f"),
            ("cpu_s", "cpu_s", 6, ".2f"), ("err_mean", "e_mean%", 7, ".3f"),
            ("err_dev", "e_dev%", 7, ".3f"), ("err_tan", "e_tan%", 7, ".3f"),
+           ("err_fail", "e_fail%", 7, "+.2f"),
            ("step_check", "hstep", 7, ".4f"), ("residual", "resid", 7, ".3g"),
            ("flagged", "flg", 3, "d"))
 
@@ -164,6 +171,7 @@ def main(argv=None) -> int:
                 print(f"{kv:>6g} {name:<44} e_mean {max(r['err_mean'] for r in g):6.3f} "
                       f"e_dev {max(r['err_dev'] for r in g):6.3f} "
                       f"e_tan {max(r['err_tan'] for r in g):6.3f} "
+                      f"e_fail mean {np.mean([r['err_fail'] for r in g]):+6.2f} "
                       f"flagged {sum(r['flagged'] for r in g):2d}/{len(g)} "
                       f"cpu_s {np.mean([r['cpu_s'] for r in g]):6.3f}", flush=True)
     return 0
