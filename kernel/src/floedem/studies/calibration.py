@@ -265,21 +265,21 @@ def calibration_table(summary: pd.DataFrame, scan: list, confirmation: str, fit:
     if r.parameter != "stop_pressure" or r.value != fit["chosen"]:
         raise ValueError(f"calibration: the confirmation {confirmation!r} is not at the chosen "
                          f"stop_pressure = {fit['chosen']:g}")
-    rows.append(dict(role="confirmation", variant=confirmation, stop_pressure=fit["chosen"],
-                     fitted=float(evaluate_fit(fit, fit["chosen"])),
-                     tolerance=tolerance_band(fit["target"], r.dev_pure_shear_se, tolerance),
-                     meets_tolerance=meets_tolerance(r.dev_pure_shear, r.dev_pure_shear_se,
-                                                     fit["target"], tolerance),
-                     config_stop_pressure=float(configured), **{k: r[k] for k in keep}))
+
+    def tested(role: str, name: str, value: float) -> dict:
+        """A run at one stop_pressure with its tolerance test against the target."""
+        r = by.loc[name]
+        return dict(role=role, variant=name, stop_pressure=value,
+                    fitted=float(evaluate_fit(fit, value)),
+                    tolerance=tolerance_band(fit["target"], r.dev_pure_shear_se, tolerance),
+                    meets_tolerance=meets_tolerance(r.dev_pure_shear, r.dev_pure_shear_se,
+                                                    fit["target"], tolerance),
+                    config_stop_pressure=float(configured), **{k: r[k] for k in keep})
+
+    rows.append(tested("confirmation", confirmation, fit["chosen"]))
     own = variant_name("stop_pressure", configured)
     if float(configured) != fit["chosen"] and own in by.index:
-        r = by.loc[own]
-        rows.append(dict(role="configured", variant=own, stop_pressure=float(configured),
-                         fitted=float(evaluate_fit(fit, float(configured))),
-                         tolerance=tolerance_band(fit["target"], r.dev_pure_shear_se, tolerance),
-                         meets_tolerance=meets_tolerance(r.dev_pure_shear, r.dev_pure_shear_se,
-                                                         fit["target"], tolerance),
-                         config_stop_pressure=float(configured), **{k: r[k] for k in keep}))
+        rows.append(tested("configured", own, float(configured)))
     return pd.DataFrame(rows, columns=list(TABLE_COLUMNS))
 
 
