@@ -163,9 +163,9 @@ def time_paths(state: State, steps: int, row: dict, default_path: str) -> dict:
             del os.environ["FLOEDEM_SIMD"]
         other = r.pop("final_state")
         ref = row["final_state"]
-        for name in STATE_ARRAYS:
-            if getattr(other, name).tobytes() != getattr(ref, name).tobytes():
-                raise RuntimeError(f"the {path} path gives other bits than {default_path} ({name})")
+        name = first_difference(other, ref)
+        if name is not None:
+            raise RuntimeError(f"the {path} path gives other bits than {default_path} ({name})")
         out[path] = r["particle_steps_per_s"]
     return out
 
@@ -198,9 +198,11 @@ def log_to_stdout() -> None:
     logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stdout)
 
 
-def same_bits(a: State, b: State) -> bool:
-    """Whether two final states agree bit for bit in every array that carries a run on."""
-    return all(getattr(a, k).tobytes() == getattr(b, k).tobytes() for k in STATE_ARRAYS)
+def first_difference(a: State, b: State):
+    """The first array that carries a run on in which two final states differ in a bit, or
+    None where they agree bit for bit."""
+    return next((k for k in STATE_ARRAYS if getattr(a, k).tobytes() != getattr(b, k).tobytes()),
+                None)
 
 
 def by_threads(state: State, steps: int, min_particle_steps: float,
@@ -209,7 +211,7 @@ def by_threads(state: State, steps: int, min_particle_steps: float,
     whether every count's final state has the first count's bits)."""
     rows = {str(t): time_size(state, steps, min_particle_steps, threads=t) for t in threads}
     first = rows[str(threads[0])]["final_state"]
-    return rows, all(same_bits(r["final_state"], first) for r in rows.values())
+    return rows, all(first_difference(r["final_state"], first) is None for r in rows.values())
 
 
 def run(sizes: Sequence[int] = SIZES, steps: int = STEPS,
