@@ -160,6 +160,10 @@ convergence:                  # run time against error, stability: `snakemake -j
       - {tolerance: 1.0e-3, max_sweeps: 3, relaxation: 1.0}
       - {tolerance: 1.0e-3, max_sweeps: 5, relaxation: 1.0}
       - {tolerance: 1.0e-3, max_sweeps: 200, relaxation: 1.4}
+      # the tangentially implicit variant at the programme's settings (experiments.timing),
+      #   past the lagged scheme's stability limit: a {solver, safety_factors} entry
+      - {solver: {tangential: implicit, max_sweeps: 10}, safety_factors: [1, 2, 3, 5, 10, 20, 30, 50]}
+      - {solver: {tangential: implicit, max_sweeps: 20}, safety_factors: [1, 2, 3, 5, 10, 20, 30, 50]}
   blowup:                     # elastic phase with kn = ks, cn = kv (the oscillator of eq. 10)
     scan: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.5, 2.0]
     bisection_steps: 6

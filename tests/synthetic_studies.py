@@ -11,11 +11,13 @@ from floedem.data import variables
 from floedem.studies import convergence as cv
 
 
-def synthetic_case(kv, n, rows, windows=(1.0, 0.2), scheme="explicit", slip=None):
+def synthetic_case(kv, n, rows, windows=(1.0, 0.2), scheme="explicit", slip=None,
+                   tangential="lagged"):
     """One case dataset as floedem.studies.convergence.run_case (or, ``scheme="implicit"``,
     run_implicit_case) writes it, from rows of (kind, safety factor, rel_error, chatter,
     step_check_change), with ``slip`` the slip statistic of each row (default 0); the window
-    changes are the step check's times the window (known values)."""
+    changes are the step check's times the window (known values). ``tangential``: the
+    implicit runs' tangential force (``"implicit"``: the variant, no stable limit)."""
     k = len(rows)
     data = {name: ("run", np.zeros(k)) for name in variables.STUDY_RUN if name not in cv.TEXT}
     data["kind"] = ("run", np.array([r[0] for r in rows]))
@@ -29,7 +31,10 @@ def synthetic_case(kv, n, rows, windows=(1.0, 0.2), scheme="explicit", slip=None
             data[name] = ("run", np.full(k, math.nan))
     if slip is not None:
         data["slip"] = ("run", np.array(slip, dtype=float))
+    data["solver_tangential"] = ("run", np.full(k, tangential if scheme == "implicit" else ""))
     data["safety_factor"] = ("run", np.array([r[1] for r in rows], dtype=float))
+    limited = not (scheme == "implicit" and tangential == "implicit")
+    data["above_stable_limit"] = ("run", (data["safety_factor"][1] > 1.0).astype(float) * limited)
     data["rel_error"] = ("run", np.array([r[2] for r in rows], dtype=float))
     data["chatter"] = ("run", np.array([r[3] for r in rows], dtype=float))
     data["step_check_change"] = ("run", np.array([r[4] for r in rows], dtype=float))
@@ -70,16 +75,16 @@ def synthetic_study_cases():
     return [a, b]
 
 
-def synthetic_implicit_case(ratio=-1.0):
+def synthetic_implicit_case(ratio=-1.0, tangential="lagged"):
     """An implicit case of kv = 2000 with known errors, changes and slip statistics (rows of
     synthetic_case): quiet runs that chatter with changes around the explicit threshold, and
-    runs past the tolerance that slip."""
+    runs past the tolerance that slip (``tangential``: synthetic_case's)."""
     ds = synthetic_case(2000.0, 1000, [
         ("sweep", 0.2, 0.0005, 1e-3, 6e-3),   # quiet, chatters, change above 5e-3
         ("sweep", 0.5, 0.002, 1e-3, 2e-3),    # quiet
         ("sweep", 0.7, 0.004, 2e-3, 8e-3),    # quiet, change above 5e-3
         ("sweep", 1.0, 0.02, 3e-3, 4e-3),     # high: slips
         ("sweep", 1.5, 0.05, 1e-2, 1e-2),     # high, above the stable limit
-    ], scheme="implicit", slip=[0.0, 1e-5, 2e-4, 5e-3, 0.1])
+    ], scheme="implicit", slip=[0.0, 1e-5, 2e-4, 5e-3, 0.1], tangential=tangential)
     ds.attrs["ratio"] = ratio
     return ds

@@ -89,3 +89,21 @@ def test_flag_quality_per_scheme():
     assert (r.missed, r.false_flags, r.own) == (1, 2, 1)
     judged = fq.judged_runs(study, "implicit")
     assert list(judged.flag_value) == [6e-3, 2e-3, 8e-3, 4e-3, math.inf]
+
+
+def test_flag_quality_tangential_variant_apart():
+    """The tangentially implicit variant is judged apart from the lagged implicit scheme, and
+    its steps past a safety factor of 1 are no stable-limit flag (it has no stable limit)."""
+    lagged = synthetic_implicit_case()
+    variant = synthetic_implicit_case(tangential="implicit")
+    study = cv.combine([*(synthetic_study_cases()), lagged, variant], 1000)
+    t = fq.flag_quality(study, thresholds=[1e-9, 1e-3])
+    assert list(dict.fromkeys(t.scheme)) == ["explicit", "implicit", "implicit_tangential"]
+    pd.testing.assert_frame_equal(
+        t[t.scheme == "implicit"].reset_index(drop=True),
+        fq.flag_quality(cv.combine([*(synthetic_study_cases()), lagged], 1000),
+                        thresholds=[1e-9, 1e-3]).query("scheme == 'implicit'").reset_index(drop=True))
+    judged = fq.judged_runs(study, "implicit_tangential")
+    assert list(judged.flag_value) == [6e-3, 2e-3, 8e-3, 4e-3, 1e-2]  # 1.5: its change alone
+    table = cv.table(study)
+    assert list(dict.fromkeys(table.solver_tangential)) == ["", "lagged", "implicit"]

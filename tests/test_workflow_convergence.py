@@ -125,6 +125,16 @@ def test_the_implicit_cases_of_the_config():
     assert (s["solver"]["max_sweeps"], s["solver"]["relaxation"]) == (5, 1.0)
     cv.ImplicitSettings(**s).validate()
     assert wc.case_base(config, w)["scheme"] == "explicit"  # the reference stays explicit
+    # an entry {solver, safety_factors}: the tangentially implicit variant on its own grid
+    k = next(k for k, e in enumerate(imp["solvers"]) if "safety_factors" in e)
+    s = wc.implicit_settings(config, SimpleNamespace(kv="100", ratio="-1", n="1000", solver=str(k)))
+    assert s["solver"]["tangential"] == "implicit"
+    assert s["safety_factors"] == tuple(float(x) for x in imp["solvers"][k]["safety_factors"])
+    assert "tangential implicit" in cv.ImplicitSettings(**s).label
+    both = {**imp, "solvers": [*imp["solvers"], {"solver": imp["solvers"][k]["solver"],
+                                                  "safety_factors": [1.0]}]}
+    with pytest.raises(ValueError, match=r"convergence\.implicit\.solvers\[\d+\] .* repeats"):
+        check_programme({**config, "convergence": {**config["convergence"], "implicit": both}})
     # an implicit kv without an explicit case to measure it against
     bad = {**config, "convergence": {**config["convergence"], "implicit": {**imp, "kv": [25, 500]}}}
     with pytest.raises(ValueError, match=r"convergence\.implicit\.kv\[1\]"):

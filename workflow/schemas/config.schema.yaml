@@ -249,10 +249,18 @@ properties:
         properties:
           kv: {type: array, uniqueItems: true, items: {$ref: "#/definitions/positive"}}
           safety_factors: *factors
-          solvers:
+          solvers:            # a solver: block, or {solver, safety_factors} with its own grid
             type: array
             minItems: 1
-            items: {$ref: "#/definitions/solver"}
+            items:
+              oneOf:
+                - {$ref: "#/definitions/solver"}
+                - type: object
+                  additionalProperties: false
+                  required: [solver, safety_factors]
+                  properties:
+                    solver: {$ref: "#/definitions/solver"}
+                    safety_factors: *factors
       blowup:
         type: object
         additionalProperties: false

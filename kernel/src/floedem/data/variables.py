@@ -198,6 +198,8 @@ STUDY_RUN = {
     "solver_tolerance": Var(_RUN, "1", "implicit solver: residual that ends a step's sweeps, "
                                        "units of P* (NaN for explicit)"),
     "solver_sweeps_mean": Var(_RUN, "1", "implicit solver: mean sweeps per step (NaN for explicit)"),
+    "solver_tangential": Var(_RUN, "1", "implicit solver: the tangential force lagged or implicit "
+                                        "(empty for explicit)"),
     "solver_residual_max": Var(_RUN, "1", "implicit solver: largest final residual of a step, "
                                           "units of P* (NaN for explicit)"),
     "slip": Var(_RUN, "1", "slip statistic: largest slip_reversal_fraction after the first "

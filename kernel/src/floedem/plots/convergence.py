@@ -146,6 +146,7 @@ _FAMILIES = (  # panel title, indicator names (a trailing "_w": every window)
     ("(e) kinetic-energy change at half the step", ("kinetic_change_w",)),
     ("(f) safety factor", ("safety_factor",)),
 )
+_SHORT = {"explicit": "expl", "implicit": "impl", "implicit_tangential": "tang"}
 _LABELS = {"step_check": "step_check_change alone",
            "chattering_step_check": "step_check_change where the run chatters",
            "flagged": "flagged (is_flagged, the scheme's rule)", "slip": "slip reversals",
@@ -164,7 +165,7 @@ def plot_flag_quality(table, path) -> Path:
     axes = fig.subplots(2, 3).ravel()
     if "scheme" not in table:
         table = table.assign(scheme=EXPLICIT)
-    schemes = [s for s in cv.SCHEMES if (table.scheme == s).any()]
+    schemes = [s for s in cv.VARIANTS if (table.scheme == s).any()]
     for ax, (title, wanted) in zip(axes, _FAMILIES):
         names = [n for n in dict.fromkeys(table.indicator)
                  if any(n.startswith(w) if w.endswith("_w") else n == w for w in wanted)]
@@ -178,8 +179,9 @@ def plot_flag_quality(table, path) -> Path:
                 d = table[(table.indicator == name) & (table.scheme == scheme)].sort_values("threshold")
                 if d.empty:
                     continue
-                implicit = scheme == IMPLICIT
-                style = dict(lw=2.5, alpha=0.45) if implicit else dict(lw=1.2)
+                implicit = scheme != EXPLICIT
+                style = (dict(lw=2.5, alpha=0.45) if scheme == IMPLICIT
+                         else dict(lw=1.8, alpha=0.8) if implicit else dict(lw=1.2))
                 n_high = max(int(d.n_high.iloc[0]), 1)
                 n_quiet = max(int(d.n_quiet.iloc[0]), 1)
                 ax.plot(d.threshold, d.false_flags / n_quiet, color=colour, **style,
@@ -190,7 +192,7 @@ def plot_flag_quality(table, path) -> Path:
                 for _, r in d[d.own == 1].iterrows():
                     ax.plot([r.threshold] * 2, [r.false_flags / n_quiet, r.missed / n_high],
                             "s" if implicit else "o", color=colour, ms=4)
-                    ax.annotate(f"{scheme[:4]} {r.threshold:.2g}: missed {r.missed} of "
+                    ax.annotate(f"{_SHORT[scheme]} {r.threshold:.2g}: missed {r.missed} of "
                                 f"{r.n_high}, false {r.false_flags} of {r.n_quiet}",
                                 (r.threshold, 0.62 - 0.07 * line), fontsize=6, xytext=(4, 0),
                                 textcoords="offset points", color=colour)
@@ -204,5 +206,6 @@ def plot_flag_quality(table, path) -> Path:
                for n in names):
             ax.legend(fontsize=6, loc="lower left" if len(schemes) > 1 else "center left",
                       title="solid: false flags (error < 0.5%)\ndashed: missed (error > 1%)"
-                      + ("\nthick, pale: implicit" if len(schemes) > 1 else ""), title_fontsize=6)
+                      + ("\nthick, pale: implicit (lagged); mid: tangential"
+                         if len(schemes) > 1 else ""), title_fontsize=6)
     return save(fig, path)[0]

@@ -72,7 +72,7 @@ TOLERANCE = 0.01          # the accuracy the defaults must meet (1%)
 QUIET = 0.005             # errors under this must never be flagged (0.5%)
 ROUNDOFF = 1e-9           # relative stress difference that counts as "agrees to round-off"
 
-TEXT = ("kind", "scheme")  # the run variables that are strings
+TEXT = ("kind", "scheme", "solver_tangential")  # the run variables that are strings
 SOLVER_NUMBERS = ("solver_relaxation", "solver_tolerance", "solver_sweeps_mean",
                   "solver_residual_max")  # NaN for the explicit scheme
 
@@ -185,7 +185,8 @@ def run_one(sample: io.Sample, base: dict, safety_factor: float, margin: float,
                   **{f"solver_{k}": float(getattr(exp.solver, k)) if implicit else math.nan
                      for k in ("relaxation", "tolerance")},
                   **{k: float(a[k]) if implicit else math.nan
-                     for k in ("solver_sweeps_mean", "solver_residual_max")})
+                     for k in ("solver_sweeps_mean", "solver_residual_max")},
+                  solver_tangential=str(exp.solver.tangential) if implicit else "")
     return dict(
         kind=kind, scheme=str(exp.scheme), **solver, slip=slip_statistic(ds), kv=float(exp.kv), ratio=exp.e_v / exp.e_c, N=int(a["n_disks"]),
         safety_factor=float(safety_factor), neighbour_margin=float(margin),
@@ -341,6 +342,22 @@ def run_case(sample: io.Sample, base: dict, settings: CaseSettings) -> xr.Datase
 # --------------------------------------------------------------------------------------
 
 
+def solver_label(max_sweeps, relaxation, tangential: str = "lagged") -> str:
+    """An implicit solver setting in words, as the table, figure and results page name it
+    (the tangentially implicit variant, ``solver.tangential: implicit``, says so)."""
+    label = f"{int(max_sweeps)} sweeps, omega {float(relaxation):g}"
+    return label + (", tangential implicit" if tangential == "implicit" else "")
+
+
+def variant(scheme: str, tangential: str) -> str:
+    """The time scheme with its tangential force: ``explicit``, ``implicit`` (the lagged
+    tangential spring) or ``implicit_tangential`` (the variant); one of :data:`VARIANTS`."""
+    return f"{scheme}_tangential" if scheme == IMPLICIT and tangential == "implicit" else scheme
+
+
+VARIANTS = (EXPLICIT, IMPLICIT, f"{IMPLICIT}_tangential")
+
+
 @dataclass(frozen=True)
 class ImplicitSettings:
     """What one implicit case runs: the safety factors (of floedem.implicit_time_step) at one
@@ -364,7 +381,8 @@ class ImplicitSettings:
     @property
     def label(self) -> str:
         """The solver setting in words, as the table and figure name it."""
-        return f"{self.solver.max_sweeps} sweeps, omega {self.solver.relaxation:g}"
+        return solver_label(self.solver.max_sweeps, self.solver.relaxation,
+                            self.solver.tangential)
 
     def experiment(self) -> dict:
         """The Experiment fields of the implicit scheme at this setting."""
@@ -432,7 +450,8 @@ def run_implicit_case(sample: io.Sample, base: dict, settings: ImplicitSettings,
         richardson_observed=math.nan, dt_limit=float(runs[0]["dt_limit"]), scheme=IMPLICIT,
         solver=settings.label, solver_max_sweeps=int(settings.solver.max_sweeps),
         solver_relaxation=float(settings.solver.relaxation),
-        solver_tolerance=float(settings.solver.tolerance))
+        solver_tolerance=float(settings.solver.tolerance),
+        solver_tangential=str(settings.solver.tangential))
     return ds
 
 
@@ -449,7 +468,7 @@ CASE_ATTRS = ("kv", "ratio", "N", "reference_safety_factor", "accuracy_limit",
 TABLE_COLUMNS = ["kv", "ratio", "N", "safety_factor", "neighbour_margin", "wall_s", "steps",
                  "rel_error_mean", "rel_error_dev", "rel_error", "step_check_change", "flagged",
                  "scheme", "solver_max_sweeps", "solver_relaxation", "solver_tolerance",
-                 "solver_sweeps_mean", "solver_residual_max"]
+                 "solver_sweeps_mean", "solver_residual_max", "solver_tangential"]
 
 
 def _scheme_of(case: xr.Dataset) -> str:
@@ -457,12 +476,16 @@ def _scheme_of(case: xr.Dataset) -> str:
 
 
 def _with_scheme(case: xr.Dataset) -> xr.Dataset:
-    """A case written before the study had a scheme (explicit, no solver, no slip count)."""
-    if "scheme" in case:
-        return case
+    """A case written before the study had a scheme (explicit, no solver, no slip count) or
+    before the tangentially implicit variant (its implicit runs lagged)."""
     n = case.sizes["run"]
-    new = {"scheme": np.full(n, EXPLICIT), "solver_max_sweeps": np.zeros(n, dtype=int),
-           "slip": np.zeros(n), **{name: np.full(n, math.nan) for name in SOLVER_NUMBERS}}
+    new = {}
+    if "scheme" not in case:
+        new = {"scheme": np.full(n, EXPLICIT), "solver_max_sweeps": np.zeros(n, dtype=int),
+               "slip": np.zeros(n), **{name: np.full(n, math.nan) for name in SOLVER_NUMBERS}}
+    if "solver_tangential" not in case:
+        scheme = new["scheme"] if "scheme" in new else case["scheme"].values
+        new["solver_tangential"] = np.where(scheme == IMPLICIT, "lagged", "")
     return case.assign({name: xr.Variable(("run",), v, {**STUDY_RUN[name].attrs, "missing": "allowed"})
                         for name, v in new.items()})
 
@@ -512,7 +535,8 @@ def table(ds: xr.Dataset) -> pd.DataFrame:
     df["steps"] = df["steps"].astype(int)
     df["solver_max_sweeps"] = pd.array([int(n) if s == IMPLICIT else pd.NA for n, s in
                                         zip(df["solver_max_sweeps"], df["scheme"])], dtype="Int64")
-    df["_scheme"] = [SCHEMES.index(s) for s in df["scheme"]]
+    df["_scheme"] = [VARIANTS.index(variant(s, t))
+                     for s, t in zip(df["scheme"], df["solver_tangential"])]
     keys = ["_scheme", "kv", "ratio", "N", "solver_max_sweeps", "solver_relaxation",
             "safety_factor", "neighbour_margin"]
     df = df.sort_values(keys, ascending=[True, True, False, True, True, True, True, True],

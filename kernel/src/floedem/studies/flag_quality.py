@@ -26,7 +26,7 @@ from ..core import EXPLICIT
 from ..runs.checks import CHATTER_THRESHOLD, SLIP_THRESHOLD
 from ..runs.step_check import STEP_CHECK_CHATTER, STEP_CHECK_THRESHOLD, step_flag_value
 from ..data.variables import STUDY_WINDOW
-from .convergence import QUIET, SCHEMES, TOLERANCE, runs_frame
+from .convergence import QUIET, SCHEMES, TOLERANCE, VARIANTS, runs_frame, variant
 
 # The runs a flag is judged on: every setting of the study, not its repeats (a margin run
 # agrees with its sweep run to round-off; a perturbed run measures a floor).
@@ -35,7 +35,7 @@ JUDGED_KINDS = ("sweep", "bisection")
 
 def judged_runs(ds: xr.Dataset, scheme: Optional[str] = None) -> pd.DataFrame:
     """The runs of the study that a flag is judged on (:data:`JUDGED_KINDS`; only those of
-    ``scheme`` where given), with the half-step check at every candidate window as columns
+    ``scheme``, one of :data:`floedem.studies.convergence.VARIANTS`, where given), with the half-step check at every candidate window as columns
     ``<name>_w<window>`` and the experiments' flag as one value, ``flag_value``
     (:func:`flag_values`)."""
     df = runs_frame(ds)
@@ -47,7 +47,8 @@ def judged_runs(ds: xr.Dataset, scheme: Optional[str] = None) -> pd.DataFrame:
     df["flag_value"] = flag_values(df)
     # the explicit rule applied to every run: what the implicit scheme's rule replaces
     df["chattering_change"] = step_flag_value(df["step_check_change"].values, df["chatter"].values)
-    judged = df["kind"].isin(JUDGED_KINDS) & (True if scheme is None else df["scheme"] == scheme)
+    df["variant"] = [variant(s, t) for s, t in zip(df["scheme"], df["solver_tangential"])]
+    judged = df["kind"].isin(JUDGED_KINDS) & (True if scheme is None else df["variant"] == scheme)
     return df[judged].reset_index(drop=True)
 
 
@@ -56,13 +57,14 @@ def flag_values(df: pd.DataFrame) -> np.ndarray:
     above :data:`STEP_CHECK_THRESHOLD`: the half-step change as its scheme's rule judges it
     (:func:`floedem.runs.step_check.step_flag_value`), infinite above the stable limit (safety
     factor above 1). Every run of the study has the half-step check, so neither the chatter
-    nor the slip flag counts (:func:`floedem.runs.flags.is_flagged`)."""
+    nor the slip flag counts (:func:`floedem.runs.flags.is_flagged`). The stable limit is the
+    run's own ``above_stable_limit``: the tangentially implicit variant has none."""
     out = np.zeros(len(df))
     for scheme in SCHEMES:
         at = df["scheme"].values == scheme
         out[at] = step_flag_value(df["step_check_change"].values[at], df["chatter"].values[at],
                                   scheme)
-    return np.where(df["safety_factor"].values > 1.0, math.inf, out)
+    return np.where(df["above_stable_limit"].values.astype(bool), math.inf, out)
 
 
 def indicators(ds: xr.Dataset, scheme: Optional[str] = None) -> dict:
@@ -130,7 +132,8 @@ FLAG_QUALITY_COLUMNS = ["indicator", "threshold", "missed", "false_flags", "n_hi
 
 
 def flag_quality(ds: xr.Dataset, thresholds: Optional[Sequence[float]] = None) -> pd.DataFrame:
-    """results/tables/flag_quality.csv: per scheme of the study (``scheme``), for every
+    """results/tables/flag_quality.csv: per scheme of the study (``scheme``, one of
+    :data:`floedem.studies.convergence.VARIANTS`: the tangentially implicit variant apart), for every
     candidate indicator (:func:`indicators`) and threshold, the misses among the judged runs
     past the tolerance and the false flags among those under :data:`QUIET`
     (:func:`separation`, on ``rel_error``: the mean and deviatoric errors, both relative to
@@ -140,8 +143,8 @@ def flag_quality(ds: xr.Dataset, thresholds: Optional[Sequence[float]] = None) -
     grid = np.asarray(FLAG_QUALITY_THRESHOLDS if thresholds is None else thresholds, dtype=float)
     own = own_thresholds()
     rows = []
-    for scheme in (s for s in SCHEMES if (runs["scheme"] == s).any()):
-        df = runs[runs["scheme"] == scheme]
+    for scheme in (s for s in VARIANTS if (runs["variant"] == s).any()):
+        df = runs[runs["variant"] == scheme]
         for name, (column, _) in indicators(ds, scheme).items():
             values = df[column].values
             ts = sorted(set(grid.tolist()) | ({own[name]} if name in own else set()))

@@ -85,12 +85,24 @@ def implicit_reference(config: dict, wildcards) -> str:
     return f"results/benchmarks/convergence/kv{wildcards.kv}_ratio{wildcards.ratio}_N{wildcards.n}.nc"
 
 
+def implicit_solver(config: dict, k: int) -> tuple:
+    """Entry ``k`` of ``convergence.implicit.solvers`` as (solver block, safety factors): a
+    ``solver:`` block (floedem.core.SolverSettings) runs the section's ``safety_factors``, an
+    entry ``{solver, safety_factors}`` its own grid (the tangentially implicit variant's steps
+    lie past the lagged scheme's stability limit)."""
+    imp = implicit_section(config)
+    entry = imp["solvers"][int(k)]
+    if "safety_factors" in entry:
+        return dict(entry["solver"]), tuple(float(s) for s in entry["safety_factors"])
+    return dict(entry), tuple(float(s) for s in imp["safety_factors"])
+
+
 def implicit_settings(config: dict, wildcards) -> dict:
     """floedem.studies.convergence.ImplicitSettings of one implicit case: its entry of
-    ``convergence.implicit.solvers`` (a ``solver:`` block, floedem.core.SolverSettings)."""
-    c, imp = config["convergence"], implicit_section(config)
-    return dict(safety_factors=tuple(float(s) for s in imp["safety_factors"]),
-                solver=dict(imp["solvers"][int(wildcards.solver)]), tolerance=float(c["tolerance"]),
+    ``convergence.implicit.solvers`` (:func:`implicit_solver`)."""
+    c = config["convergence"]
+    solver, factors = implicit_solver(config, wildcards.solver)
+    return dict(safety_factors=factors, solver=solver, tolerance=float(c["tolerance"]),
                 step_check_windows=tuple(float(w) for w in c["step_check_windows"]))
 
 

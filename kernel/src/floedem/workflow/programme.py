@@ -76,7 +76,9 @@ def check_programme(config: dict) -> None:
                              f"case of its kv")
     solvers = []
     for k, block in enumerate(implicit.get("solvers", [])):
-        s = _solver(block, f"convergence.implicit.solvers[{k}]")
+        key = f"convergence.implicit.solvers[{k}]"  # a solver: block, or {solver, safety_factors}
+        s = (_solver(block["solver"], f"{key}.solver") if "safety_factors" in block
+             else _solver(block, key))
         if s in solvers:
             raise ValueError(f"convergence.implicit.solvers[{k}] = {block!r} repeats an earlier "
                              f"setting")

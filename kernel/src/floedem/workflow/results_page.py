@@ -408,8 +408,9 @@ def runtime_context(rt: pd.DataFrame, stab: pd.DataFrame, fq: pd.DataFrame) -> d
         explicit.append(dict(kv=float(kv), cells=cells))
     im = rt[rt["scheme"] == "implicit"]
     implicit = []
-    for (kv, sweeps, relax), g in im.groupby(["kv", "solver_max_sweeps", "solver_relaxation"],
-                                             sort=True):
+    im = _with_tangential(im)
+    for (kv, tangential, sweeps, relax), g in im.groupby(
+            ["kv", "solver_tangential", "solver_max_sweeps", "solver_relaxation"], sort=True):
         cells = []
         for sf, at in g.groupby("safety_factor", sort=True):
             cells.append(dict(sf=float(sf), mean=float(at["rel_error_mean"].max()),
@@ -417,8 +418,12 @@ def runtime_context(rt: pd.DataFrame, stab: pd.DataFrame, fq: pd.DataFrame) -> d
                               sweeps=float(at["solver_sweeps_mean"].mean()),
                               flagged=bool(at["flagged"].any())))
         implicit.append(dict(kv=float(kv), max_sweeps=int(sweeps), relaxation=float(relax),
-                             cells=cells))
-    sf_im = sorted(set(im["safety_factor"].astype(float)))
+                             tangential=str(tangential),
+                             solver=_solver_words(sweeps, relax, tangential), cells=cells))
+    lagged = [r for r in implicit if r["tangential"] != "implicit"]
+    tangential = [r for r in implicit if r["tangential"] == "implicit"]
+    sf_im = sorted({c["sf"] for r in lagged for c in r["cells"]})
+    sf_tan = sorted({c["sf"] for r in tangential for c in r["cells"]})
     sizes = []
     other = rt[(rt["scheme"] == "explicit") & (rt["N"] != main_n) & (rt["neighbour_margin"] == margin)]
     for (kv, n), g in other.groupby(["kv", "N"], sort=True):
@@ -429,12 +434,27 @@ def runtime_context(rt: pd.DataFrame, stab: pd.DataFrame, fq: pd.DataFrame) -> d
     sf_ex = sorted({c["sf"] for r in explicit for c in r["cells"]})
     fastest = fastest_within(rt, main_n, margin, ratios)
     return dict(main_n=main_n, margin=margin, ratios=ratios, explicit=explicit,
-                sf_explicit=sf_ex, implicit=implicit, sf_implicit=sf_im, sizes=sizes,
+                sf_explicit=sf_ex, implicit=lagged, sf_implicit=sf_im, tangential=tangential,
+                sf_tangential=sf_tan, sizes=sizes,
                 sf_sizes=sf_sizes,
                 n_explicit=int((rt["scheme"] == "explicit").sum()),
                 n_implicit=int((rt["scheme"] == "implicit").sum()),
                 stability=stab.sort_values("kv").to_dict("records"),
                 flags=flag_quality_context(fq), fastest=fastest)
+
+
+def _with_tangential(rt: pd.DataFrame) -> pd.DataFrame:
+    """The study's table with ``solver_tangential`` (a table written before the tangentially
+    implicit variant: its implicit rows lagged)."""
+    old = rt["solver_tangential"] if "solver_tangential" in rt else pd.Series("", index=rt.index)
+    lagged = (rt["scheme"] == "implicit") & (old.fillna("") == "")
+    return rt.assign(solver_tangential=old.fillna("").mask(lagged, "lagged"))
+
+
+def _solver_words(max_sweeps, relaxation, tangential: str) -> str:
+    """An implicit solver setting as floedem.studies.convergence.solver_label words it."""
+    words = f"{int(max_sweeps)} sweeps, omega {float(relaxation):g}"
+    return words + (", tangential implicit" if tangential == "implicit" else "")
 
 
 def fastest_within(rt: pd.DataFrame, main_n: int, margin: float, ratios: Sequence[float],
@@ -445,9 +465,10 @@ def fastest_within(rt: pd.DataFrame, main_n: int, margin: float, ratios: Sequenc
     the study's, from the stability table's configured error where not given."""
     tol = 0.01 if tolerance is None else tolerance
     d = rt[(rt["N"] == main_n) & (rt["neighbour_margin"] == margin)].copy()
-    d["solver"] = [("-" if s == "explicit" else f"{int(m)} sweeps, omega {r:g}")
-                   for s, m, r in zip(d["scheme"], d["solver_max_sweeps"].fillna(0),
-                                      d["solver_relaxation"].fillna(0))]
+    d = _with_tangential(d)
+    d["solver"] = [("-" if s == "explicit" else _solver_words(m, r, t))
+                   for s, m, r, t in zip(d["scheme"], d["solver_max_sweeps"].fillna(0),
+                                         d["solver_relaxation"].fillna(0), d["solver_tangential"])]
     out = []
     for kv, g in d.groupby("kv", sort=True):
         # the explicit reference (the smallest explicit safety factor) is no setting to choose
