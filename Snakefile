@@ -26,6 +26,7 @@ include: "workflow/rules/tables.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/benchmarks.smk"
 include: "workflow/rules/studies.smk"
+include: "workflow/rules/size.smk"
 include: "workflow/rules/docs.smk"
 
 

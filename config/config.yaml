@@ -174,6 +174,16 @@ convergence:                  # run time against error, stability: `snakemake -j
     large_n: 20000            # short runs of a large jittered lattice at the configured factors
     large_n_steps: 1000
 
+size_convergence:             # the yield points against N: `snakemake -j2 size`, not part of `all`
+                              #   (floedem.studies.size); every sample prepared as the programme's
+  mu: 0.5
+  kv: 100                     # timed by its row of experiments.timing
+  n_disks: [1000, 2000, 4000, 8000, 16000]
+  seeds: [1, 2, 3]
+  ratios: [1.0, 0.0, -1.0]    # e_v / e_c: isotropic, uniaxial convergence, pure shear
+  tolerance: 0.01             # the sample spread (over the mean stress) the study looks for
+  confidence: 0.95            # does the mean move with N: the common-mean test at this level
+
 limit:                        # the infinite-viscosity limit: `snakemake -j2 limit`, not part of `all`
                               #   (floedem.studies.limit, docs/implicit.md); the ratios are
                               #   experiments.e_v / e_c, the samples the programme's relaxed ones

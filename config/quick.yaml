@@ -98,6 +98,15 @@ convergence:
     vp_safety_factors: [5.0]
     large_n: 2000
     large_n_steps: 100
+size_convergence:             # `snakemake -j2 size --configfile config/quick.yaml`: a first look
+  mu: 0.5
+  kv: 100
+  n_disks: [100, 200]
+  seeds: [1, 2]
+  ratios: [1.0, 0.0, -1.0]
+  tolerance: 0.01
+  confidence: 0.95
+
 limit:
   mu: 0.5
   kv: [2000, 1.0e+4, 1.0e+5]

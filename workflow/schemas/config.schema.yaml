@@ -275,6 +275,19 @@ properties:
           vp_safety_factors: {type: array, items: {$ref: "#/definitions/positive"}}
           large_n: {type: integer, minimum: 16}
           large_n_steps: {type: integer, minimum: 1}
+  size_convergence:
+    description: the yield points against N, `snakemake -j2 size` (floedem.studies.size)
+    type: object
+    additionalProperties: false
+    required: [mu, kv, n_disks, seeds, ratios, tolerance, confidence]
+    properties:
+      mu: {type: number, minimum: 0}
+      kv: {$ref: "#/definitions/positive"}
+      n_disks: {type: array, minItems: 2, uniqueItems: true, items: {type: integer, minimum: 16}}
+      seeds: {type: array, minItems: 2, uniqueItems: true, items: {type: integer, minimum: 0}}
+      ratios: {type: array, minItems: 1, uniqueItems: true, items: {type: number}}
+      tolerance: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      confidence: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
   limit:
     description: the infinite-viscosity limit, `snakemake -j2 limit` (floedem.studies.limit)
     type: object

@@ -23,12 +23,13 @@ from ..data.variables import POINT
 from .points import NoIntervalError, yield_point
 from .stresses import check_orientation
 
-CURVE_KEYS = ("mu", "kv", "time", "size")
+CURVE_KEYS = ("mu", "kv", "time", "size", "n_disks")
 _CURVE_KEY_LONG = {
     "mu": "friction coefficient mu",
     "kv": "viscous coefficient kv (N s m-1)",
     "time": "end time of the averaging interval (s)",
     "size": "control-area size (normal or doubled)",
+    "n_disks": "number of disks in the cell",
 }
 _SIZE_ORDER = {"normal": 0, "doubled": 1}
 
@@ -99,7 +100,7 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
 
     ``datasets``: experiment datasets (or paths to their netCDF files). ``curve_key``: what
     makes one curve: "mu" (friction set), "kv" (damping set), "size" (size check: normal and
-    doubled samples) or "time" (divergence: one curve per entry of ``times``, each from the
+    doubled samples), "n_disks" (size convergence: one curve per cell size) or "time" (divergence: one curve per entry of ``times``, each from the
     interval that ends at that time, see :func:`interval_at`; experiments that do not reach a
     time are left out of that curve). For "time" and "size" the experiments of other sets
     are kept only where their (mu, kv) match those of ``set_name`` (so the whole damping set
@@ -205,7 +206,8 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
         "run": ("run", np.arange(n_run),
                 {"units": "1", "long_name": "run (sample seed x orientation) within a curve"}),
         "curve_value": ("curve", np.array(values, dtype=object if curve_key == "size" else float),
-                        {"units": {"mu": "1", "kv": "N s m-1", "time": "s", "size": "1"}[curve_key],
+                        {"units": {"mu": "1", "kv": "N s m-1", "time": "s", "size": "1",
+                                   "n_disks": "1"}[curve_key],
                          "long_name": _CURVE_KEY_LONG[curve_key]}),
     })
 

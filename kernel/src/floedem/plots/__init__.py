@@ -5,7 +5,8 @@
 - :mod:`~floedem.plots.curve_checks`: the normal flow rule, failing contacts, the size check;
 - :mod:`~floedem.plots.convergence`: run time against error, the quality of the flags;
 - :mod:`~floedem.plots.calibration`: the preparation's sensitivity (the calibration);
-- :mod:`~floedem.plots.sensitivity`: the model's sensitivity to each open choice.
+- :mod:`~floedem.plots.sensitivity`: the model's sensitivity to each open choice;
+- :mod:`~floedem.plots.size_convergence`: the yield points against the cell size.
 
 The table of every figure (name, rule, sets, function, size, caption) is
 :mod:`floedem.workflow.figures`; :func:`~floedem.plots.draw.draw` draws one of them;
@@ -22,6 +23,7 @@ from .curve_checks import fig_failing_fraction, fig_normality, fig_size_check
 from .draw import draw, plot_function
 from .limit import plot_kv_limit
 from .sensitivity import plot_model_sensitivity
+from .size_convergence import plot_size_convergence
 from .style import STRESS_LABEL, mark_flagged
 from .yield_curves import fig2, fig3, fig4
 from ..workflow.figures import FIGURES, FigureSpec
@@ -31,4 +33,5 @@ FIGSIZE = {name: f.size for name, f in FIGURES.items() if f.size is not None}
 __all__ = ["DPI", "FIGSIZE", "FIGURES", "FigureSpec", "STRESS_LABEL", "draw", "fig1", "fig2", "fig3",
            "fig4", "fig_failing_fraction", "fig_normality", "fig_size_check", "mark_flagged",
            "new_figure", "pixel_size", "plot_flag_quality", "plot_kv_limit", "plot_model_sensitivity",
-           "plot_function", "plot_runtime_vs_error", "plot_sensitivity", "save"]
+           "plot_function", "plot_runtime_vs_error", "plot_sensitivity", "plot_size_convergence",
+           "save"]

@@ -95,6 +95,12 @@ FIGURES = {f.name: f for f in (
                 "extrapolated infinite-viscosity limit, and the approach of sigma1' over the mean "
                 "stress to its limit against 1/kv, the seeds' noise dotted."),
     FigureSpec(
+        "size_convergence", "size_convergence_figure", "size_convergence.plot_size_convergence",
+        caption="The yield points' mean stress and sigma1' against the number of disks N, in "
+                "P*/m^2, with the spread over samples (each the mean of its two orientations), "
+                "and that spread over the mean stress against N with its fitted c N^(-1/2) and "
+                "the tolerance."),
+    FigureSpec(
         "preparation_sensitivity", "calibration_table", "calibration.plot_sensitivity",
         caption="Pure-shear and isotropic stresses against each preparation parameter varied "
                 "alone, in P*/m^2, with the defaults' run in every panel and the published "

@@ -406,9 +406,7 @@ def runtime_context(rt: pd.DataFrame, stab: pd.DataFrame, fq: pd.DataFrame) -> d
                               dev=float(at["rel_error_dev"].max()),
                               steps=int(at["steps"].max()), flagged=bool(at["flagged"].any())))
         explicit.append(dict(kv=float(kv), cells=cells))
-    im = rt[rt["scheme"] == "implicit"]
-    implicit = []
-    im = _with_tangential(im)
+    im, implicit = _with_tangential(rt[rt["scheme"] == "implicit"]), []
     for (kv, tangential, sweeps, relax), g in im.groupby(
             ["kv", "solver_tangential", "solver_max_sweeps", "solver_relaxation"], sort=True):
         cells = []
@@ -418,12 +416,9 @@ def runtime_context(rt: pd.DataFrame, stab: pd.DataFrame, fq: pd.DataFrame) -> d
                               sweeps=float(at["solver_sweeps_mean"].mean()),
                               flagged=bool(at["flagged"].any())))
         implicit.append(dict(kv=float(kv), max_sweeps=int(sweeps), relaxation=float(relax),
-                             tangential=str(tangential),
-                             solver=_solver_words(sweeps, relax, tangential), cells=cells))
-    lagged = [r for r in implicit if r["tangential"] != "implicit"]
-    tangential = [r for r in implicit if r["tangential"] == "implicit"]
-    sf_im = sorted({c["sf"] for r in lagged for c in r["cells"]})
-    sf_tan = sorted({c["sf"] for r in tangential for c in r["cells"]})
+                             tangential=str(tangential), cells=cells))
+    lagged, tangential = ([r for r in implicit if (r["tangential"] == "implicit") == t] for t in (0, 1))
+    sf_im, sf_tan = (sorted({c["sf"] for r in rows for c in r["cells"]}) for rows in (lagged, tangential))
     sizes = []
     other = rt[(rt["scheme"] == "explicit") & (rt["N"] != main_n) & (rt["neighbour_margin"] == margin)]
     for (kv, n), g in other.groupby(["kv", "N"], sort=True):
@@ -435,8 +430,7 @@ def runtime_context(rt: pd.DataFrame, stab: pd.DataFrame, fq: pd.DataFrame) -> d
     fastest = fastest_within(rt, main_n, margin, ratios)
     return dict(main_n=main_n, margin=margin, ratios=ratios, explicit=explicit,
                 sf_explicit=sf_ex, implicit=lagged, sf_implicit=sf_im, tangential=tangential,
-                sf_tangential=sf_tan, sizes=sizes,
-                sf_sizes=sf_sizes,
+                sf_tangential=sf_tan, sizes=sizes, sf_sizes=sf_sizes,
                 n_explicit=int((rt["scheme"] == "explicit").sum()),
                 n_implicit=int((rt["scheme"] == "implicit").sum()),
                 stability=stab.sort_values("kv").to_dict("records"),
@@ -444,17 +438,15 @@ def runtime_context(rt: pd.DataFrame, stab: pd.DataFrame, fq: pd.DataFrame) -> d
 
 
 def _with_tangential(rt: pd.DataFrame) -> pd.DataFrame:
-    """The study's table with ``solver_tangential`` (a table written before the tangentially
-    implicit variant: its implicit rows lagged)."""
-    old = rt["solver_tangential"] if "solver_tangential" in rt else pd.Series("", index=rt.index)
-    lagged = (rt["scheme"] == "implicit") & (old.fillna("") == "")
-    return rt.assign(solver_tangential=old.fillna("").mask(lagged, "lagged"))
+    """The study's table with ``solver_tangential`` (older tables: implicit rows lagged)."""
+    old = (rt["solver_tangential"] if "solver_tangential" in rt else pd.Series("", index=rt.index)).fillna("")
+    return rt.assign(solver_tangential=old.mask((rt["scheme"] == "implicit") & (old == ""), "lagged"))
 
 
 def _solver_words(max_sweeps, relaxation, tangential: str) -> str:
     """An implicit solver setting as floedem.studies.convergence.solver_label words it."""
-    words = f"{int(max_sweeps)} sweeps, omega {float(relaxation):g}"
-    return words + (", tangential implicit" if tangential == "implicit" else "")
+    return (f"{int(max_sweeps)} sweeps, omega {float(relaxation):g}"
+            + (", tangential implicit" if tangential == "implicit" else ""))
 
 
 def fastest_within(rt: pd.DataFrame, main_n: int, margin: float, ratios: Sequence[float],
