@@ -5,7 +5,7 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.floedem-installed
-KERNEL_FILES := $(wildcard kernel/cpp/* kernel/src/floedem/*.py kernel/src/floedem/*/*.py) kernel/pyproject.toml kernel/CMakeLists.txt
+KERNEL_FILES := $(wildcard kernel/cpp/* kernel/src/floedem/*.py kernel/src/floedem/*/*.py) kernel/pyproject.toml kernel/CMakeLists.txt workflow/schemas/config.schema.yaml
 
 .PHONY: install reproduce quick test test-slurm benchmarks time-programme liggghts siconos calibrate sensitivity report clean-venv
 

@@ -69,3 +69,5 @@ target_link_libraries(_kernel PRIVATE Eigen3::Eigen Threads::Threads)
 set(CMAKE_CXX_FLAGS_RELEASE "")
 target_compile_options(_kernel PRIVATE ${FLOEDEM_FLAGS} -Wall -Wextra)
 install(TARGETS _kernel LIBRARY DESTINATION floedem)
+# The config schema beside floedem.workflow.config_file, for the command line's --config.
+install(FILES ../workflow/schemas/config.schema.yaml DESTINATION floedem/workflow)

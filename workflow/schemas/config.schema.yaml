@@ -5,6 +5,8 @@ additionalProperties: false
 definitions:
   positive: {type: number, exclusiveMinimum: 0}
   rate: {type: number}
+  # a sample's seed, at most floedem.workflow.programme.MAX_SEED
+  seed: {type: integer, minimum: 0, maximum: 2147483647}
   # the implicit scheme's solve, spelled as floedem.core.SolverSettings (defaults: its own)
   solver:
     type: object
@@ -16,7 +18,7 @@ definitions:
       fail_factor: {type: number, minimum: 1}   # .inf: never fail
       tangential: {enum: [lagged, implicit]}   # optional: lagged unless given
 required: [constants, preparation, threads, samples, experiments, sets, figure1, calibration, sensitivity,
-           claims, convergence]
+           claims, convergence, limit]
 properties:
   constants:
     type: object
@@ -64,7 +66,7 @@ properties:
     additionalProperties: false
     required: [seeds]
     properties:
-      seeds: {type: array, minItems: 1, items: {type: integer, minimum: 0}, uniqueItems: true}
+      seeds: {type: array, minItems: 1, items: {$ref: "#/definitions/seed"}, uniqueItems: true}
   experiments:
     type: object
     additionalProperties: false
@@ -141,7 +143,7 @@ properties:
       kv: {$ref: "#/definitions/positive"}
       e_v: {$ref: "#/definitions/rate"}
       orientation: {enum: [x, y]}
-      seed: {type: integer, minimum: 0}
+      seed: {$ref: "#/definitions/seed"}
       time: {type: number, minimum: 0}
   calibration:
     type: object
@@ -173,7 +175,7 @@ properties:
               - {type: number, minimum: 0}
               - {enum: [own, none, null]}   # compaction_mu: the sample's own friction
       overlap_limit: {$ref: "#/definitions/positive"}
-      result: {type: string}
+      result: {type: string}   # a path inside the project (check_programme)
   sensitivity:
     type: object
     additionalProperties: false
@@ -207,7 +209,7 @@ properties:
                size_ratios, size_safety_factors, step_check_windows, blowup]
     properties:
       mu: {type: number, minimum: 0}
-      seed: {type: integer, minimum: 0}
+      seed: {$ref: "#/definitions/seed"}
       n_disks: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 16}}
       kv: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/positive"}}
       ratios: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/rate"}}
@@ -278,7 +280,7 @@ properties:
       kv: {type: array, minItems: 3, uniqueItems: true, items: {$ref: "#/definitions/positive"}}
       reference_kv: {$ref: "#/definitions/positive"}
       orientation: {enum: [x, y]}
-      seeds: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 0}}
+      seeds: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/seed"}}
       duration: {$ref: "#/definitions/positive"}
       interval: {$ref: "#/definitions/positive"}
       long_duration: {$ref: "#/definitions/positive"}
@@ -305,7 +307,7 @@ properties:
               required: [kv, seeds]
               properties:
                 kv: {$ref: "#/definitions/positive"}
-                seeds: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 0}}
+                seeds: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/seed"}}
                 ratios: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/rate"}}
       noise_floor: {type: number, minimum: 0}
       tolerance: {$ref: "#/definitions/positive"}

@@ -15,7 +15,6 @@ import time
 import typing
 from pathlib import Path
 
-import yaml
 
 from .data import io
 from .runs import samples
@@ -38,6 +37,14 @@ def _refuse_output_over_input(output, **inputs) -> None:
                 os.path.exists(output) and os.path.exists(path) and os.path.samefile(output, path)):
             raise ValueError(f"--output {output} is the input --{option} {path}: choose another "
                              f"output path")
+
+
+def _refuse_other_than_files(**inputs) -> None:
+    """An input that is not a regular file (a FIFO would block the read for ever, a folder
+    would fail deep in netCDF) is refused before any work."""
+    for option, path in inputs.items():
+        if path is not None and os.path.exists(path) and not os.path.isfile(path):
+            raise ValueError(f"--{option} {path} is not a regular file")
 
 
 def parse_setting(setting: str) -> tuple:
@@ -83,17 +90,22 @@ def prepare_parser(ap: argparse.ArgumentParser) -> None:
 
 def prepare(a: argparse.Namespace) -> int:
     _refuse_output_over_input(a.output, input=a.input, config=a.config)
+    _refuse_other_than_files(input=a.input, config=a.config)
     if a.mu is not None and not (math.isfinite(a.mu) and a.mu >= 0):
         raise ValueError(f"--mu (friction) must be a finite number >= 0, got {a.mu!r}")
-    if a.seed < 0:
-        raise ValueError(f"--seed must be a non-negative integer, got {a.seed!r}")
-    validate_threads(a.threads)
-    from .workflow.programme import preparation_config
+    from .workflow import config_file
+    from .workflow.programme import MAX_SEED, preparation_config
 
+    if not 0 <= a.seed <= MAX_SEED:
+        raise ValueError(f"--seed must be an integer from 0 to {MAX_SEED}, got {a.seed!r}")
+    validate_threads(a.threads)
     cfg = {}
     if a.config:
-        with open(a.config) as f:
-            doc = yaml.safe_load(f)
+        try:  # a partial config: its preparation and constants as the workflow's schema has them
+            doc = config_file.load_mapping(a.config, "--config")
+            config_file.validate(doc, sections=("preparation", "constants"))
+        except ValueError as e:
+            raise ValueError(f"--config {e}") from None
         # as the workflow does: the preparation section with the constants it shares
         cfg = preparation_config({"preparation": {}, "constants": {}, **doc})
     for setting in a.set:
@@ -178,14 +190,21 @@ def experiment(a: argparse.Namespace) -> int:
     from .runs.experiment import run_experiment  # (xarray: not needed by prepare)
 
     _refuse_output_over_input(a.output, sample=a.sample)
+    _refuse_other_than_files(sample=a.sample)
+    if not a.kv > 0:  # as the config's schema: the explicit step needs a finite kv > 0
+        raise ValueError(f"--kv (viscosity) must be a number > 0, got {a.kv!r}")
     sample = io.read_sample(a.sample)
     fields = {f.name: getattr(a, f.name) for f in dataclasses.fields(Experiment)
               if f.name not in (*HIDDEN_FIELDS, "solver")}
     fields["solver"] = SolverSettings(**{g: getattr(a, f"solver_{g}") for g in SolverSettings.names()})
     fields["snapshot_times"] = tuple(fields["snapshot_times"])
+    if sample.attrs.get("stage") != "relax":
+        raise ValueError(f"--sample {a.sample} is a {sample.attrs.get('stage')!r}-stage sample: "
+                         f"an experiment starts from a relaxed one (floedem prepare relax)")
     if fields["mu"] is None:
         fields["mu"] = float(sample.attrs["mu"])
     exp = Experiment(**fields)
+    _refuse_too_many_steps(sample, exp)
     ds = run_experiment(sample, exp, progress=_log, sample_file=a.sample)
     io.write_atomic(ds, a.output)
     solve = (f", {ds.attrs['solver_sweeps_mean']:.3g} sweeps per step (most "
@@ -194,6 +213,22 @@ def experiment(a: argparse.Namespace) -> int:
     _log(f"wrote {a.output} ({ds.attrs['steps']} steps, dt = {ds.attrs['dt']:.4g} s{solve}) "
          f"in {ds.attrs['wall_time_s']:.2f} s")
     return 0
+
+
+def _refuse_too_many_steps(sample, exp: Experiment) -> None:
+    """The workflow's step-count guard (floedem.workflow.programme.MAX_EXPLICIT_STEPS) on
+    this run, before any work: a kv of 1e12 or a safety factor of 1e-12 asks for 1e13 steps."""
+    from .core import time_step
+    from .workflow.programme import MAX_EXPLICIT_STEPS
+
+    dt, _, per_interval, n_intervals = time_step(sample.state, exp.phase())
+    steps = per_interval * n_intervals
+    if steps > MAX_EXPLICIT_STEPS:
+        fix = ("--scheme implicit (its step does not shrink with kv)" if exp.scheme != IMPLICIT
+               else "a larger --safety-factor")
+        raise ValueError(f"--kv {exp.kv:g} --safety-factor {exp.safety_factor:g} needs about "
+                         f"{steps:.3g} {exp.scheme} steps of {dt:.3g} s for --duration "
+                         f"{exp.duration:g}, more than {MAX_EXPLICIT_STEPS:.0e}: use {fix}")
 
 
 def overhead_parser(ap: argparse.ArgumentParser) -> None:
@@ -206,6 +241,9 @@ def overhead_parser(ap: argparse.ArgumentParser) -> None:
 def overhead(a: argparse.Namespace) -> int:
     from .workflow.support import overhead as measure
 
+    if not Path(a.root, "benchmarks").is_dir():
+        raise ValueError(f"{a.root} holds no finished workflow run (no benchmarks/ folder): give "
+                         f"the folder snakemake ran in")
     for kind, v in measure(a.root).items():
         print(f"{kind:12s} {v['jobs']:4d} jobs  job time {v['job_s']:9.1f} s  kernel time "
               f"{v['kernel_s']:9.1f} s  overhead {100 * v['overhead']:6.1f}%")

@@ -15,6 +15,7 @@ import errno
 import hashlib
 import os
 import platform
+import resource
 import secrets
 import shutil
 import warnings
@@ -109,6 +110,10 @@ def _explain_write_error(e: Exception, path: Path) -> None:
     if free < FULL_DISK_BYTES:
         raise OSError(errno.ENOSPC, f"no space left on device: {path} not written ({e}; "
                       f"{free} bytes free)") from None
+    limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    if limit != resource.RLIM_INFINITY:  # netCDF names a write past `ulimit -f` "HDF error" too
+        raise OSError(errno.EFBIG, f"file too large: {path} not written ({e}; the file size "
+                      f"limit, ulimit -f, is {limit} bytes)") from None
     if "NetCDF:" in str(e) and str(path) not in str(e):
         raise type(e)(f"{e} writing {path}") from e
 

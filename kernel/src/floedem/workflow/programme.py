@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import PurePath
 from typing import Optional
 
 from ..studies.calibration import variant_name, variant_preparation
@@ -26,6 +27,8 @@ from ..core import (CONSTANTS, EXPLICIT, IMPLICIT, Phase, SolverSettings, State,
 from ..runs.experiment import Experiment
 from ..runs.samples import Preparation, compaction_friction, sample_name, source_keys
 from ..core.numbers import is_finite, is_real
+from ..studies.limit import LimitStudy
+from .memory import check_cell
 
 # A timing row's optional scheme and implicit solver setting (a solver: block of
 # floedem.core.SolverSettings; defaults its own, docs/implicit.md): the keys an experiment
@@ -36,11 +39,24 @@ SCHEME_KEYS = ("scheme", "solver")
 # implicit scheme (at 5.7e7 particle-steps/s, 1e9 steps of 1000 disks are about 5 hours).
 MAX_EXPLICIT_STEPS = 10**9
 
+# The largest seed a config or the command line may give (the schema's definitions.seed):
+# one that every file can store, in 32 bits as in 64.
+MAX_SEED = 2**31 - 1
 
-def check_programme(config: dict) -> None:
-    """Raise ``ValueError`` naming the first key whose value makes no sense."""
+
+def check_programme(config: dict, memory_mb: Optional[float] = None) -> None:
+    """Raise ``ValueError`` naming the first key whose value makes no sense; ``memory_mb``:
+    the memory a job on a cell gets (:func:`floedem.workflow.memory.job_memory_mb`; None:
+    this machine's)."""
     _check_finite(config, "")
     _check_preparation(config)
+    check_cell(2 * int(config["preparation"]["n_disks"]), f"preparation.n_disks = "
+               f"{config['preparation']['n_disks']!r} (the doubled cell of sets.size_check)",
+               memory_mb)
+    _check_file_names(config)
+    _check_calibration(config["calibration"])
+    if "limit" in config:
+        _check_limit(config)
     timing = _timing_rows(config["experiments"]["timing"], "experiments.timing")
     for k, row in enumerate(config["experiments"]["timing"]):
         _check_scheme(row, f"experiments.timing[{k}]", config["constants"])
@@ -95,6 +111,73 @@ def check_programme(config: dict) -> None:
             raise ValueError(f"{key}.interval = {row['interval']!r} s does not divide the "
                              f"duration {row['duration']!r} s of kv = {over['kv']!r} a whole "
                              f"number of times")
+
+
+def _check_file_names(config: dict) -> None:
+    """Values that name files (:func:`fmt`, :func:`variant_name`) each name their own: 0.5 and
+    0.50000001 name one file, and the second experiment would be found only at aggregation;
+    a divergence rate that is also a sweep rate names a sweep run's file."""
+    sets = config["sets"]
+    lists = {f"sets.{s}.{k}": sets[s][k] for s in ("friction", "damping") for k in ("mu", "kv")}
+    lists.update({"experiments.e_v": config["experiments"]["e_v"],
+                  "sets.divergence.e_v": sets["divergence"]["e_v"]})
+    for key, values in lists.items():
+        _distinct_names(key, values, fmt)
+    cal = config["calibration"]
+    _distinct_names("calibration.stop_pressure", cal["stop_pressure"],
+                    lambda v: variant_name("stop_pressure", v))
+    for name, values in cal["sensitivity"].items():
+        _distinct_names(f"calibration.sensitivity.{name}", values, lambda v: variant_name(name, v))
+    sweep = {fmt(e) for e in config["experiments"]["e_v"]}
+    for k, e in enumerate(sets["divergence"]["e_v"]):
+        if fmt(e) in sweep:
+            raise ValueError(f"sets.divergence.e_v[{k}] = {e!r} is also a sweep rate "
+                             f"(experiments.e_v {config['experiments']['e_v']!r}): the divergence "
+                             f"set takes the sweep runs at its mu and kv already; remove it")
+
+
+def _distinct_names(key: str, values: list, name) -> None:
+    seen = {}
+    for k, v in enumerate(values):
+        if name(v) in seen:
+            j = seen[name(v)]
+            raise ValueError(f"{key}[{k}] = {v!r} names the same file as {key}[{j}] = "
+                             f"{values[j]!r} ({name(v)!r}): give each value once, apart by more "
+                             f"than the file name's 6 significant digits")
+        seen[name(v)] = k
+
+
+def _check_calibration(cal: dict) -> None:
+    """The fit's points as :func:`floedem.studies.calibration.fit_root` will count them after
+    the scan has run; the result's path inside the project (the calibrate rule writes it)."""
+    result = PurePath(cal["result"])
+    if result.is_absolute() or ".." in result.parts or not result.parts:
+        raise ValueError(f"calibration.result = {cal['result']!r} is not a path inside the "
+                         f"project: give one relative to it without '..' (the default: "
+                         f"results/calibration/calibration.csv)")
+    n = len({variant_name("stop_pressure", v) for v in cal["stop_pressure"]})
+    if n <= cal["fit_degree"]:
+        raise ValueError(f"calibration.fit_degree = {cal['fit_degree']!r} needs more than "
+                         f"{cal['fit_degree']} distinct calibration.stop_pressure values, the "
+                         f"scan has {n}: lower the degree or scan more values")
+
+
+def _check_limit(config: dict) -> None:
+    """The limit study as its jobs will build it, and its intervals dividing its durations."""
+    limit = config["limit"]
+    for key in ("duration", "long_duration"):
+        if not whole_multiple(limit[key], limit["interval"]):
+            raise ValueError(f"limit.interval = {limit['interval']!r} s does not divide "
+                             f"limit.{key} = {limit[key]!r} s a whole number of times")
+    bench = limit.get("benchmark", {})
+    if "interval" in bench and not whole_multiple(bench.get("duration", limit["duration"]),
+                                                  bench["interval"]):
+        raise ValueError(f"limit.benchmark.interval = {bench['interval']!r} s does not divide "
+                         f"its duration {bench.get('duration', limit['duration'])!r} s")
+    section = {k: v for k, v in limit.items() if k != "benchmark"}
+    e_c = float(config["experiments"]["e_c"])
+    LimitStudy.from_config(section, [float(e) / e_c for e in config["experiments"]["e_v"]], e_c,
+                           config["constants"])
 
 
 def _get(config: dict, dotted: str):

@@ -128,5 +128,6 @@ def overhead(root=".") -> dict:
     job_s = sum(v["job_s"] for v in out.values())
     kernel_s = sum(v["kernel_s"] for v in out.values())
     out["total"] = dict(jobs=sum(v["jobs"] for v in out.values()), job_s=job_s,
-                        kernel_s=kernel_s, overhead=(job_s - kernel_s) / kernel_s)
+                        kernel_s=kernel_s,
+                        overhead=(job_s - kernel_s) / kernel_s if kernel_s else float("nan"))
     return out
