@@ -183,3 +183,89 @@ def test_set_with_an_exponent_reaches_the_sample(tmp_path, capsys):
     assert rc == 0, err
     sample = io.read_sample(tmp_path / "fill.nc")
     assert sample.state.n == 20 and sample.attrs["prep_fill_speed"] == 0.02
+
+
+# --- the command line as strict as the workflow ---------------------------------------------
+
+CONFIGS = {
+    "misspelled section": ("preparaton:\n  n_disks: 20\n", "'preparaton' was unexpected"),
+    "bad value": ("preparation: {n_disks: 20, kn: -1}\n", "preparation.kn"),
+    "empty": ("", "empty"),
+    "a list": ("- 1\n- 2\n", "a list"),
+    "broken": ("preparation: {n_disks: [\n", "line 2"),
+    "python tag": ("preparation: !!python/object/apply:os.system [echo]\n", "python/object"),
+    "key twice": ("preparation: {n_disks: 20}\npreparation: {n_disks: 30}\n", "written twice"),
+}
+
+
+@pytest.mark.parametrize("case", CONFIGS)
+def test_prepare_refuses_a_bad_config_in_one_line(tmp_path, capsys, case):
+    text, words = CONFIGS[case]
+    (tmp_path / "c.yaml").write_text(text)
+    rc, out, err = _run_cli(capsys, "prepare", "fill", "--seed", "1", "--config",
+                            tmp_path / "c.yaml", "--output", tmp_path / "fill.nc")
+    assert rc == 1 and "--config" in err and words in err, err
+    assert len(err.strip().splitlines()) == 1 and not (tmp_path / "fill.nc").exists()
+
+
+def test_prepare_refuses_a_seed_past_the_files_before_any_work(tmp_path, capsys):
+    rc, out, err = _run_cli(capsys, "prepare", "fill", "--seed", "99999999999999999999",
+                            "--set", "n_disks=20", "--output", tmp_path / "fill.nc")
+    assert rc == 1 and "--seed" in err and len(err.strip().splitlines()) == 1 and out == ""
+
+
+@pytest.mark.parametrize("options, words", [
+    (["--kv", "1e12"], "--scheme implicit"),
+    (["--safety-factor", "1e-12"], "--scheme implicit"),
+    (["--kv", "0"], "--kv"),
+    (["--scheme", "implicit", "--safety-factor", "1e-12"], "a larger --safety-factor"),
+])
+def test_experiment_refuses_a_run_the_workflow_refuses(tmp_path, small_stages, capsys, options,
+                                                       words):
+    sample = io.write_sample(small_stages["relax"], tmp_path / "s.nc")
+    rc, out, err = _run_cli(capsys, "experiment", "--sample", sample, "--output",
+                            tmp_path / "o.nc", *options)
+    assert rc == 1 and words in err and len(err.strip().splitlines()) == 1, err
+    assert "interval 1" not in out and not (tmp_path / "o.nc").exists()
+    if options[0] != "--kv" or options[1] != "0":
+        assert "steps" in err and "more than 1e+09" in err
+
+
+def test_experiment_from_a_fill_sample_is_one_line(tmp_path, small_stages, capsys):
+    sample = io.write_sample(small_stages["fill"], tmp_path / "fill.nc")
+    rc, out, err = _run_cli(capsys, "experiment", "--sample", sample, "--output", tmp_path / "o.nc")
+    assert rc == 1 and "relaxed" in err and str(sample) in err and len(err.strip().splitlines()) == 1
+
+
+def test_overhead_of_no_run_is_one_line(tmp_path, capsys):
+    rc, out, err = _run_cli(capsys, "overhead", tmp_path / "nonexistent")
+    assert rc == 1 and "nonexistent" in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_fifo_as_the_sample_is_refused_not_read(tmp_path):
+    os.mkfifo(tmp_path / "s.nc")
+    r = subprocess.run([sys.executable, "-m", "floedem", "experiment", "--sample",
+                        str(tmp_path / "s.nc"), "--output", str(tmp_path / "o.nc")],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1 and "not a regular file" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_a_write_past_the_file_size_limit_names_it(tmp_path):
+    import resource
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (4096, resource.getrlimit(resource.RLIMIT_FSIZE)[1]))
+
+    r = subprocess.run([sys.executable, "-m", "floedem", "prepare", "fill", "--seed", "1", "--set",
+                        "n_disks=100", "--output", str(tmp_path / "fill.nc")],
+                       capture_output=True, text=True, timeout=120, preexec_fn=limit)
+    assert r.returncode == 1 and "file size limit" in r.stderr and "ulimit -f" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "fill.nc").exists()
+
+
+def test_a_package_without_its_kernel_says_so():
+    r = subprocess.run([sys.executable, "-c", "import sys; sys.modules['floedem._kernel'] = None; "
+                        "import floedem.cli"], capture_output=True, text=True, timeout=60)
+    assert r.returncode != 0 and "the kernel is not built: run make install" in r.stderr
+    assert "circular import" not in r.stderr

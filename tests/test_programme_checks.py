@@ -70,6 +70,27 @@ MEANINGLESS = {
                                        "calibration.sensitivity.stop_tolerance[0]"),
     "calibration stop_pressure nan": ({"calibration": {"stop_pressure": [0.03, NAN]}},
                                       "calibration.stop_pressure[1]"),
+    # values that name one file, found only at aggregation before
+    "friction mu twice": ({"sets": {"friction": {"mu": [0.1, 0.5, 0.5]}}}, "sets.friction.mu[2]"),
+    "friction mu of one file name": ({"sets": {"friction": {"mu": [0.1, 0.5, 0.50000001]}}},
+                                     "sets.friction.mu[2] = 0.50000001"),
+    "damping kv of one file name": ({"sets": {"damping": {"kv": [25, 100, 100.0000001]}}},
+                                    "sets.damping.kv[2]"),
+    "sweep rate of one file name": ({"experiments": {"e_v": [0.02, 0.0200000001]}},
+                                    "experiments.e_v[1]"),
+    "divergence rate is a sweep rate": ({"sets": {"divergence": {"e_v": [-0.03, -0.02]}}},
+                                        "sets.divergence.e_v[1] = -0.02"),
+    "calibration variant of one name": ({"calibration": {"sensitivity": {"kn": [1e5, 1.0000001e5]}}},
+                                        "calibration.sensitivity.kn[1]"),
+    # found in the jobs before
+    "calibration fit of too few points": ({"calibration": {"fit_degree": 7}},
+                                          "calibration.fit_degree = 7"),
+    "limit interval does not divide": ({"limit": {"interval": 0.0035}}, "limit.interval = 0.0035"),
+    "limit interval of the long run": ({"limit": {"long_duration": 0.105}}, "limit.long_duration"),
+    "limit kv too few": ({"limit": {"kv": [250, 500]}}, "limit: kv"),
+    "n_disks past memory": ({"preparation": {"n_disks": 3000000000}}, "preparation.n_disks"),
+    "calibration result above": ({"calibration": {"result": "../../x.csv"}}, "calibration.result"),
+    "calibration result absolute": ({"calibration": {"result": "/tmp/x.csv"}}, "calibration.result"),
 }
 
 
@@ -104,3 +125,66 @@ def test_an_interval_that_divides_only_in_binary_rounding_is_accepted():
 def test_snakemake_checks_the_programme_before_any_job(tmp_path):
     r = dry_run(tmp_path, "figure1:\n  time: 0.5\n")
     assert r.returncode != 0 and "figure1.time" in r.stdout + r.stderr
+
+
+def test_memory_is_estimated_against_the_jobs_mem_mb():
+    from floedem.workflow.programme import check_programme
+
+    config = merged_config({"preparation": {"n_disks": 200000}})
+    check_programme(config, memory_mb=10**6)
+    with pytest.raises(ValueError, match=r"preparation.n_disks = 200000 .* \(500 MB\)"):
+        check_programme(config, memory_mb=500)
+
+
+def _copy_without(tmp_path, section):
+    from workflow_runs import copy_workflow
+
+    copy_workflow(tmp_path)
+    config = yaml.safe_load((tmp_path / "config/config.yaml").read_text())
+    del config[section]
+    (tmp_path / "config/config.yaml").write_text(yaml.safe_dump(config))
+    return tmp_path
+
+
+def test_a_missing_section_is_named_in_one_line(tmp_path):
+    from workflow_runs import snakemake
+
+    r = snakemake(_copy_without(tmp_path, "limit"), "-n", check=False)
+    out = r.stdout + r.stderr
+    assert r.returncode != 0 and "config: 'limit' is a required property" in out, out
+    assert "KeyError" not in out and "On instance" not in out and len(out.splitlines()) < 12
+
+
+def test_snakemake_gives_a_schema_error_in_one_line(tmp_path):
+    r = dry_run(tmp_path, "experiments:\n  timing:\n    - {kv: 0, duration: 0.1, interval: 0.02, "
+                          "safety_factor: 1}\n")
+    out = r.stdout + r.stderr
+    assert r.returncode != 0 and "config: experiments.timing[0].kv: 0 is less than" in out, out
+    assert "On instance" not in out and "Failed validating" not in out and len(out.splitlines()) < 12
+
+
+@pytest.mark.parametrize("resources", [["--default-resources", "mem_mb=300"],
+                                       ["--set-resources", "run_sweep:mem_mb=300"]])
+def test_snakemake_refuses_an_n_past_the_jobs_mem_mb(tmp_path, resources):
+    from workflow_runs import QUICK, copy_workflow, snakemake
+
+    copy_workflow(tmp_path)
+    (tmp_path / "big.yaml").write_text("preparation: {n_disks: 100000}\n")
+    r = snakemake(tmp_path, "-n", *QUICK, "big.yaml", *resources, check=False)
+    assert r.returncode != 0 and "preparation.n_disks = 100000" in r.stdout + r.stderr
+    assert "300 MB" in r.stdout + r.stderr
+
+
+@pytest.mark.parametrize("overlay, words", [
+    ("experiments: {e_c: 0.01}\nexperiments: {e_c: 0.02}\n", "'experiments' is written twice"),
+    ("a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
+        f"{c}: &{c} [{', '.join([f'*{p}'] * 9)}]\n" for p, c in zip("abcdefgh", "bcdefghi")),
+     "aliases expand"),
+])
+def test_snakemake_refuses_yaml_that_drops_or_explodes(tmp_path, overlay, words):
+    import time
+
+    t0 = time.monotonic()
+    r = dry_run(tmp_path, overlay)
+    assert r.returncode != 0 and words in r.stdout + r.stderr and "bad.yaml" in r.stdout + r.stderr
+    assert time.monotonic() - t0 < 60

@@ -101,11 +101,14 @@ def prepare(a: argparse.Namespace) -> int:
     validate_threads(a.threads)
     cfg = {}
     if a.config:
-        try:  # a partial config: its preparation and constants as the workflow's schema has them
-            doc = config_file.load_mapping(a.config, "--config")
-            config_file.validate(doc, sections=("preparation", "constants"))
+        try:
+            doc = config_file.load_mapping(a.config)
         except ValueError as e:
             raise ValueError(f"--config {e}") from None
+        try:  # a partial config: its preparation and constants as the workflow's schema has them
+            config_file.validate(doc, sections=("preparation", "constants"))
+        except ValueError as e:
+            raise ValueError(f"--config {a.config}: {e}") from None
         # as the workflow does: the preparation section with the constants it shares
         cfg = preparation_config({"preparation": {}, "constants": {}, **doc})
     for setting in a.set:

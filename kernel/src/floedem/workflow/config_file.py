@@ -68,14 +68,14 @@ def load(path) -> object:
         loader.dispose()
 
 
-def load_mapping(path, what: str = "a config") -> dict:
+def load_mapping(path) -> dict:
     """:func:`load`, refusing a document that is not a mapping of sections (an empty file, a
     list, a number)."""
     doc = load(path)
     if not isinstance(doc, dict):
         found = "empty" if doc is None else f"a {type(doc).__name__}, not a mapping"
-        raise ValueError(f"{path} is {found}: {what} is a mapping of sections (preparation: "
-                         f"..., constants: ...)")
+        raise ValueError(f"{path} is {found}: a config is a mapping of sections "
+                         f"(preparation: ..., constants: ...)")
     return doc
 
 
@@ -103,7 +103,7 @@ def validate(config: dict, schema=SCHEMA, sections: Optional[Sequence[str]] = No
     message = " ".join(error.message.split())
     if len(message) > 300:
         message = message[:300] + " ..."
-    raise ValueError(f"{where.lstrip('.') or 'the config'}: {message}")
+    raise ValueError(f"{where.lstrip('.')}: {message}" if where else message)
 
 
 def _partial(spec: dict, sections: Sequence[str]) -> dict:
