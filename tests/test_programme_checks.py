@@ -182,9 +182,15 @@ def test_snakemake_refuses_an_n_past_the_jobs_mem_mb(tmp_path, resources):
      "aliases expand"),
 ])
 def test_snakemake_refuses_yaml_that_drops_or_explodes(tmp_path, overlay, words):
-    import time
+    import subprocess
 
-    t0 = time.monotonic()
-    r = dry_run(tmp_path, overlay)
+    from workflow_runs import QUICK, SNAKEMAKE, copy_workflow
+
+    copy_workflow(tmp_path)
+    (tmp_path / "bad.yaml").write_text(overlay)
+    try:  # before: the aliases' expansion took over 1 GB and no answer came in 60 s
+        r = subprocess.run([*SNAKEMAKE, "-n", *QUICK, "bad.yaml"], cwd=tmp_path,
+                           capture_output=True, text=True, timeout=60)
+    except subprocess.TimeoutExpired:
+        pytest.fail("snakemake -n gave no answer in 60 s")
     assert r.returncode != 0 and words in r.stdout + r.stderr and "bad.yaml" in r.stdout + r.stderr
-    assert time.monotonic() - t0 < 60
