@@ -5,7 +5,7 @@ import os
 
 import numpy as np
 
-from floedem.data import io, variables
+from floedem.data import digests, io, variables
 
 
 def state_arrays(sample):
@@ -44,7 +44,7 @@ def rewrite(path, name, values=None, dtype=None, drop=False, attrs=None, checksu
             a = v[...] if k != name or values is None else values
             t = dtype if k == name and dtype is not None else v.datatype
             w = dst.createVariable(k, t, v.dimensions, fletcher32=checksums and bool(v.ndim))
-            w.setncatts({n: v.getncattr(n) for n in v.ncattrs()})
+            w.setncatts({n: v.getncattr(n) for n in v.ncattrs() if n != digests.DIGEST})
             w[...] = a
         new = {n: src.getncattr(n) for n in src.ncattrs()}
         for k, value in (attrs or {}).items():
@@ -52,11 +52,12 @@ def rewrite(path, name, values=None, dtype=None, drop=False, attrs=None, checksu
                 new.pop(k)
             else:
                 new[k] = value
-        # a writer of consistent files (checksums on) signs its attributes; an old one did not
-        new.pop(io.ATTRIBUTES_CHECKSUM, None)
+        # a writer of consistent files (checksums on) signs them; an old one did not
+        for signature in (io.ATTRIBUTES_CHECKSUM, digests.FORMAT_ATTR):
+            new.pop(signature, None)
         dst.setncatts(new)
         if checksums:
-            dst.setncattr(io.ATTRIBUTES_CHECKSUM, io.attributes_checksum(dst))
+            digests.sign(dst)
     os.replace(tmp, out or path)
     return out or path
 

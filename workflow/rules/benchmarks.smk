@@ -3,9 +3,9 @@
 # stability limits.
 from floedem.workflow import limit as limit_workflow
 
-KERNEL_BENCHMARK_CODE = code_hash("core", "data.io", "runs.samples", "bench.kernel")
-LIGGGHTS_BENCHMARK_CODE = code_hash("core", "data.io", "runs.samples", "bench.kernel", "bench.liggghts", "bench.vs_liggghts")
-IMPLICIT_BENCHMARK_CODE = code_hash("core", "data.io", "data.variables", "runs.samples", "runs.experiment", "runs.checks",
+KERNEL_BENCHMARK_CODE = code_hash("core", "data.io", "data.digests", "runs.samples", "bench.kernel")
+LIGGGHTS_BENCHMARK_CODE = code_hash("core", "data.io", "data.digests", "runs.samples", "bench.kernel", "bench.liggghts", "bench.vs_liggghts")
+IMPLICIT_BENCHMARK_CODE = code_hash("core", "data.io", "data.digests", "data.variables", "runs.samples", "runs.experiment", "runs.checks",
                                     "runs.step_check", "runs.stress_error", "runs.flags", "analysis",
                                     "bench.implicit")
 

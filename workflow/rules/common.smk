@@ -7,15 +7,15 @@ from floedem.workflow.support import code_hash
 
 # Code versions as params: a job reruns when the kernel or the modules it runs change.
 KERNEL = code_hash("core")
-SAMPLES_CODE = code_hash("core", "data.io", "data.variables", "runs.samples")
-EXPERIMENT_CODE = code_hash("core", "data.io", "data.variables", "runs.experiment", "runs.checks", "runs.step_check",
+SAMPLES_CODE = code_hash("core", "data.io", "data.digests", "data.variables", "runs.samples")
+EXPERIMENT_CODE = code_hash("core", "data.io", "data.digests", "data.variables", "runs.experiment", "runs.checks", "runs.step_check",
                             "runs.stress_error", "analysis", "runs.flags")
-CALIBRATION_CODE = code_hash("core", "data.io", "data.variables", "runs.samples", "runs.experiment", "runs.checks",
+CALIBRATION_CODE = code_hash("core", "data.io", "data.digests", "data.variables", "runs.samples", "runs.experiment", "runs.checks",
                              "runs.step_check", "runs.stress_error", "analysis", "studies.calibration", "runs.flags")
 CALIBRATION_TABLE_CODE = code_hash("studies.calibration", "plots", "runs.flags", "core.numbers")
-ANALYSIS_CODE = code_hash("analysis", "data.variables", "plots", "runs.experiment", "runs.flags", "core.numbers")
-CLAIMS_CODE = code_hash("analysis", "claims", "runs.experiment", "runs.flags", "core.numbers")
-FLAGS_CODE = code_hash("runs.flags", "data.io", "runs.checks", "core.numbers")
+ANALYSIS_CODE = code_hash("analysis", "data.io", "data.digests", "data.variables", "plots", "runs.experiment", "runs.flags", "core.numbers")
+CLAIMS_CODE = code_hash("analysis", "data.io", "data.digests", "claims", "runs.experiment", "runs.flags", "core.numbers")
+FLAGS_CODE = code_hash("runs.flags", "data.io", "data.digests", "runs.checks", "core.numbers")
 
 wildcard_constraints:
     mu=r"[0-9.]+",

@@ -13,7 +13,7 @@ from floedem.workflow import sensitivity as sensitivity_study
 
 SENSITIVITY = sensitivity_study.study(config)
 SENSITIVITY_VARIANTS = SENSITIVITY.variants()
-SENSITIVITY_CODE = code_hash("core", "data.io", "data.variables", "runs.samples", "runs.experiment", "runs.checks",
+SENSITIVITY_CODE = code_hash("core", "data.io", "data.digests", "data.variables", "runs.samples", "runs.experiment", "runs.checks",
                              "runs.step_check", "runs.stress_error", "analysis", "studies.sensitivity", "runs.flags")
 SENSITIVITY_PLOT_CODE = code_hash("analysis", "studies.sensitivity", "plots", "runs.flags", "core.numbers")
 
@@ -75,7 +75,7 @@ rule sensitivity:
 
 # Run time against error and the stability limits (docs/choices.md, the safety factors):
 # config `convergence:`, products under results/benchmarks/, part of the `benchmarks` target.
-CONVERGENCE_CODE = code_hash("core", "data.io", "data.variables", "runs.experiment", "analysis", "studies",
+CONVERGENCE_CODE = code_hash("core", "data.io", "data.digests", "data.variables", "runs.experiment", "analysis", "studies",
                              "runs.checks", "runs.step_check", "runs.stress_error", "runs.flags")
 PLOT_CONVERGENCE_CODE = code_hash("studies", "runs.checks", "runs.step_check", "plots", "runs.flags", "core.numbers")
 
@@ -213,7 +213,7 @@ try:
     LIMIT = limit_study.from_programme(config)
 except (KeyError, TypeError, ValueError) as e:
     raise WorkflowError(f"config: {e}") from None
-LIMIT_CODE = code_hash("core", "data.io", "data.variables", "runs.experiment", "runs.checks", "runs.step_check",
+LIMIT_CODE = code_hash("core", "data.io", "data.digests", "data.variables", "runs.experiment", "runs.checks", "runs.step_check",
                        "runs.stress_error", "runs.flags", "analysis", "studies.limit", "plots")
 limit_sample = partial(limit_study.sample, config, LIMIT)
 limit_explicit_runs = partial(limit_study.explicit_runs, LIMIT)

@@ -9,6 +9,7 @@ with job_log(snakemake.log[0]) as log:
     set_name = snakemake.wildcards.set
     policy = snakemake.params.flags
     log(f"{set_name}: {len(snakemake.input)} experiments")
+    io.check_inputs(snakemake.input)  # each is as it was made (floedem.data.digests)
     yc = assemble([io.open_dataset(p) for p in snakemake.input], set_name,
                   snakemake.params.curve_key, times=snakemake.params.times,
                   allow_flagged=policy["allow"],
@@ -17,6 +18,6 @@ with job_log(snakemake.log[0]) as log:
     own = io.provenance()
     yc.attrs.update({k: v for k, v in own.items() if k != "kernel_hash"},
                     aggregate_kernel_hash=own["kernel_hash"])
-    io.write_atomic(yc, snakemake.output[0])
+    io.write_atomic(yc, snakemake.output[0], inputs=snakemake.input)
     log(f"{set_name}: curves {list(yc['curve'].values)}, ratios {list(yc['ratio'].values)}, "
         f"{yc.attrs['flagged_experiments']} flagged experiments")

@@ -7,6 +7,7 @@ from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     p = snakemake.params
+    io.check_inputs(snakemake.input)  # each is as it was made (floedem.data.digests)
     scan = summarize({name: io.open_dataset(path) for name, path in zip(p.scan, snakemake.input.scan)},
                      p.target, p.overlap_limit, allow_flagged=p.flags["allow"],
                      advice=Advice.from_config(p.flags["timing"], p.flags["stability"]))

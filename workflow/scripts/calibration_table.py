@@ -10,6 +10,7 @@ from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     p, inp, out = snakemake.params, snakemake.input, snakemake.output
+    io.check_inputs(snakemake.input)  # each is as it was made (floedem.data.digests)
     with open(inp.fit) as f:
         fit = json.load(f)
     names = list(dict.fromkeys([*p.variants, p.confirmation]))
@@ -23,6 +24,7 @@ with job_log(snakemake.log[0]) as log:
     table = calibration_table(summary, p.roles["scan"], p.confirmation, fit, p.tolerance, p.configured)
     io.write_csv_atomic(table, out.table)
     io.write_csv_atomic(summary, out.sensitivity)
+    io.record_inputs(out, snakemake.input)
     plot_sensitivity(summary, p.target, p.overlap_limit, out.figure, p.defaults, p.baseline,
                      p.mu, p.kv)
     c = table[table.role == "confirmation"].iloc[0]

@@ -11,4 +11,4 @@ with job_log(snakemake.log[0]) as log:
     log(f"variant {snakemake.wildcards.variant}: mu {v['mu']}, seeds {v['seeds']}")
     ds = run_variant(prep, v["mu"], v["seeds"], Experiment(**snakemake.params.experiment))
     ds.attrs["variant"] = snakemake.wildcards.variant
-    io.write_atomic(ds, snakemake.output[0])
+    io.write_atomic(ds, snakemake.output[0], inputs=snakemake.input)

@@ -6,6 +6,7 @@ from floedem.data import io
 from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
+    io.check_inputs(snakemake.input)  # each is as it was made (floedem.data.digests)
     curves = {s: analysis.load_yield_curve(snakemake.input[s])
               for s in ("friction", "damping", "divergence", "size_check")}
     runs = {k: [io.open_dataset(p) for p in snakemake.input[k]] for k in ("sweeps", "divergence_runs")}
@@ -21,5 +22,6 @@ with job_log(snakemake.log[0]) as log:
                         tolerances=tolerances)
     drift = snakemake.params.drift
     claims.write_kv_drift(sweeps, snakemake.output.kv2000_drift, kv=drift["kv"], mu=drift["mu"])
+    io.record_inputs(snakemake.output, snakemake.input)
     for name in ("claims", "kv2000_drift"):
         log(f"{name}:\n" + open(snakemake.output[name]).read())

@@ -11,6 +11,7 @@ from floedem.workflow.figures import FIGURES
 from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
+    io.check_inputs(snakemake.input)  # each is as it was made (floedem.data.digests)
     figure = FIGURES[snakemake.wildcards.get("figure", "fig1")]
     inp = snakemake.input
     policy = snakemake.params.flags

@@ -6,9 +6,11 @@ from floedem.studies.flag_quality import flag_quality
 from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
+    io.check_inputs(snakemake.input)  # each is as it was made (floedem.data.digests)
     study = io.open_dataset(snakemake.input[0])
     table = flag_quality(study)
     io.write_csv_atomic(table, snakemake.output.table)
+    io.record_inputs(snakemake.output, snakemake.input)
     plot_flag_quality(table, snakemake.output.figure)
     for _, r in table[table.own == 1].iterrows():
         log(f"{r.scheme}: {r.indicator} at {r.threshold:.3g}: missed {r.missed} of {r.n_high} runs past 1% "

@@ -14,6 +14,7 @@ from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     study = from_programme(json.loads(snakemake.params.study))
+    io.check_inputs(snakemake.input)  # each is as it was made (floedem.data.digests)
     runs = [io.open_dataset(p) for p in [*snakemake.input.implicit, *snakemake.input.explicit]]
     pts = limit.points(runs, study.pstar)
     fits = limit.fit_table(pts, study)
@@ -24,11 +25,12 @@ with job_log(snakemake.log[0]) as log:
     io.write_csv_atomic(fits, snakemake.output.fits)
     io.write_csv_atomic(checks, snakemake.output.checks)
     io.write_csv_atomic(long, snakemake.output.long)
-    io.write_atomic(limit.combined(runs, study), snakemake.output.nc)
+    io.write_atomic(limit.combined(runs, study), snakemake.output.nc, inputs=snakemake.input)
     plot_kv_limit(table, fits, study, snakemake.output.figure)
     row = limit.claim_row(table, study.reference_kv, tolerance=study.tolerance)
     io.write_csv_atomic(pd.DataFrame([row.as_dict()], columns=list(CLAIMS_COLUMNS)),
                         snakemake.output.claim)
+    io.record_inputs(snakemake.output, snakemake.input)
     v = limit.limit_verdict(table, study.reference_kv)
     log(f"kv {v.kv:g} from the limit: {v.distance:.4g} P*/m^2 rms ({100 * v.relative:.3g}% of "
         f"the mean stress) = {v.z:.3g} standard errors of the seeds "

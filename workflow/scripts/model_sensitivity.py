@@ -7,6 +7,7 @@ from floedem.plots.sensitivity import plot_model_sensitivity
 from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
+    io.check_inputs(snakemake.input)  # each is as it was made (floedem.data.digests)
     variants = {name: io.open_dataset(path)
                 for name, path in zip(snakemake.params.variants, snakemake.input)}
     policy = snakemake.params.flags
@@ -14,6 +15,7 @@ with job_log(snakemake.log[0]) as log:
         variants, windows=snakemake.params.windows, allow_flagged=policy["allow"],
         advice=Advice.from_config(policy["timing"], policy["stability"]))
     sensitivity.write(table, per_run, snakemake.output.table, snakemake.output.nc)
+    io.record_inputs(snakemake.output, snakemake.input)
     plot_model_sensitivity(table, snakemake.output.figure)
     for row in table.itertuples():
         log(f"{row.variant}: normal {row.sigma1_dev_normal:.4f} ({row.delta_normal:+.4f} "

@@ -18,6 +18,7 @@ with job_log(snakemake.log[0]):
                              f"asked for, but preparation.compaction_mu is {prep.compaction_mu:g}")
     else:
         mu = float(w.mu) if stage == "relax" else None
+    io.check_inputs(snakemake.input)  # each is as it was made (floedem.data.digests)
     source = io.read_sample(snakemake.input[0]) if snakemake.input else None
     sample = samples.prepare_stage(stage, prep, mu, int(w.seed), source, snakemake.threads)
-    io.write_sample(sample, snakemake.output[0])
+    io.write_sample(sample, snakemake.output[0], inputs=snakemake.input)

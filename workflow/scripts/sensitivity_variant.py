@@ -9,6 +9,7 @@ from floedem.workflow.support import job_log
 with job_log(snakemake.log[0]) as log:
     v = snakemake.params.variant
     log(f"variant {snakemake.wildcards.variant}: mu {v['mu']}, seeds {v['seeds']}")
+    io.check_inputs(snakemake.input)  # each is as it was made (floedem.data.digests)
     if v["prep"] is None:
         by_seed = {s: io.read_sample(snakemake.input[f"seed{s}"]) for s in v["seeds"]}
     else:
@@ -19,4 +20,4 @@ with job_log(snakemake.log[0]) as log:
                                  inertia_factor=v["inertia_factor"],
                                  snapshots_per_interval=v["snapshots_per_interval"])
     ds.attrs["variant"] = snakemake.wildcards.variant
-    io.write_atomic(ds, snakemake.output[0])
+    io.write_atomic(ds, snakemake.output[0], inputs=snakemake.input)

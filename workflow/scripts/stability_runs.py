@@ -6,6 +6,7 @@ from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     p = dict(snakemake.params.blowup)
+    io.check_inputs(snakemake.input)  # each is as it was made (floedem.data.digests)
     state = io.read_sample(snakemake.input.sample).state
     common = dict(ks=p["ks"], mu=p["mu"], strain_rate=p["strain_rate"])
     limits, vp, large = [], {}, []
@@ -26,4 +27,4 @@ with job_log(snakemake.log[0]) as log:
     settings = {k: v for k, v in p.items() if isinstance(v, (int, float))}
     ds = stability.stability_dataset(limits, vp, large, settings)
     ds.attrs["sample_file"] = str(snakemake.input.sample)
-    io.write_atomic(ds, snakemake.output[0])
+    io.write_atomic(ds, snakemake.output[0], inputs=snakemake.input)

@@ -5,10 +5,12 @@ from floedem.studies.stability import stability_table
 from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
+    io.check_inputs(snakemake.input)  # each is as it was made (floedem.data.digests)
     study = io.open_dataset(snakemake.input.study)
     stab = io.open_dataset(snakemake.input.stability)
     t = stability_table(study, stab, dict(snakemake.params.defaults))
     io.write_csv_atomic(t, snakemake.output[0])
+    io.record_inputs(snakemake.output, snakemake.input)
     for _, r in t.iterrows():
         log(f"kv {r.kv:g}: accuracy limit {r.sf_accuracy:.4g}, fastest under the tolerance "
             f"{r.sf_fastest_stress_only:g} (error {r.error_at_fastest:.3g}, chatter "

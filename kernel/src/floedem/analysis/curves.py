@@ -19,6 +19,7 @@ import xarray as xr
 
 from ..core import VERSION
 from ..runs.flags import Advice, check as check_flags, flagged_runs, is_flagged
+from ..data.io import open_dataset
 from ..data.variables import POINT
 from .points import NoIntervalError, yield_point
 from .stresses import check_orientation
@@ -34,10 +35,7 @@ _SIZE_ORDER = {"normal": 0, "doubled": 1}
 
 
 def _as_dataset(d) -> xr.Dataset:
-    if isinstance(d, xr.Dataset):
-        return d
-    with xr.open_dataset(d) as ds:
-        return ds.load()
+    return d if isinstance(d, xr.Dataset) else open_dataset(d)
 
 
 def _ratio(attrs: dict) -> float:
@@ -179,7 +177,7 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
     pstar = pstars.pop()
 
     raw = {name: np.full(shape, np.nan) for name in POINT}
-    seed = np.full((len(values), n_run), -1, dtype=np.int64)
+    seed = np.full((len(values), n_run), -1, dtype=np.int32)  # CF-1.8: no 64-bit integers
     orient = np.full((len(values), n_run), "", dtype=object)
     sample = np.full((len(values), n_run), "", dtype=object)
     flagged = np.zeros(shape, dtype=bool)
@@ -202,7 +200,7 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
                   {"long_name": "yield curve label"}),
         "ratio": ("ratio", np.array(ratios, dtype=float),
                   {"units": "1", "long_name": "strain-rate ratio e_v/e_c"}),
-        "run": ("run", np.arange(n_run),
+        "run": ("run", np.arange(n_run, dtype=np.int32),
                 {"units": "1", "long_name": "run (sample seed x orientation) within a curve"}),
         "curve_value": ("curve", np.array(values, dtype=object if curve_key == "size" else float),
                         {"units": {"mu": "1", "kv": "N s m-1", "time": "s", "size": "1"}[curve_key],
@@ -233,7 +231,7 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
             f"{long_name}, maximum over runs")
         put(f"{name}_minus_last", dims2, nanstat(raw[name] - raw[f"{name}_last"], "mean"), units,
             f"{long_name}: yield point minus the last interval alone, mean over runs")
-    put("n_runs", dims2, n_runs.astype(np.int64), "1", "number of runs averaged")
+    put("n_runs", dims2, n_runs.astype(np.int32), "1", "number of runs averaged")
     put("flagged_raw", dims3, flagged, "1", "the run is flagged: its time step is past its limit "
         "(chatter_flagged or above_stable_limit, floedem.runs.flags)")
     put("flagged", dims2, flagged.any(axis=-1), "1", "a run averaged into the point is flagged: "
@@ -278,9 +276,9 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
 
 
 def load_yield_curve(path) -> xr.Dataset:
-    """Load a yield-curve file made by :func:`assemble` into memory (the file is closed)."""
-    with xr.open_dataset(path, engine="netcdf4") as ds:
-        ds = ds.load()
+    """Load a yield-curve file made by :func:`assemble` into memory (the file is closed),
+    refused if damaged or edited (:func:`floedem.data.io.open_dataset`)."""
+    ds = open_dataset(path)
     for key in ("set", "curve_key", "pstar"):
         if key not in ds.attrs:
             raise ValueError(f"{path}: not a yield-curve file (no attribute {key!r})")

@@ -26,6 +26,8 @@ import numpy as np
 
 from ..core import BUILD_FLAGS, KERNEL_HASH, VERSION, State, validate_state
 from ..core.numbers import is_finite, is_integer
+from . import digests
+from .digests import ATTRIBUTES_CHECKSUM, FORMAT, FORMAT_ATTR, INPUTS, attributes_checksum
 from .variables import SAMPLE_HISTORY, STATE
 
 # The stages of a sample file (its ``stage`` attribute), in the order they are made.
@@ -127,9 +129,11 @@ def _new_file(folder: Path, prefix: str, suffix: str) -> str:
     raise FileExistsError(f"no free temporary name {prefix}*{suffix} in {folder}")
 
 
-def write_sample(sample: Sample, path) -> Path:
+def write_sample(sample: Sample, path, inputs=None) -> Path:
     """Write a sample stage as netCDF4, with netCDF4 alone, to ``path`` (atomically), every
-    variable with its Fletcher-32 checksum (netCDF then refuses to read damaged data)."""
+    variable with its Fletcher-32 checksum (netCDF then refuses to read damaged data), the
+    file signed (:func:`floedem.data.digests.sign`); ``inputs``: the files it was made from,
+    as :func:`write_atomic` records them."""
     import netCDF4
 
     _check_finite({name: getattr(sample.state, name) for name in STATE}, "variable")
@@ -166,7 +170,9 @@ def write_sample(sample: Sample, path) -> Path:
             var[...] = a
         nc.setncatts(dict(time=float(state.time), pressure_prev=float(state.pressure_prev),
                           **sample.attrs))
-        nc.setncattr(ATTRIBUTES_CHECKSUM, attributes_checksum(nc))
+        if inputs is not None:
+            nc.setncattr(INPUTS, digests.input_digests(inputs))
+        digests.sign(nc)
     return Path(path)
 
 
@@ -178,16 +184,15 @@ def read_sample(path) -> Sample:
     import netCDF4
 
     with _reading(path, "its header"), netCDF4.Dataset(path) as nc:
-        nc.set_auto_mask(False)
-        _check_attributes(path, nc)
-        attrs = {k: nc.getncattr(k) for k in nc.ncattrs() if k != ATTRIBUTES_CHECKSUM}
+        attrs = {k: nc.getncattr(k) for k in nc.ncattrs() if k not in _SIGNATURE}
         for name in ("x", "radius", "cell", "time", "pressure_prev"):
             if name not in nc.variables and name not in attrs:
                 raise ValueError(f"{path}: not a floedem sample (no {name!r})")
         arrays = {}
         for name, var in nc.variables.items():
             with _reading(path, f"variable {name!r}"):
-                arrays[name] = var[...]
+                arrays[name] = digests.stored(var)
+        _check_signature(path, nc, arrays)
         unchecked = [name for name, var in nc.variables.items()
                      if var.ndim and not var.filters()["fletcher32"]]
     _warn_unchecked(path, unchecked)
@@ -283,41 +288,33 @@ def _check_sample_fields(path, arrays: dict, attrs: dict) -> None:
 _STATE_DTYPES = {"pairs": np.int32, "shifts": np.int32, "fstate": np.int8}
 
 
-# The global attribute that holds the checksum of every other attribute of a file, global
-# and per variable, as netCDF stores them (HDF5's Fletcher-32 covers the variables' data, not
-# the attributes: an experiment's kv, rates and seed, a variable's units or fill value).
-ATTRIBUTES_CHECKSUM = "attributes_checksum"
+# The global attributes that sign a file: its own, not the data's (not read into a dataset).
+_SIGNATURE = (ATTRIBUTES_CHECKSUM, FORMAT_ATTR)
 
 
-def attributes_checksum(nc) -> str:
-    """The checksum of every attribute of the open netCDF4 file ``nc`` (all but
-    :data:`ATTRIBUTES_CHECKSUM`): numbers by their float64 bytes, text as text."""
-    h = hashlib.sha256()
-    items = [("", k, nc.getncattr(k)) for k in nc.ncattrs() if k != ATTRIBUTES_CHECKSUM]
-    items += [(name, k, var.getncattr(k)) for name, var in nc.variables.items()
-              for k in var.ncattrs()]
-    for owner, key, value in sorted(items, key=lambda t: (t[0], t[1])):
-        a = np.atleast_1d(np.asarray(value))
-        if a.dtype.kind in "biuf":
-            raw = np.ascontiguousarray(a, dtype=np.float64).tobytes()
-        else:
-            raw = "\x1f".join(str(x) for x in a.ravel()).encode()
-        h.update(f"{owner}/{key}\x1e".encode() + raw + b"\x1d")
-    return h.hexdigest()[:32]
-
-
-def sign_attributes(path) -> None:
-    """Store the checksum of the attributes of the netCDF file at ``path`` in it."""
-    import netCDF4
-
-    with netCDF4.Dataset(path, "a") as nc:
-        nc.setncattr(ATTRIBUTES_CHECKSUM, attributes_checksum(nc))
-
-
-def _check_attributes(path, nc) -> None:
-    """Refuse a file whose attributes do not match their checksum (files written before the
-    checksum existed have none: their variables' checksums are missing too, and
-    :func:`_warn_unchecked` says so)."""
+def _check_signature(path, nc, arrays=None) -> None:
+    """Refuse a file that is not as floedem's writer made it: in the current format, a
+    variable whose data do not match their digest (or that has none) or attributes that do not
+    match their checksum (``arrays``: the variables already read, :func:`digests.stored`).
+    A file of format 1 is read with an :class:`UncheckedFileWarning` (an edit to its data
+    would go unseen), its attributes checked where signed (files written before that checksum
+    have none: their variables' checksums are missing too, and :func:`_warn_unchecked` says
+    so)."""
+    version = digests.file_format(nc)
+    if version > FORMAT:
+        raise ValueError(f"{path}: written in file format {version} by a newer floedem (this "
+                         f"one reads formats up to {FORMAT}); rebuild it or update floedem")
+    if version == FORMAT:
+        why = digests.unsigned_data(nc, arrays)
+        if why is None and ATTRIBUTES_CHECKSUM not in nc.ncattrs():
+            why = f"no {ATTRIBUTES_CHECKSUM}, though the file claims format {FORMAT}"
+        if why is not None:
+            raise DamagedFileError(f"{path}: edited file: {why}; rebuild it")
+    else:
+        warnings.warn(UncheckedFileWarning(
+            f"{path}: written in file format {version}, before the data digests, so an edit "
+            f"to its data would go unseen: rebuild it (rerun the job or the floedem command "
+            f"that made it)"), stacklevel=3)
     if ATTRIBUTES_CHECKSUM not in nc.ncattrs():
         return
     if str(nc.getncattr(ATTRIBUTES_CHECKSUM)) != attributes_checksum(nc):
@@ -325,27 +322,60 @@ def _check_attributes(path, nc) -> None:
                                f"checksum ({ATTRIBUTES_CHECKSUM}); rebuild it")
 
 
-def write_atomic(ds: "xr.Dataset", path) -> Path:
+def write_atomic(ds: "xr.Dataset", path, inputs=None) -> Path:
     """Write ``ds`` as netCDF4 to ``path`` via a temporary file in the same folder, every
-    variable but the scalars with its Fletcher-32 checksum (HDF5 has none for scalars) and
-    the global attributes with theirs (:func:`attributes_checksum`)."""
-    ds = ds.copy(deep=False)
+    variable but the scalars with its Fletcher-32 checksum (HDF5 has none for scalars), the
+    file signed (:func:`floedem.data.digests.sign`: every variable's data digest and the
+    checksum of the attributes); ``inputs``: the files it was made from, recorded with their
+    digests (:data:`INPUTS`, checked by :func:`check_inputs`). Integers as CF-1.8 allows them
+    (:func:`_cf_integers`)."""
+    ds = _cf_integers(ds.copy(deep=False))
     # netCDF has no boolean type: a flag of a parameter record (Experiment.step_check) as 0 or 1
-    ds.attrs = {k: int(v) if isinstance(v, (bool, np.bool_)) else v for k, v in ds.attrs.items()}
-    for var in ds.variables.values():
+    ds.attrs = {k: int(v) if isinstance(v, (bool, np.bool_)) else v for k, v in ds.attrs.items()
+                if k not in _SIGNATURE}
+    if inputs is not None:
+        ds.attrs[INPUTS] = digests.input_digests(inputs)
+    for name, var in ds.variables.items():
+        var.attrs.pop(digests.DIGEST, None)
         if var.ndim:
             # a checksum is a filter, and filters need chunked storage
             var.encoding = {k: v for k, v in var.encoding.items() if k != "contiguous"}
             var.encoding["fletcher32"] = True
+        if name in ds.dims and var.dtype.kind == "f":
+            var.encoding["_FillValue"] = None  # CF: a coordinate variable has no fill value
     with _atomic(path) as tmp:
         ds.to_netcdf(tmp, format="NETCDF4", engine="netcdf4")
-        sign_attributes(tmp)
+        import netCDF4
+
+        with netCDF4.Dataset(tmp, "a") as nc:
+            digests.sign(nc)
     return Path(path)
+
+
+# The integer types of CF-1.8 (the Conventions the files declare): no 64-bit or unsigned ones.
+_CF_INTEGERS = (np.int8, np.int16, np.int32)
+
+
+def _cf_integers(ds: "xr.Dataset") -> "xr.Dataset":
+    """``ds`` with every integer variable of a type CF-1.8 lacks (int64, unsigned) as int32,
+    refused where a value is beyond int32."""
+    for name, var in list(ds.variables.items()):
+        if var.dtype.kind not in "iu" or var.dtype in _CF_INTEGERS:
+            continue
+        a = np.asarray(var.values)
+        info = np.iinfo(np.int32)
+        if a.size and (a.min() < info.min or a.max() > info.max):
+            raise ValueError(f"refusing to write variable {name!r}: values beyond int32, the "
+                             "widest integer of CF-1.8")
+        new = var.astype(np.int32)
+        new.encoding = {k: v for k, v in var.encoding.items() if k != "dtype"}
+        ds = ds.assign_coords({name: new}) if name in ds.coords else ds.assign({name: new})
+    return ds
 
 
 def open_dataset(path) -> "xr.Dataset":
     """Load a floedem netCDF file fully into memory (the file is closed on return); a damaged
-    one is a :class:`DamagedFileError` naming it."""
+    or edited one (:func:`_check_signature`) is a :class:`DamagedFileError` naming it."""
     import netCDF4
     import xarray as xr
 
@@ -355,14 +385,16 @@ def open_dataset(path) -> "xr.Dataset":
     with _reading(path, "its header"):
         nc = netCDF4.Dataset(source)
     try:
-        with _reading(path, "its header"):
-            _check_attributes(path, nc)
         with _reading(path, "its header or data"):
+            _check_signature(path, nc)
             ds = xr.open_dataset(xr.backends.NetCDF4DataStore(nc)).load()
     finally:
         nc.close()
     ds.encoding["source"] = source
-    ds.attrs.pop(ATTRIBUTES_CHECKSUM, None)
+    for name in _SIGNATURE:
+        ds.attrs.pop(name, None)
+    for var in ds.variables.values():
+        var.attrs.pop(digests.DIGEST, None)
     # A damaged chunk index reads as chunks never written, which HDF5 fills with the fill
     # value (NaN) without any checksum to fail; floedem writes no NaN where it does not say so.
     bad = [name for name, a in _finite_required(ds).items() if not np.all(np.isfinite(a))]
@@ -402,6 +434,38 @@ def write_csv_atomic(table, path) -> Path:
     with _atomic(path) as tmp:
         table.to_csv(tmp, index=False, float_format="%.6g")
     return Path(path)
+
+
+class ChangedInputError(ValueError):
+    """A product whose inputs are no longer the files it was made from, or a CSV product
+    changed after floedem wrote it."""
+
+
+def record_inputs(outputs, inputs) -> None:
+    """Beside every CSV of ``outputs`` (written), its digest and those of the files it was
+    made from, ``inputs`` (:func:`floedem.data.digests.write_sidecar`; a netCDF product keeps
+    them in itself: :func:`write_atomic`'s ``inputs``)."""
+    for out in outputs:
+        if str(out).endswith(".csv"):
+            digests.write_sidecar(out, inputs, write_json_atomic)
+
+
+def check_inputs(paths) -> None:
+    """Refuse a product of ``paths`` that is not as it was made: a netCDF file whose recorded
+    inputs (:data:`INPUTS`) changed since, a CSV changed after it was written or whose inputs
+    did (its sidecar); one line naming the product and the file. A netCDF file without the
+    record (an earlier floedem's, or not a product) passes: its own signature is checked when
+    it is read."""
+    for path in paths:
+        if str(path).endswith(".csv"):
+            why = digests.unsigned_csv(path)
+        elif not str(path).endswith(".nc"):
+            continue
+        else:
+            with _reading(path, "its header"):
+                why = digests.changed_input(digests.header(path)[1])
+        if why is not None:
+            raise ChangedInputError(f"{path}: {why}; rebuild it")
 
 
 def write_json_atomic(obj, path) -> Path:

@@ -135,7 +135,9 @@ def run_experiment_state(sample: io.Sample, exp: Experiment,
     wall = _time.perf_counter() - t0
     iv = res.intervals
     names = {**variables.INTERVAL, **(variables.IMPLICIT if exp.scheme == IMPLICIT else {})}
-    data = {name: xr.Variable(dims, iv[name], {"units": u, "long_name": ln})
+    # the kernel's counts (overlaps, solver sweeps) are int64: int32, as CF-1.8 allows
+    data = {name: xr.Variable(dims, iv[name].astype(np.int32) if iv[name].dtype == np.int64
+                              else iv[name], {"units": u, "long_name": ln})
             for name, (dims, u, ln) in names.items()}
     ds = xr.Dataset(data, coords={"i": ["x", "y"], "j": ["x", "y"], "axis": ["x", "y"]})
     a = exp.attributes()
