@@ -151,9 +151,8 @@ def test_a_product_records_its_inputs_and_refuses_a_changed_one(experiments, tmp
     shutil.copy(runs[1], copies[0])
     with pytest.raises(io.ChangedInputError, match=rf"{yc}: made from {copies[0]}, which changed"):
         io.check_inputs([yc])
-    copies[0].unlink()
-    with pytest.raises(io.ChangedInputError, match=rf"made from {copies[0]}, which is not there"):
-        io.check_inputs([yc])
+    copies[0].unlink()  # an input no longer there: Snakemake does not need it either
+    io.check_inputs([yc])
 
 
 def test_a_csv_product_has_a_sidecar_and_is_refused_when_edited_or_stale(experiments, tmp_path):

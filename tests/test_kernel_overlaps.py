@@ -205,7 +205,7 @@ def test_experiment_file_carries_the_census(small_stages):
         assert ds[name].dims == ("interval",), name
         assert ds[name].attrs["units"] and ds[name].attrs["long_name"], name
     assert ds["open_area"].attrs["units"] == "m2"
-    assert ds["overlaps"].dtype == np.int64
+    assert ds["overlaps"].dtype == np.int32  # CF-1.8 has no int64
     area = ds["cell"].values.prod(axis=1)
     np.testing.assert_allclose(ds["open_area_fraction"].values, ds["open_area"].values / area,
                                rtol=1e-15)

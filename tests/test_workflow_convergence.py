@@ -48,6 +48,15 @@ def failing_to_csv(monkeypatch):
     monkeypatch.setattr(pd.DataFrame, "to_csv", to_csv)
 
 
+class Files(list):
+    """A rule's input or output as Snakemake gives it (a Namedlist): the files in order, each
+    also by its name."""
+
+    def __init__(self, **files):
+        super().__init__(files.values())
+        self.__dict__.update(files)
+
+
 def run_script(name, **snakemake):
     runpy.run_path(str(SCRIPTS / name), init_globals={"snakemake": SimpleNamespace(**snakemake)})
 
@@ -74,10 +83,9 @@ def test_a_failed_table_write_leaves_the_old_table(tmp_path, monkeypatch, script
     table.parent.mkdir()
     jobs = {
         "runtime_vs_error.py": dict(input=cases, params=SimpleNamespace(main_n=1000),
-                                    output=SimpleNamespace(nc=str(tmp_path / "out.nc"),
-                                                           table=str(table))),
-        "stability_table.py": dict(input=SimpleNamespace(study=str(tmp_path / "study.nc"),
-                                                         stability=str(tmp_path / "stability.nc")),
+                                    output=Files(nc=str(tmp_path / "out.nc"), table=str(table))),
+        "stability_table.py": dict(input=Files(study=str(tmp_path / "study.nc"),
+                                               stability=str(tmp_path / "stability.nc")),
                                    params=SimpleNamespace(defaults={100.0: 0.2, 2000.0: 0.3}),
                                    output=[str(table)]),
     }
@@ -89,7 +97,8 @@ def test_a_failed_table_write_leaves_the_old_table(tmp_path, monkeypatch, script
     with pytest.raises(OSError, match="disk full"):
         run_script(script, **job)
     assert table.read_text() == old
-    assert sorted(p.name for p in table.parent.iterdir()) == ["table.csv"]
+    # (and the previous table's digests, beside it: floedem.data.digests)
+    assert sorted(p.name for p in table.parent.iterdir()) == ["table.csv", "table.digests.json"]
 
 
 # --------------------------------------------------------------------------------------

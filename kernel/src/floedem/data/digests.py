@@ -153,12 +153,11 @@ def input_digests(paths: Iterable) -> str:
 
 def changed_input(record: str) -> Optional[str]:
     """Why an input of the record (:func:`input_digests`) is not the file the product was made
-    from, naming it (None if every one is)."""
+    from, naming it (None if every one is). An input no longer there passes: Snakemake does
+    not need a product's inputs once it is made (a copied or cleaned-up run)."""
     for line in str(record).splitlines():
         digest, _, path = line.partition(" ")
-        if not Path(path).exists():
-            return f"made from {path}, which is not there"
-        if file_digest(path) != digest:
+        if Path(path).exists() and file_digest(path) != digest:
             return f"made from {path}, which changed since (not the digest recorded)"
     return None
 

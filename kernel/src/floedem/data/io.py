@@ -12,7 +12,6 @@ from __future__ import annotations
 import contextlib
 import datetime as _dt
 import errno
-import hashlib
 import os
 import platform
 import secrets
@@ -329,6 +328,8 @@ def write_atomic(ds: "xr.Dataset", path, inputs=None) -> Path:
     checksum of the attributes); ``inputs``: the files it was made from, recorded with their
     digests (:data:`INPUTS`, checked by :func:`check_inputs`). Integers as CF-1.8 allows them
     (:func:`_cf_integers`)."""
+    import netCDF4
+
     ds = _cf_integers(ds.copy(deep=False))
     # netCDF has no boolean type: a flag of a parameter record (Experiment.step_check) as 0 or 1
     ds.attrs = {k: int(v) if isinstance(v, (bool, np.bool_)) else v for k, v in ds.attrs.items()
@@ -345,8 +346,6 @@ def write_atomic(ds: "xr.Dataset", path, inputs=None) -> Path:
             var.encoding["_FillValue"] = None  # CF: a coordinate variable has no fill value
     with _atomic(path) as tmp:
         ds.to_netcdf(tmp, format="NETCDF4", engine="netcdf4")
-        import netCDF4
-
         with netCDF4.Dataset(tmp, "a") as nc:
             digests.sign(nc)
     return Path(path)
@@ -457,11 +456,10 @@ def check_inputs(paths) -> None:
     record (an earlier floedem's, or not a product) passes: its own signature is checked when
     it is read."""
     for path in paths:
+        why = None
         if str(path).endswith(".csv"):
             why = digests.unsigned_csv(path)
-        elif not str(path).endswith(".nc"):
-            continue
-        else:
+        elif str(path).endswith(".nc"):
             with _reading(path, "its header"):
                 why = digests.changed_input(digests.header(path)[1])
         if why is not None:
