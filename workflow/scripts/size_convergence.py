@@ -8,6 +8,7 @@ from floedem.studies.size import kernel_seconds, write_size_tables
 from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
+    io.check_inputs(snakemake.input)  # each is as it was made (floedem.data.digests)
     policy = snakemake.params.flags
     experiments = [io.open_dataset(p) for p in snakemake.input]
     log(f"size convergence: {len(experiments)} experiments")
@@ -16,8 +17,9 @@ with job_log(snakemake.log[0]) as log:
     own = io.provenance()
     yc.attrs.update({k: v for k, v in own.items() if k != "kernel_hash"},
                     aggregate_kernel_hash=own["kernel_hash"])
-    io.write_atomic(yc, snakemake.output.curves)
+    io.write_atomic(yc, snakemake.output.curves, inputs=snakemake.input)
     write_size_tables(yc, snakemake.output.table, snakemake.output.fit,
                       kernel_seconds(experiments), **snakemake.params.settings)
+    io.record_inputs([snakemake.output.table, snakemake.output.fit], [snakemake.output.curves])
     for name in ("table", "fit"):
         log(f"{name}:\n" + open(snakemake.output[name]).read())
