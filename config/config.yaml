@@ -43,7 +43,12 @@ threads:                      # threads of one experiment or preparation job (Ph
   from_disks: 4000            #   disks or more take `large` threads, smaller ones one
 
 samples:
-  seeds: [1, 2, 3]            # docs/model.md section 7: three samples per friction value (and per set)
+  seeds: [1, 2, 3]            # docs/model.md section 7: three samples per friction value (and per set);
+                              #   the number of samples of every product (config/ten_samples.yaml: ten)
+
+strong:                       # `snakemake -j2 strong`: the claims of these sets at these samples,
+  seeds: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]   # results/tables/claims_10_samples.csv (the seeds shared
+  sets: [friction, damping, divergence]    #   with samples.seeds reuse their samples and runs)
 
 experiments:
   e_c: 0.02                   # 1/s, constant principal strain rate
@@ -121,6 +126,9 @@ sensitivity:                  # `snakemake -j2 sensitivity`: the pure-shear sigm
   n_disks: [500, 2000]        # other N, the same preparation otherwise
 
 claims:                       # tolerances of the "nearly constant" / "close to" claims (docs/claims.md)
+  confidence: 0.95            # of every verdict: holds where the claim's one-sided p < 1 - confidence
+  stress_floor: 1.0e-3        # claim 11's fall rate: over the part of a run where |sigma| stays
+                              #   above this share of its first interval's
   major_stress: 0.05          # relative change of sigma_c at uniaxial convergence, kv 25 -> 2000
   coordination: 0.05          # relative change of the coordination over a sweep run
   origin: 0.05                # divergent curve end / axis crossing, distance over the isotropic point

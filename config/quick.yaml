@@ -4,6 +4,9 @@ preparation:
   n_disks: 200
 samples:
   seeds: [1]
+strong:
+  seeds: [1, 2, 3]
+  sets: [friction, damping, divergence]
 
 experiments:
   e_c: 0.02
@@ -58,6 +61,8 @@ sensitivity:
   stop_pressure_factor: [1.2]
   n_disks: [400]
 claims:
+  confidence: 0.95
+  stress_floor: 1.0e-3
   major_stress: 0.05
   coordination: 0.05
   origin: 0.05

@@ -18,8 +18,10 @@ E_C = 0.02
 SEEDS = (1, 2, 3)
 # per-seed scale of a sample (a denser sample is stronger everywhere) and a small per-seed
 # jitter of an effect, so that a paired effect is far tighter than the spread of the means
-SCALE = {1: 0.9, 2: 1.0, 3: 1.12}
-JITTER = {1: -0.02, 2: 0.03, 3: -0.01}
+SCALE = {1: 0.9, 2: 1.0, 3: 1.12, 4: 0.95, 5: 1.05, 6: 1.08}
+JITTER = {1: -0.02, 2: 0.03, 3: -0.01, 4: 0.01, 5: -0.03, 6: 0.02}
+# six samples: a sign-flip test (a maximum over ratios) can resolve (p down to 1/64; 1/8 at three)
+SIX = (1, 2, 3, 4, 5, 6)
 
 
 def yield_curves(set_name, key, curves, ratios, seeds=SEEDS, orientations=("x", "y"),
@@ -82,12 +84,12 @@ def orient(o, x, d=0.05):
 
 
 @pytest.mark.parametrize("value, se, direction, ref, tol, expect", [
-    (1.0, 0.4, "increase", 0.0, math.nan, "holds"),
-    (1.0, 0.5, "increase", 0.0, math.nan, "not resolved"),   # exactly two standard errors
-    (-1.0, 0.4, "increase", 0.0, math.nan, "fails"),
-    (-1.0, 0.4, "decrease", 0.0, math.nan, "holds"),
+    (1.0, 0.3, "increase", 0.0, math.nan, "holds"),          # t = 3.33 > 2.92 (2 df, one-sided)
+    (1.0, 0.4, "increase", 0.0, math.nan, "not resolved"),   # t = 2.5: two se, not 95%
+    (-1.0, 0.3, "increase", 0.0, math.nan, "fails"),
+    (-1.0, 0.3, "decrease", 0.0, math.nan, "holds"),
     (2.5, 0.1, "increase", 3.0, math.nan, "fails"),          # below the reference
-    (0.01, 0.01, "within", 0.0, 0.05, "holds"),              # 0.05 - 0.01 = 0.04 > 0.02
+    (0.01, 0.01, "within", 0.0, 0.05, "holds"),              # (0.05 - 0.01) / 0.01 = 4
     (0.04, 0.01, "within", 0.0, 0.05, "not resolved"),
     (-0.09, 0.01, "within", 0.0, 0.05, "fails"),
     (2.1, 0.02, "within", 2.0, 0.2, "holds"),
@@ -96,7 +98,13 @@ def orient(o, x, d=0.05):
     (1.0, 0.0, "increase", 0.0, math.nan, "holds"),
 ])
 def test_verdict_rule(value, se, direction, ref, tol, expect):
-    assert cl.verdict(value, se, direction, ref, tol) == expect
+    assert cl.verdict(value, se, direction, ref, tol, df=2) == expect
+
+
+def test_verdict_of_a_normal_effect_and_at_another_confidence():
+    assert cl.verdict(1.0, 0.5, "increase") == "holds"               # z = 2 > 1.645
+    assert cl.verdict(1.0, 0.5, "increase", confidence=0.99) == "not resolved"
+    assert cl.verdict(1.0, 0.4, "increase", df=2, confidence=0.9) == "holds"   # t = 2.5 > 1.89
 
 
 def test_verdict_refuses_bad_input():
@@ -176,12 +184,12 @@ def test_one_seed_gives_not_resolved_everywhere():
     assert t["value"].notna().all()
 
 
-def breadth_experiments(widths):
+def breadth_experiments(widths, seeds=SIX):
     """Experiments (analysis.assemble's input) whose points at ratios 1, 0, -1 are
     (P, P), (P, P - w), (P - w/2, P - 2 w) per seed scale; w per mu."""
     exps = []
     for mu, w in widths.items():
-        for s in SEEDS:
+        for s in seeds:
             f = SCALE[s]
             pts = {1.0: (20.0, 20.0), 0.0: (20.0, 20.0 - w - JITTER[s]),
                    -1.0: (20.0 - w / 2, 20.0 - 2 * w)}
@@ -198,14 +206,20 @@ def breadth_experiments(widths):
 ])
 def test_breadth_with_friction(widths, expect):
     """Through analysis.assemble: the half-breadth is max(|c - v|)/sqrt(2) = 1.5 w f / sqrt(2)
-    (at ratio -1) per seed."""
+    (at ratio -1) per seed; a maximum over ratios, so the sign-flip test: with six samples
+    of one sign p = 1/64, with three 1/8 (never resolved at 95%)."""
     t = rows(cl.friction_breadth(breadth_experiments(widths)))
     for a, b in ((0.1, 0.5), (0.5, 1.0), (0.1, 1.0)):
         r = row(t, f"breadth_increases_mu{a:g}_{b:g}")
-        d = [1.5 * (widths[b] - widths[a]) * SCALE[s] / math.sqrt(2) for s in SEEDS]
+        d = [1.5 * (widths[b] - widths[a]) * SCALE[s] / math.sqrt(2) for s in SIX]
         assert r["value"] == pytest.approx(np.mean(d), rel=1e-6)
-        assert r["uncertainty"] == pytest.approx(np.std(d, ddof=1) / math.sqrt(3), rel=1e-6)
-        assert r["verdict"] == expect
+        assert r["uncertainty"] == pytest.approx(np.std(d, ddof=1) / math.sqrt(6), rel=1e-6)
+        assert r["verdict"] == expect and math.isnan(r["t"])
+        assert r["test"].startswith(cl.SIGN_FLIP)
+        assert min(r["p"], r["p_opposite"]) == pytest.approx(1 / 64)
+    three = rows(cl.friction_breadth(breadth_experiments(widths, seeds=SEEDS)))
+    assert (three["verdict"] == "not resolved").all()
+    assert three["p"].min() == pytest.approx(1 / 8) or three["p_opposite"].min() == pytest.approx(1 / 8)
 
 
 def normality_set(rotation_deg=0.0, along_estimate=False):
@@ -402,10 +416,13 @@ def experiment(ratio, orientation, seed, *, kv=100.0, mu=0.5, coordination=None,
     return ds
 
 
-@pytest.mark.parametrize("drop_at_shear, expect", [(0.01, "holds"), (0.2, "fails")])
-def test_contact_network_nearly_constant(drop_at_shear, expect):
+@pytest.mark.parametrize("drop_at_shear, seeds, expect", [
+    (0.01, SIX, "holds"), (0.2, SIX, "fails"), (0.01, SEEDS, "not resolved")])
+def test_contact_network_nearly_constant(drop_at_shear, seeds, expect):
+    """The largest change over the ratios per seed: the sign-flip test of the margins to the
+    tolerance (three samples cannot resolve it at 95%)."""
     exps = []
-    for s in SEEDS:
+    for s in seeds:
         for r in (1.0, 0.0, -1.0):
             rel = (drop_at_shear if r == -1.0 else 0.005) * (1 + JITTER[s])
             for o in ("x", "y"):
@@ -413,9 +430,10 @@ def test_contact_network_nearly_constant(drop_at_shear, expect):
                 exps.append(experiment(r, o, s, coordination=np.linspace(z0, z0 * (1 - rel), 5)))
     t = rows(cl.contact_network(cl.interval_table(exps), cl.Tolerances()))
     x = row(t, "contact_network_nearly_constant_mu0.5_kv100")
-    worst = [drop_at_shear * (1 + JITTER[s]) for s in SEEDS]
+    worst = [drop_at_shear * (1 + JITTER[s]) for s in seeds]
     assert x["value"] == pytest.approx(np.mean(worst))
     assert x["tolerance"] == 0.05 and x["verdict"] == expect
+    assert x["test"] == f"{cl.SIGN_FLIP} ({2 ** len(seeds)} permutations), TOST"
 
 
 def divergence_curves(magnitudes, times=(0.01, 0.02, 0.03)):
@@ -429,25 +447,73 @@ def divergence_curves(magnitudes, times=(0.01, 0.02, 0.03)):
                         sorted(magnitudes))
 
 
-@pytest.mark.parametrize("magnitudes, fall, fastest", [
-    ({-1.0: (10, 10, 10), -2.0: (10, 5, 2), -5.0: (10, 1, 0.01)}, "holds", "holds"),
-    ({-1.0: (10, 10, 10), -2.0: (10, 12, 15), -5.0: (10, 14, 20)}, "fails", "fails"),
+@pytest.mark.parametrize("magnitudes, fall", [
+    ({-1.0: (10, 10, 10), -2.0: (10, 5, 2), -5.0: (10, 1, 0.01)}, "holds"),
+    ({-1.0: (10, 10, 10), -2.0: (10, 12, 15), -5.0: (10, 14, 20)}, "fails"),
 ])
-def test_divergent_stresses_fall_fastest_near_uniaxial_divergence(magnitudes, fall, fastest):
+def test_divergent_stresses_fall(magnitudes, fall):
     t = rows(cl.divergent_stress_fall(divergence_curves(magnitudes)))
-    assert set(t["claim"]) == {"divergent_stresses_fall_ratio-2", "divergent_stresses_fall_ratio-5",
-                               "stress_fall_fastest_at_ratio-5_vs_ratio-2"}
+    assert set(t["claim"]) == {"divergent_stresses_fall_ratio-2", "divergent_stresses_fall_ratio-5"}
     for r in (-2.0, -5.0):
         x = row(t, f"divergent_stresses_fall_ratio{r:g}")
         m0, m1 = magnitudes[r][0], magnitudes[r][2]
         rel = [m1 * (1 + 0.2 * JITTER[s]) / m0 - 1 for s in SEEDS]
         assert x["value"] == pytest.approx(np.mean(rel))
         assert x["verdict"] == fall
-    x = row(t, "stress_fall_fastest_at_ratio-5_vs_ratio-2")
-    rate = {r: np.array([math.log(magnitudes[r][0] / (magnitudes[r][2] * (1 + 0.2 * JITTER[s])))
-                         for s in SEEDS]) / 0.02 for r in (-2.0, -5.0)}
-    assert x["value"] == pytest.approx(np.mean(rate[-5.0] - rate[-2.0]))
-    assert x["verdict"] == fastest and x["unit"] == "s-1"
+
+
+def falling_runs(rates, residue=None, seeds=SEEDS):
+    """Net-divergent runs (15 intervals of 0.002 s) whose |sigma| = 10 exp(-rate t), the
+    rate of the most divergent ratio times 1 + the seed's jitter; ``residue``: |sigma| at
+    every interval below 1e-3 of the first (numerical residue)."""
+    exps = []
+    most = min(rates)
+    for s in seeds:
+        for r, rate in rates.items():
+            k = rate * (1 + JITTER[s]) if r == most else rate
+
+            def drift(t, k=k):
+                m0 = 10 * math.exp(-k * 0.002)
+                m = 10 * math.exp(-k * t)
+                m = residue if residue is not None and m < 1e-3 * m0 else m
+                return 2 * m / math.sqrt(5) * PSTAR, m / math.sqrt(5) * PSTAR
+
+            for o in ("x", "y"):
+                exps.append(make_experiment(0, 0, ratio=r, orientation=o, seed=s, kv=2000.0,
+                                            n_intervals=15, interval=0.002, drift=drift))
+    return cl.interval_table(exps)
+
+
+@pytest.mark.parametrize("rates, fastest", [
+    ({-2.0: 20.0, -5.0: 300.0}, "holds"),
+    ({-2.0: 200.0, -5.0: 20.0}, "fails"),
+])
+def test_stress_fall_fastest_over_the_part_above_the_floor(rates, fastest):
+    """The rate over the intervals above the floor is the exponential's own; the residue
+    below the floor (1e-9, where 10 exp(-300 t) has fallen below 1e-3 of its first interval
+    from t = 0.026 s) does not enter it."""
+    iv = falling_runs(rates, residue=1e-9)
+    x = row(rows(cl.stress_fall_fastest(iv, 1e-3)), "stress_fall_fastest_at_ratio-5_vs_ratio-2")
+    expected = [rates[-5.0] * (1 + JITTER[s]) - rates[-2.0] for s in SEEDS]
+    assert x["value"] == pytest.approx(np.mean(expected), rel=1e-6)
+    assert x["verdict"] == fastest and x["unit"] == "s-1" and x["test"].startswith("paired t")
+    per_run = cl.fall_rates(iv, 1e-3)
+    fast = per_run[(per_run["ratio"] == -5.0) & (per_run["seed"] == 2)]
+    if rates[-5.0] == 300.0:
+        # above the floor to t = 0.024 s: 12 intervals; the rate over the whole run with the
+        # residue would be ln(10 exp(-0.6 * 1.03) / 1e-9) / 0.028 = 800 1/s
+        assert fast["below"].all() and (fast["intervals"] == 12).all()
+        assert "runs reaching the floor: 6 at ratio -5, 0 at ratio -2" in x["detail"]
+    assert fast["rate"].values == pytest.approx(rates[-5.0] * (1 + JITTER[2]))
+
+
+def test_stress_fall_fastest_needs_two_ratios_and_a_rate():
+    iv = falling_runs({-5.0: 300.0})
+    assert row(rows(cl.stress_fall_fastest(iv, 1e-3)),
+               "stress_fall_fastest_near_uniaxial_divergence")["verdict"] == "not resolved"
+    # a floor above the second interval's |sigma|: no part above it, no rate
+    rates = cl.fall_rates(falling_runs({-2.0: 20.0, -5.0: 300.0}), 0.9)
+    assert rates.loc[rates["ratio"] == -5.0, "rate"].isna().all()
 
 
 def divergence_experiments(with_diagnostics=True, void_share=0.8, unloaded_rise=0.5):
@@ -705,10 +771,16 @@ def test_claims_table_has_every_claim(tmp_path):
                                     "verdict")
     assert sorted(t["number"].unique()) == list(range(1, 15))
     assert t["claim"].is_unique and set(t["verdict"]) <= set(cl.VERDICTS)
-    # every verdict is the rule applied to the row's own numbers
+    # every verdict is the rule applied to the row's own p values; a t test's from its t
     for _, x in t.iterrows():
-        assert x["verdict"] == cl.verdict(x["value"], x["uncertainty"], x["direction"],
-                                          x["reference"], x["tolerance"]), x["claim"]
+        assert x["verdict"] == cl.decide(x["p"], x["p_opposite"], x["confidence"]), x["claim"]
+        if x["test"].split(" (")[0] in cl.T_TESTS:
+            df = float(x["test"].split("(")[1].split(" df")[0])
+            assert x["verdict"] == cl.verdict(x["value"], x["uncertainty"], x["direction"],
+                                              x["reference"], x["tolerance"], df=df), x["claim"]
+    assert (t["confidence"] == 0.95).all()
+    assert (cl.claims_table(all_sets(), sweeps=sweeps, divergence=div,
+                            settings=cl.Settings(confidence=0.5))["confidence"] == 0.5).all()
 
 
 def test_claims_table_with_one_seed_and_missing_sets():

@@ -48,6 +48,67 @@ rule claims:
         "../scripts/claims.py"
 
 
+rule table1_vs_paper:
+    input:
+        friction="results/yield_curves/friction.nc",
+    output:
+        report("results/tables/table1_vs_paper.csv", caption="../report/table1_vs_paper.rst",
+               category="Tables"),
+    params:
+        code=CLAIMS_CODE,
+    log:
+        "logs/tables/table1_vs_paper.log",
+    benchmark:
+        "benchmarks/tables/table1_vs_paper.tsv"
+    script:
+        "../scripts/table1_vs_paper.py"
+
+
+# `snakemake -j2 strong`: the claims at strong.seeds (the friction, damping and divergence
+# sets), their yield curves in results/samples_<n>/, the samples and runs those of the
+# programme (the shared seeds' files are the same files).
+rule strong:
+    input:
+        strong_products(),
+
+
+rule aggregate_strong:
+    input:
+        strong_set_inputs,
+    output:
+        f"{STRONG_DIR}/yield_curves/{{set}}.nc",
+    params:
+        curve_key=aggregate_curve_key,
+        times=aggregate_times,
+        flags=flag_policy(),
+        code=ANALYSIS_CODE,
+    log:
+        f"logs/{STRONG_DIR}/aggregation/{{set}}.log",
+    benchmark:
+        f"benchmarks/{STRONG_DIR}/aggregation/{{set}}.tsv"
+    script:
+        "../scripts/aggregate.py"
+
+
+rule claims_strong:
+    input:
+        unpack(strong_claims_inputs),
+    output:
+        claims=strong_products()[0],
+        kv2000_drift=f"{STRONG_DIR}/tables/kv2000_drift.csv",
+    params:
+        tolerances=claims_tolerances(),
+        drift=drift_runs(),
+        flags=flag_policy(),
+        code=CLAIMS_CODE,
+    log:
+        f"logs/{STRONG_DIR}/claims.log",
+    benchmark:
+        f"benchmarks/{STRONG_DIR}/claims.tsv"
+    script:
+        "../scripts/claims.py"
+
+
 rule experiment_flags:
     input:
         all_experiments(),

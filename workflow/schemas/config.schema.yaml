@@ -15,8 +15,8 @@ definitions:
       relaxation: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 2}
       fail_factor: {type: number, minimum: 1}   # .inf: never fail
       tangential: {enum: [lagged, implicit]}   # optional: lagged unless given
-required: [constants, preparation, threads, samples, experiments, sets, figure1, calibration, sensitivity,
-           claims, convergence]
+required: [constants, preparation, threads, samples, strong, experiments, sets, figure1, calibration,
+           sensitivity, claims, convergence]
 properties:
   constants:
     type: object
@@ -65,6 +65,17 @@ properties:
     required: [seeds]
     properties:
       seeds: {type: array, minItems: 1, items: {type: integer, minimum: 0}, uniqueItems: true}
+  strong:                     # `snakemake -j2 strong`: these sets' claims at these samples
+    type: object
+    additionalProperties: false
+    required: [seeds, sets]
+    properties:
+      seeds: {type: array, minItems: 2, items: {type: integer, minimum: 0}, uniqueItems: true}
+      sets:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {enum: [friction, damping, divergence, size_check]}
   experiments:
     type: object
     additionalProperties: false
@@ -192,13 +203,15 @@ properties:
   claims:
     type: object
     additionalProperties: false
-    required: [major_stress, coordination, origin, size, aspect_ratio]
+    required: [major_stress, coordination, origin, size, aspect_ratio, confidence, stress_floor]
     properties:
       major_stress: {$ref: "#/definitions/positive"}
       coordination: {$ref: "#/definitions/positive"}
       origin: {$ref: "#/definitions/positive"}
       size: {$ref: "#/definitions/positive"}
       aspect_ratio: {$ref: "#/definitions/positive"}
+      confidence: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      stress_floor: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
   convergence:
     type: object
     additionalProperties: false

@@ -6,8 +6,10 @@ from floedem.data import io
 from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
+    # the strong target has no size-check set: its claims say not resolved
     curves = {s: analysis.load_yield_curve(snakemake.input[s])
-              for s in ("friction", "damping", "divergence", "size_check")}
+              for s in ("friction", "damping", "divergence", "size_check")
+              if s in snakemake.input.keys()}
     runs = {k: [io.open_dataset(p) for p in snakemake.input[k]] for k in ("sweeps", "divergence_runs")}
     policy = snakemake.params.flags
     flags.check(flags.flagged_runs(runs["sweeps"] + runs["divergence_runs"]), policy["allow"],
@@ -16,9 +18,9 @@ with job_log(snakemake.log[0]) as log:
     divergence = claims.interval_table(runs["divergence_runs"])
     log(f"{len(snakemake.input.sweeps)} sweep and {len(snakemake.input.divergence_runs)} "
         "divergence experiments")
-    tolerances = claims.Tolerances.from_config(snakemake.params.tolerances)
+    settings = claims.Settings.from_config(snakemake.params.tolerances)
     claims.write_claims(curves, snakemake.output.claims, sweeps=sweeps, divergence=divergence,
-                        tolerances=tolerances)
+                        settings=settings)
     drift = snakemake.params.drift
     claims.write_kv_drift(sweeps, snakemake.output.kv2000_drift, kv=drift["kv"], mu=drift["mu"])
     for name in ("claims", "kv2000_drift"):

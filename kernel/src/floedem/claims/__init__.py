@@ -3,10 +3,12 @@
 
 One row per claim, or per pair of friction values, per kv pair, per strain-rate ratio or per
 curve where the claim is made of several comparisons. A row gives what the paper says, the
-quantity measured, its value and one standard error, and the verdict of :func:`verdict`:
-``holds`` when the effect lies beyond two standard errors in the claimed direction,
-``fails`` when beyond two in the opposite one, ``not resolved`` otherwise (and whenever the
-uncertainty is unknown, e.g. with a single sample).
+quantity measured, its value and one standard error, the test (:mod:`.significance`: a t
+test with n_samples - 1 degrees of freedom, Welch's t, the two one-sided tests of a
+tolerance, a permutation test over samples), its one-sided p value and the verdict at the
+configured confidence (95% by default): ``holds`` when p < 1 - confidence in the claimed
+direction, ``fails`` when the same holds in the opposite one, ``not resolved`` otherwise (and
+whenever the uncertainty is unknown, e.g. with a single sample).
 
 Uncertainties come from the spread over samples (seeds). The two orientations of a sample
 are not independent, so they are averaged first (:func:`per_seed`). Every mu of a seed
@@ -23,38 +25,47 @@ the kv = 2000 drift table read the per-interval series of the experiment files
 
 One concept per module:
 
-- :mod:`.verdicts`: the verdict rule, the tolerances, a row of the table;
+- :mod:`.significance`: the tests and the verdict at a confidence;
+- :mod:`.verdicts`: the effect, the settings (tolerances, confidence, stress floor), a row of
+  the table;
 - :mod:`.geometry`: a set's per-seed values and the geometry of its curves;
 - :mod:`.series`: the experiments' per-interval series;
 - :mod:`.friction` (claims 1-4, 14), :mod:`.viscosity` (5-9), :mod:`.divergence` (10-12),
   :mod:`.size` (13): the claims, by what they test;
-- :mod:`.table`: the claims table; :mod:`.drift`: the kv = 2000 drift table.
+- :mod:`.table`: the claims table; :mod:`.drift`: the kv = 2000 drift table;
+  :mod:`.paper_table`: the paper's Table 1 beside floedem's.
 """
 
-from .verdicts import (DIRECTIONS, JACKKNIFE, PAIRED, SEEDS, VERDICTS, Row, Tolerances, effect,
-                       verdict)
+from .significance import (LABEL_PERMUTATION, SIGN_FLIP, T_TESTS, TESTS, Test, decide,
+                           label_permutation, sign_flip, t_p, welch_df)
+from .verdicts import (DIRECTIONS, JACKKNIFE, PAIRED, SEEDS, VERDICTS, Row, Settings, Tolerances,
+                       effect, verdict)
 from .geometry import between_index, curve_change, half_breadth, per_seed, position_angle, positions
 from .series import DIAGNOSTICS, RUN_KEYS, interval_table
 from .friction import PURE_SHEAR, friction_breadth, friction_parts, normality, shape
 from .viscosity import (UNIAXIAL, failing_fraction_with_K, kv_moves_toward_convergence,
                         largest_shift_at_uniaxial, near_infinite_viscosity, uniaxial_stresses)
-from .divergence import (STRESS_FLOOR, contact_network, divergence_mechanism, divergent_curve_ends,
-                         divergent_stress_fall)
+from .divergence import (contact_network, divergence_mechanism, divergent_curve_ends,
+                         divergent_stress_fall, fall_rates, stress_fall_fastest)
 from .size import doubled_cell
 from .table import CLAIMS_COLUMNS, claims_table, write_claims
+from .paper_table import TABLE1_VS_PAPER_COLUMNS, table1_vs_paper, write_table1_vs_paper
 from .drift import DRIFT_COLUMNS, kv_drift, write_kv_drift
 
 __all__ = [
-    "DIRECTIONS", "JACKKNIFE", "PAIRED", "SEEDS", "VERDICTS", "Row", "Tolerances", "effect",
-    "verdict",
+    "LABEL_PERMUTATION", "SIGN_FLIP", "T_TESTS", "TESTS", "Test", "decide", "label_permutation",
+    "sign_flip", "t_p", "welch_df",
+    "DIRECTIONS", "JACKKNIFE", "PAIRED", "SEEDS", "VERDICTS", "Row", "Settings", "Tolerances",
+    "effect", "verdict",
     "between_index", "curve_change", "half_breadth", "per_seed", "position_angle", "positions",
     "DIAGNOSTICS", "RUN_KEYS", "interval_table",
     "PURE_SHEAR", "friction_breadth", "friction_parts", "normality", "shape",
     "UNIAXIAL", "failing_fraction_with_K", "kv_moves_toward_convergence",
     "largest_shift_at_uniaxial", "near_infinite_viscosity", "uniaxial_stresses",
-    "STRESS_FLOOR", "contact_network", "divergence_mechanism", "divergent_curve_ends",
-    "divergent_stress_fall",
+    "contact_network", "divergence_mechanism", "divergent_curve_ends", "divergent_stress_fall",
+    "fall_rates", "stress_fall_fastest",
     "doubled_cell",
     "CLAIMS_COLUMNS", "claims_table", "write_claims",
+    "TABLE1_VS_PAPER_COLUMNS", "table1_vs_paper", "write_table1_vs_paper",
     "DRIFT_COLUMNS", "kv_drift", "write_kv_drift",
 ]

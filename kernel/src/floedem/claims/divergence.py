@@ -5,6 +5,7 @@ fall, and where the divergent curves end."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Optional
 
 import numpy as np
@@ -14,18 +15,17 @@ import xarray as xr
 from .. import analysis
 from ..analysis import mean_se
 from .geometry import _at, _curves_by_value, _flagged, per_seed
-from .series import DIAGNOSTICS, _first_last, _runs_flagged, _seed_stat
+from .series import DIAGNOSTICS, RUN_KEYS, _first_last, _runs_flagged, _seed_stat
+from .significance import sign_flip
 from .verdicts import Tolerances, _against, _fmt, _missing, _stat_row
-
-# |sigma| below this (P*/m^2) counts as zero in the fall rate of the divergent stresses
-STRESS_FLOOR = 1e-9
 
 
 def contact_network(iv: pd.DataFrame, tol: Tolerances) -> list:
     """Claim 10, per (mu, kv) of the sweeps (ratios from isotropic convergence to pure shear,
     normal-size cell): per seed, the largest over the ratios of |relative change of the
     coordination from the first to the last interval| (orientations averaged), within
-    ``tol.coordination``."""
+    ``tol.coordination``; a maximum over the ratios, so the sign-flip test of the per-seed
+    margins to the tolerance."""
     says = ("strain rates between isotropic convergence and pure shear leave the contact "
             "network nearly constant")
     quantity = ("per seed, the largest over ratios of |relative change of the coordination, "
@@ -48,7 +48,8 @@ def contact_network(iv: pd.DataFrame, tol: Tolerances) -> list:
         rows.append(_stat_row(f"contact_network_nearly_constant_mu{_fmt(mu)}_kv{_fmt(kv)}", 10,
                               says, quantity, mean_se(worst.values), direction="within",
                               tolerance=tol.coordination, detail=detail,
-                              flagged=_runs_flagged(sub[(sub["mu"] == mu) & (sub["kv"] == kv)])))
+                              flagged=_runs_flagged(sub[(sub["mu"] == mu) & (sub["kv"] == kv)]),
+                              test=sign_flip(tol.coordination - worst.values)))
     return rows
 
 
@@ -119,48 +120,82 @@ def divergence_mechanism(iv: pd.DataFrame) -> list:
 
 
 def divergent_stress_fall(dv: Optional[xr.Dataset]) -> list:
-    """Claim 11, the stresses: at each net-divergent ratio of the divergence set's curves
-    (one per time), the per-seed relative change of |sigma| = hypot(sigma_c, sigma_v) from
-    the first to the last time (claimed negative), and the per-seed fall rate
-    ln(|sigma|_first / |sigma|_last) / (t_last - t_first) at the most divergent ratio (the
-    nearest to uniaxial divergence) minus at each other divergent ratio (claimed positive)."""
-    says_fall = "with net divergence the stresses fall toward zero"
-    says_fast = "the stresses fall fastest near uniaxial divergence"
-    q_fall = "per-seed relative change of |sigma| = hypot(sigma_c, sigma_v), first to last time"
-    q_fast = ("per-seed fall rate ln(|sigma|_first/|sigma|_last)/(t_last - t_first) at the most "
-              "divergent ratio minus at another divergent ratio")
+    """Claim 11, the stresses fall: at each net-divergent ratio of the divergence set's
+    curves (one per time), the per-seed relative change of |sigma| = hypot(sigma_c, sigma_v)
+    from the first to the last time (claimed negative)."""
+    says = "with net divergence the stresses fall toward zero"
+    quantity = "per-seed relative change of |sigma| = hypot(sigma_c, sigma_v), first to last time"
     times = _curves_by_value(dv)
     if len(times) < 2:
-        return [_missing("divergent_stresses_fall", 11, says_fall, q_fall,
-                         "fewer than two times", direction="decrease"),
-                _missing("stress_fall_fastest_near_uniaxial_divergence", 11, says_fast, q_fast,
-                         "fewer than two times", unit="s-1")]
+        return [_missing("divergent_stresses_fall", 11, says, quantity, "fewer than two times",
+                         direction="decrease")]
     t0, t1 = min(times), max(times)
     e_c = float(np.nanmean(dv["e_c"].values))
     ratios = [float(r) for r in dv["ratio"].values if e_c * (1 + r) < 0]
+    if not ratios:
+        return [_missing("divergent_stresses_fall", 11, says, quantity,
+                         "no net-divergent ratio", direction="decrease")]
 
     def magnitude(t):
         c, v = per_seed(dv, times[t], "sigma_c"), per_seed(dv, times[t], "sigma_v")
         return np.hypot(c, v)
 
-    if not ratios:
-        return [_missing("divergent_stresses_fall", 11, says_fall, q_fall,
-                         "no net-divergent ratio", direction="decrease")]
     m0, m1 = magnitude(t0), magnitude(t1)
-    rate = np.log(np.maximum(m0, STRESS_FLOOR) / np.maximum(m1, STRESS_FLOOR)) / (t1 - t0)
     rows = []
     for r in sorted(ratios, reverse=True):
         a, b = _at(m0, r), _at(m1, r)
-        rows.append(_stat_row(f"divergent_stresses_fall_ratio{_fmt(r)}", 11, says_fall, q_fall,
+        rows.append(_stat_row(f"divergent_stresses_fall_ratio{_fmt(r)}", 11, says, quantity,
                               mean_se((b / a - 1).dropna().values), direction="decrease",
                               detail=f"mean |sigma| t = {_fmt(t0)} s: {a.mean():.4g}, "
                                      f"t = {_fmt(t1)} s: {b.mean():.4g} (P*/m^2)",
                               flagged=_flagged(dv, (times[t0], times[t1]), (r,))))
+    return rows
+
+
+def fall_rates(iv: pd.DataFrame, floor: float) -> pd.DataFrame:
+    """Per net-divergent run of the interval table ``iv``: the fall rate of
+    |sigma| = hypot(sigma_c, sigma_v) over the part of the run above the floor,
+    ln(|sigma|_first / |sigma|_k) / (t_k - t_first), k the last interval before |sigma|
+    first falls below ``floor`` times the first interval's |sigma| (NaN where the second
+    interval already is below it); ``intervals`` the number of intervals above the floor
+    and ``below``: the run reaches the floor. One row per run (the run keys)."""
+    keys = list(RUN_KEYS)
+    sub = iv[(iv["e_c"] + iv["e_v"]) < 0].sort_values([*keys, "interval"])
+    rows = []
+    for key, g in sub.groupby(keys):
+        m = np.hypot(g["sigma_c"].values, g["sigma_v"].values)
+        t = g["time"].values
+        above = m >= floor * m[0]
+        k = int(np.argmin(above)) - 1 if not above.all() else len(m) - 1
+        rate = math.log(m[0] / m[k]) / (t[k] - t[0]) if k > 0 else math.nan
+        rows.append(dict(zip(keys, key), rate=rate, intervals=k + 1, below=not above.all()))
+    return pd.DataFrame(rows, columns=[*keys, "rate", "intervals", "below"])
+
+
+def stress_fall_fastest(iv: pd.DataFrame, floor: float) -> list:
+    """Claim 11, where the stresses fall fastest: the per-seed fall rate over the part of
+    each run above the floor (:func:`fall_rates`; orientations averaged) at the most
+    divergent ratio (the nearest to uniaxial divergence) minus at each other net-divergent
+    ratio of the divergence runs, claimed positive (paired seeds)."""
+    says = "the stresses fall fastest near uniaxial divergence"
+    quantity = (f"per-seed fall rate ln(|sigma|_first/|sigma|_last)/(t_last - t_first) over the "
+                f"intervals above {floor:g} of the first interval's |sigma|, at the most "
+                "divergent ratio minus at another divergent ratio")
+    rates = fall_rates(iv, floor) if len(iv) else pd.DataFrame(columns=["ratio"])
+    ratios = sorted(rates["ratio"].unique(), reverse=True)
+    if len(ratios) < 2:
+        return [_missing("stress_fall_fastest_near_uniaxial_divergence", 11, says, quantity,
+                         "fewer than two net-divergent ratios in the divergence runs",
+                         unit="s-1")]
+    per = rates.groupby(["ratio", "seed"])["rate"].mean().unstack("seed")
+    reach = rates.groupby("ratio")["below"].sum()
     most = min(ratios)
-    others = [r for r in sorted(ratios, reverse=True) if r != most]
-    return rows + _against(rate, most, others, f"stress_fall_fastest_at_ratio{_fmt(most)}", 11,
-                           says_fast, q_fast, "rate", unit="s-1",
-                           flagged=lambda r: _flagged(dv, (times[t0], times[t1]), (most, r)))
+    rows = _against(per, most, ratios[:-1], f"stress_fall_fastest_at_ratio{_fmt(most)}", 11,
+                    says, quantity, "rate", unit="s-1",
+                    flagged=lambda r: _runs_flagged(iv[np.isin(iv["ratio"], (most, r))]))
+    note = (f"; runs reaching the floor: {int(reach[most])} at ratio {_fmt(most)}")
+    return [replace(r, detail=r.detail + note + f", {int(reach[o])} at ratio {_fmt(o)}")
+            for r, o in zip(rows, ratios[:-1])]
 
 
 def divergent_curve_ends(dv: Optional[xr.Dataset], tol: Tolerances) -> list:

@@ -15,6 +15,7 @@ from .. import analysis
 from ..analysis import jackknife, mean_se, paired
 from .geometry import (_at, _curves_by_value, _flagged, _mean_curve, _seeds, between_index,
                        half_breadth, per_seed)
+from .significance import sign_flip
 from .verdicts import JACKKNIFE, PAIRED, Tolerances, _fmt, _missing, _stat_row
 
 PURE_SHEAR = -1.0
@@ -50,7 +51,8 @@ def friction_parts(fr: Optional[xr.Dataset]) -> list:
 
 def friction_breadth(fr: Optional[xr.Dataset]) -> list:
     """Claim 3: the breadth of the yield curve perpendicular to sigma1 = sigma2 increases
-    with friction, per pair of mu values (paired seeds)."""
+    with friction, per pair of mu values (paired seeds; the half-breadth is a maximum over
+    the ratios, so the sign-flip test of the per-seed changes)."""
     says = "the yield curve broadens (perpendicular to sigma1 = sigma2) with friction"
     quantity = ("per-seed change of the half-breadth, max over ratios of "
                 "|sigma_c - sigma_v|/sqrt(2), between two mu values")
@@ -60,11 +62,13 @@ def friction_breadth(fr: Optional[xr.Dataset]) -> list:
                          unit="P*/m^2", uncertainty_from=PAIRED)]
     breadth = {m: half_breadth(per_seed(fr, c, "sigma_c"), per_seed(fr, c, "sigma_v"))
                for m, c in curves.items()}
+    # a maximum over the ratios per seed: the sign-flip test, not a t test
     return [_stat_row(f"breadth_increases_mu{_fmt(a)}_{_fmt(b)}", 3, says, quantity,
                       paired(breadth[a], breadth[b]), unit="P*/m^2", uncertainty_from=PAIRED,
                       detail=f"mean mu = {_fmt(a)}: {breadth[a].mean():.4g}, "
                              f"mu = {_fmt(b)}: {breadth[b].mean():.4g}",
-                      flagged=_flagged(fr, (curves[a], curves[b])))
+                      flagged=_flagged(fr, (curves[a], curves[b])),
+                      test=sign_flip((breadth[b] - breadth[a]).dropna().values))
             for a, b in itertools.combinations(curves, 2)]
 
 

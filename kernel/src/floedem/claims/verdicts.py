@@ -1,12 +1,13 @@
 """The verdict of a claim and the rows of the claims table: :func:`effect` and
-:func:`verdict` (docs/claims.md, "The verdict"), the tolerances of the "nearly constant"
-and "close to" claims (:class:`Tolerances`), one row (:class:`Row`) and the helpers that
-build rows."""
+:func:`verdict` (docs/claims.md, "The verdict"), the settings of the claims (the tolerances
+of the "nearly constant" and "close to" claims, :class:`Tolerances`; the confidence and the
+stress floor, :class:`Settings`), one row (:class:`Row`, its test from
+:mod:`.significance`) and the helpers that build rows."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import Callable, Iterable, Mapping, Optional
 
 import pandas as pd
@@ -14,6 +15,8 @@ import pandas as pd
 from ..analysis import paired
 from ..core.numbers import is_finite
 from .geometry import _at
+from .significance import (DEFAULT_CONFIDENCE, JACKKNIFE_T, ONE_SAMPLE_T, PAIRED_T, Test, decide,
+                           t_p, t_statistic)
 
 DIRECTIONS = ("increase", "decrease", "within")
 VERDICTS = ("holds", "fails", "not resolved")
@@ -39,19 +42,21 @@ def effect(value: float, direction: str, reference: float = 0.0,
 
 
 def verdict(value: float, uncertainty: float, direction: str, reference: float = 0.0,
-            tolerance: float = math.nan) -> str:
-    """``holds`` if the effect (:func:`effect`) exceeds two standard errors, ``fails`` if it
-    is below minus two, else ``not resolved`` (also for a NaN value or uncertainty)."""
-    e = effect(value, direction, reference, tolerance)
-    if not (math.isfinite(e) and math.isfinite(uncertainty)):
-        return "not resolved"
-    if uncertainty < 0:
-        raise ValueError(f"an uncertainty must be >= 0, got {uncertainty}")
-    if e > 2 * uncertainty:
-        return "holds"
-    if e < -2 * uncertainty:
-        return "fails"
-    return "not resolved"
+            tolerance: float = math.nan, df: float = math.inf,
+            confidence: float = DEFAULT_CONFIDENCE) -> str:
+    """The verdict of a t test of the effect (:func:`effect`) with standard error
+    ``uncertainty`` and ``df`` degrees of freedom (infinite: a normal effect), one-sided
+    (a ``within`` claim: the two one-sided tests), at ``confidence``
+    (:func:`.significance.decide`); ``not resolved`` for a NaN value or uncertainty."""
+    t = t_statistic(effect(value, direction, reference, tolerance), uncertainty)
+    p, p_opposite = (math.nan, math.nan) if math.isnan(t) else (
+        t_p(t, df) if math.isfinite(df) else
+        (float(_normal_sf(t)), float(_normal_sf(-t))))
+    return decide(p, p_opposite, confidence)
+
+
+def _normal_sf(t: float) -> float:
+    return 0.5 * math.erfc(t / math.sqrt(2.0))
 
 
 @dataclass(frozen=True)
@@ -80,6 +85,34 @@ class Tolerances:
 
 
 @dataclass(frozen=True)
+class Settings:
+    """Everything the claims take from the config (section ``claims``): the tolerances, the
+    confidence of every verdict, and claim 11's stress floor (the fall rate is measured over
+    the part of a run where |sigma| stays above this share of its first interval's)."""
+
+    tolerances: Tolerances = Tolerances()
+    confidence: float = DEFAULT_CONFIDENCE
+    stress_floor: float = 1e-3
+
+    def __post_init__(self):
+        if not (is_finite(self.confidence) and 0 < self.confidence < 1):
+            raise ValueError(f"claims.confidence must lie between 0 and 1, got {self.confidence!r}")
+        if not (is_finite(self.stress_floor) and 0 < self.stress_floor < 1):
+            raise ValueError(f"claims.stress_floor must lie between 0 and 1, got "
+                             f"{self.stress_floor!r}")
+
+    @classmethod
+    def from_config(cls, section: Optional[Mapping]) -> "Settings":
+        section = dict(section or {})
+        own = {k: float(section.pop(k)) for k in ("confidence", "stress_floor") if k in section}
+        return cls(tolerances=Tolerances.from_config(section), **own)
+
+
+# the t test a row takes from where its uncertainty comes from (other rows name their test)
+_T_TEST_OF = {PAIRED: PAIRED_T, SEEDS: ONE_SAMPLE_T, JACKKNIFE: JACKKNIFE_T}
+
+
+@dataclass(frozen=True)
 class Row:
     """One row of the claims table; the verdict and the effect are computed, never given."""
 
@@ -97,18 +130,48 @@ class Row:
     uncertainty_from: str = SEEDS
     detail: str = ""
     flagged: bool = False       # a flagged run contributes (floedem.runs.flags)
+    test: Optional[Test] = None  # None: the t test of uncertainty_from, n - 1 df
+    confidence: float = DEFAULT_CONFIDENCE
 
     @property
     def effect(self) -> float:
         return effect(self.value, self.direction, self.reference, self.tolerance)
 
     @property
+    def test_used(self) -> Test:
+        """The row's test: the one given, else the t test of its ``uncertainty_from``
+        (paired seeds: paired t, seeds: one-sample t, jackknife: jackknife t) with n - 1
+        degrees of freedom."""
+        if self.test is not None:
+            return self.test
+        if self.uncertainty_from not in _T_TEST_OF:
+            raise ValueError(f"claim {self.claim}: no test for uncertainty from "
+                             f"{self.uncertainty_from!r}; name one")
+        return Test(_T_TEST_OF[self.uncertainty_from], df=float(self.n - 1))
+
+    @property
+    def t(self) -> float:
+        """effect / uncertainty for a t test, NaN for the others."""
+        return t_statistic(self.effect, self.uncertainty) if self.test_used.uses_t else math.nan
+
+    def p_values(self) -> tuple:
+        """(p, p_opposite), one-sided, in and against the claimed direction."""
+        test = self.test_used
+        return t_p(self.t, test.df) if test.uses_t else (test.p, test.p_opposite)
+
+    @property
     def verdict(self) -> str:
-        return verdict(self.value, self.uncertainty, self.direction, self.reference,
-                       self.tolerance)
+        return decide(*self.p_values(), self.confidence)
 
     def as_dict(self) -> dict:
-        return {**asdict(self), "effect": self.effect, "verdict": self.verdict}
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "test"}
+        p, p_opposite = self.p_values()
+        return {**out, "effect": self.effect, "verdict": self.verdict,
+                "test": self.test_used.label(self.direction), "t": self.t, "p": p,
+                "p_opposite": p_opposite}
+
+    def at_confidence(self, confidence: float) -> "Row":
+        return replace(self, confidence=float(confidence))
 
 
 def _stat_row(claim, number, paper_says, quantity, stat, **kw) -> Row:

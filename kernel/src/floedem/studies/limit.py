@@ -28,7 +28,8 @@ import xarray as xr
 from ..core import EXPLICIT, IMPLICIT, SolverSettings
 from ..data import io
 from ..analysis import experiment_principal, mean_se, paired, richardson, yield_point
-from ..claims import SEEDS, Row
+from ..claims import SEEDS, Row, Test
+from ..claims.significance import ONE_SAMPLE_T
 from ..runs.checks import ChatterWarning, SlipWarning
 from ..runs.experiment import Experiment, run_experiment
 from ..runs.step_check import StepCheckWarning
@@ -488,6 +489,7 @@ def claim_row(table: pd.DataFrame, kv: float = 2000.0, tolerance: float = 0.05):
     v = limit_verdict(table, kv)
     at = table[(table["scheme"] == IMPLICIT) & np.isclose(table["kv"].astype(float), kv)]
     flagged = bool(at["flagged"].astype(bool).any()) if "flagged" in at else False
+    seeds = int(at["n_runs"].min()) if "n_runs" in at and len(at) else 0
     return Row(f"kv{kv:g}_at_infinite_viscosity_limit", 8,
                "the yield curve for kv = 2000 is approaching the limit for infinite viscosity",
                f"rms distance of the kv = {kv:g} points from the extrapolated kv -> infinity "
@@ -496,7 +498,7 @@ def claim_row(table: pd.DataFrame, kv: float = 2000.0, tolerance: float = 0.05):
                tolerance=tolerance, n=v.n_ratios, uncertainty_from=SEEDS,
                detail=(f"distance {v.distance:.3g} P*/m^2 = {v.z:.2g} standard errors of the "
                        f"seeds ({v.standard_error:.3g} P*/m^2): {v.verdict}"),
-               flagged=flagged)
+               flagged=flagged, test=Test(ONE_SAMPLE_T, df=float(seeds - 1)))
 
 
 # --------------------------------------------------------------------------------------

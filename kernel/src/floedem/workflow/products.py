@@ -13,7 +13,7 @@ from ..studies.calibration import variant_name
 SETS = ("friction", "damping", "divergence", "size_check")
 PROGRAMME_FIGURES = made_by("fig1", "yield_curve_figure")
 TABLES = ("table1", "yield_fits", "size_check", "point_vs_last", "divergence_intercepts")
-CLAIMS_TABLES = ("claims", "kv2000_drift")
+CLAIMS_TABLES = ("claims", "kv2000_drift", "table1_vs_paper")
 # the yield-curve figures and the sets each reads
 FIGURE_SETS = {name: FIGURES[name].sets for name in made_by("yield_curve_figure")}
 # the coordinate along which a set's curves differ
@@ -83,6 +83,41 @@ def claims_inputs(config: dict, wildcards) -> dict:
                                  for f in run_files(config, "divergence", d["mu"], d["kv"],
                                                     n_disks(config), seed)]
     return inputs
+
+
+def strong_config(config: dict) -> dict:
+    """The config of ``snakemake -j2 strong``: the programme at the samples ``strong.seeds``
+    (the seeds it shares with ``samples.seeds`` are the same files)."""
+    return {**config, "samples": {**config["samples"], "seeds": list(config["strong"]["seeds"])}}
+
+
+def strong_dir(config: dict) -> str:
+    """Where the strong target's own products lie: ``results/samples_<n>``."""
+    return f"results/samples_{len(config['strong']['seeds'])}"
+
+
+def strong_products(config: dict) -> list:
+    """What ``snakemake -j2 strong`` makes: the claims at ``strong.seeds``,
+    ``results/tables/claims_<n>_samples.csv``."""
+    return [f"results/tables/claims_{len(config['strong']['seeds'])}_samples.csv"]
+
+
+def strong_curves(config: dict) -> dict:
+    """set -> the yield-curve file of the strong target's sets (``strong.sets``)."""
+    return {s: f"{strong_dir(config)}/yield_curves/{s}.nc" for s in config["strong"]["sets"]}
+
+
+def strong_set_inputs(config: dict, wildcards) -> list:
+    return set_experiments(strong_config(config), wildcards.set)
+
+
+def strong_claims_inputs(config: dict, wildcards) -> dict:
+    """:func:`claims_inputs` at ``strong.seeds``, the curves those of ``strong.sets`` (a set
+    not among them is left out, and its claims are not resolved)."""
+    inputs = claims_inputs(strong_config(config), wildcards)
+    for s in SETS:
+        inputs.pop(s)
+    return {**strong_curves(config), **inputs}
 
 
 def drift_runs(config: dict) -> dict:

@@ -1,0 +1,9 @@
+"""The paper's Table 1 beside floedem's, with the standard error over samples (rule
+table1_vs_paper)."""
+from floedem import analysis, claims
+from floedem.workflow.support import job_log
+
+with job_log(snakemake.log[0]) as log:
+    friction = analysis.load_yield_curve(snakemake.input.friction)
+    claims.write_table1_vs_paper(friction, snakemake.output[0])
+    log("table1_vs_paper:\n" + open(snakemake.output[0]).read())
