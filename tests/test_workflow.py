@@ -32,15 +32,20 @@ SF5_ALLOWED = [*SF5, "tests/configs/allow_flagged.yaml"]
 # compaction (and one fill) per N and seed, so 6 of each. Sweep jobs, one per
 # (mu, kv, N, seed): (0.1, 100), (0.5, 100), (1.0, 100), (0.5, 25), (0.5, 2000) at N = 1000 and
 # (0.5, 100) at N = 2000, times 3 seeds = 18; divergence: 1 per seed = 3; the Figure 1
-# snapshot 1; 4 sets; fig1 + 6 yield-curve figures; 1 tables job; 1 claims job; the flags
-# of every experiment; all.
+# snapshot 1; 4 sets; fig1 + 6 yield-curve figures; 1 tables job; 1 claims job; Table 1
+# beside the paper; the flags of every experiment; all.
 FULL_PLAN = dict(prepare_fill=6, prepare_compact=6, prepare_relax=12, run_sweep=18,
                  run_divergence=3, run_snapshot=1, aggregate=4, fig1=1, yield_curve_figure=6,
-                 tables=1, claims=1, experiment_flags=1, all=1)
+                 tables=1, claims=1, table1_vs_paper=1, experiment_flags=1, all=1)
 # config/quick.yaml: the same with one seed.
 QUICK_PLAN = dict(prepare_fill=2, prepare_compact=2, prepare_relax=4, run_sweep=6,
                   run_divergence=1, run_snapshot=1, aggregate=4, fig1=1, yield_curve_figure=6,
-                  tables=1, claims=1, experiment_flags=1, all=1)
+                  tables=1, claims=1, table1_vs_paper=1, experiment_flags=1, all=1)
+# `snakemake strong` from nothing (config/config.yaml, strong.seeds 1-10, the friction, damping
+# and divergence sets): per seed one fill and compaction, 3 relaxations, 5 sweep jobs and a
+# divergence job; its 3 sets' curves and its claims.
+STRONG_PLAN = dict(prepare_fill=10, prepare_compact=10, prepare_relax=30, run_sweep=50,
+                   run_divergence=10, aggregate_strong=3, claims_strong=1, strong=1)
 
 
 def planned_files(out: str) -> dict:
@@ -101,6 +106,27 @@ def test_dry_run_plans_the_programme(dry_run_of, args, plan):
     assert counts == plan
 
 
+def test_the_strong_target_shares_the_programmes_runs_and_keeps_its_products_apart(dry_run_of):
+    strong, full = dry_run_of("strong"), dry_run_of()
+    counts = job_counts(strong)
+    assert counts.pop("total") == sum(STRONG_PLAN.values()) and counts == STRONG_PLAN
+    outputs = {rule: {f for _, out in jobs for f in out}
+               for rule, jobs in planned_files(strong).items()}
+    programme = {f for jobs in planned_files(full).values() for _, out in jobs for f in out}
+    # the three shared seeds' samples and runs are the programme's own files
+    shared = {f for rule in ("prepare_relax", "run_sweep", "run_divergence") for f in outputs[rule]
+              if re.search(r"seed[123][/.]", f)}
+    assert shared and shared <= programme
+    # its yield curves and tables are its own: nothing of the three-sample products
+    own = outputs["aggregate_strong"] | outputs["claims_strong"]
+    assert own == {"results/samples_10/yield_curves/friction.nc",
+                   "results/samples_10/yield_curves/damping.nc",
+                   "results/samples_10/yield_curves/divergence.nc",
+                   "results/tables/claims_10_samples.csv",
+                   "results/samples_10/tables/kv2000_drift.csv"}
+    assert not own & programme
+
+
 def test_bad_config_is_refused_naming_the_key(tmp_path):
     copy_workflow(tmp_path)
     cfg = yaml.safe_load((tmp_path / "config/quick.yaml").read_text())
@@ -133,8 +159,11 @@ def test_quick_programme_makes_every_product(quick_run):
                              "mean_normality_deviation_deg,n_points,fit_n_params,")
     assert (quick_run / "results/tables/size_check.csv").exists()
     claims = pd.read_csv(quick_run / "results/tables/claims.csv")
-    assert list(claims.columns[:6]) == ["claim", "paper_says", "quantity", "value", "uncertainty",
-                                        "verdict"]
+    assert list(claims.columns[:11]) == ["claim", "paper_says", "quantity", "value", "uncertainty",
+                                         "verdict", "test", "t", "p", "p_opposite", "confidence"]
+    assert (claims["confidence"] == 0.95).all()
+    header = (quick_run / "results/tables/table1_vs_paper.csv").read_text().splitlines()[0]
+    assert header == "mu,part,paper,floedem,uncertainty,difference,relative_difference"
     assert sorted(claims["number"].unique()) == list(range(1, 15))
     # one seed: no spread, so nothing is resolved, and nothing failed to build
     assert claims["uncertainty"].isna().all() and (claims["verdict"] == "not resolved").all()
@@ -316,8 +345,10 @@ def test_no_run_of_the_quick_programme_is_flagged(quick_run):
     tables = sorted((quick_run / "results/tables").glob("*.csv"))
     assert {t.stem for t in tables} == {"table1", "yield_fits", "size_check", "point_vs_last",
                                         "divergence_intercepts", "claims", "kv2000_drift",
-                                        "experiment_flags"}
+                                        "experiment_flags", "table1_vs_paper"}
     for table in tables:
+        if table.stem == "table1_vs_paper":  # its columns are fixed; table1.csv flags the points
+            continue
         t = pd.read_csv(table)
         assert "flagged" in t.columns and not t["flagged"].any(), table.name
     listed = pd.read_csv(quick_run / "results/tables/experiment_flags.csv")
