@@ -201,6 +201,40 @@ def test_liggghts_may_be_absent(tmp_path):
     assert "make liggghts && snakemake -j2 benchmarks" in page
 
 
+def test_the_tables_not_yet_published_are_said_so(published):
+    page = rp.render(published, TEMPLATES)["results"]
+    assert "**Not yet published:** `tables/table1_vs_paper.csv`" in page
+    assert "`snakemake -j2 strong` and copy `results/tables/claims_10_samples.csv`" in page
+    assert "before the claims had their tests" in page
+
+
+def claim_row(claim, verdict, p, n=3):
+    return dict(claim=claim, paper_says="says", quantity="q", value=1.0, uncertainty=0.1,
+                verdict=verdict, test=f"paired t ({n - 1} df), one-sided", t=10.0, p=p,
+                p_opposite=1 - p, confidence=0.95, number=1, unit="1", tolerance="",
+                detail="", n=n)
+
+
+def test_the_tests_table1_beside_the_paper_and_the_verdicts_that_change(published):
+    _csv(published, "claims.csv", [claim_row("a_holds", "holds", 0.004),
+                                   claim_row("b_unresolved", "not resolved", 0.0613)])
+    _csv(published, "claims_10_samples.csv", [claim_row("a_holds", "holds", 1e-5, 10),
+                                              claim_row("b_unresolved", "holds", 0.00987, 10)])
+    _csv(published, "table1_vs_paper.csv", [
+        dict(mu=0.5, part=part, paper=paper_value, floedem=ours, uncertainty=se,
+             difference=ours - paper_value, relative_difference=(ours - paper_value) / paper_value)
+        for part, paper_value, ours, se in (("normal", 6.05, 5.641, 0.029),
+                                            ("tangential", 0.84, 0.853, 0.04),
+                                            ("total", 6.9, 7.013, 0.057))])
+    page = rp.render(published, TEMPLATES)["results"]
+    assert "below 0.05 (a confidence of\n95%)" in page
+    assert "| 0.5 | total (calibrated) | 6.90 | 7.01 (0.06) | +0.11 | +2% |" in page
+    assert "Of the 2 predictions, 1 differ" in page and "the normal at mu = 0.5 (-7%, -14 se)" in page
+    assert "At 10 samples against 3" in page
+    assert "`b_unresolved`: not resolved -> **holds** (p 0.061 -> 0.0099" in page
+    assert "`a_holds`" not in page.split("The verdicts that change:")[1].split("**Read")[0]
+
+
 @pytest.mark.parametrize("name, command", [("benchmarks/kernel.json", "snakemake -j2 benchmarks"),
                                            ("tables/table1.csv", "snakemake -j2"),
                                            ("tables/kv_limit_fit.csv", "snakemake -j2 limit"),

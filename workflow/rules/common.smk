@@ -14,7 +14,7 @@ CALIBRATION_CODE = code_hash("core", "data.io", "data.variables", "runs.samples"
                              "runs.step_check", "runs.stress_error", "analysis", "studies.calibration", "runs.flags")
 CALIBRATION_TABLE_CODE = code_hash("studies.calibration", "plots", "runs.flags", "core.numbers")
 ANALYSIS_CODE = code_hash("analysis", "data.variables", "plots", "runs.experiment", "runs.flags", "core.numbers")
-CLAIMS_CODE = code_hash("analysis", "claims", "runs.experiment", "runs.flags", "core.numbers")
+CLAIMS_CODE = code_hash("analysis", "claims", "data.paper", "runs.experiment", "runs.flags", "core.numbers")
 FLAGS_CODE = code_hash("runs.flags", "data.io", "runs.checks", "core.numbers")
 
 wildcard_constraints:

@@ -88,9 +88,9 @@ def t_statistic(effect: float, se: float) -> float:
 
 
 def t_p(t: float, df: float) -> tuple:
-    """(p, p_opposite) of a t statistic: P(T >= t) and P(T <= t), T ~ t(df); NaN where t
-    or df (below 1) is undefined."""
-    if not (math.isfinite(df) and df >= 1) or math.isnan(t):
+    """(p, p_opposite) of a t statistic: P(T >= t) and P(T <= t), T ~ t(df) (infinite df:
+    the normal distribution); NaN where t or df (below 1) is undefined."""
+    if not df >= 1 or math.isnan(t):
         return math.nan, math.nan
     return float(stats.t.sf(t, df)), float(stats.t.cdf(t, df))
 

@@ -49,14 +49,7 @@ def verdict(value: float, uncertainty: float, direction: str, reference: float =
     (a ``within`` claim: the two one-sided tests), at ``confidence``
     (:func:`.significance.decide`); ``not resolved`` for a NaN value or uncertainty."""
     t = t_statistic(effect(value, direction, reference, tolerance), uncertainty)
-    p, p_opposite = (math.nan, math.nan) if math.isnan(t) else (
-        t_p(t, df) if math.isfinite(df) else
-        (float(_normal_sf(t)), float(_normal_sf(-t))))
-    return decide(p, p_opposite, confidence)
-
-
-def _normal_sf(t: float) -> float:
-    return 0.5 * math.erfc(t / math.sqrt(2.0))
+    return decide(*t_p(t, df), confidence)
 
 
 @dataclass(frozen=True)

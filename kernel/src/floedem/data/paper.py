@@ -6,7 +6,8 @@ Table 1: the deviatoric principal stress sigma1' in pure shear (e_c = -e_v = 0.0
 kv = 100 N s/m), in units of P*/m^2, split into the parts carried by the normal and by the
 tangential contact forces, for three friction coefficients mu. Only the total at mu = 0.5
 enters floedem (the calibration of the densest state, config ``calibration.target``); the
-other values are predictions to compare with.
+other eight values are predictions to compare with (``results/tables/table1_vs_paper.csv``),
+made before the project saw them: no parameter may be chosen to fit them.
 
 This module imports nothing from floedem, so that any layer may read it.
 """

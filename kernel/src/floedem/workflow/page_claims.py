@@ -23,12 +23,12 @@ TEST_COLUMNS = ("test", "t", "p", "p_opposite", "confidence")
 
 def _with_tests(claims: pd.DataFrame) -> pd.DataFrame:
     """The claims table with the test columns (NaN or empty where it predates them)."""
-    claims = claims.assign(detail=claims["detail"].fillna(""),
-                           paper_says=claims["paper_says"].fillna(""))
+    claims = claims.assign(detail=claims["detail"].astype(object).fillna(""),
+                           paper_says=claims["paper_says"].astype(object).fillna(""))
     for name in TEST_COLUMNS:
         if name not in claims:
             claims[name] = "" if name == "test" else math.nan
-    return claims.assign(test=claims["test"].fillna(""))
+    return claims.assign(test=claims["test"].astype(object).fillna(""))
 
 
 def claims_context(claims: pd.DataFrame) -> dict:
@@ -73,9 +73,7 @@ def samples_context(few: pd.DataFrame, many: Optional[pd.DataFrame]) -> Optional
     counts = many.loc[both, "verdict"].value_counts()
     return dict(n_few=int(few["n"].max()), n_many=int(many["n"].max()), n_rows=len(both),
                 changed=sorted(changed, key=lambda r: (r["number"], r["claim"])),
-                counts={v: int(counts.get(v, 0)) for v in VERDICT_NAMES},
-                not_run=int(len(many) - len(both)) + int(
-                    (many["detail"].str.startswith("no size-check set")).sum()))
+                counts={v: int(counts.get(v, 0)) for v in VERDICT_NAMES})
 
 
 def paper_table_context(t: Optional[pd.DataFrame]) -> Optional[dict]:
