@@ -493,10 +493,11 @@ def test_the_sf5_programme_stops_with_the_error_naming_the_flagged_runs(sf5_run)
             assert "chatter_flagged" not in line  # the half-step check ran: not a flag
         assert "experiments.timing[2].safety_factor (kv = 2000, now 5) under 1" in text
         assert "experiments.allow_flagged: true" in text
-    # no product of a flagged set, and none of the tables that read them
+    # no product of a flagged set, and none of the tables that read them (Table 1 beside the
+    # paper reads the friction set alone, which has no flagged run)
     assert not {f"results/yield_curves/{name}.nc" for name in failed} & made
     assert not {f for f in made if f.startswith("results/tables/") and
-                "experiment_flags" not in f}, made
+                "experiment_flags" not in f and "table1_vs_paper" not in f}, made
 
 
 def test_the_chatter_warnings_are_in_the_experiment_jobs_logs(sf5_run):
