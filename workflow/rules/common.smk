@@ -14,7 +14,7 @@ CALIBRATION_CODE = code_hash("core", "data.io", "data.digests", "data.variables"
                              "runs.step_check", "runs.stress_error", "analysis", "studies.calibration", "runs.flags")
 CALIBRATION_TABLE_CODE = code_hash("studies.calibration", "plots", "runs.flags", "core.numbers")
 ANALYSIS_CODE = code_hash("analysis", "data.io", "data.digests", "data.variables", "plots", "runs.experiment", "runs.flags", "core.numbers")
-CLAIMS_CODE = code_hash("analysis", "data.io", "data.digests", "claims", "runs.experiment", "runs.flags", "core.numbers")
+CLAIMS_CODE = code_hash("analysis", "data.io", "data.digests", "data.paper", "claims", "runs.experiment", "runs.flags", "core.numbers")
 FLAGS_CODE = code_hash("runs.flags", "data.io", "data.digests", "runs.checks", "core.numbers")
 
 wildcard_constraints:
@@ -64,6 +64,10 @@ aggregate_times = partial(products.aggregate_times, config)
 claims_inputs = partial(products.claims_inputs, config)
 drift_runs = partial(products.drift_runs, config)
 claims_tolerances = partial(products.claims_tolerances, config)
+strong_products = partial(products.strong_products, config)
+strong_set_inputs = partial(products.strong_set_inputs, config)
+strong_claims_inputs = partial(products.strong_claims_inputs, config)
+STRONG_DIR = products.strong_dir(config)
 
 calibration_scan = partial(programme.calibration_scan, config)
 calibration_defaults = partial(programme.calibration_defaults, config)
