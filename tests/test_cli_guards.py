@@ -124,8 +124,10 @@ def test_ctrl_c_exits_130_with_one_line(tmp_path, small_stages):
         # Ctrl-C, again every 5 s until it ends: in 2 of 5 full suites this session the
         # first signal was not acted on (the run went on), cause not found (issue 19's note);
         # a second Ctrl-C is what a user does
+        sent, err = 0, ""
         for _ in range(6):
             p.send_signal(signal.SIGINT)
+            sent += 1
             try:
                 _, err = p.communicate(timeout=5)
                 break
@@ -133,7 +135,9 @@ def test_ctrl_c_exits_130_with_one_line(tmp_path, small_stages):
                 continue
     finally:
         p.kill()
-    assert p.returncode == 130 and time.monotonic() - t0 < 30
+    elapsed = time.monotonic() - t0
+    # (a failure says what happened: the exit status, the signals sent, and what it wrote)
+    assert p.returncode == 130 and elapsed < 30, (p.returncode, elapsed, sent, err[-2000:])
     assert err.strip().splitlines() == ["floedem experiment: interrupted"], err
     assert not out.exists() and [f.name for f in tmp_path.iterdir()] == ["s.nc"]
 
