@@ -54,6 +54,12 @@ class Law:
     dt: float = 1e-5
     servo_pressure: float = 0.0  # > 0: isotropic rate scaled by clamp(1 - p_prev / target)
     drag: float = 0.0  # preparation only: background drag on peculiar motion (1/s)
+    # readings of the model the paper leaves open (floedem.core.Model): no rotation (spins
+    # held at zero), eq. (7) against the previous step's normal force (the phase's first step
+    # against its own), U_t without the strain rate of space
+    rotation: bool = True
+    coulomb_cap: str = "current"
+    tangential_space: bool = True
 
 
 class Reference:
@@ -74,6 +80,7 @@ class Reference:
         self.index = {(int(a), int(b)): k for k, (a, b) in enumerate(zip(self.i, self.j))}
         self.ft = np.zeros(len(self.i))  # tangential force history on j along t
         self.force_state = np.zeros(len(self.i), dtype=int)  # 0 none, 1 creeping, 2 failing
+        self.fn_prev = None  # the last step's normal force per pair; None: a phase's first step
         if history is not None:  # {(i, j): (ft, force_state)}
             for pair, (f, s) in history.items():
                 self.ft[self.index[pair]] = f
@@ -120,8 +127,10 @@ class Reference:
             state = np.where(fn > 0.0, 1, 0)
 
         # eq. (6)-(7): incremental spring, Coulomb cap
-        ut = np.sum(u * t, axis=1) - self.w[i] * r[i] - self.w[j] * r[j]
-        cap = law.mu * fn
+        u_t = u if law.tangential_space else self.v[j] - self.v[i]
+        ut = np.sum(u_t * t, axis=1) - self.w[i] * r[i] - self.w[j] * r[j]
+        previous = law.coulomb_cap == "previous" and self.fn_prev is not None
+        cap = law.mu * (self.fn_prev[k] if previous else fn)
         ft_trial = self.ft[k] - law.ks * law.dt * ut  # before the Coulomb cap
         ft = np.clip(ft_trial, -cap, cap)
 
@@ -143,8 +152,12 @@ class Reference:
         """One step: forces at x^n from v^{n-1/2}, then eq. (2) and eq. (1). Returns the
         instantaneous stress (normal and tangential parts) and the contact counts."""
         ex, ey = self.rate(law)
+        if not law.rotation:
+            self.w = np.zeros_like(self.w)
         c = self.contacts(law, ex, ey)
         i, j, n, t, fn, ft = c["i"], c["j"], c["n"], c["t"], c["fn"], c["ft"]
+        self.fn_prev = np.zeros(len(self.i))
+        self.fn_prev[c["k"]] = fn
 
         # contact history: kept for touching pairs, dropped for every other pair
         self.ft[:] = 0.0
@@ -171,7 +184,7 @@ class Reference:
         # eq. (2) then eq. (1); the preparation's drag acts on the old peculiar velocity
         v_old, w_old = self.v, self.w
         self.v = v_old + force * (law.dt / self.m[:, None])
-        self.w = w_old + torque * (law.dt / self.inertia)
+        self.w = w_old + torque * (law.dt / self.inertia) if law.rotation else w_old
         if law.drag > 0.0:
             self.v = self.v - (law.drag * law.dt) * v_old
             self.w = self.w - (law.drag * law.dt) * w_old
@@ -239,10 +252,14 @@ class Reference:
             jac[a * m + rows, 3 * i], jac[a * m + rows, 3 * i + 1] = -dirs[:, 0], -dirs[:, 1]
         jac[m + rows, 3 * i + 2] = -r[i]
         jac[m + rows, 3 * j + 2] = -r[j]
-        minv = np.stack([1.0 / self.m, 1.0 / self.m, 1.0 / self.inertia], axis=1).reshape(-1)
-        vel = np.concatenate([self.v, self.w[:, None]], axis=1).reshape(-1)
+        # without rotation the spins are held at zero: no rotational compliance
+        spin = (1.0 / self.inertia) if law.rotation else np.zeros(nd)
+        minv = np.stack([1.0 / self.m, 1.0 / self.m, spin], axis=1).reshape(-1)
+        w = self.w if law.rotation else np.zeros(nd)
+        vel = np.concatenate([self.v, w[:, None]], axis=1).reshape(-1)
         space = np.array([-ex, -ey]) * self._sep(i, j)
-        u0 = jac @ vel + np.concatenate([np.sum(space * n, axis=1), np.sum(space * t, axis=1)])
+        space_t = np.sum(space * t, axis=1) if law.tangential_space else np.zeros(m)
+        u0 = jac @ vel + np.concatenate([np.sum(space * n, axis=1), space_t])
         return dict(c=c, W=(jac * minv) @ jac.T, u0=u0, t_old=self.ft[c["k"]].copy(),
                     jac=jac, minv=minv, ex=ex, ey=ey)
 
@@ -335,6 +352,7 @@ class Reference:
         keys += census_keys
         out = {k: [] for k in keys}
         steps = []
+        self.fn_prev = None  # a new phase
         for _ in range(n_intervals):
             sn = np.zeros((2, 2))
             st = np.zeros((2, 2))
@@ -373,13 +391,16 @@ class Reference:
 
 
 def tangent_nsgs(prob: dict, law: Law, warm_f, warm_t, sweeps: int = 100000,
-                 tol: float = 1e-15) -> tuple:
+                 tol: float = 1e-15, cap_force=None) -> tuple:
     """Plain nonsmooth Gauss-Seidel (no colouring, no over-relaxation) on the assembled
     problem of :meth:`Reference.tangent_problem`: per contact, the normal force with the
-    others held, then the tangential force capped against it. Returns (F, T, sweeps)."""
+    others held, then the tangential force capped against it (or, given ``cap_force``,
+    against that fixed normal force per contact: the previous step's). Returns (F, T,
+    sweeps)."""
     w, u0, m, dt = prob["W"], prob["u0"], len(prob["t_old"]), law.dt
     x = np.concatenate([np.clip(warm_f, 0.0, law.pstar), warm_t])
     x[m:] = np.clip(x[m:], -law.mu * x[:m], law.mu * x[:m])
+    fixed = None if cap_force is None else np.clip(np.asarray(cap_force, float), 0.0, law.pstar)
     for sweep in range(1, sweeps + 1):
         change = 0.0
         for k in range(m):
@@ -391,7 +412,8 @@ def tangent_nsgs(prob: dict, law: Law, warm_f, warm_t, sweeps: int = 100000,
             ut = u0[kt] + dt * (w[kt] @ x)
             b = law.ks * dt * dt * w[kt, kt]
             g = (b * x[kt] + prob["t_old"][k] - law.ks * dt * ut) / (1 + b)
-            g = min(law.mu * f, max(-law.mu * f, g))
+            cap = law.mu * (f if fixed is None else fixed[k])
+            g = min(cap, max(-cap, g))
             change, x[kt] = max(change, abs(g - x[kt])), g
         if change <= tol * law.pstar:
             break

@@ -18,7 +18,9 @@ def law_of(phase: Phase, dt: float) -> reference.Law:
     ex, ey = phase.strain_rate
     return reference.Law(law=phase.law, ex=ex, ey=ey, kv=phase.kv, ks=phase.ks,
                          pstar=phase.pstar, mu=phase.mu, kn=phase.kn, cn=phase.cn, dt=dt,
-                         servo_pressure=phase.servo_pressure, drag=phase.drag)
+                         servo_pressure=phase.servo_pressure, drag=phase.drag,
+                         rotation=phase.model.rotation, coulomb_cap=phase.model.coulomb_cap,
+                         tangential_space=phase.model.tangential_space)
 
 
 def dt_limit(state, phase) -> float:

@@ -210,7 +210,7 @@ def _bound_fields(obj, prefix=""):
         if name.startswith("_"):
             continue
         value = getattr(obj, name)
-        if isinstance(value, (_kernel.StopCriteria, _kernel.SolverSettings)):
+        if isinstance(value, (_kernel.StopCriteria, _kernel.SolverSettings, _kernel.ModelReading)):
             out |= _bound_fields(value, f"{prefix}{name}.")
         elif not callable(value) or isinstance(value, (_kernel.ForceLaw, _kernel.Scheme)):
             out.add(prefix + name)
@@ -231,8 +231,8 @@ def test_every_phase_field_crosses_to_the_kernel_and_every_kernel_field_is_set()
 def test_the_kernel_params_read_back_as_the_phase_gave_them():
     import dataclasses
 
-    from floedem.core import (KERNEL_FIELDS, SolverSettings, Stop, kernel_params, margin_length,
-                              time_step)
+    from floedem.core import (KERNEL_FIELDS, Model, SolverSettings, Stop, kernel_params,
+                              margin_length, time_step)
 
     state = samples.dense(8, 8, seed=41)
     # every field away from its default, each to a value of its own
@@ -244,7 +244,8 @@ def test_the_kernel_params_read_back_as_the_phase_gave_them():
                             kinetic_energy_max=0.73, speed_max=0.79),
                   snapshot_times=(0.05,), scheme="implicit",
                   solver=SolverSettings(tolerance=2e-3, max_sweeps=37, relaxation=1.3,
-                                        fail_factor=41.0), threads=3)
+                                        fail_factor=41.0), threads=3,
+                  model=Model(rotation=False, coulomb_cap="previous", tangential_space=False))
     defaults = Phase(duration=1.0, interval=1.0)
     unchanged = [f.name for f in dataclasses.fields(Phase)
                  if getattr(phase, f.name) == getattr(defaults, f.name)]
@@ -264,6 +265,8 @@ def test_the_kernel_params_read_back_as_the_phase_gave_them():
         assert getattr(p.stop, f.name) == getattr(phase.stop, f.name), f.name
     for name in ("tolerance", "max_sweeps", "relaxation", "fail_factor"):
         assert getattr(p.solver, name) == getattr(phase.solver, name), name
+    for name in Model.names():
+        assert getattr(p.model, name) == getattr(phase.model, name), name
 
 
 def test_a_default_is_written_once():

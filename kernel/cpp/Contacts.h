@@ -56,6 +56,11 @@ inline PairArgs pair_args(State& s, const Params& p, double ex, double ey,
     a.kv = p.kv; a.pstar = p.pstar; a.kn = p.kn; a.cn = p.cn; a.mu = p.mu;
     a.ks_dt = p.ks * p.dt;
     a.energy = energy;
+    a.ut_space = p.model.tangential_space;
+    // the explicit pair loop keeps each pair's normal force for the next step's cap in the
+    // State's fn (the implicit scheme keeps it there anyway); a.cap_previous is set per step
+    if (p.model.coulomb_cap == CoulombCap::Previous && p.scheme == Scheme::Explicit)
+        a.fn_prev = s.fn.data();
     return a;
 }
 
@@ -109,6 +114,7 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
         if (g.d2 >= g.reach * g.reach) {  // open: the contact history is dropped
             ftang[k] = 0.0;
             fstate[k] = 0;
+            if (a.fn_prev) a.fn_prev[k] = 0.0;
             if (fk) {  // no force, and terms that add nothing
                 for (int c = 0; c < 8; ++c) fk[8 * k + c] = 0.0;
                 if (terms)
@@ -154,10 +160,11 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
         double f = 0.0, f_trial = 0.0;
         if constexpr (Friction) {
             // eq. (6): incremental spring on the tangential relative velocity at the contact
-            const double ut = along_tangent(n, u, w[i] * r[i], w[j] * r[j]);
+            const ScalarPlane ut_u = a.ut_space ? u : ScalarPlane{vx[j] - vx[i], vy[j] - vy[i]};
+            const double ut = along_tangent(n, ut_u, w[i] * r[i], w[j] * r[j]);
             f = ftang[k] - ks_dt * ut;
             f_trial = f;
-            const double cap = mu * fn;  // eq. (7): Coulomb
+            const double cap = mu * (a.cap_previous ? a.fn_prev[k] : fn);  // eq. (7): Coulomb
             if (cap < f) f = cap;
             if (-cap > f) f = -cap;
             ftang[k] = f;
@@ -166,6 +173,7 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
                 f4[4 * j + 2] -= r[j] * f;
             }
         }
+        if (a.fn_prev) a.fn_prev[k] = fn;
         const double fxk = fn * nx + f * tx;
         const double fyk = fn * ny + f * ty;
         if (fk) {

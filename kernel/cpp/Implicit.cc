@@ -92,7 +92,7 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m,
             const double bk = ks_dt * ((dt_m[i] + dt_m[j]) +
                                        ((r[i] * r[i]) * dt_i[i] + (r[j] * r[j]) * dt_i[j]));
             TangentRow& t = tw[nc];
-            t.s = along_tangent(n, ScalarPlane{ex * b.x, ey * b.y}, 0.0, 0.0);
+            t.s = a.ut_space ? along_tangent(n, ScalarPlane{ex * b.x, ey * b.y}, 0.0, 0.0) : 0.0;
             t.At = bk / (1.0 + bk);
             t.Bt = ks_dt / (1.0 + bk);
             t.Ct = ftang[k] / (1.0 + bk);
@@ -102,12 +102,15 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m,
             t.qj = r[j] * dt_i[j];
             ft = std::min(mu * f, std::max(-mu * f, ftang[k]));
             t.ft = ft;
+            t.cap = mu * f;  // the cap of the previous step's normal force
             wz[i] -= t.qi * ft;
             wz[j] -= t.qj * ft;
         } else if constexpr (Friction) {
             // eq. (3), (6): tangential relative velocity at the contact, at v^{n-1/2}
             const ScalarPlane u =
-                relative_velocity<ScalarLane>(a.vx[i], a.vy[i], a.vx[j], a.vy[j], ex, ey, b);
+                a.ut_space
+                    ? relative_velocity<ScalarLane>(a.vx[i], a.vy[i], a.vx[j], a.vy[j], ex, ey, b)
+                    : ScalarPlane{a.vx[j] - a.vx[i], a.vy[j] - a.vy[i]};
             const double ut = along_tangent(n, u, w[i] * r[i], w[j] * r[j]);
             const double trial = ftang[k] - ks_dt * ut;
             ft_trial[nc] = trial;
@@ -160,7 +163,8 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m,
     sweeps_ = 0;
     residual_ = 0.0;
     if constexpr (TangentImplicit) {
-        if (nc > 0) sweep_tangent(cs, tsweep_.data(), nc, dt_m);
+        if (nc > 0 && a.cap_previous) sweep_tangent<true>(cs, tsweep_.data(), nc, dt_m);
+        else if (nc > 0) sweep_tangent<false>(cs, tsweep_.data(), nc, dt_m);
     } else if (nc > 0) {
         do {
             double res = 0.0;
@@ -216,7 +220,9 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m,
         const double tx = -ny, ty = nx;
         double f = 0.0;
         if constexpr (Friction) {
-            const double cap = mu * f_n;  // eq. (7), against the new normal force
+            // eq. (7), against the new normal force, or (a reading) the previous step's
+            const double cap =
+                a.cap_previous ? mu * std::min(pstar, std::max(0.0, fn[k])) : mu * f_n;
             f = std::min(cap, std::max(-cap, TangentImplicit ? tw[m].ft : ft_trial[m]));
             // past the tangential limit the spring's period-2 mode grows until the Coulomb
             // cap holds it: the force then jumps from one cap to the other every step
@@ -276,7 +282,9 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m,
 }
 
 // nonsmooth Gauss-Seidel of the tangentially implicit variant (Implicit.h): each contact's
-// normal force as in the sweep above, then its tangential force capped against it
+// normal force as in the sweep above, then its tangential force capped against it (or, with
+// CapPrevious, against the previous step's, which uncouples the two)
+template <bool CapPrevious>
 void ImplicitScheme::sweep_tangent(Contact* __restrict cs, TangentRow* __restrict ts,
                                    std::size_t nc, const double* __restrict dt_m) {
     double* __restrict vx = vx_.data();
@@ -298,7 +306,7 @@ void ImplicitScheme::sweep_tangent(Contact* __restrict cs, TangentRow* __restric
             // the tangential row: U at the same velocities (the normal update leaves it)
             const double ut = (((dvy * nx - dvx * ny) - t.s) - wz[i] * t.ri) - wz[j] * t.rj;
             const double h = (t.At * ft + t.Ct) - t.Bt * ut;
-            const double cap = mu * fnew;
+            const double cap = CapPrevious ? t.cap : mu * fnew;
             res = std::max(res, std::abs(std::min(cap, std::max(-cap, h)) - ft));
             const double ftnew = std::min(cap, std::max(-cap, ft + omega * (h - ft)));
             const double df = fnew - f, dft = ftnew - ft;

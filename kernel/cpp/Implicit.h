@@ -64,6 +64,12 @@
 // problem is not symmetric (the cap follows F): at omega = 1.4 the sweeps can stall at
 // residuals of 0.4 P* (measured, docs/implicit.md); at omega = 1 or with a fixed number of
 // sweeps they do not hold the run up.
+//
+// The readings of ModelReading (Params.h) enter as in the explicit pair loop: without
+// rotation dt / I is 0 (the spins stay zero); U_t without the strain rate of space drops its
+// term from the tangential row (and from the lagged spring); with the cap on the previous
+// step's normal force, eq. (7) caps against the warm start's F_k^{n-1} in the sweep and in the
+// force applied, which uncouples T_k from the iterate F_k.
 #pragma once
 
 #include <cstdint>
@@ -104,6 +110,7 @@ private:
 
     struct Contact;
     struct TangentRow;
+    template <bool CapPrevious>
     void sweep_tangent(Contact* cs, TangentRow* ts, std::size_t nc, const double* dt_m);
 
     // what a sweep reads of one contact, in one cache line
@@ -121,6 +128,7 @@ private:
         double ri, rj;  // lever arms
         double qi, qj;  // r dt / I of each disk: the spin change per unit tangential force
         double ft;      // the iterate
+        double cap;     // mu times the previous step's normal force (CoulombCap::Previous)
     };
 
     double kv_, pstar_, mu_, tol_, omega_, fail_;

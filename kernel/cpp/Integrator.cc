@@ -31,6 +31,7 @@ struct IntervalSums {
 constexpr double kPi = 3.14159265358979323846;
 
 std::int64_t simd_pairs(Path path, const PairArgs& a, ForceLaw law, bool friction, PairSums& s) {
+    if (!a.ut_space || a.fn_prev) return 0;  // readings of the scalar loop only (Paths.h)
     switch (path) {
         case Path::Avx512: return avx512_loops.pairs(a, static_cast<int>(law), friction, s);
         case Path::Avx2: return avx2_loops.pairs(a, static_cast<int>(law), friction, s);
@@ -142,7 +143,7 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
     double disk_area = 0.0, diameter_sum = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
         dt_m[i] = dt / s.mass[i];
-        dt_i[i] = dt / s.inertia[i];
+        dt_i[i] = p.model.rotation ? dt / s.inertia[i] : 0.0;  // no rotation: torques discarded
         half_m[i] = 0.5 * s.mass[i];
         half_i[i] = 0.5 * s.inertia[i];
         const double l = p.max_move_fraction * s.radius[i];
@@ -151,6 +152,9 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
         diameter_sum += 2.0 * s.radius[i];
     }
     const double mean_diameter = diameter_sum / static_cast<double>(n);
+    if (!p.model.rotation) std::fill(s.omega.begin(), s.omega.end(), 0.0);
+    const bool cap_previous = p.model.coulomb_cap == CoulombCap::Previous;
+    if (cap_previous && s.fn.size() != s.n_pairs()) s.fn.assign(s.n_pairs(), 0.0);
     const double t0 = s.time;
     const double drag_dt = p.drag * dt;
     std::optional<EnergyBalance> balance;  // the elastic law's (Energy.h)
@@ -193,7 +197,8 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
         // f4 is zero here: so allocated, then zeroed by each disk update
         EnergySums* energy = nullptr;
         if constexpr (Law == ForceLaw::Elastic) energy = balance->begin_step();
-        const PairArgs pa = pair_args(s, p, ex, ey, f4, energy);
+        PairArgs pa = pair_args(s, p, ex, ey, f4, energy);
+        pa.cap_previous = cap_previous && step > 0;  // the first step has no previous one
         PairSums ps{};
         const double dex = dt * ex, dey = dt * ey;
         const double ax = 1.0 - dex, ay = 1.0 - dey;

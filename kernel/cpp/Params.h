@@ -34,6 +34,25 @@ struct SolverSettings {
     Tangential tangential = Tangential::Lagged;
 };
 
+// Eq. (7)'s Coulomb cap: against the normal force of the same step (the model, docs/model.md)
+// or against the contact's normal force of the previous step (a reading the paper leaves open;
+// the first step of a phase, which has no previous one, caps against its own).
+enum class CoulombCap : int { Current = 0, Previous = 1 };
+
+// Readings of the contact model that the paper leaves open (floedem.studies.readings); the
+// defaults are the model of docs/model.md, and at them every path gives the bits it gave
+// before the readings existed. The only place their defaults are written: floedem.core.Model
+// reads them from here.
+struct ModelReading {
+    // false: the disks do not rotate, their spins held at zero (zeroed at the phase start, the
+    // torques discarded: dt / I taken as 0), an exact constraint, not a large I
+    bool rotation = true;
+    CoulombCap coulomb_cap = CoulombCap::Current;
+    // false: U_t of eq. (3) without the strain rate of space, (u_j - u_i) . t - omega_i r_i -
+    // omega_j r_j (contradicts eq. (3) as printed; the normal part keeps it)
+    bool tangential_space = true;
+};
+
 // A phase stops early, at the end of an interval, once every enabled bound holds.
 struct StopCriteria {
     bool enabled = false;
@@ -68,6 +87,7 @@ struct Params {
     StopCriteria stop;
     Scheme scheme = Scheme::Explicit;
     SolverSettings solver;
+    ModelReading model;
     std::vector<std::int64_t> snapshot_steps;  // step indices within the phase, sorted
     // Threads of the explicit pair loop and the disk update (Threaded.h): not a result-changing
     // setting, every count gives bitwise the same results.

@@ -69,6 +69,14 @@ struct PairArgs {
     double* fk = nullptr;
     double* terms = nullptr;
     std::int64_t term_stride = 0;
+    // the readings of ModelReading (Params.h) the pair loop takes: U_t without the strain rate
+    // of space where ut_space is false; where fn_prev is set, each pair's normal force of the
+    // step is stored there (zero where open), and with cap_previous eq. (7) caps against the
+    // value stored there by the previous step. The SIMD paths leave a phase with either
+    // reading to the scalar loop (the same bits on every path by construction).
+    bool ut_space = true;
+    bool cap_previous = false;
+    double* fn_prev = nullptr;
 };
 
 // The sums' terms as PairArgs::terms holds them, one row of term_stride each.

@@ -9,6 +9,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "Integrator.h"
 #include "Neighbours.h"
@@ -260,6 +261,21 @@ py::tuple run_phase_py(const py::dict& state, Params p, py::object progress) {
     return py::make_tuple(state_to_dict(s), result_to_dict(r));
 }
 
+// A two-valued enum field of a struct as the string Python spells it (a Literal of
+// floedem.core), anything else refused naming the field.
+template <class S, class E>
+void string_enum(py::class_<S>& c, const char* name, E S::*field, const char* what,
+                 std::pair<E, const char*> a, std::pair<E, const char*> b) {
+    c.def_property(
+        name, [=](const S& s) { return std::string(s.*field == a.first ? a.second : b.second); },
+        [=](S& s, const std::string& v) {
+            if (v == a.second) s.*field = a.first;
+            else if (v == b.second) s.*field = b.first;
+            else throw std::invalid_argument(std::string(what) + " must be '" + a.second +
+                                             "' or '" + b.second + "', got '" + v + "'");
+        });
+}
+
 // Params.h as Python classes, one attribute per field (floedem.kernel.KERNEL_FIELDS names
 // which Phase field sets each; tests/test_kernel_validation.py checks that every one is there).
 void bind_params(py::module_& m) {
@@ -269,24 +285,22 @@ void bind_params(py::module_& m) {
     py::enum_<Scheme>(m, "Scheme")
         .value("explicit", Scheme::Explicit)
         .value("implicit", Scheme::Implicit);
-    py::class_<SolverSettings>(m, "SolverSettings")
-        .def(py::init<>())
+    py::class_<SolverSettings> solver(m, "SolverSettings");
+    solver.def(py::init<>())
         .def_readwrite("tolerance", &SolverSettings::tolerance)
         .def_readwrite("max_sweeps", &SolverSettings::max_sweeps)
         .def_readwrite("relaxation", &SolverSettings::relaxation)
-        .def_readwrite("fail_factor", &SolverSettings::fail_factor)
-        // a string, as floedem.core.SolverSettings spells it
-        .def_property(
-            "tangential",
-            [](const SolverSettings& s) {
-                return std::string(s.tangential == Tangential::Implicit ? "implicit" : "lagged");
-            },
-            [](SolverSettings& s, const std::string& v) {
-                if (v == "lagged") s.tangential = Tangential::Lagged;
-                else if (v == "implicit") s.tangential = Tangential::Implicit;
-                else throw std::invalid_argument("solver.tangential must be 'lagged' or "
-                                                 "'implicit', got '" + v + "'");
-            });
+        .def_readwrite("fail_factor", &SolverSettings::fail_factor);
+    // a string, as floedem.core.SolverSettings spells it
+    string_enum(solver, "tangential", &SolverSettings::tangential, "solver.tangential",
+                {Tangential::Lagged, "lagged"}, {Tangential::Implicit, "implicit"});
+    py::class_<ModelReading> model(m, "ModelReading");
+    model.def(py::init<>())
+        .def_readwrite("rotation", &ModelReading::rotation)
+        .def_readwrite("tangential_space", &ModelReading::tangential_space);
+    // a string, as floedem.core.Model spells it
+    string_enum(model, "coulomb_cap", &ModelReading::coulomb_cap, "model.coulomb_cap",
+                {CoulombCap::Current, "current"}, {CoulombCap::Previous, "previous"});
     py::class_<StopCriteria>(m, "StopCriteria")
         .def(py::init<>())
         .def_readwrite("enabled", &StopCriteria::enabled)
@@ -317,6 +331,7 @@ void bind_params(py::module_& m) {
         .def_readwrite("stop", &Params::stop)
         .def_readwrite("scheme", &Params::scheme)
         .def_readwrite("solver", &Params::solver)
+        .def_readwrite("model", &Params::model)
         .def_readwrite("snapshot_steps", &Params::snapshot_steps)
         .def_readwrite("threads", &Params::threads);
 }

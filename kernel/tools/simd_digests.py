@@ -115,6 +115,13 @@ def cases():
                                           **common)),
         ("viscous-plastic, mu = 0", run(ODD_N, kv=2000.0, mu=0.0, strain_rate=(0.02, 0.01),
                                         **common)),
+        ("implicit, lagged tangential force, mu = 0.5",
+         run(ODD_N, kv=100.0, mu=0.5, strain_rate=(0.02, -0.02), scheme="implicit",
+             safety_factor=0.5, **common)),
+        ("implicit, tangentially implicit, mu = 1", run(
+            ODD_N, kv=100.0, mu=1.0, strain_rate=(0.02, -0.02), scheme="implicit",
+            safety_factor=5.0, solver=dict(tangential="implicit", max_sweeps=20,
+                                           fail_factor=float("inf")), **common)),
         ("viscous-plastic, failing contacts", run(BENCH_N, kv=100.0, mu=0.5, pstar=0.001,
                                                   strain_rate=(2.0, -1.0), **common)),
         ("elastic, drag, mu = 0.3", run(ODD_N, law="elastic", kn=2e3, cn=0.01, mu=0.3,

@@ -108,7 +108,7 @@ def prepare(a: argparse.Namespace) -> int:
 
 
 # Experiment fields with no option: the workflow's labels of a run.
-HIDDEN_FIELDS = ("set", "size")
+HIDDEN_FIELDS = ("set", "size", "model")  # model: the readings of the sensitivity study only
 # An option named otherwise than its field.
 OPTION_NAMES = {"snapshot_times": "--snapshot"}
 CHOICES = {"orientation": ORIENTATIONS, "scheme": SCHEMES}

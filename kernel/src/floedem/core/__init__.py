@@ -7,7 +7,7 @@ phase (``phase``), its time step (``steps``), the tensor arithmetic of the stres
 from .constants import CONSTANTS, Constants
 from .kernel import (BUILD_FLAGS, KERNEL_FIELDS, KERNEL_HASH, VERSION, InstabilityError,
                      SolverError, kernel_params, run_phase)
-from .phase import (ENERGY_TOLERANCE, EXPLICIT, IMPLICIT, LAWS, MAX_STEPS, SCHEMES, Phase,
+from .phase import (COULOMB_CAPS, ENERGY_TOLERANCE, Model, EXPLICIT, IMPLICIT, LAWS, MAX_STEPS, SCHEMES, Phase,
                     PhaseResult, Scheme, SolverSettings, Stop, TANGENTIAL, tangent_implicit,
                     validate_phase, validate_solver)
 from .state import State, validate_state
@@ -15,7 +15,7 @@ from .steps import implicit_time_step, interaction_range, margin_length, step_li
 from .numbers import whole_multiple
 
 __all__ = [
-    "BUILD_FLAGS", "CONSTANTS", "ENERGY_TOLERANCE", "EXPLICIT", "IMPLICIT", "KERNEL_FIELDS", "KERNEL_HASH", "LAWS",
+    "BUILD_FLAGS", "CONSTANTS", "COULOMB_CAPS", "Model", "ENERGY_TOLERANCE", "EXPLICIT", "IMPLICIT", "KERNEL_FIELDS", "KERNEL_HASH", "LAWS",
     "MAX_STEPS", "SCHEMES", "TANGENTIAL", "VERSION", "Constants", "InstabilityError", "Phase", "PhaseResult",
     "Scheme", "SolverError", "SolverSettings", "State", "Stop", "implicit_time_step", "interaction_range", "kernel_params",
     "margin_length", "run_phase", "step_limit", "tangent_implicit", "time_step", "validate_phase", "validate_solver",

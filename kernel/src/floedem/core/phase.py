@@ -107,6 +107,66 @@ class SolverSettings:
                              f"{self.tangential!r}")
 
 
+_MODEL = _kernel.ModelReading()  # the defaults of kernel/cpp/Params.h
+
+# Eq. (7)'s Coulomb cap against the normal force of the same step (the model) or of the
+# contact's previous step (a reading the paper leaves open)
+CoulombCap = Literal["current", "previous"]
+COULOMB_CAPS: tuple = get_args(CoulombCap)
+
+
+@dataclass(frozen=True)
+class Model:
+    """Readings of the contact model that the paper leaves open (floedem.studies.readings),
+    field for field the C++ ``ModelReading`` of kernel/cpp/Params.h, whose defaults (the model
+    of docs/model.md) are the only ones: ``rotation`` False holds every spin at zero (zeroed at
+    the start, the torques discarded: an exact constraint, not a large moment of inertia);
+    ``coulomb_cap`` "previous" caps eq. (7) against the contact's normal force of the previous
+    step (the phase's first step against its own); ``tangential_space`` False takes U_t of
+    eq. (3) without the strain rate of space, which contradicts eq. (3) as printed. For the
+    viscous-plastic law only. At the defaults every path gives the bits it gave before these
+    readings existed; a pair loop with either of the last two runs on the scalar path."""
+
+    rotation: bool = _MODEL.rotation
+    coulomb_cap: CoulombCap = _MODEL.coulomb_cap
+    tangential_space: bool = _MODEL.tangential_space
+
+    @classmethod
+    def of(cls, value: Union["Model", Mapping, None]) -> "Model":
+        """A Model from itself, a mapping of its fields (others refused, naming the key) or
+        None (the defaults)."""
+        if value is None or isinstance(value, cls):
+            return value or cls()
+        if not isinstance(value, Mapping):
+            raise ValueError(f"model must be a mapping of {cls.names()}, got {value!r}")
+        unknown = sorted(set(value) - set(cls.names()))
+        if unknown:
+            raise ValueError(f"model.{unknown[0]} is not a model reading (known: {cls.names()})")
+        return cls(**value)
+
+    @classmethod
+    def names(cls) -> tuple:
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    def flat(self) -> dict:
+        """The readings as ``model_<field>`` netCDF attributes (booleans as 0 or 1)."""
+        return {f"model_{k}": (int(v) if isinstance(v, bool) else v)
+                for k, v in dataclasses.asdict(self).items()}
+
+    @property
+    def is_default(self) -> bool:
+        return self == Model()
+
+    def validate(self) -> None:
+        for name in ("rotation", "tangential_space"):
+            v = getattr(self, name)
+            if not isinstance(v, (bool, np.bool_)):
+                raise ValueError(f"model.{name} must be true or false, got {v!r}")
+        if not (isinstance(self.coulomb_cap, str) and self.coulomb_cap in COULOMB_CAPS):
+            raise ValueError(f"model.coulomb_cap must be one of {COULOMB_CAPS}, got "
+                             f"{self.coulomb_cap!r}")
+
+
 def _typed(name: str, value):
     """A config's number as the field's type (YAML reads 100 as an int); anything else is
     left for :meth:`SolverSettings.validate` to refuse."""
@@ -154,12 +214,15 @@ class Phase:
     snapshot_times: tuple = ()
     scheme: Scheme = EXPLICIT
     solver: SolverSettings = SolverSettings()  # the implicit scheme's solve
+    model: Model = Model()  # readings of the contact model the paper leaves open
     # threads of the kernel's pair loop and disk update (kernel/cpp/Threaded.h): not a
     # result-changing setting, every count gives bitwise the same results
     threads: int = 1
 
     def __post_init__(self):  # a mapping of the solver's fields (a config's block) becomes one
         object.__setattr__(self, "solver", SolverSettings.of(self.solver))
+        if isinstance(self.model, Mapping):
+            object.__setattr__(self, "model", Model.of(self.model))
 
 
 @dataclass
@@ -234,6 +297,7 @@ def validate_phase(phase: Phase) -> None:
         )
     validate_solver(phase)
     validate_threads(phase.threads)
+    validate_model(phase)
     for name in ("mu", "kv", "ks", "pstar", "kn", "cn", "servo_pressure", "drag"):
         check_finite_positive(name, getattr(phase, name), allow_zero=True)
     if phase.law == "viscous_plastic":
@@ -268,6 +332,17 @@ def tangent_implicit(phase: Phase) -> bool:
     """The phase runs the tangentially implicit variant (implicit scheme, ``solver.tangential
     = "implicit"``): its step has no stability bound, only an accuracy one."""
     return phase.scheme == IMPLICIT and phase.solver.tangential == "implicit"
+
+
+def validate_model(phase: Phase) -> None:
+    """The readings of the contact model: a :class:`Model`, and away from its defaults only
+    for the viscous-plastic law (the elastic law's energy balance assumes the model)."""
+    if not isinstance(phase.model, Model):
+        raise ValueError(f"model must be a floedem.core.Model, got {phase.model!r}")
+    phase.model.validate()
+    if not phase.model.is_default and phase.law != "viscous_plastic":
+        raise ValueError(f"model readings other than the defaults are for the viscous-plastic "
+                         f"law only, got law {phase.law!r} with {phase.model!r}")
 
 
 def validate_threads(threads) -> None:

@@ -17,7 +17,7 @@ from ..data import io, variables
 from .checks import (ChatterWarning, SlipWarning, chatter_message, chatter_statistic,
                      check_chatter, check_slip, slip_message)
 from .flags import is_flagged
-from ..core import (CONSTANTS, EXPLICIT, IMPLICIT, Phase, Scheme, SolverSettings, State,
+from ..core import (CONSTANTS, EXPLICIT, IMPLICIT, Model, Phase, Scheme, SolverSettings, State,
                     run_phase, tangent_implicit)
 from ..core.numbers import is_finite
 from ..core.phase import validate_threads
@@ -48,6 +48,9 @@ class Experiment:
     # the time scheme and the implicit solver's settings (floedem.core.Phase)
     scheme: Scheme = Phase.scheme
     solver: SolverSettings = Phase.solver
+    # readings of the contact model the paper leaves open (floedem.core.Model; the
+    # model-sensitivity study's, floedem.studies.readings), the model itself by default
+    model: Model = Phase.model
     # the half-step check (floedem.runs.step_check) of the final state: about 12% more steps
     # with five intervals, 4% with fifteen; it sets step_check_flagged
     step_check: bool = True
@@ -58,14 +61,15 @@ class Experiment:
 
     def __post_init__(self):  # a mapping of the solver's fields (a config's block) becomes one
         object.__setattr__(self, "solver", SolverSettings.of(self.solver))
+        object.__setattr__(self, "model", Model.of(self.model))
 
     def attributes(self) -> dict:
         """The fields as netCDF attributes: the solver's as ``solver_<field>``, without the
         snapshot times (a file's snapshots carry their own) and the threads (no parameter of
         the result)."""
         a = dataclasses.asdict(self)
-        del a["snapshot_times"], a["solver"], a["threads"]
-        return {**a, **self.solver.flat()}
+        del a["snapshot_times"], a["solver"], a["threads"], a["model"]
+        return {**a, **self.solver.flat(), **self.model.flat()}
 
     def validate(self) -> None:
         validate_threads(self.threads)
@@ -90,7 +94,7 @@ class Experiment:
             strain_rate=self.strain_rate, mu=self.mu, kv=self.kv, ks=self.ks, pstar=self.pstar,
             safety_factor=self.safety_factor, margin=self.margin,
             snapshot_times=tuple(self.snapshot_times), scheme=self.scheme, solver=self.solver,
-            threads=self.threads,
+            threads=self.threads, model=self.model,
         )
 
 
