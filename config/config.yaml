@@ -119,6 +119,17 @@ sensitivity:                  # `snakemake -j2 sensitivity`: the pure-shear sigm
   window: [all, last, second_half]   # yield point over these intervals (default: after the first)
   stop_pressure_factor: [0.8, 1.2]   # times preparation.stop_pressure, samples prepared anew
   n_disks: [500, 2000]        # other N, the same preparation otherwise
+  # readings of the model the paper leaves open, each on the whole friction set (sets.friction,
+  # every rate, seed and orientation at this kv; floedem.studies.readings): no_rotation,
+  # cap_previous (eq. 7 against the previous step's normal force), eq10_step (explicit at the
+  # eq. 10 limit), sphere_mass (m ~ r^3, I = 2/5 m r^2), ut_no_space (U_t without the strain
+  # rate of space: contradicts eq. 3 as printed)
+  readings: [no_rotation, cap_previous, eq10_step, sphere_mass, ut_no_space]
+  recalibrate: []             # the readings that move the mu total by more than the threshold
+                              #   (the table's rule fails naming any missing): also run with
+                              #   stop_pressure recalibrated to calibration.target for them
+  recalibration_scan: [0.03, 0.035, 0.04, 0.045, 0.05]   # their stop_pressure scan
+  recalibration_threshold: 2.0   # standard errors of the paired change of the mu total
 
 claims:                       # tolerances of the "nearly constant" / "close to" claims (docs/claims.md)
   major_stress: 0.05          # relative change of sigma_c at uniaxial convergence, kv 25 -> 2000

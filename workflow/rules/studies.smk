@@ -15,12 +15,21 @@ SENSITIVITY = sensitivity_study.study(config)
 SENSITIVITY_VARIANTS = SENSITIVITY.variants()
 SENSITIVITY_CODE = code_hash("core", "data.io", "data.variables", "runs.samples", "runs.experiment", "runs.checks",
                              "runs.step_check", "runs.stress_error", "analysis", "studies.sensitivity", "runs.flags")
-SENSITIVITY_PLOT_CODE = code_hash("analysis", "studies.sensitivity", "plots", "runs.flags", "core.numbers")
+SENSITIVITY_PLOT_CODE = code_hash("analysis", "studies.sensitivity", "studies.readings", "plots", "runs.flags",
+                                  "core.numbers", "data.paper")
+READING_VARIANTS = SENSITIVITY.reading_variants()
+READING_CODE = code_hash("core", "data.io", "data.variables", "data.paper", "runs.samples", "runs.experiment",
+                         "runs.checks", "runs.step_check", "runs.stress_error", "analysis", "studies.readings",
+                         "studies.calibration", "runs.flags")
 
 
 sensitivity_samples = partial(sensitivity_study.variant_samples, config, SENSITIVITY)
 sensitivity_variant = partial(sensitivity_study.variant_settings, config, SENSITIVITY)
 sensitivity_experiment = partial(sensitivity_study.variant_experiment, config, SENSITIVITY)
+reading_inputs = partial(sensitivity_study.reading_inputs, config, SENSITIVITY)
+reading_settings = partial(sensitivity_study.reading_settings, config, SENSITIVITY)
+reading_calibration_settings = partial(sensitivity_study.reading_calibration_settings, config,
+                                       SENSITIVITY)
 
 
 rule sensitivity_variant:
@@ -43,9 +52,50 @@ rule sensitivity_variant:
         "../scripts/sensitivity_variant.py"
 
 
+# A reading of the model on the whole friction set (floedem.studies.readings), from the
+# programme's samples, or recalibrated (sensitivity.recalibrate) from its own calibration.
+rule sensitivity_reading:
+    input:
+        unpack(reading_inputs),
+    output:
+        "results/sensitivity/readings/{reading}.nc",
+    wildcard_constraints:
+        reading="|".join(re.escape(v) for v in READING_VARIANTS),
+    params:
+        settings=reading_settings,
+        code=READING_CODE,
+    log:
+        "logs/sensitivity/readings/{reading}.log",
+    benchmark:
+        "benchmarks/sensitivity/readings/{reading}.tsv"
+    threads: 1
+    script:
+        "../scripts/sensitivity_reading.py"
+
+
+rule reading_calibration:
+    output:
+        "results/sensitivity/readings/calibration_{reading}.csv",
+    wildcard_constraints:
+        reading="|".join(re.escape(v) for v in SENSITIVITY.recalibrate) or "^$",
+    params:
+        settings=reading_calibration_settings,
+        code=READING_CODE,
+    log:
+        "logs/sensitivity/readings/calibration_{reading}.log",
+    benchmark:
+        "benchmarks/sensitivity/readings/calibration_{reading}.tsv"
+    threads: 1
+    script:
+        "../scripts/reading_calibration.py"
+
+
 rule model_sensitivity:
     input:
-        expand("results/sensitivity/variants/{variant}.nc", variant=SENSITIVITY_VARIANTS),
+        variants=expand("results/sensitivity/variants/{variant}.nc", variant=SENSITIVITY_VARIANTS),
+        readings=expand("results/sensitivity/readings/{reading}.nc", reading=READING_VARIANTS),
+        calibrations=expand("results/sensitivity/readings/calibration_{reading}.csv",
+                            reading=SENSITIVITY.recalibrate),
     output:
         table=report("results/tables/model_sensitivity.csv",
                      caption="../report/model_sensitivity.rst", category="Tables"),
@@ -54,6 +104,10 @@ rule model_sensitivity:
                       category="Figures"),
     params:
         variants=SENSITIVITY_VARIANTS,
+        readings=READING_VARIANTS,
+        recalibrate=list(SENSITIVITY.recalibrate),
+        threshold=SENSITIVITY.recalibration_threshold,
+        mu=SENSITIVITY.mu,
         windows=list(SENSITIVITY.window),
         flags=flag_policy(),
         code=SENSITIVITY_PLOT_CODE,

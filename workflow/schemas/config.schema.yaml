@@ -189,6 +189,17 @@ properties:
         items: {enum: [all, last, second_half]}
       stop_pressure_factor: {type: array, uniqueItems: true, items: {$ref: "#/definitions/positive"}}
       n_disks: {type: array, uniqueItems: true, items: {type: integer, minimum: 2}}
+      readings:
+        type: array
+        uniqueItems: true
+        items: {enum: [no_rotation, cap_previous, eq10_step, sphere_mass, ut_no_space]}
+      recalibrate:
+        type: array
+        uniqueItems: true
+        items: {enum: [no_rotation, cap_previous, eq10_step, sphere_mass, ut_no_space]}
+      recalibration_scan: {type: array, uniqueItems: true, minItems: 2,
+                           items: {$ref: "#/definitions/positive"}}
+      recalibration_threshold: {$ref: "#/definitions/positive"}
   claims:
     type: object
     additionalProperties: false

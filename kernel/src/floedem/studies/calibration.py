@@ -27,7 +27,7 @@ import dataclasses
 import logging
 import math
 import time as _time
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 import pandas as pd
@@ -90,17 +90,21 @@ def variant_preparation(base: dict, name: str) -> dict:
     return {**base, parameter: value}
 
 
-def run_variant(prep: samples.Preparation, mu: float, seeds, exp: Experiment) -> xr.Dataset:
+def run_variant(prep: samples.Preparation, mu: float, seeds, exp: Experiment,
+                start: Optional[Callable[[io.Sample], io.Sample]] = None) -> xr.Dataset:
     """Prepare each seed's sample and measure it: the pure-shear deviatoric principal stress
     per orientation (with its normal and tangential parts, as Table 1 measures them), the
     isotropic pressure, and the sample's density, contacts and overlaps; and the flags of each
     run (:func:`floedem.runs.flags.run_records`: per seed, pure shear in each orientation, then
-    isotropic convergence)."""
+    isotropic convergence). ``start``, where given, makes the sample the experiments start
+    from out of the prepared one (a reading of the model, :mod:`floedem.studies.readings`)."""
     per_seed, dev = [], {k: [] for k in ("", "_normal", "_tangential")}
     experiments = []
     for seed in seeds:
         t0 = _time.perf_counter()
         sample = samples.prepare(prep, mu, seed)
+        if start is not None:
+            sample = start(sample)
         shear = [run_experiment(sample, dataclasses.replace(exp, e_v=-exp.e_c, orientation=o))
                  for o in ORIENTATIONS]
         points = [yield_point(ds) for ds in shear]

@@ -45,6 +45,7 @@ from ..runs.flags import Advice, run_records, variant_runs
 from ..runs.experiment import Experiment, run_experiment, snapshot
 from ..core import State
 from ..core.numbers import is_finite, is_integer
+from . import readings
 
 logger = logging.getLogger(__name__)
 
@@ -67,6 +68,7 @@ TABLE_COLUMNS = (
     "sigma1_dev_tangential_se", "sigma1_dev_total", "sigma1_dev_total_se",
     "delta_normal", "delta_normal_se", "delta_tangential", "delta_tangential_se",
     "delta_total", "delta_total_se", "area_fraction", "coordination", "flagged",
+    *readings.READING_COLUMNS,
 )
 
 
@@ -81,6 +83,11 @@ class Sensitivity:
     window: tuple = ("all", "last", "second_half")
     stop_pressure_factor: tuple = (0.8, 1.2)  # times preparation.stop_pressure
     n_disks: tuple = (500, 2000)
+    # readings of the model, each on the whole friction set (floedem.studies.readings)
+    readings: tuple = ("no_rotation", "cap_previous", "eq10_step", "sphere_mass", "ut_no_space")
+    recalibrate: tuple = ()              # of the readings: also run at their own calibration
+    recalibration_scan: tuple = (0.03, 0.035, 0.04, 0.045, 0.05)  # stop_pressure values
+    recalibration_threshold: float = 2.0  # standard errors of the mu change that need it
 
     @classmethod
     def from_config(cls, cfg: dict) -> "Sensitivity":
@@ -114,6 +121,25 @@ class Sensitivity:
         for n in self.n_disks:
             if not is_integer(n) or n < 2:
                 raise ValueError(f"sensitivity.n_disks must hold integers >= 2, got {n!r}")
+        readings.check_readings(self.readings)
+        readings.check_readings(self.recalibrate, "sensitivity.recalibrate")
+        for r in self.recalibrate:
+            if r not in self.readings:
+                raise ValueError(f"sensitivity.recalibrate: {r!r} is not one of "
+                                 f"sensitivity.readings {list(self.readings)}")
+        for v in self.recalibration_scan:
+            if not _positive(v):
+                raise ValueError(f"sensitivity.recalibration_scan must hold positive finite "
+                                 f"numbers, got {v!r}")
+        if not _positive(self.recalibration_threshold):
+            raise ValueError(f"sensitivity.recalibration_threshold must be positive and "
+                             f"finite, got {self.recalibration_threshold!r}")
+
+    def reading_variants(self) -> list[str]:
+        """The readings' friction-set jobs, the default reading first
+        (:func:`floedem.studies.readings.split_name`)."""
+        return ([readings.DEFAULT, *self.readings]
+                + [f"{r}_{readings.RECALIBRATED}" for r in self.recalibrate])
 
     def variants(self) -> list[str]:
         """The variants that need kernel runs (one job each), the default first; the window
@@ -125,7 +151,8 @@ class Sensitivity:
         return names
 
 
-_LISTS = ("inertia_factor", "window", "stop_pressure_factor", "n_disks")
+_LISTS = ("inertia_factor", "window", "stop_pressure_factor", "n_disks", "readings",
+          "recalibrate", "recalibration_scan")
 _NUMERIC = ("inertia_factor", "stop_pressure_factor", "n_disks")  # variants of their own runs
 
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 from typing import Mapping
 
 from .programme import experiment_job, n_disks, preparation_config, sample_path
+from ..studies.readings import split_name
 from ..studies.sensitivity import Sensitivity, parse_variant
 
 
@@ -43,3 +44,51 @@ def variant_experiment(config: Mapping, s: Sensitivity, wildcards) -> dict:
     """Pure shear (e_v = -e_c) at the study's mu and kv, timed by its kv."""
     return experiment_job(config, s.mu, s.kv, -float(config["experiments"]["e_c"]), "x",
                           set="sensitivity")
+
+
+# The readings of the model, each on the whole friction set (floedem.studies.readings)
+
+def _friction_mus(config: Mapping) -> list:
+    return [float(mu) for mu in config["sets"]["friction"]["mu"]]
+
+
+def reading_calibration_path(reading: str) -> str:
+    return f"results/sensitivity/readings/calibration_{reading}.csv"
+
+
+def reading_inputs(config: Mapping, s: Sensitivity, wildcards) -> dict:
+    """A reading's friction-set job starts from the workflow's relaxed samples of every mu
+    and seed, or, recalibrated, from its own calibration (its samples prepared in memory)."""
+    reading, recalibrated = split_name(wildcards.reading)
+    if recalibrated:
+        return {"calibration": reading_calibration_path(reading)}
+    return {f"mu{mu:g}_seed{seed}": sample_path(config, "relax", mu, n_disks(config), seed)
+            for mu in _friction_mus(config) for seed in config["samples"]["seeds"]}
+
+
+def reading_settings(config: Mapping, s: Sensitivity, wildcards) -> dict:
+    """What a reading's friction-set job runs: every mu of the friction set at the study's kv,
+    every rate of the sweeps and orientation, each mu's pure-shear experiment (its e_v and
+    orientation replaced per run), and the preparation (for a recalibrated reading)."""
+    reading, recalibrated = split_name(wildcards.reading)
+    e_c = float(config["experiments"]["e_c"])
+    return dict(reading=reading, recalibrated=recalibrated, mus=_friction_mus(config),
+                seeds=list(config["samples"]["seeds"]),
+                e_v=[float(v) for v in config["experiments"]["e_v"]],
+                orientations=list(config["experiments"]["orientations"]),
+                experiments={mu: experiment_job(config, mu, s.kv, -e_c, "x", set="friction")
+                             for mu in _friction_mus(config)},
+                prep=preparation_config(config))
+
+
+def reading_calibration_settings(config: Mapping, s: Sensitivity, wildcards) -> dict:
+    """A reading's recalibration: the calibration's case (config ``calibration``: mu, kv,
+    target, fit), the study's scan of stop_pressure, every seed."""
+    c = config["calibration"]
+    e_c = float(config["experiments"]["e_c"])
+    return dict(reading=wildcards.reading, prep=preparation_config(config),
+                seeds=list(config["samples"]["seeds"]),
+                scan=[float(v) for v in s.recalibration_scan],
+                experiment=experiment_job(config, c["mu"], c["kv"], -e_c, "x", set="calibration"),
+                settings={k: c[k] for k in ("target", "fit_degree", "significant_digits",
+                                            "tolerance", "overlap_limit")})
