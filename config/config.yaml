@@ -125,10 +125,12 @@ sensitivity:                  # `snakemake -j2 sensitivity`: the pure-shear sigm
   # eq. 10 limit), sphere_mass (m ~ r^3, I = 2/5 m r^2), ut_no_space (U_t without the strain
   # rate of space: contradicts eq. 3 as printed)
   readings: [no_rotation, cap_previous, eq10_step, sphere_mass, ut_no_space]
-  recalibrate: []             # the readings that move the mu total by more than the threshold
-                              #   (the table's rule fails naming any missing): also run with
-                              #   stop_pressure recalibrated to calibration.target for them
-  recalibration_scan: [0.03, 0.035, 0.04, 0.045, 0.05]   # their stop_pressure scan
+  # the readings that move the mu total by more than the threshold (the table's rule fails
+  # naming any missing) also run with stop_pressure recalibrated to calibration.target, each
+  # from a stop_pressure scan that brackets its root (a choice of bracket, not of value)
+  recalibrate:
+    - {reading: no_rotation, stop_pressure: [0.008, 0.012, 0.016, 0.02, 0.025]}  # 9.17 at 0.0399
+    - {reading: ut_no_space, stop_pressure: [0.035, 0.04, 0.045, 0.05, 0.055]}   # 6.68 at 0.0399
   recalibration_threshold: 2.0   # standard errors of the paired change of the mu total
 
 claims:                       # tolerances of the "nearly constant" / "close to" claims (docs/claims.md)

@@ -59,7 +59,6 @@ sensitivity:
   n_disks: [400]
   readings: [no_rotation]
   recalibrate: []
-  recalibration_scan: [0.03, 0.04, 0.05]
   recalibration_threshold: 2.0
 claims:
   major_stress: 0.05

@@ -45,15 +45,23 @@ def test_names_and_config():
     assert rd.split_name("cap_previous_recalibrated") == ("cap_previous", True)
     with pytest.raises(ValueError, match="unknown reading variant"):
         rd.split_name("spin")
-    s = sens.Sensitivity(recalibrate=("eq10_step",))
+    s = sens.Sensitivity.from_config({"recalibrate": [{"reading": "eq10_step",
+                                                       "stop_pressure": [0.03, 0.04]}]})
     assert s.reading_variants() == ["default", *s.readings, "eq10_step_recalibrated"]
+    assert s.recalibrate == {"eq10_step": (0.03, 0.04)}
     for change, message in ((dict(readings=("spin",)), "unknown reading 'spin'"),
-                            (dict(readings=("no_rotation",), recalibrate=("eq10_step",)),
+                            (dict(readings=("no_rotation",), recalibrate={"eq10_step": [0.03, 0.04]}),
                              "not one of sensitivity.readings"),
                             (dict(recalibration_threshold=0.0), "recalibration_threshold"),
-                            (dict(recalibration_scan=(-1.0,)), "recalibration_scan")):
+                            (dict(recalibrate={"eq10_step": [0.03]}), "recalibrate.eq10_step"),
+                            (dict(recalibrate={"spin": [0.03, 0.04]}), "unknown reading 'spin'"),
+                            (dict(recalibrate="eq10_step"), "must map readings")):
         with pytest.raises(ValueError, match=message):
-            sens.Sensitivity.from_config({**dataclasses.asdict(sens.Sensitivity()), **change})
+            sens.Sensitivity(**{**dataclasses.asdict(sens.Sensitivity()), **change}).validate()
+    for bad in (["eq10_step"], [{"reading": "eq10_step"}],
+                [{"reading": "eq10_step", "stop_pressure": [0.03, 0.04]}] * 2):
+        with pytest.raises(ValueError, match="sensitivity.recalibrate"):
+            sens.Sensitivity.from_config({"recalibrate": bad})
 
 
 @pytest.fixture(scope="module")

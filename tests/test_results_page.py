@@ -10,6 +10,7 @@ import pytest
 
 from floedem.data import paper
 from floedem.workflow import results_page as rp
+from floedem.workflow import results_sensitivity as rs
 
 ROOT = Path(__file__).resolve().parents[1]
 TEMPLATES = ROOT / "docs" / "templates"
@@ -191,6 +192,47 @@ def test_page_shows_the_fixture_numbers(published):
     # the disagreements are stated from the numbers
     assert "below the paper's at every" in out["table1"]
     assert "beyond" not in out["table1"] or "two standard errors" in out["table1"]
+
+
+def reading_row(reading, mu, tangential, total, recalibrated=False, contradicts="", **kw):
+    row = dict(variant=f"reading={reading}" + ("_recalibrated" if recalibrated else ""),
+               choice=reading, setting=reading, paired=not recalibrated, mu=mu,
+               reading=reading, recalibrated=recalibrated, contradicts=contradicts,
+               stop_pressure=0.0399, sigma1_dev_normal=total - tangential,
+               sigma1_dev_tangential=tangential, sigma1_dev_tangential_se=0.01,
+               sigma1_dev_total=total, sigma1_dev_total_se=0.05, delta_total=0.0,
+               delta_total_se=0.0, delta_normal=0.0, delta_tangential=0.0,
+               tangential_share=tangential / total,
+               paper_tangential_share=paper.table1_row(mu).tangential / paper.table1_row(mu).total,
+               ellipse_aspect_ratio=1.7, delta_aspect_ratio=0.0, kernel_seconds=100.0,
+               cpu_seconds=20.0, steps_per_run=430)
+    row.update(kw)
+    return row
+
+
+def test_the_readings_are_judged_against_the_papers_share(tmp_path):
+    """A reading whose share is closer to the paper's than the default's by more than two
+    standard errors is "toward"; the page names it with its cost elsewhere."""
+    root = tmp_path / "published"
+    write_fixture(root)
+    path = root / "tables" / "model_sensitivity.csv"
+    rows = pd.read_csv(path).to_dict("records") + [
+        reading_row("default", 0.5, 1.37, 7.01), reading_row("default", 1.0, 2.48, 8.11),
+        reading_row("ut_no_space", 0.5, 0.90, 6.50, contradicts="eq. (3)", delta_total=-0.51,
+                    delta_aspect_ratio=0.12, cpu_seconds=30.0),
+        reading_row("ut_no_space", 1.0, 2.45, 8.00, delta_total=-0.11),
+        reading_row("ut_no_space", 0.5, 0.95, 6.90, recalibrated=True, stop_pressure=0.045),
+        reading_row("ut_no_space", 1.0, 1.60, 8.5, recalibrated=True, stop_pressure=0.045)]
+    pd.DataFrame(rows).to_csv(path, index=False)
+    page = rp.render(root, TEMPLATES)["results"]
+    assert "| ut_no_space *contradicts eq. (3) as printed* | 0.5 |" in page
+    assert "13.8% (12.2%) **toward**" in page  # 0.90 / 6.50 against 0.84 / 6.90
+    assert "ut_no_space (recalibrated, stop_pressure 0.045) | 1 |" in page
+    assert ("ut_no_space (mu = 0.5; its total moves by up to -0.51 P*/m^2, its aspect ratio by "
+            "up to +0.12, at 1.50 times the default's CPU time)") in page
+    assert "not in the published table yet" not in page
+    ctx = rs.readings_context(pd.DataFrame(rows[-6:]))
+    assert [v["toward"] for v in ctx["variants"]] == [[], [0.5], [0.5, 1.0]]
 
 
 def test_liggghts_may_be_absent(tmp_path):

@@ -391,12 +391,14 @@ def test_unknown_variant_names_are_refused(name):
 # N = preparation.n_disks, each N variant from its own, every seed, 3 stages each; the
 # stop-criterion variants prepare theirs in memory. Full: N = 1000, 500, 2000 x 3 seeds x 3
 # stages = 27; variants 1 + 2 + 2 + 2 = 7. Quick (1 seed, N = 200): N = 200, 400 x 3 = 6; 4.
-# The readings (the default reading and each of sensitivity.readings, none recalibrated) run
-# the friction set from the programme's samples: the relaxations of mu = 0.1 and 1.0 at
-# N = preparation.n_disks besides, per seed (full: 6 more, 6 reading jobs; quick: 2, 2).
+# The readings (the default reading and each of sensitivity.readings) run the friction set
+# from the programme's samples: the relaxations of mu = 0.1 and 1.0 at N = preparation.n_disks
+# besides, per seed (full: 6 more, 6 reading jobs; quick: 2, 2); each recalibrated reading
+# (full: 2) adds its calibration and its friction set from samples made in memory.
 @pytest.mark.parametrize("args, plan", [
     ((), dict(prepare_fill=9, prepare_compact=9, prepare_relax=15, sensitivity_variant=7,
-              sensitivity_reading=6, model_sensitivity=1, sensitivity=1)),
+              sensitivity_reading=8, reading_calibration=2, model_sensitivity=1,
+              sensitivity=1)),
     (("--configfile", "config/quick.yaml"),
      dict(prepare_fill=2, prepare_compact=2, prepare_relax=4, sensitivity_variant=4,
           sensitivity_reading=2, model_sensitivity=1, sensitivity=1)),

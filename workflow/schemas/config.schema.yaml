@@ -195,10 +195,14 @@ properties:
         items: {enum: [no_rotation, cap_previous, eq10_step, sphere_mass, ut_no_space]}
       recalibrate:
         type: array
-        uniqueItems: true
-        items: {enum: [no_rotation, cap_previous, eq10_step, sphere_mass, ut_no_space]}
-      recalibration_scan: {type: array, uniqueItems: true, minItems: 2,
-                           items: {$ref: "#/definitions/positive"}}
+        items:
+          type: object
+          additionalProperties: false
+          required: [reading, stop_pressure]
+          properties:
+            reading: {enum: [no_rotation, cap_previous, eq10_step, sphere_mass, ut_no_space]}
+            stop_pressure: {type: array, uniqueItems: true, minItems: 2,
+                            items: {$ref: "#/definitions/positive"}}
       recalibration_threshold: {$ref: "#/definitions/positive"}
   claims:
     type: object

@@ -135,10 +135,11 @@ def run_friction_set(samples_by: Mapping[tuple, io.Sample], experiments: Mapping
     """Every (mu, seed) sample of ``samples_by`` run at every ``e_v`` and orientation from
     ``experiments[mu]`` read as ``reading``; the friction set's yield curves
     (:func:`floedem.analysis.assemble`, flagged runs carried and marked: a reading may sit on a
-    limit on purpose) with the run's cost: ``kernel_seconds`` (the kernel's own time, summed),
-    ``steps`` (summed) and ``wall_seconds``."""
+    limit on purpose) with the run's cost: ``kernel_seconds`` (the kernel's own wall time,
+    summed), ``cpu_seconds`` (this process's CPU time: what the load of other processes does
+    not stretch), ``steps`` (summed) and ``wall_seconds``."""
     r = READINGS[reading]
-    t0 = _time.perf_counter()
+    t0, c0 = _time.perf_counter(), _time.process_time()
     runs = []
     for (mu, seed), sample in samples_by.items():
         start, base = r.sample(sample), r.experiment(experiments[mu])
@@ -151,6 +152,7 @@ def run_friction_set(samples_by: Mapping[tuple, io.Sample], experiments: Mapping
     yc.attrs.update(
         reading=reading, kernel_seconds=float(sum(ds.attrs["wall_time_s"] for ds in runs)),
         steps=int(sum(ds.attrs["steps"] for ds in runs)), wall_seconds=_time.perf_counter() - t0,
+        cpu_seconds=_time.process_time() - c0,
         sample_area_fraction=float(np.mean([s.attrs["area_fraction"] for s in samples_by.values()])),
         sample_coordination=float(np.mean([s.attrs["coordination"] for s in samples_by.values()])),
         dt=float(np.mean([ds.attrs["dt"] for ds in runs])),
@@ -225,7 +227,7 @@ def chosen_stop_pressure(table: pd.DataFrame) -> float:
 READING_COLUMNS = ("mu", "reading", "recalibrated", "contradicts", "stop_pressure",
                    "tangential_share", "paper_tangential_share", "ellipse_aspect_ratio",
                    "ellipse_aspect_ratio_std", "delta_aspect_ratio", "kernel_seconds",
-                   "steps_per_run")
+                   "cpu_seconds", "steps_per_run")
 
 
 def per_seed(yc: xr.Dataset, ratio: float = -1.0) -> dict:
@@ -298,6 +300,7 @@ def reading_table(curves: Mapping[str, xr.Dataset], calibrations: Mapping[str, p
             row["area_fraction"] = float(yc.attrs["sample_area_fraction"])
             row["coordination"] = float(yc.attrs["sample_coordination"])
             row["kernel_seconds"] = float(yc.attrs["kernel_seconds"])
+            row["cpu_seconds"] = float(yc.attrs.get("cpu_seconds", math.nan))
             row["steps_per_run"] = float(yc.attrs["steps"]) / int(yc.attrs["n_experiments"])
             row["flagged"] = bool(flagged[c])
             rows.append(row)

@@ -85,8 +85,10 @@ class Sensitivity:
     n_disks: tuple = (500, 2000)
     # readings of the model, each on the whole friction set (floedem.studies.readings)
     readings: tuple = ("no_rotation", "cap_previous", "eq10_step", "sphere_mass", "ut_no_space")
-    recalibrate: tuple = ()              # of the readings: also run at their own calibration
-    recalibration_scan: tuple = (0.03, 0.035, 0.04, 0.045, 0.05)  # stop_pressure values
+    # of the readings, those also run at their own calibration: reading -> its stop_pressure
+    # scan (each reading's root lies elsewhere, so each has its own bracket); the config
+    # writes it as a list of {reading, stop_pressure} entries
+    recalibrate: Mapping = dataclasses.field(default_factory=dict)
     recalibration_threshold: float = 2.0  # standard errors of the mu change that need it
 
     @classmethod
@@ -96,6 +98,8 @@ class Sensitivity:
             if key not in known:
                 raise ValueError(f"sensitivity: unknown key {key!r} (known: {sorted(known)})")
         lists = {k: tuple(cfg[k]) for k in _LISTS if k in cfg}
+        if "recalibrate" in cfg:
+            lists["recalibrate"] = _recalibrations(cfg["recalibrate"])
         s = cls(**{**cfg, **lists})
         s.validate()
         return s
@@ -122,15 +126,17 @@ class Sensitivity:
             if not is_integer(n) or n < 2:
                 raise ValueError(f"sensitivity.n_disks must hold integers >= 2, got {n!r}")
         readings.check_readings(self.readings)
-        readings.check_readings(self.recalibrate, "sensitivity.recalibrate")
-        for r in self.recalibrate:
+        if not isinstance(self.recalibrate, Mapping):
+            raise ValueError(f"sensitivity.recalibrate must map readings to their stop_pressure "
+                             f"scans, got {self.recalibrate!r}")
+        readings.check_readings(list(self.recalibrate), "sensitivity.recalibrate")
+        for r, scan in self.recalibrate.items():
             if r not in self.readings:
                 raise ValueError(f"sensitivity.recalibrate: {r!r} is not one of "
                                  f"sensitivity.readings {list(self.readings)}")
-        for v in self.recalibration_scan:
-            if not _positive(v):
-                raise ValueError(f"sensitivity.recalibration_scan must hold positive finite "
-                                 f"numbers, got {v!r}")
+            if len(scan) < 2 or not all(_positive(v) for v in scan):
+                raise ValueError(f"sensitivity.recalibrate.{r} must be a scan of at least two "
+                                 f"positive finite stop_pressure values, got {scan!r}")
         if not _positive(self.recalibration_threshold):
             raise ValueError(f"sensitivity.recalibration_threshold must be positive and "
                              f"finite, got {self.recalibration_threshold!r}")
@@ -151,9 +157,25 @@ class Sensitivity:
         return names
 
 
-_LISTS = ("inertia_factor", "window", "stop_pressure_factor", "n_disks", "readings",
-          "recalibrate", "recalibration_scan")
+_LISTS = ("inertia_factor", "window", "stop_pressure_factor", "n_disks", "readings")
 _NUMERIC = ("inertia_factor", "stop_pressure_factor", "n_disks")  # variants of their own runs
+
+
+def _recalibrations(entries) -> dict:
+    """The config's ``recalibrate`` list, entries ``{reading, stop_pressure}`` (a list, so that
+    an overlay replaces it whole), as reading -> its scan; a mapping reading -> scan (the
+    record's own form, ``dataclasses.asdict``) as it is."""
+    if isinstance(entries, Mapping):
+        return {str(k): tuple(v) for k, v in entries.items()}
+    if not isinstance(entries, (list, tuple)) or not all(
+            isinstance(e, Mapping) and set(e) == {"reading", "stop_pressure"}
+            and isinstance(e["stop_pressure"], (list, tuple)) for e in entries):
+        raise ValueError(f"sensitivity.recalibrate must be a list of {{reading, stop_pressure}} "
+                         f"entries (stop_pressure: the reading's scan), got {entries!r}")
+    out = {str(e["reading"]): tuple(e["stop_pressure"]) for e in entries}
+    if len(out) != len(entries):
+        raise ValueError(f"sensitivity.recalibrate names a reading twice: {entries!r}")
+    return out
 
 
 def _positive(v) -> bool:

@@ -83,12 +83,13 @@ def reading_settings(config: Mapping, s: Sensitivity, wildcards) -> dict:
 
 def reading_calibration_settings(config: Mapping, s: Sensitivity, wildcards) -> dict:
     """A reading's recalibration: the calibration's case (config ``calibration``: mu, kv,
-    target, fit), the study's scan of stop_pressure, every seed."""
+    target, fit), the reading's scan of stop_pressure (``sensitivity.recalibrate``), every
+    seed."""
     c = config["calibration"]
     e_c = float(config["experiments"]["e_c"])
     return dict(reading=wildcards.reading, prep=preparation_config(config),
                 seeds=list(config["samples"]["seeds"]),
-                scan=[float(v) for v in s.recalibration_scan],
+                scan=[float(v) for v in s.recalibrate[wildcards.reading]],
                 experiment=experiment_job(config, c["mu"], c["kv"], -e_c, "x", set="calibration"),
                 settings={k: c[k] for k in ("target", "fit_degree", "significant_digits",
                                             "tolerance", "overlap_limit")})
