@@ -205,7 +205,7 @@ def reading_row(reading, mu, tangential, total, recalibrated=False, contradicts=
                tangential_share=tangential / total,
                paper_tangential_share=paper.table1_row(mu).tangential / paper.table1_row(mu).total,
                ellipse_aspect_ratio=1.7, delta_aspect_ratio=0.0, kernel_seconds=100.0,
-               cpu_seconds=20.0, steps_per_run=430)
+               cpu_seconds=20.0, steps_per_run=430, flagged=False)
     row.update(kw)
     return row
 
@@ -220,7 +220,7 @@ def test_the_readings_are_judged_against_the_papers_share(tmp_path):
         reading_row("default", 0.5, 1.37, 7.01), reading_row("default", 1.0, 2.48, 8.11),
         reading_row("ut_no_space", 0.5, 0.90, 6.50, contradicts="eq. (3)", delta_total=-0.51,
                     delta_aspect_ratio=0.12, cpu_seconds=30.0),
-        reading_row("ut_no_space", 1.0, 2.45, 8.00, delta_total=-0.11),
+        reading_row("ut_no_space", 1.0, 2.45, 8.00, delta_total=-0.11, flagged=True),
         reading_row("ut_no_space", 0.5, 0.95, 6.90, recalibrated=True, stop_pressure=0.045),
         reading_row("ut_no_space", 1.0, 1.60, 8.5, recalibrated=True, stop_pressure=0.045)]
     pd.DataFrame(rows).to_csv(path, index=False)
@@ -228,8 +228,10 @@ def test_the_readings_are_judged_against_the_papers_share(tmp_path):
     assert "| ut_no_space *contradicts eq. (3) as printed* | 0.5 |" in page
     assert "13.8% (12.2%) **toward**" in page  # 0.90 / 6.50 against 0.84 / 6.90
     assert "ut_no_space (recalibrated, stop_pressure 0.045) | 1 |" in page
-    assert ("ut_no_space (mu = 0.5; its total moves by up to -0.51 P*/m^2, its aspect ratio by "
-            "up to +0.12, at 1.50 times the default's CPU time)") in page
+    assert ("ut_no_space (mu = 0.5; runs flagged at mu = 1.0; its total moves by up to -0.51 "
+            "P*/m^2, its aspect ratio by up to +0.12, at 1.50 times the default's CPU "
+            "time)") in page
+    assert "| ut_no_space *contradicts eq. (3) as printed* | 1 (flagged) |" in page
     assert "not in the published table yet" not in page
     ctx = rs.readings_context(pd.DataFrame(rows[-6:]))
     assert [v["toward"] for v in ctx["variants"]] == [[], [0.5], [0.5, 1.0]]

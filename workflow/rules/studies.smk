@@ -1,6 +1,7 @@
 # Studies beyond the paper's programme, none of them part of `all`: the sensitivity of the
 # pure-shear stresses to each choice the model or the paper leaves open, one change at a time
-# (config `sensitivity:`; `snakemake -j2 sensitivity`, about 2 CPU-minutes at the defaults);
+# (config `sensitivity:`; `snakemake -j2 sensitivity`, about 7 CPU-minutes at the defaults with
+# the readings on the friction set and their recalibrations, the samples not counted);
 # run time against error and the stability limits (config `convergence:`; in `snakemake -j2
 # benchmarks`); the infinite-viscosity limit (config `limit:`; `snakemake -j2 limit`).
 import re

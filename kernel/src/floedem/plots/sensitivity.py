@@ -86,5 +86,7 @@ def _plot_readings(fig, axes, reads: pd.DataFrame) -> None:
         ax.set_xlabel("friction $\\mu$")
         ax.set_ylabel(what)
         ax.grid(lw=0.3)
-    axes[0].legend(fontsize=6, frameon=False, ncol=2)
+    handles, labels = axes[0].get_legend_handles_labels()  # beside the panels, not over them
+    axes[2].legend(handles, labels, fontsize=6, frameon=False, loc="upper left",
+                   bbox_to_anchor=(1.02, 1.0))
     axes[1].set_title("readings on the friction set (dashed: recalibrated)", fontsize=9)

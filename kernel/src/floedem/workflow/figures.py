@@ -103,7 +103,10 @@ FIGURES = {f.name: f for f in (
         "model_sensitivity", "model_sensitivity", "sensitivity.plot_model_sensitivity",
         caption="Change of the pure-shear deviatoric principal stress parts (normal, tangential, "
                 "total, in P*/m^2) against the default for each choice changed alone, with two "
-                "standard errors (hollow markers: other samples, not paired per seed)."),
+                "standard errors (hollow markers: other samples, not paired per seed); below, "
+                "each reading of the model on the friction set against mu: the tangential share "
+                "of the total, the total and the fitted ellipse's aspect ratio, beside the "
+                "paper's Table 1 (stars; dashed: recalibrated; red circles: flagged runs)."),
 )}
 
 

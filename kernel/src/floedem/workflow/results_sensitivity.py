@@ -40,8 +40,9 @@ def readings_context(rows: pd.DataFrame) -> Optional[dict]:
     share's standard error (the tangential part's, over the total), its distance from the
     paper's share against the default reading's, and ``toward`` (closer to the paper's than
     the default by more than two of those standard errors) or ``away``; per variant the mu
-    where it moves toward, its largest change of the total and of the aspect ratio, and its
-    cost relative to the default's (CPU seconds). None without readings."""
+    where it moves toward, the mu with a flagged run, its largest change of the total and of
+    the aspect ratio, and its cost relative to the default's (CPU seconds). None without
+    readings."""
     if not len(rows):
         return None
     rows = rows.sort_values(["recalibrated", "mu"], kind="stable")
@@ -65,6 +66,7 @@ def readings_context(rows: pd.DataFrame) -> Optional[dict]:
             stop_pressure=first["stop_pressure"], rows=per_mu,
             toward=[r["mu"] for r in per_mu if r["toward"]],
             away=[r["mu"] for r in per_mu if r["away"]],
+            flagged=[r["mu"] for r in per_mu if bool(r.get("flagged", False))],
             largest_total=max((r["delta_total"] for r in per_mu), key=abs),
             largest_aspect=max((r["delta_aspect_ratio"] for r in per_mu), key=abs),
             cost=_cost(first, base[float(first["mu"])])))
