@@ -174,3 +174,22 @@ def test_unknown_reading_and_elastic_law_are_refused():
     with pytest.raises(ValueError, match="viscous-plastic law only"):
         run_phase(state, Phase(duration=1e-4, interval=1e-4, law="elastic", kn=2.5e4,
                                model=Model(rotation=False)))
+
+
+@pytest.mark.parametrize("scheme", ["explicit", "implicit"])
+@pytest.mark.parametrize("reading", READINGS.values(), ids=READINGS.keys())
+def test_a_reading_gives_the_same_bits_on_two_threads(reading, scheme):
+    """Kernel/cpp/Threaded.h's promise holds for every reading: 2 threads (576 disks, more than
+    256 a thread) give the bits of one, the state and the stresses."""
+    state = samples.dense(24, 24, seed=21, speed=0.05, spin=5.0)
+    kw = dict(duration=2e-3, interval=1e-3, strain_rate=(0.02, -0.02), mu=0.5, kv=100.0,
+              scheme=scheme, safety_factor=0.5 if scheme == "explicit" else 2.0,
+              model=Model(**reading))
+    if scheme == "implicit":
+        kw["solver"] = dict(tangential="implicit", max_sweeps=20, fail_factor=math.inf)
+    one, r1 = run_phase(state, Phase(**kw))
+    two, r2 = run_phase(state, Phase(**kw, threads=2))
+    for k in ("stress", "stress_normal", "stress_tangential"):
+        assert np.array_equal(r1.intervals[k], r2.intervals[k]), k
+    for k in ("x", "v", "omega", "ft", "fn"):
+        assert np.array_equal(getattr(one, k), getattr(two, k)), k

@@ -151,6 +151,7 @@ bool ThreadedLoops::step(const PairArgs& pa, PairSums& ps, const DiskArgs& da, D
         const std::int64_t k0 = split(np, nt, t), k1 = split(np, nt, t + 1);
         PairArgs a = pa;
         a.pi += k0; a.pj += k0; a.shx += k0; a.shy += k0; a.ft += k0; a.fstate += k0;
+        if (a.fn_prev) a.fn_prev += k0;  // the cap on the previous normal force (Paths.h)
         a.n_pairs = k1 - k0;
         a.fk = fk_ + 8 * k0;
         PairSums& s = t == 0 ? ps : pair_sums_[t];
