@@ -60,6 +60,9 @@ sensitivity:
   window: [last]
   stop_pressure_factor: [1.2]
   n_disks: [400]
+  readings: [no_rotation]
+  recalibrate: []
+  recalibration_threshold: 2.0
 claims:
   confidence: 0.95
   stress_floor: 1.0e-3

@@ -202,6 +202,21 @@ properties:
         items: {enum: [all, last, second_half]}
       stop_pressure_factor: {type: array, uniqueItems: true, items: {$ref: "#/definitions/positive"}}
       n_disks: {type: array, uniqueItems: true, items: {type: integer, minimum: 2}}
+      readings:
+        type: array
+        uniqueItems: true
+        items: {enum: [no_rotation, cap_previous, eq10_step, sphere_mass, ut_no_space]}
+      recalibrate:
+        type: array
+        items:
+          type: object
+          additionalProperties: false
+          required: [reading, stop_pressure]
+          properties:
+            reading: {enum: [no_rotation, cap_previous, eq10_step, sphere_mass, ut_no_space]}
+            stop_pressure: {type: array, uniqueItems: true, minItems: 2,
+                            items: {$ref: "#/definitions/positive"}}
+      recalibration_threshold: {$ref: "#/definitions/positive"}
   claims:
     type: object
     additionalProperties: false

@@ -45,6 +45,7 @@ from ..runs.flags import Advice, run_records, variant_runs
 from ..runs.experiment import Experiment, run_experiment, snapshot
 from ..core import State
 from ..core.numbers import is_finite, is_integer
+from . import readings
 
 logger = logging.getLogger(__name__)
 
@@ -67,6 +68,7 @@ TABLE_COLUMNS = (
     "sigma1_dev_tangential_se", "sigma1_dev_total", "sigma1_dev_total_se",
     "delta_normal", "delta_normal_se", "delta_tangential", "delta_tangential_se",
     "delta_total", "delta_total_se", "area_fraction", "coordination", "flagged",
+    *readings.READING_COLUMNS,
 )
 
 
@@ -81,6 +83,13 @@ class Sensitivity:
     window: tuple = ("all", "last", "second_half")
     stop_pressure_factor: tuple = (0.8, 1.2)  # times preparation.stop_pressure
     n_disks: tuple = (500, 2000)
+    # readings of the model, each on the whole friction set (floedem.studies.readings)
+    readings: tuple = ("no_rotation", "cap_previous", "eq10_step", "sphere_mass", "ut_no_space")
+    # of the readings, those also run at their own calibration: reading -> its stop_pressure
+    # scan (each reading's root lies elsewhere, so each has its own bracket); the config
+    # writes it as a list of {reading, stop_pressure} entries
+    recalibrate: Mapping = dataclasses.field(default_factory=dict)
+    recalibration_threshold: float = 2.0  # standard errors of the mu change that need it
 
     @classmethod
     def from_config(cls, cfg: dict) -> "Sensitivity":
@@ -89,6 +98,8 @@ class Sensitivity:
             if key not in known:
                 raise ValueError(f"sensitivity: unknown key {key!r} (known: {sorted(known)})")
         lists = {k: tuple(cfg[k]) for k in _LISTS if k in cfg}
+        if "recalibrate" in cfg:
+            lists["recalibrate"] = _recalibrations(cfg["recalibrate"])
         s = cls(**{**cfg, **lists})
         s.validate()
         return s
@@ -114,6 +125,27 @@ class Sensitivity:
         for n in self.n_disks:
             if not is_integer(n) or n < 2:
                 raise ValueError(f"sensitivity.n_disks must hold integers >= 2, got {n!r}")
+        readings.check_readings(self.readings)
+        if not isinstance(self.recalibrate, Mapping):
+            raise ValueError(f"sensitivity.recalibrate must map readings to their stop_pressure "
+                             f"scans, got {self.recalibrate!r}")
+        readings.check_readings(list(self.recalibrate), "sensitivity.recalibrate")
+        for r, scan in self.recalibrate.items():
+            if r not in self.readings:
+                raise ValueError(f"sensitivity.recalibrate: {r!r} is not one of "
+                                 f"sensitivity.readings {list(self.readings)}")
+            if len(scan) < 2 or not all(_positive(v) for v in scan):
+                raise ValueError(f"sensitivity.recalibrate.{r} must be a scan of at least two "
+                                 f"positive finite stop_pressure values, got {scan!r}")
+        if not _positive(self.recalibration_threshold):
+            raise ValueError(f"sensitivity.recalibration_threshold must be positive and "
+                             f"finite, got {self.recalibration_threshold!r}")
+
+    def reading_variants(self) -> list[str]:
+        """The readings' friction-set jobs, the default reading first
+        (:func:`floedem.studies.readings.split_name`)."""
+        return ([readings.DEFAULT, *self.readings]
+                + [f"{r}_{readings.RECALIBRATED}" for r in self.recalibrate])
 
     def variants(self) -> list[str]:
         """The variants that need kernel runs (one job each), the default first; the window
@@ -125,8 +157,25 @@ class Sensitivity:
         return names
 
 
-_LISTS = ("inertia_factor", "window", "stop_pressure_factor", "n_disks")
+_LISTS = ("inertia_factor", "window", "stop_pressure_factor", "n_disks", "readings")
 _NUMERIC = ("inertia_factor", "stop_pressure_factor", "n_disks")  # variants of their own runs
+
+
+def _recalibrations(entries) -> dict:
+    """The config's ``recalibrate`` list, entries ``{reading, stop_pressure}`` (a list, so that
+    an overlay replaces it whole), as reading -> its scan; a mapping reading -> scan (the
+    record's own form, ``dataclasses.asdict``) as it is."""
+    if isinstance(entries, Mapping):
+        return {str(k): tuple(v) for k, v in entries.items()}
+    if not isinstance(entries, (list, tuple)) or not all(
+            isinstance(e, Mapping) and set(e) == {"reading", "stop_pressure"}
+            and isinstance(e["stop_pressure"], (list, tuple)) for e in entries):
+        raise ValueError(f"sensitivity.recalibrate must be a list of {{reading, stop_pressure}} "
+                         f"entries (stop_pressure: the reading's scan), got {entries!r}")
+    out = {str(e["reading"]): tuple(e["stop_pressure"]) for e in entries}
+    if len(out) != len(entries):
+        raise ValueError(f"sensitivity.recalibrate names a reading twice: {entries!r}")
+    return out
 
 
 def _positive(v) -> bool:
