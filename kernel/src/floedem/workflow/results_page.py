@@ -5,8 +5,7 @@ Every number of the page is read from a table or JSON file under ``results/publi
 (:data:`SOURCES`) and formatted by the Jinja2 templates in ``docs/templates/``; none is typed
 into a document. A missing input is an error naming the Snakemake target that makes it
 (:class:`MissingInputError`); only LIGGGHTS's benchmark may be absent (LIGGGHTS is an optional
-system package), and the tables not yet published (``table1_vs_paper.csv``,
-``claims_10_samples.csv``), and their sections then say so. The claims' part of the page is
+system package), and its section then says so. The claims' part of the page is
 :mod:`.page_claims`.
 
 This module reads files and formats them: it imports the standard library, jinja2, pandas and
@@ -64,12 +63,10 @@ def _limit(name: str) -> Source:
 SOURCES: Mapping[str, Source] = {
     "table1": _programme("table1.csv"),
     "claims": _programme("claims.csv"),
-    # optional until first published (the lead's refresh of results/published/)
     "table1_vs_paper": Source("tables/table1_vs_paper.csv", "results/tables/table1_vs_paper.csv",
-                              "snakemake -j2", optional=True),
+                              "snakemake -j2"),
     "claims_10_samples": Source("tables/claims_10_samples.csv",
-                                "results/tables/claims_10_samples.csv", "snakemake -j2 strong",
-                                optional=True),
+                                "results/tables/claims_10_samples.csv", "snakemake -j2 strong"),
     "yield_fits": _programme("yield_fits.csv"),
     "kv2000_drift": _programme("kv2000_drift.csv"),
     "size_check": _programme("size_check.csv"),
