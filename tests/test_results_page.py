@@ -30,7 +30,9 @@ def _json(root: Path, name: str, obj: dict):
 
 def _claim(number, claim, value, verdict, says="the paper says so", unit="P*/m^2", tol=""):
     return dict(claim=claim, paper_says=says, quantity="q", value=value, uncertainty=0.0123,
-                verdict=verdict, number=number, unit=unit, tolerance=tol, detail=f"detail of {claim}")
+                verdict=verdict, test="paired t (2 df), one-sided", t=10.0, p=0.004,
+                p_opposite=0.996, confidence=0.95, number=number, unit=unit, tolerance=tol,
+                detail=f"detail of {claim}", n=3)
 
 
 def write_fixture(root: Path, liggghts: bool = True):
@@ -170,10 +172,23 @@ def write_fixture(root: Path, liggghts: bool = True):
         for t, m, f, o in [(1e-3, 0, 40, 0), (5e-3, 0, 13, 1), (1e-2, 3, 7, 0)]])
 
 
+def write_strong_fixture(root: Path):
+    """The ten-samples claims and Table 1 beside the paper, a few rows each."""
+    _csv(root, "claims_10_samples.csv", [claim_row("a_holds", "holds", 1e-5, 10),
+                                         claim_row("b_unresolved", "holds", 0.00987, 10)])
+    _csv(root, "table1_vs_paper.csv", [
+        dict(mu=0.5, part=part, paper=paper_value, floedem=ours, uncertainty=se,
+             difference=ours - paper_value, relative_difference=(ours - paper_value) / paper_value)
+        for part, paper_value, ours, se in (("normal", 6.05, 5.641, 0.029),
+                                            ("tangential", 0.84, 0.853, 0.04),
+                                            ("total", 6.9, 7.013, 0.057))])
+
+
 @pytest.fixture
 def published(tmp_path):
     root = tmp_path / "published"
     write_fixture(root)
+    write_strong_fixture(root)
     return root
 
 
@@ -215,6 +230,7 @@ def test_the_readings_are_judged_against_the_papers_share(tmp_path):
     standard errors is "toward"; the page names it with its cost elsewhere."""
     root = tmp_path / "published"
     write_fixture(root)
+    write_strong_fixture(root)
     path = root / "tables" / "model_sensitivity.csv"
     rows = pd.read_csv(path).to_dict("records") + [
         reading_row("default", 0.5, 1.37, 7.01), reading_row("default", 1.0, 2.48, 8.11),
@@ -240,16 +256,10 @@ def test_the_readings_are_judged_against_the_papers_share(tmp_path):
 def test_liggghts_may_be_absent(tmp_path):
     root = tmp_path / "published"
     write_fixture(root, liggghts=False)
+    write_strong_fixture(root)
     page = rp.render(root, TEMPLATES)["results"]
     assert "Side by side with LIGGGHTS: not measured" in page
     assert "make liggghts && snakemake -j2 benchmarks" in page
-
-
-def test_the_tables_not_yet_published_are_said_so(published):
-    page = rp.render(published, TEMPLATES)["results"]
-    assert "**Not yet published:** `tables/table1_vs_paper.csv`" in page
-    assert "`snakemake -j2 strong` and copy `results/tables/claims_10_samples.csv`" in page
-    assert "before the claims had their tests" in page
 
 
 def claim_row(claim, verdict, p, n=3):
@@ -262,14 +272,6 @@ def claim_row(claim, verdict, p, n=3):
 def test_the_tests_table1_beside_the_paper_and_the_verdicts_that_change(published):
     _csv(published, "claims.csv", [claim_row("a_holds", "holds", 0.004),
                                    claim_row("b_unresolved", "not resolved", 0.0613)])
-    _csv(published, "claims_10_samples.csv", [claim_row("a_holds", "holds", 1e-5, 10),
-                                              claim_row("b_unresolved", "holds", 0.00987, 10)])
-    _csv(published, "table1_vs_paper.csv", [
-        dict(mu=0.5, part=part, paper=paper_value, floedem=ours, uncertainty=se,
-             difference=ours - paper_value, relative_difference=(ours - paper_value) / paper_value)
-        for part, paper_value, ours, se in (("normal", 6.05, 5.641, 0.029),
-                                            ("tangential", 0.84, 0.853, 0.04),
-                                            ("total", 6.9, 7.013, 0.057))])
     page = rp.render(published, TEMPLATES)["results"]
     assert "below 0.05 (a confidence of\n95%)" in page
     assert "| 0.5 | total (calibrated) | 6.90 | 7.01 (0.06) | +0.11 | +2% |" in page
@@ -282,7 +284,8 @@ def test_the_tests_table1_beside_the_paper_and_the_verdicts_that_change(publishe
 @pytest.mark.parametrize("name, command", [("benchmarks/kernel.json", "snakemake -j2 benchmarks"),
                                            ("tables/table1.csv", "snakemake -j2"),
                                            ("tables/kv_limit_fit.csv", "snakemake -j2 limit"),
-                                           ("tables/calibration.csv", "snakemake -j2 calibrate")])
+                                           ("tables/calibration.csv", "snakemake -j2 calibrate"),
+                                           ("tables/claims_10_samples.csv", "snakemake -j2 strong")])
 def test_a_missing_input_names_its_target(published, name, command):
     (published / name).unlink()
     with pytest.raises(rp.MissingInputError) as e:
