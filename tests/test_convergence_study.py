@@ -6,6 +6,7 @@ import math
 
 import pandas as pd
 import pytest
+import xarray as xr
 
 from floedem.studies import convergence as cv
 from synthetic_studies import synthetic_case, synthetic_implicit_case
@@ -53,3 +54,20 @@ def test_implicit_settings_refuse_bad_values():
                           (dict(safety_factors=(0.5,)), "safety_factors")):
         with pytest.raises(ValueError, match=match):
             cv.ImplicitSettings(**{**good, **change}).validate()
+
+
+def test_combined_strings_keep_their_width_through_a_file(tmp_path):
+    """A case read back from its file carries its strings' width as their encoding; the
+    combined study must not cut the longer strings of later cases to it (the tangentially
+    implicit variant's solver_tangential, "implicit", after the explicit cases' "")."""
+    from synthetic_studies import synthetic_implicit_case, synthetic_study_cases
+
+    cases = [*synthetic_study_cases(), synthetic_implicit_case(tangential="implicit")]
+    read = []
+    for k, c in enumerate(cases):
+        c.to_netcdf(tmp_path / f"c{k}.nc")
+        read.append(xr.load_dataset(tmp_path / f"c{k}.nc"))
+    cv.combine(read, 1000).to_netcdf(tmp_path / "all.nc")
+    back = xr.load_dataset(tmp_path / "all.nc")
+    assert set(back["solver_tangential"].values.astype(str)) == {"", "implicit"}
+    assert set(back["kind"].values.astype(str)) >= {"sweep", "bisection"}

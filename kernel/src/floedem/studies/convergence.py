@@ -499,6 +499,8 @@ def combine(cases: Sequence[xr.Dataset], main_n: int) -> xr.Dataset:
              for k, c in enumerate(cases)]
     ds = xr.concat(parts, dim="run", data_vars="all", coords="minimal", compat="override",
                    combine_attrs="drop")
+    for name in TEXT:  # a case file's string width (its encoding) must not cut the others'
+        ds[name].encoding.pop("dtype", None)
     ds["case_index"].attrs.update(units="1", long_name="index of the run's case (dim case)")
     for name in CASE_ATTRS:
         ds[f"case_{name}"] = xr.Variable(
