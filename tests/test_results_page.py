@@ -173,7 +173,17 @@ def write_fixture(root: Path, liggghts: bool = True):
 
 
 def write_strong_fixture(root: Path):
-    """The ten-samples claims and Table 1 beside the paper, a few rows each."""
+    """The ten-samples claims, Table 1 beside the paper and the size convergence, a few rows
+    each."""
+    _csv(root, "size_convergence.csv", [
+        dict(point="pure_shear", ratio=-1.0, n_disks=n, quantity="sigma1_dev", mean=7.0, std=0.05,
+             se=0.03, relative_std=0.004, mean_stress=11.9, n_samples=3, kernel_s_per_run=1.0,
+             flagged=False) for n in (1000, 16000)])
+    _csv(root, "size_convergence_fit.csv", [dict(
+        point="pure_shear", ratio=-1.0, quantity="sigma1_dev", spread_coefficient=0.2345,
+        fit_rms=0.001, n_below_tolerance_fit=550.0, n_below_tolerance_measured=1000.0,
+        tolerance=0.01, mean_first=7.013, mean_last=6.951, mean_change=-0.0052, chi2=37.0, dof=4,
+        p=1.8e-7, confidence=0.95, mean_moves=True)])
     _csv(root, "claims_10_samples.csv", [claim_row("a_holds", "holds", 1e-5, 10),
                                          claim_row("b_unresolved", "holds", 0.00987, 10)])
     _csv(root, "table1_vs_paper.csv", [
@@ -251,6 +261,11 @@ def test_the_readings_are_judged_against_the_papers_share(tmp_path):
     assert "not in the published table yet" not in page
     ctx = rs.readings_context(pd.DataFrame(rows[-6:]))
     assert [v["toward"] for v in ctx["variants"]] == [[], [0.5], [0.5, 1.0]]
+
+
+def test_the_size_convergence_is_shown(published):
+    page = rp.render(published, TEMPLATES)["results"]
+    assert "| pure shear | sigma1' | 7.013 / 6.951 | -0.52% | 0.234 | 550 / 1000 | yes (1.8e-7) |" in page
 
 
 def test_liggghts_may_be_absent(tmp_path):
