@@ -27,7 +27,8 @@ def plot_size_convergence(table: pd.DataFrame, fit: pd.DataFrame, path) -> None:
             n = g.n_disks.to_numpy(dtype=float)
             top.errorbar(n, g["mean"], yerr=g["std"], marker=_MARKERS.get(q, "o"), capsize=3,
                          label=_LABELS.get(q, q))
-            mark_flagged(top, n[g.flagged.to_numpy(bool)], g["mean"].to_numpy()[g.flagged.to_numpy(bool)])
+            flagged = g.flagged.to_numpy(bool)
+            mark_flagged(top, n[flagged], g["mean"].to_numpy()[flagged])
             line = bottom.plot(n, 100 * g.relative_std, _MARKERS.get(q, "o"), label=_LABELS.get(q, q))[0]
             f = fit[(fit.point == point) & (fit.quantity == q)]
             if len(f) and np.isfinite(f.spread_coefficient.iloc[0]):

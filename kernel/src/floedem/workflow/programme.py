@@ -63,10 +63,10 @@ def check_programme(config: dict, memory_mb: Optional[float] = None) -> None:
     sets = config["sets"]
     for name in ("friction", "damping"):
         for k, kv in enumerate(sets[name]["kv"]):
-            _row(timing, kv, f"sets.{name}.kv[{k}]", "experiments.timing")
+            configured_row(timing, kv, f"sets.{name}.kv[{k}]", "experiments.timing")
     for key in ("sets.divergence.kv", "sets.size_check.kv", "figure1.kv", "calibration.kv"):
         section, _, leaf = key.rpartition(".")
-        _row(timing, _get(config, section)[leaf], key, "experiments.timing")
+        configured_row(timing, _get(config, section)[leaf], key, "experiments.timing")
 
     div = sets["divergence"]
     row = timing[float(div["kv"])]
@@ -83,7 +83,7 @@ def check_programme(config: dict, memory_mb: Optional[float] = None) -> None:
 
     conv = config["convergence"]
     for k, kv in enumerate(conv["kv"]):
-        _row(timing, kv, f"convergence.kv[{k}]", "experiments.timing")
+        configured_row(timing, kv, f"convergence.kv[{k}]", "experiments.timing")
     implicit = conv.get("implicit") or {}
     for k, kv in enumerate(implicit.get("kv", [])):
         if float(kv) not in {float(v) for v in conv["kv"]}:
@@ -124,12 +124,12 @@ def _check_file_names(config: dict) -> None:
     lists.update({"experiments.e_v": config["experiments"]["e_v"],
                   "sets.divergence.e_v": sets["divergence"]["e_v"]})
     for key, values in lists.items():
-        _distinct_names(key, values, fmt)
+        distinct_names(key, values, fmt)
     cal = config["calibration"]
-    _distinct_names("calibration.stop_pressure", cal["stop_pressure"],
+    distinct_names("calibration.stop_pressure", cal["stop_pressure"],
                     lambda v: variant_name("stop_pressure", v))
     for name, values in cal["sensitivity"].items():
-        _distinct_names(f"calibration.sensitivity.{name}", values, lambda v: variant_name(name, v))
+        distinct_names(f"calibration.sensitivity.{name}", values, lambda v: variant_name(name, v))
     sweep = {fmt(e) for e in config["experiments"]["e_v"]}
     for k, e in enumerate(sets["divergence"]["e_v"]):
         if fmt(e) in sweep:
@@ -138,7 +138,9 @@ def _check_file_names(config: dict) -> None:
                              f"set takes the sweep runs at its mu and kv already; remove it")
 
 
-def _distinct_names(key: str, values: list, name) -> None:
+def distinct_names(key: str, values: list, name) -> None:
+    """Refuse two entries of ``values`` (the config's ``key``) whose file name, ``name(v)``, is
+    the same."""
     seen = {}
     for k, v in enumerate(values):
         if name(v) in seen:
@@ -257,7 +259,8 @@ def _check_scheme(row: dict, path: str, constants: dict) -> None:
                          f"{path}.scheme: implicit (its step does not shrink with kv)")
 
 
-def _row(timing: dict, kv, key: str, table: str) -> dict:
+def configured_row(timing: dict, kv, key: str, table: str) -> dict:
+    """kv's row of ``timing`` (kv -> row); a kv without one is refused naming ``key``."""
     if float(kv) not in timing:
         raise ValueError(f"{key} = {kv!r} has no row in {table} (rows for kv = "
                          f"{sorted(timing)})")

@@ -6,7 +6,7 @@ functools.partial. Built on the programme's helpers (:mod:`floedem.workflow.prog
 
 from __future__ import annotations
 
-from .programme import experiment_job, fmt
+from .programme import configured_row, distinct_names, experiment_job, fmt, run_dir
 
 
 def section(config: dict) -> dict:
@@ -23,7 +23,7 @@ def rates(config: dict) -> list:
 def run_files(config: dict, n, seed) -> list:
     """The experiment files of one sample: every rate and orientation."""
     s = section(config)
-    d = f"results/experiments/size/mu{fmt(s['mu'])}_kv{fmt(s['kv'])}_N{int(n)}_seed{int(seed)}"
+    d = run_dir("size", s["mu"], s["kv"], int(n), int(seed))
     return [f"{d}/ev{ev}_{o}.nc" for ev in rates(config)
             for o in config["experiments"]["orientations"]]
 
@@ -38,15 +38,10 @@ def check(config: dict) -> None:
     """The section's meaning, before the first job (the schema checks its form): its kv has a
     timing row, and its ratios give distinct file names. Raises ValueError naming the key."""
     s = section(config)
-    rows = sorted(float(r["kv"]) for r in config["experiments"]["timing"])
-    if float(s["kv"]) not in rows:
-        raise ValueError(f"size_convergence.kv = {s['kv']!r} has no row in experiments.timing "
-                         f"(kv {rows})")
-    names = rates(config)
-    for k, name in enumerate(names):
-        if name in names[:k]:
-            raise ValueError(f"size_convergence.ratios[{k}] = {s['ratios'][k]!r} gives the file "
-                             f"name of an earlier ratio (ev{name})")
+    timing = {float(r["kv"]): r for r in config["experiments"]["timing"]}
+    configured_row(timing, s["kv"], "size_convergence.kv", "experiments.timing")
+    e_c = float(config["experiments"]["e_c"])
+    distinct_names("size_convergence.ratios", s["ratios"], lambda r: fmt(float(r) * e_c))
 
 
 def runs(config: dict, wildcards) -> list:
