@@ -1,8 +1,7 @@
 # floedem: reproduce Hopkins & Hibler (1991) and go beyond. `snakemake -j2` runs it all.
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import min_version
-from floedem.workflow import config_file, memory
-from floedem.workflow.programme import check_programme
+from floedem.workflow import preflight
 
 min_version("9.0")
 
@@ -10,11 +9,10 @@ min_version("9.0")
 configfile: "config/config.yaml"
 
 
-try:
-    config_file.check_files(workflow.configfiles)  # keys written twice, nested aliases
-    config_file.validate(config, f"{workflow.basedir}/workflow/schemas/config.schema.yaml")
-    # the values' meaning, before the first job
-    check_programme(config, memory.job_memory_mb(workflow.resource_settings))
+try:  # keys written twice, nested aliases, the schema, the values' meaning: before any job
+    preflight.check(config, workflow.configfiles,
+                    f"{workflow.basedir}/workflow/schemas/config.schema.yaml",
+                    workflow.resource_settings)
 except ValueError as e:
     raise WorkflowError(f"config: {e}") from None
 

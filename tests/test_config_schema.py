@@ -72,6 +72,9 @@ def test_the_sensitivity_keys_are_the_preparation_parameters():
     assert names["enum"] == [f.name for f in dataclasses.fields(Preparation)]
 
 
-def test_snakemake_refuses_a_misspelled_section(tmp_path):
-    r = dry_run(tmp_path, "experiment:\n  e_c: 0.01\n")
-    assert r.returncode != 0 and "'experiment'" in r.stdout + r.stderr
+def test_a_misspelled_section_is_refused_before_the_first_job(tmp_path):
+    from workflow_runs import QUICK, config_error, copy_workflow
+
+    copy_workflow(tmp_path)
+    (tmp_path / "bad.yaml").write_text("experiment:\n  e_c: 0.01\n")
+    assert "'experiment'" in config_error(tmp_path, *QUICK, "bad.yaml")

@@ -703,3 +703,23 @@ def test_the_implicit_scheme_in_the_study_against_the_explicit_reference(
     plot_runtime_vs_error(both, tmp_path / "runtime_vs_error.png")
     labels = [line.get_label() for line in drawn[-1].axes[0].get_lines()]
     assert "implicit $k_v$ = 100, 5 sweeps, omega 1" in labels
+
+
+def test_a_products_flag_policy_holds_the_advice_for_its_own_kvs_alone():
+    """A set's product names only its kvs' timing rows (their place in the list kept), so a
+    change to another kv's row or to a solver block reruns nothing of it."""
+    from floedem.workflow import programme
+
+    config = {"experiments": {"allow_flagged": False, "timing": [
+        {"kv": 25, "safety_factor": 30, "solver": {"max_sweeps": 20}},
+        {"kv": 100, "safety_factor": 5},
+        {"kv": 2000, "safety_factor": 10}]}}
+    whole = programme.flag_policy(config)
+    assert [r["index"] for r in whole["timing"]] == [0, 1, 2]
+    own = programme.flag_policy(config, [2000])
+    assert own["timing"] == [dict(index=2, kv=2000.0, safety_factor=10.0)]
+    config["experiments"]["timing"][0]["solver"]["max_sweeps"] = 10
+    config["experiments"]["timing"][1]["safety_factor"] = 2
+    assert programme.flag_policy(config, [2000]) == own
+    advice = flags.Advice.from_config(own["timing"])
+    assert "experiments.timing[2].safety_factor (kv = 2000, now 10)" in advice.fix(2000.0, 10.0, True)

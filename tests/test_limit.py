@@ -276,12 +276,11 @@ def test_the_limit_target_runs_on_the_quick_config(tmp_path):
 
 
 def test_a_bad_limit_config_is_refused_naming_the_key(tmp_path):
-    from test_workflow import copy_workflow, edited_config, snakemake
+    from workflow_runs import config_error, copy_workflow, edited_config
 
     cwd = copy_workflow(tmp_path)
 
     def negative_kv(c):
         c["limit"]["kv"] = [2000, -1.0e+4, 1.0e+5]
 
-    r = snakemake(cwd, "-n", "limit", *edited_config(cwd, "bad.yaml", negative_kv), check=False)
-    assert r.returncode != 0 and "kv" in r.stdout + r.stderr
+    assert "limit.kv[1]" in config_error(cwd, *edited_config(cwd, "bad.yaml", negative_kv))

@@ -147,12 +147,9 @@ def _copy_without(tmp_path, section):
 
 
 def test_a_missing_section_is_named_in_one_line(tmp_path):
-    from workflow_runs import snakemake
+    from workflow_runs import config_error
 
-    r = snakemake(_copy_without(tmp_path, "limit"), "-n", check=False)
-    out = r.stdout + r.stderr
-    assert r.returncode != 0 and "config: 'limit' is a required property" in out, out
-    assert "KeyError" not in out and "On instance" not in out and len(out.splitlines()) < 12
+    assert config_error(_copy_without(tmp_path, "limit")) == "config: 'limit' is a required property"
 
 
 def test_snakemake_gives_a_schema_error_in_one_line(tmp_path):
@@ -175,8 +172,16 @@ def test_snakemake_refuses_an_n_past_the_jobs_mem_mb(tmp_path, resources):
     assert "300 MB" in r.stdout + r.stderr
 
 
+def test_a_key_written_twice_is_refused_naming_the_file(tmp_path):
+    from workflow_runs import QUICK, config_error, copy_workflow
+
+    copy_workflow(tmp_path)
+    (tmp_path / "bad.yaml").write_text("experiments: {e_c: 0.01}\nexperiments: {e_c: 0.02}\n")
+    error = config_error(tmp_path, *QUICK, "bad.yaml")
+    assert "'experiments' is written twice" in error and "bad.yaml" in error
+
+
 @pytest.mark.parametrize("overlay, words", [
-    ("experiments: {e_c: 0.01}\nexperiments: {e_c: 0.02}\n", "'experiments' is written twice"),
     ("a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
         f"{c}: &{c} [{', '.join([f'*{p}'] * 9)}]\n" for p, c in zip("abcdefgh", "bcdefghi")),
      "aliases expand"),

@@ -103,15 +103,15 @@ def test_curves_of_another_key_are_refused():
 
 
 def test_a_bad_size_section_is_refused_before_the_first_job(tmp_path):
-    from workflow_runs import copy_workflow, edited_config, snakemake
+    from workflow_runs import config_error, copy_workflow, edited_config
 
     cwd = copy_workflow(tmp_path)
 
     def no_timing(c):
         c["size_convergence"]["kv"] = 500
 
-    r = snakemake(cwd, "-n", "size", *edited_config(cwd, "bad.yaml", no_timing), check=False)
-    assert r.returncode != 0 and "size_convergence.kv = 500 has no row" in r.stdout + r.stderr
+    assert "size_convergence.kv = 500 has no row" in config_error(
+        cwd, *edited_config(cwd, "bad.yaml", no_timing))
 
 
 def test_the_size_target_runs_on_the_quick_programme(quick_copy):

@@ -20,7 +20,7 @@ import yaml
 from PIL import Image
 from floedem.workflow import programme
 
-from workflow_runs import (QUICK, ROOT, SNAKEMAKE, copy_run, copy_workflow, edited_config,
+from workflow_runs import (QUICK, ROOT, SNAKEMAKE, config_error, copy_run, copy_workflow, edited_config,
                            job_counts, planned_jobs, recorded, replayed, shared_run, snakemake)
 
 SF5 = [*QUICK, "tests/configs/sf5.yaml"]
@@ -132,8 +132,7 @@ def test_bad_config_is_refused_naming_the_key(tmp_path):
     cfg = yaml.safe_load((tmp_path / "config/quick.yaml").read_text())
     cfg["experiments"]["e_c"] = 0
     (tmp_path / "config/bad.yaml").write_text(yaml.safe_dump(cfg))
-    r = snakemake(tmp_path, "-n", "--configfile", "config/bad.yaml", check=False)
-    assert r.returncode != 0 and "e_c" in r.stdout + r.stderr
+    assert "experiments.e_c" in config_error(tmp_path, "--configfile", "config/bad.yaml")
 
 
 # quick_run (tests/conftest.py): the quick programme, run once end to end in the session and
@@ -237,6 +236,8 @@ def test_a_changed_parameter_reruns_only_what_it_touches(quick_copy):
 
     counts = planned_jobs(quick_copy, *edited_config(quick_copy, "edit3.yaml", slower_kv25))
     assert counts["run_sweep"] == 1 and "prepare_relax" not in counts
+    # the damping set alone runs kv = 25: the other sets' curves and the snapshot figure keep
+    assert counts["aggregate"] == 1 and "fig1" not in counts
 
 
 def test_a_killed_job_leaves_nothing_complete_and_a_rerun_recovers(quick_run, tmp_path):

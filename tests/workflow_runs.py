@@ -74,6 +74,31 @@ def job_counts(out: str) -> dict:
     return counts
 
 
+def config_error(cwd, *args) -> str:
+    """What the Snakefile's check before the first job (floedem.workflow.preflight) says of
+    the config that ``snakemake <args>`` in ``cwd`` would build (the base config, then each
+    ``--configfile`` in order): its one-line error as Snakemake shows it, or "" where it
+    passes. The same function the Snakefile calls, in this process: a refusal costs no
+    Snakemake start (the tests that run Snakemake itself show that it calls it)."""
+    from snakemake.utils import update_config
+    from floedem.workflow import preflight
+
+    files, taking = [Path(cwd) / "config/config.yaml"], False
+    for a in args:  # --configfile takes every value up to the next option
+        if a.startswith("-"):
+            taking = a == "--configfile"
+        elif taking:
+            files.append(Path(cwd) / a)
+    config = {}
+    try:
+        for f in files:
+            update_config(config, yaml.safe_load(f.read_text()) or {})
+        preflight.check(config, files, Path(cwd) / "workflow/schemas/config.schema.yaml")
+    except ValueError as e:
+        return f"config: {e}"
+    return ""
+
+
 def merged_config(override: dict, base="config/config.yaml") -> dict:
     """The config Snakemake builds from the base and an override (--configfile)."""
     from snakemake.utils import update_config

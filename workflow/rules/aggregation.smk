@@ -10,7 +10,7 @@ rule aggregate:
     params:
         curve_key=aggregate_curve_key,
         times=aggregate_times,
-        flags=flag_policy(),
+        flags=set_flag_policy,
         code=ANALYSIS_CODE,
     log:
         "logs/aggregation/{set}.log",

@@ -39,6 +39,19 @@ relax_parameters = partial(programme.stage_preparation, config, "relax")
 sample_path = partial(programme.sample_path, config)
 compacted_sample = partial(programme.compacted_sample, config)
 flag_policy = partial(programme.flag_policy, config)
+set_kvs = partial(programme.set_kvs, config)
+
+
+def set_flag_policy(wildcards):
+    """The flag policy of one set's product: the advice for its own kvs alone."""
+    return flag_policy(set_kvs(wildcards.set))
+
+
+def figure_flag_policy(wildcards):
+    """The flag policy of one figure: the advice for the kvs of the sets it draws."""
+    return flag_policy([kv for name in FIGURES[wildcards.figure].sets for kv in set_kvs(name)])
+
+
 rates = partial(programme.rates, config)
 run_files = partial(programme.run_files, config)
 experiment_parameters = partial(programme.experiment_job, config)

@@ -9,7 +9,7 @@ rule fig1:
         png=report("results/figures/fig1.png", caption="../report/figure.rst", category="Figures"),
         pdf="results/figures/fig1.pdf",
     params:
-        flags=flag_policy(),
+        flags=flag_policy([config["figure1"]["kv"]]),
         code=ANALYSIS_CODE,
         caption=FIGURES["fig1"].caption,
     log:
@@ -30,7 +30,7 @@ rule yield_curve_figure:
     wildcard_constraints:
         figure="|".join(FIGURE_SETS),
     params:
-        flags=flag_policy(),
+        flags=figure_flag_policy,
         code=ANALYSIS_CODE,
         caption=figure_caption,
     log:

@@ -3,10 +3,7 @@
 # sample prepared by the programme's sample rules at the calibrated stop criterion.
 from floedem.workflow import size as size_study
 
-try:
-    size_study.check(config)
-except ValueError as e:
-    raise WorkflowError(f"config: {e}") from None
+# its section is checked with the rest before the first job (floedem.workflow.preflight)
 SIZE_CODE = code_hash("analysis", "studies.size", "plots", "runs.flags", "core.numbers")
 
 

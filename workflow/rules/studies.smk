@@ -7,7 +7,6 @@
 import re
 from functools import partial
 
-from snakemake.exceptions import WorkflowError
 
 from floedem.workflow import convergence as study, limit as limit_study
 from floedem.workflow import sensitivity as sensitivity_study
@@ -264,10 +263,7 @@ rule flag_quality:
 # defaults, measured in docs/implicit.md).
 
 
-try:
-    LIMIT = limit_study.from_programme(config)
-except (KeyError, TypeError, ValueError) as e:
-    raise WorkflowError(f"config: {e}") from None
+LIMIT = limit_study.from_programme(config)  # checked before the first job (workflow.preflight)
 LIMIT_CODE = code_hash("core", "data.io", "data.digests", "data.variables", "runs.experiment", "runs.checks", "runs.step_check",
                        "runs.stress_error", "runs.flags", "analysis", "studies.limit", "plots")
 limit_sample = partial(limit_study.sample, config, LIMIT)

@@ -15,20 +15,42 @@ every figure atomically; :mod:`~floedem.plots.style` holds what they share, amon
 circle over a flagged point (:func:`mark_flagged`).
 """
 
-from .calibration import plot_sensitivity
-from .canvas import DPI, new_figure, pixel_size, save
-from .control_area import fig1
-from .convergence import plot_flag_quality, plot_runtime_vs_error
-from .curve_checks import fig_failing_fraction, fig_normality, fig_size_check
-from .draw import draw, plot_function
-from .limit import plot_kv_limit
-from .sensitivity import plot_model_sensitivity
-from .size_convergence import plot_size_convergence
-from .style import STRESS_LABEL, mark_flagged
-from .yield_curves import fig2, fig3, fig4
-from ..workflow.figures import FIGURES, FigureSpec
+import importlib
 
-FIGSIZE = {name: f.size for name, f in FIGURES.items() if f.size is not None}
+from .draw import draw, plot_function  # eager: the function, not the module of its name
+
+# what each name is imported from, on first use (PEP 562): a job that draws one figure imports
+# that figure's module alone, not every family's and the studies behind them
+_FROM = {
+    "plot_sensitivity": "calibration", "DPI": "canvas", "new_figure": "canvas",
+    "pixel_size": "canvas", "save": "canvas", "fig1": "control_area",
+    "plot_flag_quality": "convergence", "plot_runtime_vs_error": "convergence",
+    "fig_failing_fraction": "curve_checks", "fig_normality": "curve_checks",
+    "fig_size_check": "curve_checks",
+    "plot_kv_limit": "limit", "plot_model_sensitivity": "sensitivity",
+    "plot_size_convergence": "size_convergence", "STRESS_LABEL": "style",
+    "mark_flagged": "style", "fig2": "yield_curves", "fig3": "yield_curves",
+    "fig4": "yield_curves", "FIGURES": "..workflow.figures", "FigureSpec": "..workflow.figures",
+}
+
+
+def __getattr__(name: str):
+    if name == "FIGSIZE":
+        from ..workflow.figures import FIGURES
+        value = {n: f.size for n, f in FIGURES.items() if f.size is not None}
+    elif name in _FROM:
+        module = _FROM[name]
+        value = getattr(importlib.import_module(module if module.startswith("..") else f".{module}",
+                                                __name__), name)
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list:
+    return sorted(set(globals()) | set(__all__))
+
 
 __all__ = ["DPI", "FIGSIZE", "FIGURES", "FigureSpec", "STRESS_LABEL", "draw", "fig1", "fig2", "fig3",
            "fig4", "fig_failing_fraction", "fig_normality", "fig_size_check", "mark_flagged",

@@ -217,12 +217,14 @@ class Advice:
     timing: tuple = ()                                 # (kv, safety_factor) per entry, in order
     limits: dict = field(default_factory=dict)         # kv -> (sf_accuracy, sf_recommended)
     stability: str = ""                                # the file the limits come from
+    indices: tuple = ()                                # each entry's place in the config's list
 
     @classmethod
     def from_config(cls, timing: Optional[Sequence[Mapping]] = None,
                     stability=None) -> "Advice":
         """From ``experiments.timing`` and the stability table (where it exists)."""
         entries = tuple((float(e["kv"]), float(e["safety_factor"])) for e in timing or ())
+        indices = tuple(int(e.get("index", k)) for k, e in enumerate(timing or ()))
         limits = {}
         if stability is not None and Path(stability).is_file():
             import pandas as pd
@@ -230,7 +232,7 @@ class Advice:
             table = pd.read_csv(stability)
             for row in table.itertuples():
                 limits[float(row.kv)] = (float(row.sf_accuracy), float(row.sf_recommended))
-        return cls(entries, limits, str(stability) if limits else "")
+        return cls(entries, limits, str(stability) if limits else "", indices)
 
     def fix(self, kv: float, safety_factor: float, above: bool) -> str:
         """The change that fixes the runs at ``kv`` (run at ``safety_factor``; ``above``: one
@@ -240,7 +242,8 @@ class Advice:
             setting, now = f"the safety_factor of the experiments.timing entry with kv: {kv:g}", \
                 safety_factor
         else:
-            setting, now = f"experiments.timing[{index}].safety_factor", self.timing[index][1]
+            place = self.indices[index] if self.indices else index
+            setting, now = f"experiments.timing[{place}].safety_factor", self.timing[index][1]
         head = f"lower {setting} (kv = {kv:g}, now {now:g})"
         accuracy, recommended = next((lim for v, lim in self.limits.items()
                                       if math.isclose(v, kv)), (math.nan, math.nan))

@@ -395,17 +395,25 @@ def compacted_sample(config: dict, wildcards) -> str:
     return sample_path(config, "compact", wildcards.mu, wildcards.n, wildcards.seed)
 
 
-def flag_policy(config: dict) -> dict:
+def flag_policy(config: dict, kvs=None) -> dict:
     """What a product does with flagged experiments (floedem.runs.flags): refuse them unless
-    experiments.allow_flagged; the timing and the stability table name the fix. The timing
-    rows in a fixed key order, their solver: blocks too (a param compares by its text, and a
-    config written back by a tool may order a block's keys otherwise)."""
-    def ordered(node):
-        return {k: ordered(v) for k, v in sorted(node.items())} if isinstance(node, dict) else node
-
-    return dict(allow=bool(config["experiments"]["allow_flagged"]),
-                timing=[ordered(row) for row in config["experiments"]["timing"]],
+    experiments.allow_flagged; the timing and the stability table name the fix. Of the timing
+    rows only what the advice reads (their place in the list, kv and safety factor), and with
+    ``kvs`` only the rows of those kvs: a param compares by its text, so a product reruns when
+    the advice for its own runs changes, not when another kv's row or a solver block does."""
+    rows = [dict(index=k, kv=float(row["kv"]), safety_factor=float(row["safety_factor"]))
+            for k, row in enumerate(config["experiments"]["timing"])]
+    if kvs is not None:
+        wanted = {float(kv) for kv in kvs}
+        rows = [row for row in rows if row["kv"] in wanted]
+    return dict(allow=bool(config["experiments"]["allow_flagged"]), timing=rows,
                 stability="results/tables/stability.csv")
+
+
+def set_kvs(config: dict, name: str) -> list:
+    """The kvs of a set's runs (``sets.<name>.kv``, a list or one value)."""
+    kv = config["sets"][name]["kv"]
+    return [float(v) for v in kv] if isinstance(kv, (list, tuple)) else [float(kv)]
 
 
 def rates(config: dict, kind: str) -> list:
