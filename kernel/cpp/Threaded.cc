@@ -167,9 +167,25 @@ ThreadedLoops::ThreadedLoops(int threads, Path path, std::size_t n_disks)
       gather_(path == Path::Avx512 ? avx512_loops.gather
               : path == Path::Avx2 ? avx2_loops.gather
                                    : gather_forces_scalar),
+      pair_edges_(threads + 1, 0), pair_cost_(threads, 1.0), pair_seconds_(threads, 0.0),
       pair_sums_(threads), energy_(threads), disk_sums_(threads), bad_(threads), ok_(threads),
       finite_(threads) {
     ke_terms_.assign(n_disks, 0.0);
+}
+
+void ThreadedLoops::balance_pairs(std::int64_t n_pairs) {
+    const int nt = threads();
+    double total = 0.0;
+    for (int t = 0; t < nt; ++t) total += 1.0 / pair_cost_[t];
+    double before = 0.0;  // the share of the threads before t
+    pair_edges_[0] = 0;
+    for (int t = 1; t < nt; ++t) {
+        before += 1.0 / pair_cost_[t - 1] / total;
+        const std::int64_t edge = static_cast<std::int64_t>(before * static_cast<double>(n_pairs)) &
+                                  ~std::int64_t(7);
+        pair_edges_[t] = edge < pair_edges_[t - 1] ? pair_edges_[t - 1] : (edge > n_pairs ? n_pairs : edge);
+    }
+    pair_edges_[nt] = n_pairs;
 }
 
 void ThreadedLoops::list_changed(const State& s) {

@@ -6,7 +6,9 @@
 // 1. the pairs in T contiguous ranges (boundaries on blocks of eight, so a pair keeps its
 //    lane k mod 8): each pair's force stored per pair (PairArgs::fk); thread 0 adds its pairs'
 //    terms of the stress sums (and of the elastic law's energy sums) to the eight partial sums
-//    as one thread does, the other threads store theirs per pair (PairArgs::terms);
+//    as one thread does, the other threads store theirs per pair (PairArgs::terms). The ranges
+//    follow each thread's measured time per pair (storing the terms costs more than adding
+//    them), so that the threads meet at once; no sum's order depends on where they lie;
 // 2. after a barrier: the partial sums continued over the stored terms pair by pair in list
 //    order, one sum a thread (each sum's order is one thread's); the forces gathered per disk
 //    in list order (DiskPairs: first the pairs where the disk is j, then those where it is i,
@@ -23,6 +25,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
@@ -127,8 +130,13 @@ private:
                    DiskRange& disk_range, bool gather, double* const* partial,
                    const int* sums, int n_sums);
 
+    // the pair ranges of this step, from each thread's time per pair (seconds, smoothed)
+    void balance_pairs(std::int64_t n_pairs);
+
     Workers workers_;
     void (*gather_)(const GatherArgs&);
+    std::vector<std::int64_t> pair_edges_;  // thread t's pairs: [pair_edges_[t], pair_edges_[t + 1])
+    std::vector<double> pair_cost_, pair_seconds_;
     DiskPairs adj_;
     const double* r_ = nullptr;  // the radii (State::radius)
     std::int64_t n_pairs_ = 0, stride_ = 0;
@@ -147,8 +155,10 @@ bool ThreadedLoops::step(const PairArgs& pa, PairSums& ps, const DiskArgs& da, D
                          PairRange& pair_range, DiskRange& disk_range) {
     const int nt = threads();
     const std::int64_t np = pa.n_pairs;
+    balance_pairs(np);
     auto pairs = [&](int t) {
-        const std::int64_t k0 = split(np, nt, t), k1 = split(np, nt, t + 1);
+        const auto start = std::chrono::steady_clock::now();
+        const std::int64_t k0 = pair_edges_[t], k1 = pair_edges_[t + 1];
         PairArgs a = pa;
         a.pi += k0; a.pj += k0; a.shx += k0; a.shy += k0; a.ft += k0; a.fstate += k0;
         if (a.fn_prev) a.fn_prev += k0;  // the cap on the previous normal force (Paths.h)
@@ -162,8 +172,13 @@ bool ThreadedLoops::step(const PairArgs& pa, PairSums& ps, const DiskArgs& da, D
             a.energy = &energy_[t];
         }
         ok_[t] = pair_range(a, s);
+        pair_seconds_[t] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     };
     workers_.run(pairs);
+    for (int t = 0; t < nt; ++t) {  // smoothed time per pair: a preempted step weighs little
+        const std::int64_t count = pair_edges_[t + 1] - pair_edges_[t];
+        if (count > 0) pair_cost_[t] = 0.8 * pair_cost_[t] + 0.2 * pair_seconds_[t] / count;
+    }
     for (int t = 0; t < nt; ++t)
         if (!ok_[t]) return false;
     for (int t = 1; t < nt; ++t) {
@@ -197,7 +212,7 @@ void ThreadedLoops::run_disks(const DiskArgs& da, DiskSums& ds, std::int64_t& ba
                               double* const* partial, const int* sums, int n_sums) {
     const int nt = threads();
     const std::int64_t n = da.n;
-    const std::int64_t k1 = split(n_pairs_, nt, 1);
+    const std::int64_t k1 = pair_edges_[1];  // the first pair whose terms are stored
     auto disks = [&](int t) {
         for (int m = t; m < n_sums; m += nt)  // the sums' continuation, one sum a thread
             continue_sums(partial[sums[m]], terms_ + sums[m] * stride_, k1, n_pairs_);
