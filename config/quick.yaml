@@ -48,7 +48,9 @@ calibration:                  # N = 200 and one seed cannot calibrate the full p
   significant_digits: 3
   tolerance: 0.02
   enforce: false
-  sensitivity:
+  sensitivity:                # merged into config.yaml's (an overlay replaces lists, not the
+    kn: [1.0e+6]              #   mapping): one value of each parameter there
+    compaction_rate: [3.0]
     compaction_mu: [own]
   overlap_limit: 0.05
   result: results/calibration/calibration.csv
