@@ -281,3 +281,19 @@ def test_a_configured_value_outside_its_tolerance_fails_naming_its_run():
     with pytest.raises(ValueError, match=r"chose 0\.0407 .*its own run gives 7\.250 P\*/m\^2, "
                                          r"misfit \+5\.07%, outside the tolerance"):
         cal.check_calibration(table, 0.041)
+
+
+def test_the_sensitivity_variants_keep_one_order_whatever_the_files_order():
+    """Snakemake's merge keeps an overlay's key order, and a config written back by a YAML
+    dumper sorts it: the variants (a param of the calibration's table) must not follow."""
+    from floedem.workflow import programme
+
+    def config(order):
+        values = {"kn": [1.0e6], "compaction_rate": [3.0], "compaction_mu": ["own"]}
+        return {"calibration": {"sensitivity": {k: values[k] for k in order}},
+                "preparation": {}, "constants": {}}
+
+    a = config(["kn", "compaction_rate", "compaction_mu"])
+    b = config(["compaction_mu", "compaction_rate", "kn"])
+    assert programme.calibration_sensitivity(a) == programme.calibration_sensitivity(b) == [
+        "kn=1e+06", "compaction_rate=3", "compaction_mu=own"]

@@ -517,9 +517,17 @@ def calibration_defaults(config: dict) -> str:
     return variant_name("stop_pressure", config["preparation"]["stop_pressure"])
 
 
+def sensitivity_parameters(config: dict) -> list:
+    """The parameters ``calibration.sensitivity`` varies, in Preparation's field order: a
+    param compares by its text, and a config written back by a tool may order the keys
+    otherwise (Snakemake's merge keeps the overlay's order)."""
+    given = config["calibration"]["sensitivity"]
+    return [f.name for f in dataclasses.fields(Preparation) if f.name in given]
+
+
 def calibration_sensitivity(config: dict) -> list:
-    return [variant_name(k, v) for k, values in config["calibration"]["sensitivity"].items()
-            for v in values]
+    given = config["calibration"]["sensitivity"]
+    return [variant_name(k, v) for k in sensitivity_parameters(config) for v in given[k]]
 
 
 def calibration_variants(config: dict) -> list:
@@ -542,7 +550,7 @@ def calibration_variant(config: dict, wildcards) -> dict:
 def calibration_defaults_values(config: dict) -> dict:
     """Each varied parameter's default (None: the sample's own friction), for the figure."""
     prep = preparation(config)
-    return {k: getattr(prep, k) for k in config["calibration"]["sensitivity"]}
+    return {k: getattr(prep, k) for k in sensitivity_parameters(config)}
 
 
 def calibration_experiment(config: dict, wildcards) -> dict:
