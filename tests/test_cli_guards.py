@@ -109,6 +109,22 @@ def test_a_sample_missing_a_field_is_one_line_naming_it(tmp_path, small_stages, 
     assert len(err.strip().splitlines()) == 1
 
 
+def _signal_state(pid: int) -> str:
+    """A live process's signal masks and each thread's state and kernel wait channel."""
+    from pathlib import Path
+
+    proc = Path(f"/proc/{pid}")
+    try:
+        lines = [l for l in (proc / "status").read_text().splitlines() if l.startswith("Sig")]
+        for task in sorted((proc / "task").iterdir()):
+            stat = (task / "stat").read_text().split()
+            wchan = (task / "wchan").read_text() if (task / "wchan").exists() else ""
+            lines.append(f"thread {task.name}: state {stat[2]}, wchan {wchan}")
+    except OSError as e:
+        lines = [f"unreadable: {e}"]
+    return "; ".join(lines)
+
+
 def test_ctrl_c_exits_130_with_one_line(tmp_path, small_stages):
     import signal
     import time
@@ -133,11 +149,14 @@ def test_ctrl_c_exits_130_with_one_line(tmp_path, small_stages):
                 break
             except subprocess.TimeoutExpired:
                 continue
+        # where a run ignores the signals: its signal masks and its threads' states, read
+        # before it is killed (SigBlk / SigIgn bit 2 is SIGINT)
+        state = "" if p.poll() is not None else _signal_state(p.pid)
     finally:
         p.kill()
     elapsed = time.monotonic() - t0
     # (a failure says what happened: the exit status, the signals sent, and what it wrote)
-    assert p.returncode == 130 and elapsed < 30, (p.returncode, elapsed, sent, err[-2000:])
+    assert p.returncode == 130 and elapsed < 30, (p.returncode, elapsed, sent, state, err[-2000:])
     assert err.strip().splitlines() == ["floedem experiment: interrupted"], err
     assert not out.exists() and [f.name for f in tmp_path.iterdir()] == ["s.nc"]
 
