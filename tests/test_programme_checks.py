@@ -108,6 +108,21 @@ def test_a_meaningless_programme_is_refused_naming_the_key(case):
         assert "finite kv" in message and "explicit" in message
 
 
+def test_the_issues_limit_interval_is_refused_in_the_quick_programme_before_the_first_job():
+    """Issue 21's case, ``limit.interval: 0.0025`` over the quick programme (limit.duration
+    0.006 s: 2.4 intervals), failed in the first limit job; check_programme now names it.
+    Over the full programme 0.0025 divides 0.03 and 0.1 s and is accepted (its limit runs
+    complete, 12 and 40 intervals)."""
+    from floedem.workflow.programme import check_programme
+
+    quick = yaml.safe_load((ROOT / "config/quick.yaml").read_text())
+    config = merged_config({**quick, "limit": {**quick["limit"], "interval": 0.0025}})
+    with pytest.raises(ValueError, match=r"^limit\.interval = 0\.0025 s does not divide "
+                                         r"limit\.duration = 0\.006 s"):
+        check_programme(config)
+    check_programme(merged_config({"limit": {"interval": 0.0025}}))
+
+
 @pytest.mark.parametrize("base", ["config/config.yaml", "config/quick.yaml"])
 def test_the_shipped_programmes_mean_something(base):
     from floedem.workflow.programme import check_programme
