@@ -12,6 +12,15 @@ from workflow_runs import PROGRAMME_RUN, QUICK, copy_run, copy_workflow, shared_
 SMALL = dict(n_disks=100)
 
 
+@pytest.fixture(autouse=True)
+def _cli_log_in_tmp(tmp_path, monkeypatch):
+    """A command-line failure in a test writes its log (floedem.cli.LOG) under the test's
+    folder, not the working directory's."""
+    from floedem import cli
+
+    monkeypatch.setattr(cli, "LOG", str(tmp_path / "floedem.log"))
+
+
 @pytest.fixture(scope="session")
 def small_prep():
     return samples.Preparation(**SMALL)

@@ -250,7 +250,7 @@ def test_a_fifo_as_the_sample_is_refused_not_read(tmp_path):
     os.mkfifo(tmp_path / "s.nc")
     r = subprocess.run([sys.executable, "-m", "floedem", "experiment", "--sample",
                         str(tmp_path / "s.nc"), "--output", str(tmp_path / "o.nc")],
-                       capture_output=True, text=True, timeout=60)
+                       capture_output=True, text=True, timeout=60, cwd=tmp_path)
     assert r.returncode == 1 and "not a regular file" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
 
@@ -263,13 +263,66 @@ def test_a_write_past_the_file_size_limit_names_it(tmp_path):
 
     r = subprocess.run([sys.executable, "-m", "floedem", "prepare", "fill", "--seed", "1", "--set",
                         "n_disks=100", "--output", str(tmp_path / "fill.nc")],
-                       capture_output=True, text=True, timeout=120, preexec_fn=limit)
+                       capture_output=True, text=True, timeout=120, preexec_fn=limit,
+                       cwd=tmp_path)
     assert r.returncode == 1 and "file size limit" in r.stderr and "ulimit -f" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "fill.nc").exists()
 
 
-def test_a_package_without_its_kernel_says_so():
+def test_a_package_without_its_kernel_says_so_in_one_line():
+    # as the ``floedem`` command's entry point starts: from floedem.cli import main
     r = subprocess.run([sys.executable, "-c", "import sys; sys.modules['floedem._kernel'] = None; "
-                        "import floedem.cli"], capture_output=True, text=True, timeout=60)
+                        "from floedem.cli import main"], capture_output=True, text=True,
+                       timeout=60)
     assert r.returncode != 0 and "the kernel is not built: run make install" in r.stderr
-    assert "circular import" not in r.stderr
+    assert "circular import" not in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_a_package_without_its_kernel_is_still_an_import_error_to_catch():
+    code = ("import sys; sys.modules['floedem._kernel'] = None\n"
+            "try:\n    import floedem\nexcept ImportError as e:\n    print('caught', e)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stdout.startswith("caught the kernel is not built"), r
+
+
+# --- the full text of a failure in the log the one line names ---------------------------------
+
+def test_a_failure_writes_its_full_text_to_the_log_it_names(tmp_path, capsys):
+    (tmp_path / "c.yaml").write_text("preparation: {n_disks: 20, kn: -1}\n")
+    log = tmp_path / "run" / "my.log"
+    log.parent.mkdir()
+    for _ in range(2):
+        rc, out, err = _run_cli(capsys, "prepare", "fill", "--seed", "1", "--config",
+                                tmp_path / "c.yaml", "--output", tmp_path / "fill.nc",
+                                "--log", log)
+        assert rc == 1 and len(err.strip().splitlines()) == 1, err
+        assert f"full text in {log}" in err and "preparation.kn" in err
+    text = log.read_text()
+    assert text.count("--- ") == 2 and "floedem prepare fill --seed 1" in text  # appended
+    assert "Traceback (most recent call last)" in text and "config_file.py" in text
+    # the schema's whole verdict, which the one line leaves out
+    assert "Failed validating" in text and "On instance" in text and "Failed" not in err
+
+
+def test_the_default_log_is_in_the_working_directory_and_only_on_failure(tmp_path, capsys,
+                                                                          monkeypatch):
+    import importlib
+    from floedem import cli
+
+    monkeypatch.setattr(cli, "LOG", importlib.reload(cli).LOG)  # the default, not conftest's
+    monkeypatch.chdir(tmp_path)
+    rc, out, err = _run_cli(capsys, "overhead", tmp_path / "nothing_here")
+    assert rc == 1 and "full text in floedem.log" in err
+    assert "Traceback" in (tmp_path / "floedem.log").read_text()
+    (tmp_path / "floedem.log").unlink()
+    rc, out, err = _run_cli(capsys, "prepare", "fill", "--seed", "1", "--set", "n_disks=20",
+                            "--output", tmp_path / "fill.nc")
+    assert rc == 0 and not (tmp_path / "floedem.log").exists()
+
+
+def test_a_log_that_cannot_be_written_does_not_hide_the_error(tmp_path, capsys):
+    rc, out, err = _run_cli(capsys, "overhead", tmp_path / "nothing_here", "--log",
+                            tmp_path / "no_folder" / "x.log")
+    assert rc == 1 and "no log written" in err and "nothing_here" in err
+    assert len(err.strip().splitlines()) == 1

@@ -69,7 +69,7 @@ def test_cli_reports_bad_input_clearly(tmp_path, small_stages):
     sample = io.write_sample(small_stages["relax"], tmp_path / "sample.nc")
     r = subprocess.run([sys.executable, "-m", "floedem", "experiment", "--sample", str(sample),
                         "--output", str(tmp_path / "x.nc"), "--duration", "0.005",
-                        "--interval", "0.002"], capture_output=True, text=True)
+                        "--interval", "0.002"], capture_output=True, text=True, cwd=tmp_path)
     assert r.returncode == 1
     assert "interval" in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / "x.nc").exists()
@@ -85,7 +85,8 @@ def test_cli_reports_a_missing_or_unreadable_sample_clearly(tmp_path, content, m
     for command in (["experiment", "--sample", str(sample)],
                     ["prepare", "relax", "--mu", "0.5", "--seed", "1", "--input", str(sample)]):
         r = subprocess.run([sys.executable, "-m", "floedem", *command, "--output",
-                            str(tmp_path / "x.nc")], capture_output=True, text=True)
+                            str(tmp_path / "x.nc")], capture_output=True, text=True,
+                           cwd=tmp_path)
         assert r.returncode == 1, command
         assert message in r.stderr and "sample.nc" in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / "x.nc").exists()

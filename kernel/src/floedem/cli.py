@@ -257,14 +257,56 @@ COMMANDS = {"prepare": (prepare_parser, prepare), "experiment": (experiment_pars
             "overhead": (overhead_parser, overhead)}
 
 
+# Where a failed command writes its full text (docs/running.md, "When a command fails")
+LOG = "floedem.log"
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="floedem")
     sub = ap.add_subparsers(dest="command", required=True, metavar="{prepare,experiment,overhead}")
     for name, (build, run) in COMMANDS.items():
         p = sub.add_parser(name, prog=f"floedem {name}")
         build(p)
+        p.add_argument("--log", default=LOG, metavar="FILE",
+                       help=f"where a failure's full text goes (traceback, details), appended; "
+                            f"default {LOG} in the working directory")
         p.set_defaults(run=run)
     return ap
+
+
+def _chain(error: BaseException) -> list:
+    """``error`` and every exception behind it (its cause or context, also where the message
+    was made without them, ``raise ... from None``), outermost first."""
+    out = []
+    while error is not None and error not in out:
+        out.append(error)
+        error = error.__cause__ or error.__context__
+    return out
+
+
+def write_log(path, argv, error: BaseException) -> str:
+    """Append the full text of a failed command to ``path``: the time and command line, then
+    each exception of :func:`_chain` with its traceback and its ``detail`` (the text an error
+    keeps besides its one line, e.g. the schema's full verdict). Returns the note the one-line
+    message ends with: the file, or why it could not be written (the error itself is never
+    hidden by the log's)."""
+    import traceback
+
+    lines = [f"--- {time.strftime('%Y-%m-%dT%H:%M:%S%z')} floedem {' '.join(argv)}"]
+    for k, e in enumerate(_chain(error)):
+        if k:
+            lines.append("behind it:")
+        lines += [t.rstrip("\n") for t in traceback.format_exception(type(e), e, e.__traceback__,
+                                                                      chain=False)]
+        detail = getattr(e, "detail", None)
+        if detail:
+            lines += ["detail:", str(detail)]
+    try:
+        with open(path, "a") as f:
+            f.write("\n".join(lines) + "\n")
+    except OSError as e:
+        return f"no log written: {e.strerror or e} ({path})"
+    return f"full text in {path}"
 
 
 @contextlib.contextmanager
@@ -294,11 +336,11 @@ def main(argv=None) -> int:
         with _progress_to_stdout():
             return a.run(a)
     except (ValueError, RuntimeError, OSError) as e:  # bad input, a failed run, a bad file
-        print(f"floedem {argv[0]}: error: {e}", file=sys.stderr)
+        print(f"floedem {argv[0]}: error: {e} ({write_log(a.log, argv, e)})", file=sys.stderr)
         return 1
     except MemoryError as e:  # run_phase names N and the phase; NumPy names the array
         what = str(e) if "out of memory" in str(e) else f"out of memory: {e}"
-        print(f"floedem {argv[0]}: error: {what}", file=sys.stderr)
+        print(f"floedem {argv[0]}: error: {what} ({write_log(a.log, argv, e)})", file=sys.stderr)
         return 1
     except KeyboardInterrupt:  # Ctrl-C: nothing was written (every output is atomic)
         print(f"floedem {argv[0]}: interrupted", file=sys.stderr)

@@ -88,7 +88,8 @@ def check_files(paths: Sequence) -> None:
 def validate(config: dict, schema=SCHEMA, sections: Optional[Sequence[str]] = None) -> None:
     """``ValueError`` naming the key of the first error of ``config`` against the schema
     (one line: the key path and jsonschema's message, shortened), or of a partial config
-    (``sections``)."""
+    (``sections``); its ``detail`` holds jsonschema's full text (the schema part and the
+    value), which the command line writes to its log (floedem.cli.write_log)."""
     import jsonschema
 
     with open(schema) as f:
@@ -103,7 +104,9 @@ def validate(config: dict, schema=SCHEMA, sections: Optional[Sequence[str]] = No
     message = " ".join(error.message.split())
     if len(message) > 300:
         message = message[:300] + " ..."
-    raise ValueError(f"{where.lstrip('.')}: {message}" if where else message)
+    refusal = ValueError(f"{where.lstrip('.')}: {message}" if where else message)
+    refusal.detail = str(error)  # jsonschema's full verdict: the schema and the value (a log's)
+    raise refusal
 
 
 def _partial(spec: dict, sections: Sequence[str]) -> dict:
