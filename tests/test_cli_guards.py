@@ -326,3 +326,30 @@ def test_a_log_that_cannot_be_written_does_not_hide_the_error(tmp_path, capsys):
                             tmp_path / "no_folder" / "x.log")
     assert rc == 1 and "no log written" in err and "nothing_here" in err
     assert len(err.strip().splitlines()) == 1
+
+
+# --- the command line's outputs record their inputs with their digests ------------------------
+
+def test_the_cli_outputs_record_their_inputs_digests(tmp_path, small_stages, capsys):
+    from floedem.data import digests
+
+    (tmp_path / "c.yaml").write_text("preparation: {n_disks: 20}\n")
+    fill, compact = tmp_path / "fill.nc", tmp_path / "compact.nc"
+    assert _run_cli(capsys, "prepare", "fill", "--seed", "1", "--config", tmp_path / "c.yaml",
+                    "--output", fill)[0] == 0
+    assert _run_cli(capsys, "prepare", "compact", "--seed", "1", "--config",
+                    tmp_path / "c.yaml", "--input", fill, "--output", compact)[0] == 0
+    record = digests.header(compact)[1].splitlines()
+    assert sorted(line.split(" ", 1)[1] for line in record) == sorted([str(fill),
+                                                                       str(tmp_path / "c.yaml")])
+    assert f"{digests.file_digest(fill)} {fill}" in record
+    sample, run = tmp_path / "s.nc", tmp_path / "run.nc"
+    io.write_sample(small_stages["relax"], sample)
+    assert _run_cli(capsys, "experiment", "--sample", sample, "--e-v", "-0.02", "--duration",
+                    "0.004", "--interval", "0.002", "--output", run)[0] == 0
+    assert digests.header(run)[1] == f"{digests.file_digest(sample)} {sample}"
+    io.check_inputs([compact, run])  # as made
+    # an input replaced since: the product is refused naming it
+    io.write_sample(small_stages["fill"], sample)
+    with pytest.raises(io.ChangedInputError, match=r"run\.nc: made from .*s\.nc, which changed"):
+        io.check_inputs([run])

@@ -107,12 +107,40 @@ def test_an_experiment_is_flagged_by_either_flag():
     assert [r.flagged for r in flags.runs_of(records)] == [True, False]
 
 
+def _stability_table(folder):
+    """A stability table as the workflow writes it (with its digests sidecar)."""
+    from floedem.data import io
+
+    stability = folder / "stability.csv"
+    io.write_csv_atomic(pd.DataFrame({"kv": [25.0, 100.0, 2000.0],
+                                      "sf_accuracy": [0.66, 0.41, 0.38],
+                                      "sf_recommended": [0.3, 0.2, 0.3]}), stability)
+    io.record_inputs([stability], [])
+    return stability
+
+
+@pytest.mark.parametrize("damage", ["edited", "no sidecar"])
+def test_a_stability_table_not_as_written_is_not_used_and_the_advice_says_why(tmp_path, damage):
+    stability = _stability_table(tmp_path)
+    if damage == "edited":  # a recommended factor raised by hand
+        stability.write_text(stability.read_text().replace("0.38,0.3", "0.38,0.9"))
+    else:
+        (tmp_path / "stability.digests.json").unlink()
+    with pytest.warns(flags.UnverifiedStabilityWarning, match="stability.csv"):
+        advice = flags.Advice.from_config(TIMING, stability)
+    assert advice.limits == {}
+    fix = advice.fix(2000.0, 3.0, above=False)
+    assert "0.9" not in fix and "recommended" not in fix
+    assert str(stability) in fix and "not used" in fix and "rebuild" in fix
+    # as written, its limits are used
+    fixed = flags.Advice.from_config(TIMING, _stability_table(tmp_path)).fix(2000.0, 3.0, False)
+    assert "recommended 0.3" in fixed
+
+
 def test_the_aggregation_refuses_flagged_experiments_in_one_error(tmp_path):
     runs, expected = damping_runs()
     paths = write(runs, tmp_path)
-    stability = tmp_path / "stability.csv"
-    pd.DataFrame({"kv": [25.0, 100.0, 2000.0], "sf_accuracy": [0.66, 0.41, 0.38],
-                  "sf_recommended": [0.3, 0.2, 0.3]}).to_csv(stability, index=False)
+    stability = _stability_table(tmp_path)
     advice = flags.Advice.from_config(TIMING, stability)
     with pytest.raises(flags.FlaggedRunsError) as err:
         an.assemble(paths, "damping", "kv", advice=advice)

@@ -350,6 +350,28 @@ def test_summarize_needs_the_default_and_matching_seeds():
         sens.summarize({"default": one, "inertia_factor=2": other}, stress_arm=False)
 
 
+def test_the_products_record_the_variant_files_they_were_made_from(tmp_path):
+    from floedem.data import digests, io
+
+    rng = np.random.default_rng(5)
+    base = [rng.uniform(1, 2, (3, 2, 3)) * PSTAR for _ in range(4)]
+    paths = []
+    for name, parts in (("default", base), ("inertia_factor=2", [b * 1.1 for b in base])):
+        paths.append(io.write_atomic(variant_dataset(*parts), tmp_path / f"{name}.nc"))
+    variants = {p.stem: io.open_dataset(p) for p in paths}
+    table, per_run = sens.summarize(variants, stress_arm=False)
+    csv, nc = tmp_path / "model_sensitivity.csv", tmp_path / "model_sensitivity.nc"
+    sens.write(table, per_run, csv, nc, inputs=paths)
+    io.record_inputs([csv, nc], paths)
+    assert sorted(line.split(" ", 1)[1] for line in digests.header(nc)[1].splitlines()) == \
+        sorted(str(p) for p in paths)
+    io.check_inputs([nc, csv])  # as made
+    io.write_atomic(variant_dataset(*[b * 1.2 for b in base]), paths[1])  # a variant rerun
+    for product in (nc, csv):
+        with pytest.raises(io.ChangedInputError, match="inertia_factor=2.nc, which changed"):
+            io.check_inputs([product])
+
+
 # --------------------------------------------------------------------------------------
 # configuration
 # --------------------------------------------------------------------------------------

@@ -22,7 +22,8 @@ with job_log(snakemake.log[0]) as log:
     rows = readings.reading_table(curves, calibrations)
     readings.check_recalibrated(rows, p.recalibrate, p.mu, p.threshold)
     table = readings.combined(table, rows, sensitivity.TABLE_COLUMNS, p.mu)
-    sensitivity.write(table, per_run, snakemake.output.table, snakemake.output.nc)
+    sensitivity.write(table, per_run, snakemake.output.table, snakemake.output.nc,
+                      snakemake.input)
     io.record_inputs(snakemake.output, snakemake.input)
     plot_model_sensitivity(table, snakemake.output.figure)
     for row in table.itertuples():

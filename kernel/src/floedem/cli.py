@@ -117,7 +117,8 @@ def prepare(a: argparse.Namespace) -> int:
     prep = samples.Preparation.from_config(cfg)
     source = io.read_sample(a.input) if a.input else None
     sample = samples.prepare_stage(a.stage, prep, a.mu, a.seed, source, a.threads)
-    io.write_sample(sample, a.output)
+    # its inputs recorded with their digests, as the workflow's jobs record theirs
+    io.write_sample(sample, a.output, inputs=[p for p in (a.input, a.config) if p])
     _log(f"wrote {a.output}")
     return 0
 
@@ -209,7 +210,7 @@ def experiment(a: argparse.Namespace) -> int:
     exp = Experiment(**fields)
     _refuse_too_many_steps(sample, exp)
     ds = run_experiment(sample, exp, progress=_log, sample_file=a.sample)
-    io.write_atomic(ds, a.output)
+    io.write_atomic(ds, a.output, inputs=[a.sample])  # the sample, with its digest
     solve = (f", {ds.attrs['solver_sweeps_mean']:.3g} sweeps per step (most "
              f"{ds.attrs['solver_sweeps_max']}), residual at most "
              f"{ds.attrs['solver_residual_max']:.3g} P*" if exp.scheme == IMPLICIT else "")

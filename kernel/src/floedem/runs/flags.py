@@ -47,6 +47,7 @@ from typing import Iterable, Mapping, Optional, Sequence
 
 import numpy as np
 
+from ..data.digests import unsigned_csv
 from ..data.io import open_dataset
 from ..data.variables import FLAG_RUN
 from .checks import CHATTER_THRESHOLD, chatter_statistic
@@ -55,6 +56,7 @@ FLAGS = ("step_check_flagged", "chatter_flagged", "above_stable_limit", "slip_fl
 LABEL = "flagged (time step past its limit)"
 ALLOW_KEY = "experiments.allow_flagged"
 STABILITY_TABLE = "results/tables/stability.csv"
+REBUILD = "`snakemake -j2 benchmarks` rebuilds it"
 
 
 
@@ -65,6 +67,11 @@ class FlaggedRunsError(ValueError):
     def __init__(self, message: str, runs: Sequence["FlaggedRun"]):
         super().__init__(message)
         self.runs = list(runs)
+
+
+class UnverifiedStabilityWarning(UserWarning):
+    """The stability table is not as floedem wrote it (no digests sidecar, or changed since):
+    its limits are left out of the advice."""
 
 
 class FlaggedRunsWarning(UserWarning):
@@ -217,14 +224,25 @@ class Advice:
     timing: tuple = ()                                 # (kv, safety_factor) per entry, in order
     limits: dict = field(default_factory=dict)         # kv -> (sf_accuracy, sf_recommended)
     stability: str = ""                                # the file the limits come from
+    unused: str = ""                                   # why a stability table there was not used
 
     @classmethod
     def from_config(cls, timing: Optional[Sequence[Mapping]] = None,
                     stability=None) -> "Advice":
-        """From ``experiments.timing`` and the stability table (where it exists)."""
+        """From ``experiments.timing`` and the stability table (where it exists and is as
+        floedem wrote it: its digests sidecar, :func:`floedem.data.digests.unsigned_csv`). A
+        table that is not (edited, or of a floedem before the digests) is not used: the
+        advice says so and why, with a :class:`UnverifiedStabilityWarning`; the advice is
+        only words in an error, so it never stops a job."""
         entries = tuple((float(e["kv"]), float(e["safety_factor"])) for e in timing or ())
         limits = {}
         if stability is not None and Path(stability).is_file():
+            why = unsigned_csv(stability)
+            if why is not None:
+                unused = f"{stability} {why}, so its measured limits are not used"
+                warnings.warn(f"{unused}: rebuild it ({REBUILD})", UnverifiedStabilityWarning,
+                              stacklevel=2)
+                return cls(entries, {}, "", unused)
             import pandas as pd
 
             table = pd.read_csv(stability)
@@ -256,8 +274,9 @@ class Advice:
         if math.isfinite(accuracy) or math.isfinite(recommended):
             return (f"{head} below {now:g}: these runs chatter under the measured limits "
                     f"(recommended {recommended:g}, accuracy limit {accuracy:g}, {measured})")
-        return (f"{head} below {now:g}: its accuracy limit is not known here "
-                f"(`snakemake -j2 benchmarks` measures it, {STABILITY_TABLE})")
+        known = f"({self.unused}; {REBUILD})" if self.unused else \
+            f"(`snakemake -j2 benchmarks` measures it, {STABILITY_TABLE})"
+        return f"{head} below {now:g}: its accuracy limit is not known here {known}"
 
 
 def message(runs: Sequence[FlaggedRun], what: str, advice: Optional[Advice] = None) -> str:

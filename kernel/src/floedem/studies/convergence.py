@@ -501,6 +501,9 @@ def combine(cases: Sequence[xr.Dataset], main_n: int) -> xr.Dataset:
                    combine_attrs="drop")
     for name in TEXT:  # a case file's string width (its encoding) must not cut the others'
         ds[name].encoding.pop("dtype", None)
+    for name, var in ds.variables.items():  # combine_attrs="drop" drops the variables' too
+        if not var.attrs:
+            var.attrs.update(next((p[name].attrs for p in parts if name in p.variables), {}))
     ds["case_index"].attrs.update(units="1", long_name="index of the run's case (dim case)")
     for name in CASE_ATTRS:
         ds[f"case_{name}"] = xr.Variable(

@@ -542,8 +542,11 @@ def summarize(variants: Mapping[str, xr.Dataset],
 
 
 def _per_run(values, table, base, variants, ratio) -> xr.Dataset:
-    out = xr.Dataset(coords={"variant": list(values), "seed": base["seed"].values,
-                             "orientation": base["orientation"].values})
+    out = xr.Dataset(coords={
+        "variant": ("variant", list(values), {"long_name": "variant of the model"}),
+        "seed": ("seed", base["seed"].values, {"units": "1", "long_name": "sample seed"}),
+        "orientation": ("orientation", base["orientation"].values,
+                        {"long_name": "orientation of the strain rates"})})
     for p in PARTS:
         var = variables.SENSITIVITY_VARIANT[f"sigma_dev_{p}"]
         out[f"sigma_dev_{p}"] = (var.dims, np.stack([values[n][p] for n in values]), var.attrs)
@@ -574,7 +577,9 @@ def _per_run(values, table, base, variants, ratio) -> xr.Dataset:
     return out
 
 
-def write(table: pd.DataFrame, per_run: xr.Dataset, table_path, nc_path) -> None:
-    """The table as CSV and the per-run values as netCDF, each written atomically."""
+def write(table: pd.DataFrame, per_run: xr.Dataset, table_path, nc_path, inputs) -> None:
+    """The table as CSV and the per-run values as netCDF, each written atomically, the
+    netCDF with the files both were made from (``inputs``) and their digests (the CSV's
+    sidecar holds them: :func:`floedem.data.io.record_inputs`)."""
     io.write_csv_atomic(table, table_path)
-    io.write_atomic(per_run, nc_path)
+    io.write_atomic(per_run, nc_path, inputs=inputs)
