@@ -183,8 +183,12 @@ convergence:                  # run time against error, stability: `snakemake -j
       - {tolerance: 1.0e-3, max_sweeps: 200, relaxation: 1.4}
       # the tangentially implicit variant at the programme's settings (experiments.timing),
       #   past the lagged scheme's stability limit: a {solver, safety_factors} entry
-      - {solver: {tangential: implicit, max_sweeps: 10}, safety_factors: [1, 2, 3, 5, 10, 20, 30, 50]}
-      - {solver: {tangential: implicit, max_sweeps: 20}, safety_factors: [1, 2, 3, 5, 10, 20, 30, 50]}
+      #   twins: every run again from positions x (1 + 1e-12, the smallest of perturbations),
+      #   its own chaos floor (flag_quality.csv's missed_within_chaos; twice the entry's cost)
+      - {solver: {tangential: implicit, max_sweeps: 10}, safety_factors: [1, 2, 3, 5, 10, 20, 30, 50],
+         twins: true}
+      - {solver: {tangential: implicit, max_sweeps: 20}, safety_factors: [1, 2, 3, 5, 10, 20, 30, 50],
+         twins: true}
   blowup:                     # elastic phase with kn = ks, cn = kv (the oscillator of eq. 10)
     scan: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.5, 2.0]
     bisection_steps: 6

@@ -19,7 +19,8 @@ def test_separation_counts_a_known_frame():
     val = np.array([1e-6, 5e-3, 2e-3, 1.0, 1e-6, 4e-3, math.nan, 0.1])
     # high (> 1%): 0.02 (4e-3), 0.05 (NaN: unflagged), 0.3 (0.1); quiet (< 0.5%): the first 3
     s = fq.separation(err, val, 3e-3)
-    assert s == dict(threshold=3e-3, missed=1, false_flags=1, n_high=3, n_quiet=3)
+    assert s == dict(threshold=3e-3, missed=1, missed_within_chaos=0, false_flags=1,
+                     false_flags_failing_off=0, n_high=3, n_quiet=3)
     s = fq.separation(err, val, 1e-9)
     assert (s["missed"], s["false_flags"]) == (1, 3)
     s = fq.separation(err, val, 0.05)
@@ -46,8 +47,10 @@ def test_flag_quality_on_a_synthetic_study():
     assert (w.missed, w.false_flags) == (1, 2)  # 4e-3 * 0.2 is under 1e-3
     sf = row("safety_factor", 1.0)
     assert (sf.missed, sf.false_flags, sf.own) == (2, 0, 1)
-    assert list(t.columns) == ["indicator", "threshold", "missed", "false_flags", "n_high",
-                               "n_quiet", "own", "scheme"]
+    assert list(t.columns) == ["indicator", "threshold", "missed", "missed_within_chaos",
+                               "false_flags", "false_flags_failing_off", "n_high", "n_quiet",
+                               "own", "scheme", "domain"]
+    assert set(t.domain) == {"study"}  # no programme's runs given
     assert set(t.scheme) == {"explicit"} and "slip" not in set(t.indicator)
 
 
@@ -107,3 +110,68 @@ def test_flag_quality_tangential_variant_apart():
     assert list(judged.flag_value) == [6e-3, 2e-3, 8e-3, 4e-3, 1e-2]  # 1.5: its change alone
     table = cv.table(study)
     assert list(dict.fromkeys(table.solver_tangential)) == ["", "lagged", "implicit"]
+
+
+def test_a_miss_within_its_own_chaos_floor_is_counted_apart():
+    err = np.array([0.02, 0.03, 0.015, 0.001])
+    val = np.array([1e-4, 1e-4, 1e-2, 1e-4])
+    # the first two are missed; the second's twin differs by 0.8% (> 0.5%): round-off's
+    twin = np.array([1e-4, 8e-3, 9e-3, math.nan])
+    s = fq.separation(err, val, 5e-3, twin=twin)
+    assert (s["missed"], s["missed_within_chaos"], s["false_flags"]) == (2, 1, 0)
+    assert fq.separation(err, val, 5e-3)["missed_within_chaos"] == 0  # no twins: none
+
+
+def _at_ratio(case, ratio):
+    case = case.copy()
+    case["ratio"] = ("run", np.full(case.sizes["run"], float(ratio)))
+    return case
+
+
+def test_flag_quality_judges_the_programmes_runs_apart():
+    """``domain = programme``: only the runs of a scheme at a kv and ratio the programme runs
+    it at (here the variant at kv = 2000 from ratio -1 to 1, not at -2.5)."""
+    inside = _at_ratio(synthetic_implicit_case(tangential="implicit"), -1.0)
+    outside = _at_ratio(synthetic_implicit_case(tangential="implicit"), -2.5)
+    outside["rel_error"] = outside["rel_error"] * 3   # its quiet runs past the tolerance
+    domains = [dict(scheme="implicit_tangential", kv=2000.0, ratios=[-1.0, 1.0])]
+    study = cv.combine([*(synthetic_study_cases()), inside, outside], 1000)
+    t = fq.flag_quality(study, thresholds=[1e-3], domains=domains)
+    assert set(t[t.scheme == "explicit"].domain) == {"study"}  # the programme runs no explicit
+    var = t[t.scheme == "implicit_tangential"]
+    prog = var[var.domain == "programme"].drop(columns="domain").reset_index(drop=True)
+    alone = fq.flag_quality(cv.combine([*(synthetic_study_cases()), inside], 1000),
+                            thresholds=[1e-3]).query("scheme == 'implicit_tangential'")
+    pd.testing.assert_frame_equal(prog, alone.drop(columns="domain").reset_index(drop=True))
+    study_rows = var[var.domain == "study"]
+    assert (study_rows.n_high.iloc[0], study_rows.n_quiet.iloc[0]) == (5, 4)  # 3 + 2, 1 + 3
+    assert (prog.n_high.iloc[0], prog.n_quiet.iloc[0]) == (2, 3)
+    judged = fq.judged_runs(study, "implicit_tangential")
+    assert list(fq.in_domain(judged, domains)) == [True] * 5 + [False] * 5
+
+
+def test_false_flags_on_runs_whose_failing_fraction_is_off_are_counted_apart():
+    err = np.array([0.001, 0.002, 0.003, 0.02])
+    val = np.array([1e-2, 1e-2, 1e-4, 1e-2])
+    failing = np.array([0.05, 0.4, 0.5, 0.3])  # the second is 40% off: wrong, if not in stress
+    s = fq.separation(err, val, 5e-3, failing=failing)
+    assert (s["false_flags"], s["false_flags_failing_off"], s["missed"]) == (2, 1, 0)
+    assert fq.separation(err, val, 5e-3)["false_flags_failing_off"] == 0
+
+
+@pytest.mark.parametrize("base, expected", [
+    ({}, [("implicit", 2000.0, [-5.0, -1.5]), ("implicit_tangential", 25.0, [-1.0, 1.0]),
+          ("implicit_tangential", 100.0, [-1.0, 1.0]), ("implicit_tangential", 2000.0, [-1.0, 1.0])]),
+    ("config/quick.yaml", [("explicit", 100.0, [-1.0, 1.0]), ("implicit", 2000.0, [-5.0, -2.0]),
+                           ("implicit_tangential", 25.0, [-1.0, 1.0]),
+                           ("implicit_tangential", 2000.0, [-1.0, 1.0])]),
+])
+def test_the_programmes_domains_of_the_shipped_configs(base, expected):
+    import yaml
+
+    from floedem.workflow.convergence import flag_domains
+    from workflow_runs import ROOT, merged_config
+
+    config = merged_config(yaml.safe_load((ROOT / base).read_text()) if base else {})
+    got = [(d["scheme"], d["kv"], pytest.approx(d["ratios"])) for d in flag_domains(config)]
+    assert got == expected

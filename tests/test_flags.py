@@ -731,3 +731,33 @@ def test_the_implicit_scheme_in_the_study_against_the_explicit_reference(
     plot_runtime_vs_error(both, tmp_path / "runtime_vs_error.png")
     labels = [line.get_label() for line in drawn[-1].axes[0].get_lines()]
     assert "implicit $k_v$ = 100, 5 sweeps, omega 1" in labels
+
+
+
+def test_an_implicit_cases_twins_measure_each_runs_chaos_floor(study_case, small_stages):
+    """With ``twin_perturbation`` every run of an implicit case runs again from positions
+    scaled by 1 + it (kind ``perturbed``); each pair records the rel_error between them,
+    ``twin_difference`` (NaN on runs without a twin); the sweep itself is unchanged."""
+    from floedem.studies import convergence as cv
+
+    base, case = study_case
+    kw = dict(safety_factors=(1.0, 3.0), solver=dict(tangential="implicit", max_sweeps=10))
+    plain = cv.run_implicit_case(small_stages["relax"], base, cv.ImplicitSettings(**kw), case)
+    imp = cv.run_implicit_case(small_stages["relax"], base,
+                               cv.ImplicitSettings(**kw, twin_perturbation=1e-6), case)
+    assert list(imp["kind"].values) == ["sweep", "sweep", "perturbed", "perturbed"]
+    assert list(imp["perturbation"].values) == [0.0, 0.0, 1e-6, 1e-6]
+    for name in ("sigma_c", "sigma_v", "rel_error", "step_check_change"):
+        assert np.array_equal(imp[name].values[:2], plain[name].values), name
+    assert imp.attrs["accuracy_limit"] == plain.attrs["accuracy_limit"]
+    assert np.isnan(plain["twin_difference"].values).all()
+    c, v = imp["sigma_c"].values, imp["sigma_v"].values
+    p, dev = 0.5 * (c + v), 0.5 * (c - v)
+    expected = np.maximum(np.abs(p[2:] - p[:2]), np.abs(dev[2:] - dev[:2])) / np.abs(p[:2])
+    np.testing.assert_allclose(imp["twin_difference"].values[:2], expected, rtol=1e-12)
+    np.testing.assert_array_equal(imp["twin_difference"].values[2:],
+                                  imp["twin_difference"].values[:2])
+    assert (expected > 0).all()  # the twin did start elsewhere
+    both = cv.combine([case, imp], int(case.attrs["N"]))
+    assert np.isnan(both["twin_difference"].values[both["scheme"].values == "explicit"]).all()
+    assert len(cv.table(both)) == len(cv.table(cv.combine([case, plain], int(case.attrs["N"]))))

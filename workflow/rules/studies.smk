@@ -250,6 +250,7 @@ rule flag_quality:
         table="results/tables/flag_quality.csv",
         figure="results/figures/flag_quality.png",
     params:
+        domains=study.flag_domains(config),
         code=PLOT_CONVERGENCE_CODE,
     log:
         "logs/benchmarks/flag_quality.log",

@@ -291,6 +291,8 @@ properties:
                   properties:
                     solver: {$ref: "#/definitions/solver"}
                     safety_factors: *factors
+                    twins: {type: boolean}   # each run again from positions x (1 + the
+                                             #   smallest perturbation): its chaos floor
       blowup:
         type: object
         additionalProperties: false

@@ -253,6 +253,9 @@ STUDY_RUN = {
                                        "tensors from the run it is compared with (margin: the "
                                        "sweep margin at the same safety factor; perturbed: the "
                                        "unperturbed run); 0 otherwise"),
+    "twin_difference": Var(_RUN, "1", "rel_error of the run against its own twin from "
+                                      "positions scaled by 1 + the case's twin perturbation "
+                                      "(its chaos floor; NaN where it has no twin)"),
 }
 
 STUDY_WINDOW = {

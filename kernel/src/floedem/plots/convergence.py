@@ -163,6 +163,8 @@ def plot_flag_quality(table, path) -> Path:
     beside the explicit ones, its thresholds marked with squares."""
     fig = new_figure("flag_quality")
     axes = fig.subplots(2, 3).ravel()
+    if "domain" in table:  # every run of the study (the programme's are a part of them)
+        table = table[table.domain == "study"]
     if "scheme" not in table:
         table = table.assign(scheme=EXPLICIT)
     schemes = [s for s in cv.VARIANTS if (table.scheme == s).any()]

@@ -218,13 +218,13 @@ def case_dataset(runs: Sequence[dict], ref: dict, windows: Sequence[float]) -> x
     for name, var in STUDY_RUN.items():
         if name in derived:
             continue
-        values = [r.get(name, 0.0) for r in runs]
+        values = [r.get(name, math.nan if name == "twin_difference" else 0.0) for r in runs]
         data[name] = xr.Variable(var.dims, np.array(values, dtype=object if name in TEXT else None),
                                  var.attrs)
     for name in TEXT:
         data[name] = data[name].astype(str)
     for name in ("step_check_change", "step_check_failing_change", "step_check_wall_s",
-                 *SOLVER_NUMBERS):
+                 "twin_difference", *SOLVER_NUMBERS):
         data[name].attrs["missing"] = "allowed"  # NaN where the experiment ran without it
     mean, dev = rel_errors([r["sigma_c"] for r in runs], [r["sigma_v"] for r in runs],
                            ref["sigma_c"], ref["sigma_v"])
@@ -369,13 +369,16 @@ class ImplicitSettings:
     solver: SolverSettings
     tolerance: float = TOLERANCE
     step_check_windows: tuple = ()
+    twin_perturbation: float = 0.0       # > 0: every run again from positions x (1 + it)
 
     def __post_init__(self):
         object.__setattr__(self, "solver", SolverSettings.of(self.solver, fail_factor=math.inf))
 
     def validate(self) -> None:
         CaseSettings(safety_factors=tuple(self.safety_factors), tolerance=self.tolerance,
-                     step_check_windows=tuple(self.step_check_windows)).validate()
+                     step_check_windows=tuple(self.step_check_windows),
+                     perturbations=(self.twin_perturbation,) if self.twin_perturbation else ()
+                     ).validate()
         self.solver.validate()
 
     @property
@@ -434,6 +437,14 @@ def run_implicit_case(sample: io.Sample, base: dict, settings: ImplicitSettings,
                     f"(residual {r['solver_residual_max']:.3g} P*), sigma_c {r['sigma_c']:.6g}, "
                     f"sigma_v {r['sigma_v']:.6g} N/m, slip {r['slip']:.3g}, step check "
                     f"{r['step_check_change']:.3g}")
+    for r in list(runs) if settings.twin_perturbation else ():  # each run's chaos floor
+        t = run_one(sample, exp, r["safety_factor"], margin0, "perturbed",
+                    settings.twin_perturbation)
+        t["_windows"] = {k: [math.nan] * len(settings.step_check_windows) for k in t["_windows"]}
+        r["twin_difference"] = t["twin_difference"] = float(
+            rel_error(t["sigma_c"], t["sigma_v"], r["sigma_c"], r["sigma_v"]))
+        t["stress_deviation"] = _deviation(t["_stress"], r["_stress"])
+        runs.append(t)
     ds = case_dataset(runs, ref, settings.step_check_windows)
     errs = ds["rel_error"].values
     bad = [k for k in range(len(grid)) if errs[k] > settings.tolerance]
@@ -486,6 +497,8 @@ def _with_scheme(case: xr.Dataset) -> xr.Dataset:
     if "solver_tangential" not in case:
         scheme = new["scheme"] if "scheme" in new else case["scheme"].values
         new["solver_tangential"] = np.where(scheme == IMPLICIT, "lagged", "")
+    if "twin_difference" not in case:  # before the twins
+        new["twin_difference"] = np.full(n, math.nan)
     return case.assign({name: xr.Variable(("run",), v, {**STUDY_RUN[name].attrs, "missing": "allowed"})
                         for name, v in new.items()})
 

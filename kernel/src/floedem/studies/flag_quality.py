@@ -101,19 +101,47 @@ def indicators(ds: xr.Dataset, scheme: Optional[str] = None) -> dict:
     return out
 
 
+# A failing fraction off by more than this (relative, failing_error) is wrong in the
+# programme's failing-fraction figure and yield curves, whatever the stresses
+FAILING_OFF = 0.1
+
+
 def separation(error, value, threshold: float, tolerance: float = TOLERANCE,
-               quiet: float = QUIET) -> dict:
+               quiet: float = QUIET, twin=None, failing=None) -> dict:
     """How a flag ``value > threshold`` separates runs by their ``error``: ``missed`` among
     the ``n_high`` runs with an error above ``tolerance`` (must be none), ``false_flags``
     among the ``n_quiet`` runs with an error under ``quiet``. A NaN value (no measurement)
-    counts as not flagged."""
+    counts as not flagged. ``missed_within_chaos``: the misses whose own twin (``twin``, the
+    run's ``twin_difference``; NaN: none) differs from them by more than ``quiet``: at that
+    chaos floor the run's error past the tolerance is round-off's, no flag's to catch (the
+    goal: ``missed`` equal to it). ``false_flags_failing_off``: the false flags on runs whose
+    failing fraction (``failing``, their ``failing_error``) is off by more than
+    :data:`FAILING_OFF`: quiet in their stresses, wrong in another product."""
     err = np.asarray(error, dtype=float)
     v = np.asarray(value, dtype=float)
     flagged = np.where(np.isnan(v), False, v > threshold)
     high, calm = err > tolerance, err < quiet
+    chaos = np.zeros(err.shape, bool) if twin is None else \
+        np.nan_to_num(np.asarray(twin, dtype=float), nan=0.0) > quiet
     return dict(threshold=float(threshold), missed=int(np.sum(high & ~flagged)),
-                false_flags=int(np.sum(calm & flagged)), n_high=int(np.sum(high)),
-                n_quiet=int(np.sum(calm)))
+                missed_within_chaos=int(np.sum(high & ~flagged & chaos)),
+                false_flags=int(np.sum(calm & flagged)),
+                false_flags_failing_off=int(np.sum(calm & flagged & (
+                    np.zeros(err.shape, bool) if failing is None
+                    else np.nan_to_num(np.asarray(failing, dtype=float)) > FAILING_OFF))),
+                n_high=int(np.sum(high)), n_quiet=int(np.sum(calm)))
+
+
+def in_domain(df: pd.DataFrame, domains: Sequence) -> np.ndarray:
+    """The runs of ``df`` (:func:`judged_runs`) at a setting the programme runs: a scheme
+    variant, a kv and a strain-rate ratio within the range of an entry of ``domains``
+    (floedem.workflow.convergence.flag_domains: {scheme, kv, ratios: [lo, hi]})."""
+    out = np.zeros(len(df), bool)
+    for d in domains:
+        lo, hi = (float(r) for r in d["ratios"])
+        out |= ((df["variant"].values == d["scheme"]) & np.isclose(df["kv"].values, d["kv"])
+                & (df["ratio"].values >= lo - 1e-9) & (df["ratio"].values <= hi + 1e-9))
+    return out
 
 
 # thresholds of the flag-quality curves: 8 per decade, and each flag's own
@@ -127,30 +155,41 @@ def own_thresholds() -> dict:
             "safety_factor": 1.0, "flagged": STEP_CHECK_THRESHOLD}
 
 
-FLAG_QUALITY_COLUMNS = ["indicator", "threshold", "missed", "false_flags", "n_high", "n_quiet",
-                        "own", "scheme"]
+FLAG_QUALITY_COLUMNS = ["indicator", "threshold", "missed", "missed_within_chaos",
+                        "false_flags", "false_flags_failing_off", "n_high", "n_quiet", "own",
+                        "scheme", "domain"]
+DOMAINS = ("study", "programme")
 
 
-def flag_quality(ds: xr.Dataset, thresholds: Optional[Sequence[float]] = None) -> pd.DataFrame:
+def flag_quality(ds: xr.Dataset, thresholds: Optional[Sequence[float]] = None,
+                 domains: Sequence = ()) -> pd.DataFrame:
     """results/tables/flag_quality.csv: per scheme of the study (``scheme``, one of
     :data:`floedem.studies.convergence.VARIANTS`: the tangentially implicit variant apart), for every
     candidate indicator (:func:`indicators`) and threshold, the misses among the judged runs
-    past the tolerance and the false flags among those under :data:`QUIET`
-    (:func:`separation`, on ``rel_error``: the mean and deviatoric errors, both relative to
-    the reference's mean stress). ``own`` marks the thresholds the experiments apply
-    (:func:`own_thresholds`)."""
+    past the tolerance (and those of them within their chaos floor) and the false flags among
+    those under :data:`QUIET` (:func:`separation`, on ``rel_error``: the mean and deviatoric
+    errors, both relative to the reference's mean stress). ``domain``: ``study`` (every
+    judged run of the scheme) and, for a scheme the programme runs, ``programme`` (the runs at
+    the kv and the range of ratios it runs the scheme at, :func:`in_domain` of ``domains``).
+    ``own`` marks the thresholds the experiments apply (:func:`own_thresholds`)."""
     runs = judged_runs(ds)
     grid = np.asarray(FLAG_QUALITY_THRESHOLDS if thresholds is None else thresholds, dtype=float)
-    own = own_thresholds()
     rows = []
     for scheme in (s for s in VARIANTS if (runs["variant"] == s).any()):
-        df = runs[runs["variant"] == scheme]
-        for name, (column, _) in indicators(ds, scheme).items():
-            values = df[column].values
-            ts = sorted(set(grid.tolist()) | ({own[name]} if name in own else set()))
-            for t in ts:
-                rows.append(dict(indicator=name, **separation(df["rel_error"].values, values, t),
-                                 own=int(name in own and t == own[name]), scheme=scheme))
+        own = own_thresholds()
+        every = runs[runs["variant"] == scheme]
+        parts = {"study": every, "programme": every[in_domain(every, domains)]}
+        for domain in (d for d in DOMAINS if d == "study" or any(e["scheme"] == scheme
+                                                                 for e in domains)):
+            df = parts[domain]
+            for name, (column, _) in indicators(ds, scheme).items():
+                ts = sorted(set(grid.tolist()) | ({own[name]} if name in own else set()))
+                for t in ts:
+                    rows.append(dict(indicator=name, **separation(
+                        df["rel_error"].values, df[column].values, t,
+                        twin=df["twin_difference"].values, failing=df["failing_error"].values),
+                        own=int(name in own and t == own[name]),
+                        scheme=scheme, domain=domain))
     return pd.DataFrame(rows, columns=FLAG_QUALITY_COLUMNS)
 
 

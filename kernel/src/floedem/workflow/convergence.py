@@ -102,8 +102,33 @@ def implicit_settings(config: dict, wildcards) -> dict:
     ``convergence.implicit.solvers`` (:func:`implicit_solver`)."""
     c = config["convergence"]
     solver, factors = implicit_solver(config, wildcards.solver)
+    # an entry's twins: true, each run's twin at the chaos floor's perturbation
+    entry = implicit_section(config)["solvers"][int(wildcards.solver)]
+    twin = min(map(float, c["perturbations"]), default=1e-12) if entry.get("twins") else 0.0
     return dict(safety_factors=factors, solver=solver, tolerance=float(c["tolerance"]),
-                step_check_windows=tuple(float(w) for w in c["step_check_windows"]))
+                step_check_windows=tuple(float(w) for w in c["step_check_windows"]),
+                twin_perturbation=twin)
+
+
+def flag_domains(config: dict) -> list:
+    """The runs the programme makes, as the flag quality judges them by scheme
+    (floedem.studies.flag_quality.in_domain): per scheme variant and kv of every set, the
+    range of its strain-rate ratios e_v / e_c."""
+    from ..studies.convergence import variant
+    from .programme import experiment
+
+    e_c = float(config["experiments"]["e_c"])
+    ranges: dict = {}
+    for name, s in config["sets"].items():
+        kind = "divergence" if name == "divergence" else "sweep"
+        e_v = config["sets"]["divergence"]["e_v"] if kind == "divergence" else \
+            config["experiments"]["e_v"]
+        for kv in (s["kv"] if isinstance(s["kv"], list) else [s["kv"]]):
+            exp = experiment(config, 0.5, kv, e_v[0], "x", kind)
+            key = (variant(exp.scheme, exp.solver.tangential), float(kv))
+            ratios = [float(e) / e_c for e in e_v] + list(ranges.get(key, ()))
+            ranges[key] = (min(ratios), max(ratios))
+    return [dict(scheme=k[0], kv=k[1], ratios=list(r)) for k, r in sorted(ranges.items())]
 
 
 def configured_safety_factors(config: dict) -> dict:
