@@ -134,7 +134,7 @@ def test_flag_quality_judges_the_programmes_runs_apart():
     inside = _at_ratio(synthetic_implicit_case(tangential="implicit"), -1.0)
     outside = _at_ratio(synthetic_implicit_case(tangential="implicit"), -2.5)
     outside["rel_error"] = outside["rel_error"] * 3   # its quiet runs past the tolerance
-    domains = [dict(scheme="implicit_tangential", kv=2000.0, ratios=[-1.0, 1.0])]
+    domains = [dict(scheme="implicit_tangential", kv=2000.0, max_sweeps=5, ratios=[-1.0, 1.0])]
     study = cv.combine([*(synthetic_study_cases()), inside, outside], 1000)
     t = fq.flag_quality(study, thresholds=[1e-3], domains=domains)
     assert set(t[t.scheme == "explicit"].domain) == {"study"}  # the programme runs no explicit
@@ -148,6 +148,8 @@ def test_flag_quality_judges_the_programmes_runs_apart():
     assert (prog.n_high.iloc[0], prog.n_quiet.iloc[0]) == (2, 3)
     judged = fq.judged_runs(study, "implicit_tangential")
     assert list(fq.in_domain(judged, domains)) == [True] * 5 + [False] * 5
+    other_solver = [dict(domains[0], max_sweeps=20)]  # the programme's sweeps are its own
+    assert not fq.in_domain(judged, other_solver).any()
 
 
 def test_false_flags_on_runs_whose_failing_fraction_is_off_are_counted_apart():
@@ -160,11 +162,13 @@ def test_false_flags_on_runs_whose_failing_fraction_is_off_are_counted_apart():
 
 
 @pytest.mark.parametrize("base, expected", [
-    ({}, [("implicit", 2000.0, [-5.0, -1.5]), ("implicit_tangential", 25.0, [-1.0, 1.0]),
-          ("implicit_tangential", 100.0, [-1.0, 1.0]), ("implicit_tangential", 2000.0, [-1.0, 1.0])]),
-    ("config/quick.yaml", [("explicit", 100.0, [-1.0, 1.0]), ("implicit", 2000.0, [-5.0, -2.0]),
-                           ("implicit_tangential", 25.0, [-1.0, 1.0]),
-                           ("implicit_tangential", 2000.0, [-1.0, 1.0])]),
+    ({}, [("implicit", 2000.0, 200, [-5.0, -1.5]), ("implicit_tangential", 25.0, 20, [-1.0, 1.0]),
+          ("implicit_tangential", 100.0, 20, [-1.0, 1.0]),
+          ("implicit_tangential", 2000.0, 10, [-1.0, 1.0])]),
+    ("config/quick.yaml", [("explicit", 100.0, 0, [-1.0, 1.0]),
+                           ("implicit", 2000.0, 200, [-5.0, -2.0]),
+                           ("implicit_tangential", 25.0, 20, [-1.0, 1.0]),
+                           ("implicit_tangential", 2000.0, 10, [-1.0, 1.0])]),
 ])
 def test_the_programmes_domains_of_the_shipped_configs(base, expected):
     import yaml
@@ -173,5 +177,6 @@ def test_the_programmes_domains_of_the_shipped_configs(base, expected):
     from workflow_runs import ROOT, merged_config
 
     config = merged_config(yaml.safe_load((ROOT / base).read_text()) if base else {})
-    got = [(d["scheme"], d["kv"], pytest.approx(d["ratios"])) for d in flag_domains(config)]
+    got = [(d["scheme"], d["kv"], d["max_sweeps"], pytest.approx(d["ratios"]))
+           for d in flag_domains(config)]
     assert got == expected

@@ -350,3 +350,18 @@ def test_the_committed_page_and_readme_block_are_current():
     assert (ROOT / "docs" / "results.md").read_text() == out["results"]
     readme = (ROOT / "README.md").read_text()
     assert rp.replace_block(readme, out["table1"]) == readme
+
+
+def test_the_flag_table_of_the_page_is_the_studys_not_the_programmes_part():
+    import pandas as pd
+
+    from floedem.workflow.results_page import flag_quality_context
+
+    rows = [dict(indicator="flagged", threshold=t, missed=m, false_flags=f, n_high=nh,
+                 n_quiet=nq, own=o, scheme="explicit", domain=d)
+            for d, nh, nq, rows_ in (("study", 69, 111, [(1e-3, 0, 40, 0), (5e-3, 0, 13, 1)]),
+                                     ("programme", 6, 35, [(1e-3, 0, 1, 0), (5e-3, 0, 6, 1)]))
+            for t, m, f, o in rows_]
+    ctx, = flag_quality_context(pd.DataFrame(rows))
+    assert (ctx["n_high"], ctx["n_quiet"]) == (69, 111)
+    assert ctx["own"]["false_flags"] == 13 and ctx["best"]["false_flags"] == 13

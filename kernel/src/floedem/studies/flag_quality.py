@@ -134,13 +134,17 @@ def separation(error, value, threshold: float, tolerance: float = TOLERANCE,
 
 def in_domain(df: pd.DataFrame, domains: Sequence) -> np.ndarray:
     """The runs of ``df`` (:func:`judged_runs`) at a setting the programme runs: a scheme
-    variant, a kv and a strain-rate ratio within the range of an entry of ``domains``
-    (floedem.workflow.convergence.flag_domains: {scheme, kv, ratios: [lo, hi]})."""
+    variant, a kv, the solver's sweeps where the entry names them, and a strain-rate ratio
+    within the range of an entry of ``domains`` (floedem.workflow.convergence.flag_domains:
+    {scheme, kv, max_sweeps, ratios: [lo, hi]}). Every safety factor: a flag must hold at the
+    steps a user may choose."""
     out = np.zeros(len(df), bool)
     for d in domains:
         lo, hi = (float(r) for r in d["ratios"])
+        sweeps = (df["solver_max_sweeps"].values == int(d["max_sweeps"])) \
+            if "max_sweeps" in d else True
         out |= ((df["variant"].values == d["scheme"]) & np.isclose(df["kv"].values, d["kv"])
-                & (df["ratio"].values >= lo - 1e-9) & (df["ratio"].values <= hi + 1e-9))
+                & sweeps & (df["ratio"].values >= lo - 1e-9) & (df["ratio"].values <= hi + 1e-9))
     return out
 
 

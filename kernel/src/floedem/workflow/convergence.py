@@ -112,8 +112,9 @@ def implicit_settings(config: dict, wildcards) -> dict:
 
 def flag_domains(config: dict) -> list:
     """The runs the programme makes, as the flag quality judges them by scheme
-    (floedem.studies.flag_quality.in_domain): per scheme variant and kv of every set, the
-    range of its strain-rate ratios e_v / e_c."""
+    (floedem.studies.flag_quality.in_domain): per scheme variant, kv and solver sweeps
+    (``max_sweeps``, 0 for the explicit scheme) of every set, the range of its strain-rate
+    ratios e_v / e_c."""
     from ..studies.convergence import variant
     from .programme import experiment
 
@@ -125,10 +126,12 @@ def flag_domains(config: dict) -> list:
             config["experiments"]["e_v"]
         for kv in (s["kv"] if isinstance(s["kv"], list) else [s["kv"]]):
             exp = experiment(config, 0.5, kv, e_v[0], "x", kind)
-            key = (variant(exp.scheme, exp.solver.tangential), float(kv))
+            sweeps = int(exp.solver.max_sweeps) if exp.scheme != EXPLICIT else 0
+            key = (variant(exp.scheme, exp.solver.tangential), float(kv), sweeps)
             ratios = [float(e) / e_c for e in e_v] + list(ranges.get(key, ()))
             ranges[key] = (min(ratios), max(ratios))
-    return [dict(scheme=k[0], kv=k[1], ratios=list(r)) for k, r in sorted(ranges.items())]
+    return [dict(scheme=k[0], kv=k[1], max_sweeps=k[2], ratios=list(r))
+            for k, r in sorted(ranges.items())]
 
 
 def configured_safety_factors(config: dict) -> dict:

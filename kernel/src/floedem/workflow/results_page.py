@@ -460,8 +460,11 @@ def fastest_within(rt: pd.DataFrame, main_n: int, margin: float, ratios: Sequenc
 
 def flag_quality_context(fq: pd.DataFrame) -> list:
     """Per scheme and indicator: the misses and false flags at its own threshold (``own``),
-    and the fewest false flags any threshold reaches with no miss."""
+    and the fewest false flags any threshold reaches with no miss; on every run of the study
+    (``domain = study``, where the table has the programme's runs apart)."""
     out = []
+    if "domain" in fq:
+        fq = fq[fq["domain"] == "study"]
     for (scheme, name), g in fq.groupby(["scheme", "indicator"], sort=False):
         own = g[g["own"] == 1]
         clean = g[g["missed"] == 0]
