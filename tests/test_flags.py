@@ -107,12 +107,40 @@ def test_an_experiment_is_flagged_by_either_flag():
     assert [r.flagged for r in flags.runs_of(records)] == [True, False]
 
 
+def _stability_table(folder):
+    """A stability table as the workflow writes it (with its digests sidecar)."""
+    from floedem.data import io
+
+    stability = folder / "stability.csv"
+    io.write_csv_atomic(pd.DataFrame({"kv": [25.0, 100.0, 2000.0],
+                                      "sf_accuracy": [0.66, 0.41, 0.38],
+                                      "sf_recommended": [0.3, 0.2, 0.3]}), stability)
+    io.record_inputs([stability], [])
+    return stability
+
+
+@pytest.mark.parametrize("damage", ["edited", "no sidecar"])
+def test_a_stability_table_not_as_written_is_not_used_and_the_advice_says_why(tmp_path, damage):
+    stability = _stability_table(tmp_path)
+    if damage == "edited":  # a recommended factor raised by hand
+        stability.write_text(stability.read_text().replace("0.38,0.3", "0.38,0.9"))
+    else:
+        (tmp_path / "stability.digests.json").unlink()
+    with pytest.warns(flags.UnverifiedStabilityWarning, match="stability.csv"):
+        advice = flags.Advice.from_config(TIMING, stability)
+    assert advice.limits == {}
+    fix = advice.fix(2000.0, 3.0, above=False)
+    assert "0.9" not in fix and "recommended" not in fix
+    assert str(stability) in fix and "not used" in fix and "rebuild" in fix
+    # as written, its limits are used
+    fixed = flags.Advice.from_config(TIMING, _stability_table(tmp_path)).fix(2000.0, 3.0, False)
+    assert "recommended 0.3" in fixed
+
+
 def test_the_aggregation_refuses_flagged_experiments_in_one_error(tmp_path):
     runs, expected = damping_runs()
     paths = write(runs, tmp_path)
-    stability = tmp_path / "stability.csv"
-    pd.DataFrame({"kv": [25.0, 100.0, 2000.0], "sf_accuracy": [0.66, 0.41, 0.38],
-                  "sf_recommended": [0.3, 0.2, 0.3]}).to_csv(stability, index=False)
+    stability = _stability_table(tmp_path)
     advice = flags.Advice.from_config(TIMING, stability)
     with pytest.raises(flags.FlaggedRunsError) as err:
         an.assemble(paths, "damping", "kv", advice=advice)
@@ -723,3 +751,32 @@ def test_a_products_flag_policy_holds_the_advice_for_its_own_kvs_alone():
     assert programme.flag_policy(config, [2000]) == own
     advice = flags.Advice.from_config(own["timing"])
     assert "experiments.timing[2].safety_factor (kv = 2000, now 10)" in advice.fix(2000.0, 10.0, True)
+
+
+def test_an_implicit_cases_twins_measure_each_runs_chaos_floor(study_case, small_stages):
+    """With ``twin_perturbation`` every run of an implicit case runs again from positions
+    scaled by 1 + it (kind ``perturbed``); each pair records the rel_error between them,
+    ``twin_difference`` (NaN on runs without a twin); the sweep itself is unchanged."""
+    from floedem.studies import convergence as cv
+
+    base, case = study_case
+    kw = dict(safety_factors=(1.0, 3.0), solver=dict(tangential="implicit", max_sweeps=10))
+    plain = cv.run_implicit_case(small_stages["relax"], base, cv.ImplicitSettings(**kw), case)
+    imp = cv.run_implicit_case(small_stages["relax"], base,
+                               cv.ImplicitSettings(**kw, twin_perturbation=1e-6), case)
+    assert list(imp["kind"].values) == ["sweep", "sweep", "perturbed", "perturbed"]
+    assert list(imp["perturbation"].values) == [0.0, 0.0, 1e-6, 1e-6]
+    for name in ("sigma_c", "sigma_v", "rel_error", "step_check_change"):
+        assert np.array_equal(imp[name].values[:2], plain[name].values), name
+    assert imp.attrs["accuracy_limit"] == plain.attrs["accuracy_limit"]
+    assert np.isnan(plain["twin_difference"].values).all()
+    c, v = imp["sigma_c"].values, imp["sigma_v"].values
+    p, dev = 0.5 * (c + v), 0.5 * (c - v)
+    expected = np.maximum(np.abs(p[2:] - p[:2]), np.abs(dev[2:] - dev[:2])) / np.abs(p[:2])
+    np.testing.assert_allclose(imp["twin_difference"].values[:2], expected, rtol=1e-12)
+    np.testing.assert_array_equal(imp["twin_difference"].values[2:],
+                                  imp["twin_difference"].values[:2])
+    assert (expected > 0).all()  # the twin did start elsewhere
+    both = cv.combine([case, imp], int(case.attrs["N"]))
+    assert np.isnan(both["twin_difference"].values[both["scheme"].values == "explicit"]).all()
+    assert len(cv.table(both)) == len(cv.table(cv.combine([case, plain], int(case.attrs["N"]))))
