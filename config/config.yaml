@@ -147,6 +147,18 @@ claims:                       # tolerances of the "nearly constant" / "close to"
   origin: 0.05                # divergent curve end / axis crossing, distance over the isotropic point
   size: 0.05                  # relative size effect of the doubled cell
   aspect_ratio: 0.2           # |e - 2| of the fitted Hibler ellipse
+  shape_aspect_ratio: 0.2     # claims 15-16: change of the fitted e between two curves ("similar")
+  shape_distance: 0.05        # claims 15-16: rms distance of two curves, each over its isotropic point
+  network: 0.1                # claim 10: share of a sweep run's contacts lost (or made), first to
+                              #   last interval end; the divergent runs' control must exceed it
+  orientation_bins: 3         # claim 17: equal bins of the contact normal's angle from the minor
+                              #   strain-rate axis, 0 to 90 degrees
+  failing_step_error:         # claim 9: relative error of the failing fraction at the programme's
+                              #   step, the largest over ratios 1 to -1, measured by the run-time-
+                              #   against-error study (mu 0.5, seed 1, N 1000; docs/claims.md)
+    - {kv: 25, error: 0.023}
+    - {kv: 100, error: 0.039}
+    - {kv: 2000, error: 0.167}
 
 convergence:                  # run time against error, stability: `snakemake -j2 benchmarks`
   mu: 0.5

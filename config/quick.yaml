@@ -71,6 +71,14 @@ claims:
   origin: 0.05
   size: 0.05
   aspect_ratio: 0.2
+  shape_aspect_ratio: 0.2
+  shape_distance: 0.05
+  network: 0.1
+  orientation_bins: 3
+  failing_step_error:         # measured at the full programme's steps (config/config.yaml): the
+    - {kv: 25, error: 0.023}  #   quick programme's own steps are not measured
+    - {kv: 100, error: 0.039}
+    - {kv: 2000, error: 0.167}
 convergence:
   mu: 0.5
   seed: 1

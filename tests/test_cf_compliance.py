@@ -46,8 +46,8 @@ KINDS = {
     "sample relax": lambda st, p: io.write_sample(st["relax"], p / "relax.nc"),
     "experiment explicit, snapshot": lambda st, p: _experiment(st["relax"], p,
                                                                snapshot_times=(0.002,)),
-    "experiment implicit": lambda st, p: _experiment(
-        st["relax"], p, kv=2000.0, safety_factor=3.0, scheme="implicit",
+    "experiment implicit, records": lambda st, p: _experiment(
+        st["relax"], p, kv=2000.0, safety_factor=3.0, scheme="implicit", record_intervals=(0, -1),
         solver={"tangential": "implicit", "max_sweeps": 10, "fail_factor": float("inf")}),
     "yield curve": lambda st, p: _yield_curve(st["relax"], p),
 }

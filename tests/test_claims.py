@@ -769,7 +769,7 @@ def test_claims_table_has_every_claim(tmp_path):
     assert len(t) == len(pd.read_csv(path))
     assert tuple(t.columns[:6]) == ("claim", "paper_says", "quantity", "value", "uncertainty",
                                     "verdict")
-    assert sorted(t["number"].unique()) == list(range(1, 15))
+    assert sorted(t["number"].unique()) == list(range(1, 18))
     assert t["claim"].is_unique and set(t["verdict"]) <= set(cl.VERDICTS)
     # every verdict is the rule applied to the row's own p values; a t test's from its t
     for _, x in t.iterrows():
@@ -786,7 +786,7 @@ def test_claims_table_has_every_claim(tmp_path):
 def test_claims_table_with_one_seed_and_missing_sets():
     fr = friction_parts_set(0.4, 0.3, seeds=(1,))
     t = cl.claims_table({"friction": fr})
-    assert sorted(t["number"].unique()) == list(range(1, 15))
+    assert sorted(t["number"].unique()) == list(range(1, 18))
     assert (t["verdict"] == "not resolved").all()
     assert t.loc[t["number"] == 1, "value"].notna().all()
     assert "no divergence set" in " ".join(t["detail"])

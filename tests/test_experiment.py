@@ -109,6 +109,52 @@ def test_snapshot_records_the_contact_network(small_stages):
     assert np.allclose(np.hypot(normal[:, 0], normal[:, 1]), 1.0, rtol=1e-12)
 
 
+def _overlapping_pairs(x, radius, cell):
+    """The pairs (i < j) whose centre distance (minimum image) is below r_i + r_j: the slow
+    way, every pair."""
+    d = x[:, None, :] - x[None, :, :]
+    d -= cell * np.round(d / cell)
+    dist = np.hypot(d[..., 0], d[..., 1])
+    i, j = np.nonzero(np.triu(dist < radius[:, None] + radius[None, :], k=1))
+    return set(zip(i.tolist(), j.tolist()))
+
+
+@pytest.mark.parametrize("scheme", [dict(), dict(scheme="implicit", safety_factor=5.0,
+                                                 solver=dict(tangential="implicit", max_sweeps=20))])
+def test_records_leave_the_run_bitwise_and_hold_the_overlapping_pairs(small_stages, tmp_path,
+                                                                      scheme):
+    """The contacts recorded at the first and last interval ends (record_* variables) change no
+    bit of the run; they are the overlapping pairs of the disks at that step (a snapshot at the
+    same time has the positions), and come back from a written file."""
+    from floedem.runs.experiment import records
+
+    plain = run_experiment(small_stages["relax"], Experiment(**SHORT, **scheme))
+    rec = run_experiment(small_stages["relax"], Experiment(**SHORT, **scheme, record_intervals=(0, -1)))
+    for name in plain.data_vars:
+        assert plain[name].values.tobytes() == rec[name].values.tobytes(), name
+    assert {n for n in rec.data_vars} - set(plain.data_vars) == {
+        "record_interval", "record_time", "record_count", "record_pairs", "record_normal",
+        "record_fn"}
+    assert rec["record_interval"].values.tolist() == [0, 2]
+    steps = rec.attrs["interval_steps"]
+    assert np.allclose(rec["record_time"].values, [(steps - 1) * rec.attrs["dt"],
+                                                   (3 * steps - 1) * rec.attrs["dt"]], rtol=1e-12)
+    assert rec["record_count"].attrs["sample_dimension"] == "record_contact"
+    last_time = float(rec["record_time"].values[-1])
+    both = run_experiment(small_stages["relax"], Experiment(**SHORT, **scheme, record_intervals=(-1,),
+                                                            snapshot_times=(last_time,)))
+    got = records(io.open_dataset(io.write_atomic(both, tmp_path / "run.nc")))
+    assert len(got) == 1 and got[0]["interval"] == 2
+    pairs = {tuple(sorted(p)) for p in got[0]["pairs"].tolist()}
+    x = both["snapshot_0_x"].values
+    assert pairs == _overlapping_pairs(x, both["radius"].values, both["snapshot_0_cell"].values)
+    assert len(pairs) == len(got[0]["pairs"]) == int(both["record_count"].values[0])
+    fn = got[0]["fn"]
+    assert np.all((fn >= 0) & (fn <= rec.attrs["pstar"]))
+    assert np.array_equal(fn, both["snapshot_0_fn"].values)
+    assert np.array_equal(got[0]["normal"], both["snapshot_0_normal"].values)
+
+
 def test_atomic_write_leaves_nothing_on_failure(tmp_path, pure_shear, monkeypatch):
     target = tmp_path / "run.nc"
 

@@ -121,6 +121,8 @@ BAD_PHASES = {
     "NaN strain rate": (dict(strain_rate=(math.nan, 0.0)), r"strain_rate.*nan"),
     "one strain rate": (dict(strain_rate=(0.02,)), r"strain_rate"),
     "snapshot after the end": (dict(snapshot_times=(1.0,)), r"snapshot.*1\.0"),
+    "record past the last interval": (dict(record_intervals=(5,)), r"record interval 5"),
+    "record interval not an index": (dict(record_intervals=(0.5,)), r"record interval 0\.5"),
     "negative max move": (dict(max_move_fraction=-0.5), r"max_move_fraction.*-0\.5"),
 }
 
@@ -242,7 +244,7 @@ def test_the_kernel_params_read_back_as_the_phase_gave_them():
                   energy_tolerance=0.47, servo_pressure=0.53, drag=5.9,
                   stop=Stop(pressure_min=0.61, pressure_max=0.67, coordination_min=0.71,
                             kinetic_energy_max=0.73, speed_max=0.79),
-                  snapshot_times=(0.05,), scheme="implicit",
+                  snapshot_times=(0.05,), record_intervals=(-1,), scheme="implicit",
                   solver=SolverSettings(tolerance=2e-3, max_sweeps=37, relaxation=1.3,
                                         fail_factor=41.0), threads=3,
                   model=Model(rotation=False, coulomb_cap="previous", tangential_space=False))
@@ -259,7 +261,8 @@ def test_the_kernel_params_read_back_as_the_phase_gave_them():
     assert (p.law.name, p.scheme.name) == (phase.law, phase.scheme)
     assert (p.dt, p.interval_steps, p.n_intervals) == (dt, interval_steps, n_intervals)
     assert p.margin == margin_length(state, phase)
-    assert p.snapshot_steps == [int(round(0.05 / dt))]
+    # the snapshot's step and the last interval's last step (record_intervals)
+    assert p.snapshot_steps == [int(round(0.05 / dt)), n_intervals * interval_steps - 1]
     assert p.stop.enabled
     for f in dataclasses.fields(Stop):
         assert getattr(p.stop, f.name) == getattr(phase.stop, f.name), f.name

@@ -41,6 +41,16 @@ def test_an_experiment_follows_the_registry(small_stages):
     assert not set(variables.IMPLICIT) & set(ds.data_vars)
 
 
+def test_an_experiment_with_records_follows_the_registry(small_stages):
+    ds = run_experiment(small_stages["relax"], Experiment(duration=0.004, interval=0.002,
+                                                          record_intervals=(0, -1)))
+    for name, var in variables.RECORD.items():
+        assert ds[name].dims == var.dims, name
+        assert {k: ds[name].attrs[k] for k in ("units", "long_name")} == var.attrs, name
+    assert ds["record_pairs"].dtype == np.int32 and ds["record_count"].dtype == np.int32
+    assert int(ds["record_count"].sum()) == ds.sizes["record_contact"]
+
+
 def test_a_yield_curve_file_follows_the_registry():
     yc = an.assemble(ellipse_set(10.0, 2.0, seeds=(0,), ratios=(1.0, -1.0)), "friction", "mu")
     for name, var in variables.POINT.items():

@@ -220,8 +220,22 @@ properties:
   claims:
     type: object
     additionalProperties: false
-    required: [major_stress, coordination, origin, size, aspect_ratio, confidence, stress_floor]
+    required: [major_stress, coordination, origin, size, aspect_ratio, confidence, stress_floor,
+               shape_aspect_ratio, shape_distance, network, orientation_bins, failing_step_error]
     properties:
+      shape_aspect_ratio: {$ref: "#/definitions/positive"}
+      shape_distance: {$ref: "#/definitions/positive"}
+      network: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      orientation_bins: {type: integer, minimum: 2}
+      failing_step_error:
+        type: array
+        items:
+          type: object
+          additionalProperties: false
+          required: [kv, error]
+          properties:
+            kv: {$ref: "#/definitions/positive"}
+            error: {type: number, minimum: 0}
       major_stress: {$ref: "#/definitions/positive"}
       coordination: {$ref: "#/definitions/positive"}
       origin: {$ref: "#/definitions/positive"}

@@ -20,8 +20,12 @@ with job_log(snakemake.log[0]) as log:
     log(f"{len(snakemake.input.sweeps)} sweep and {len(snakemake.input.divergence_runs)} "
         "divergence experiments")
     settings = claims.Settings.from_config(snakemake.params.tolerances)
+    # the contacts the runs recorded at their first and last interval ends (claims 10, 17)
+    contacts = claims.contact_table(runs["sweeps"] + runs["divergence_runs"],
+                                    settings.orientation_bins)
+    log(f"{len(contacts)} experiments with contact records")
     claims.write_claims(curves, snakemake.output.claims, sweeps=sweeps, divergence=divergence,
-                        settings=settings)
+                        settings=settings, contacts=contacts)
     drift = snakemake.params.drift
     claims.write_kv_drift(sweeps, snakemake.output.kv2000_drift, kv=drift["kv"], mu=drift["mu"])
     io.record_inputs(snakemake.output, snakemake.input)

@@ -123,7 +123,8 @@ def prepare(a: argparse.Namespace) -> int:
 
 
 # Experiment fields with no option: the workflow's labels of a run.
-HIDDEN_FIELDS = ("set", "size", "model")  # model: the readings of the sensitivity study only
+HIDDEN_FIELDS = ("set", "size", "model", "record_intervals")  # model: the readings of the
+# sensitivity study only; record_intervals: the workflow's contact records
 # An option named otherwise than its field.
 OPTION_NAMES = {"snapshot_times": "--snapshot"}
 CHOICES = {"orientation": ORIENTATIONS, "scheme": SCHEMES}

@@ -30,8 +30,11 @@ One concept per module:
   the table;
 - :mod:`.geometry`: a set's per-seed values and the geometry of its curves;
 - :mod:`.series`: the experiments' per-interval series;
+- :mod:`.contacts`: the contacts the experiments record at their first and last interval
+  ends;
 - :mod:`.friction` (claims 1-4, 14), :mod:`.viscosity` (5-9), :mod:`.divergence` (10-12),
-  :mod:`.size` (13): the claims, by what they test;
+  :mod:`.size` (13), :mod:`.network` (10 by the network), :mod:`.similarity` (15-16),
+  :mod:`.orientation` (17): the claims, by what they test;
 - :mod:`.table`: the claims table; :mod:`.drift`: the kv = 2000 drift table;
   :mod:`.paper_table`: the paper's Table 1 beside floedem's.
 """
@@ -43,11 +46,16 @@ from .verdicts import (DIRECTIONS, JACKKNIFE, PAIRED, SEEDS, VERDICTS, Row, Sett
 from .geometry import between_index, curve_change, half_breadth, per_seed, position_angle, positions
 from .series import DIAGNOSTICS, RUN_KEYS, interval_table
 from .friction import PURE_SHEAR, friction_breadth, friction_parts, normality, shape
-from .viscosity import (UNIAXIAL, failing_fraction_with_K, kv_moves_toward_convergence,
-                        largest_shift_at_uniaxial, near_infinite_viscosity, uniaxial_stresses)
+from .viscosity import (UNIAXIAL, failing_fraction_with_K, failing_rise_beyond_step_error,
+                        kv_moves_toward_convergence, largest_shift_at_uniaxial,
+                        near_infinite_viscosity, uniaxial_stresses)
 from .divergence import (contact_network, divergence_mechanism, divergent_curve_ends,
                          divergent_stress_fall, fall_rates, stress_fall_fastest)
 from .size import doubled_cell
+from .contacts import contact_table, count_by_orientation, turnover
+from .network import network_control, network_kept
+from .orientation import failing_by_orientation
+from .similarity import isotropic_points, kv_changes_shape, scaled_curve, shape_distance, similar_across_mu
 from .table import CLAIMS_COLUMNS, claims_table, write_claims
 from .paper_table import TABLE1_VS_PAPER_COLUMNS, table1_vs_paper, write_table1_vs_paper
 from .drift import DRIFT_COLUMNS, kv_drift, write_kv_drift
@@ -65,6 +73,9 @@ __all__ = [
     "contact_network", "divergence_mechanism", "divergent_curve_ends", "divergent_stress_fall",
     "fall_rates", "stress_fall_fastest",
     "doubled_cell",
+    "contact_table", "count_by_orientation", "turnover", "network_control", "network_kept",
+    "failing_by_orientation", "isotropic_points", "kv_changes_shape", "scaled_curve",
+    "shape_distance", "similar_across_mu", "failing_rise_beyond_step_error",
     "CLAIMS_COLUMNS", "claims_table", "write_claims",
     "TABLE1_VS_PAPER_COLUMNS", "table1_vs_paper", "write_table1_vs_paper",
     "DRIFT_COLUMNS", "kv_drift", "write_kv_drift",

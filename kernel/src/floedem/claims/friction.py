@@ -72,20 +72,25 @@ def friction_breadth(fr: Optional[xr.Dataset]) -> list:
             for a, b in itertools.combinations(curves, 2)]
 
 
-def normality(fr: Optional[xr.Dataset]) -> list:
-    """Claim 4: the strain-rate vectors are not normal to the yield curve: per mu, the mean
-    absolute angle between the strain-rate vector and the curve's normal minus the mean
-    absolute angle the same estimate gives on an exactly normal curve (the estimator's
-    floor, :func:`analysis.normality_floor`), on the mean curve; jackknife over seeds."""
-    says = "the strain-rate vectors are not normal to the yield curve"
+def normality(fr: Optional[xr.Dataset], by: str = "mu") -> list:
+    """Claim 4: the strain-rate vectors are not normal to the yield curve: per curve (``by``:
+    ``mu`` for the friction set, Figure 2; ``kv`` for the damping set, Figure 3, "violated
+    again"), the mean absolute angle between the strain-rate vector and the curve's normal
+    minus the mean absolute angle the same estimate gives on an exactly normal curve (the
+    estimator's floor, :func:`analysis.normality_floor`), on the mean curve; jackknife over
+    seeds."""
+    says = ("the strain-rate vectors are not normal to the yield curve" if by == "mu" else
+            "the normal flow rule is violated again with kv (the damping set)")
     quantity = ("mean over points of |angle(strain-rate vector, outward normal)| minus the "
                 "same on an exactly normal ellipse (estimator floor)")
     curves = _curves_by_value(fr)
     if not curves:
-        return [_missing("strain_rates_not_normal", 4, says, quantity, "no friction set",
-                         unit="degree", uncertainty_from=JACKKNIFE)]
+        name = "strain_rates_not_normal" if by == "mu" else "strain_rates_not_normal_damping"
+        return [_missing(name, 4, says, quantity,
+                         f"no {'friction' if by == 'mu' else 'damping'} set", unit="degree",
+                         uncertainty_from=JACKKNIFE)]
     rows = []
-    for mu, curve in curves.items():
+    for value, curve in curves.items():
         def excess(seeds, curve=curve):
             c, v, e_c, e_v, ratio = _mean_curve(fr, curve, seeds)
             if ratio.size < 3:
@@ -106,7 +111,7 @@ def normality(fr: Optional[xr.Dataset]) -> list:
                           f"floor mean {np.nanmean(f):.3g}, max {np.nanmax(f):.3g} (degrees)")
             else:
                 detail = "fewer than three points"
-        rows.append(_stat_row(f"strain_rates_not_normal_mu{_fmt(mu)}", 4, says, quantity,
+        rows.append(_stat_row(f"strain_rates_not_normal_{by}{_fmt(value)}", 4, says, quantity,
                               jackknife(excess, seeds), unit="degree",
                               uncertainty_from=JACKKNIFE, detail=detail,
                               flagged=_flagged(fr, (curve,))))

@@ -61,6 +61,9 @@ class Tolerances:
     origin: float = 0.05         # claim 12: distance from the origin over the isotropic point
     size: float = 0.05           # claim 13: relative size effect of the doubled cell
     aspect_ratio: float = 0.2    # claim 14: |e - 2| of the fitted Hibler ellipse
+    shape_aspect_ratio: float = 0.2  # claims 15-16: change of e between two curves
+    shape_distance: float = 0.05     # claims 15-16: rms distance of the curves over P each
+    network: float = 0.1         # claim 10: share of the contacts lost or made over a run
 
     def __post_init__(self):
         for f in fields(self):
@@ -80,14 +83,25 @@ class Tolerances:
 @dataclass(frozen=True)
 class Settings:
     """Everything the claims take from the config (section ``claims``): the tolerances, the
-    confidence of every verdict, and claim 11's stress floor (the fall rate is measured over
-    the part of a run where |sigma| stays above this share of its first interval's)."""
+    confidence of every verdict, claim 11's stress floor (the fall rate is measured over
+    the part of a run where |sigma| stays above this share of its first interval's), claim
+    17's number of orientation bins, and claim 9's measured step error of the failing
+    fraction per kv, ((kv, relative error), ...)."""
 
     tolerances: Tolerances = Tolerances()
     confidence: float = DEFAULT_CONFIDENCE
     stress_floor: float = 1e-3
+    orientation_bins: int = 3
+    failing_step_error: tuple = ()
 
     def __post_init__(self):
+        if not (isinstance(self.orientation_bins, int) and self.orientation_bins >= 2):
+            raise ValueError(f"claims.orientation_bins must be an integer >= 2, got "
+                             f"{self.orientation_bins!r}")
+        for kv, e in self.failing_step_error:
+            if not (is_finite(kv) and kv > 0 and is_finite(e) and e >= 0):
+                raise ValueError(f"claims.failing_step_error: kv {kv!r} needs a positive kv and "
+                                 f"an error >= 0, got {e!r}")
         if not (is_finite(self.confidence) and 0 < self.confidence < 1):
             raise ValueError(f"claims.confidence must lie between 0 and 1, got {self.confidence!r}")
         if not (is_finite(self.stress_floor) and 0 < self.stress_floor < 1):
@@ -98,7 +112,17 @@ class Settings:
     def from_config(cls, section: Optional[Mapping]) -> "Settings":
         section = dict(section or {})
         own = {k: float(section.pop(k)) for k in ("confidence", "stress_floor") if k in section}
+        if "orientation_bins" in section:
+            own["orientation_bins"] = int(section.pop("orientation_bins"))
+        if "failing_step_error" in section:
+            own["failing_step_error"] = tuple((float(r["kv"]), float(r["error"]))
+                                              for r in section.pop("failing_step_error"))
         return cls(tolerances=Tolerances.from_config(section), **own)
+
+    def step_error(self, kv: float) -> float:
+        """Claim 9's relative step error of the failing fraction at ``kv`` (NaN where none
+        is configured)."""
+        return next((e for k, e in self.failing_step_error if math.isclose(k, kv)), math.nan)
 
 
 # the t test a row takes from where its uncertainty comes from (other rows name their test)

@@ -127,6 +127,11 @@ def near_infinite_viscosity(dm: Optional[xr.Dataset]) -> list:
                       flagged=_flagged(dm, (kv[k[0]], kv[k[1]], kv[k[-2]], kv[k[-1]])))]
 
 
+def _failing_fractions(dm: xr.Dataset, kv: dict) -> dict:
+    """kv -> per seed the failing fraction, mean over the ratios of the curve."""
+    return {k: per_seed(dm, c, "failing_fraction").mean(axis=0, skipna=True) for k, c in kv.items()}
+
+
 def failing_fraction_with_K(dm: Optional[xr.Dataset]) -> list:
     """Claim 9: the failing fraction (mean over the ratios of a seed) increases with
     K = <d> e_c kv / P*, per kv pair (paired seeds)."""
@@ -137,7 +142,7 @@ def failing_fraction_with_K(dm: Optional[xr.Dataset]) -> list:
     if len(kv) < 2:
         return [_missing("failing_fraction_increases_with_K", 9, says, quantity,
                          "fewer than two kv values", uncertainty_from=PAIRED)]
-    ff = {k: per_seed(dm, c, "failing_fraction").mean(axis=0, skipna=True) for k, c in kv.items()}
+    ff = _failing_fractions(dm, kv)
     K = {k: float(np.nanmean(dm["K"].sel(curve=c).values)) for k, c in kv.items()}
     return [_stat_row(f"failing_fraction_increases_with_K_kv{_fmt(a)}_{_fmt(b)}", 9, says,
                       quantity, paired(ff[a], ff[b]), uncertainty_from=PAIRED,
@@ -145,3 +150,38 @@ def failing_fraction_with_K(dm: Optional[xr.Dataset]) -> list:
                               f"{ff[a].mean():.4g} -> {ff[b].mean():.4g}"),
                       flagged=_flagged(dm, (kv[a], kv[b])))
             for a, b in _pairs(list(kv))]
+
+
+def failing_rise_beyond_step_error(dm: Optional[xr.Dataset], step_error) -> list:
+    """Claim 9 on a quantity the time step cannot explain: per kv pair (paired seeds), the
+    per-seed change of the failing fraction (mean over the ratios) minus the most the step's
+    error could make of it, e_a f_a + e_b f_b, with ``step_error(kv)`` the relative error of
+    the failing fraction at the programme's step (config ``claims.failing_step_error``,
+    measured by the run-time-against-error study; docs/claims.md, claim 9). Increase; not
+    resolved where a kv has no configured error."""
+    says = ("the failing fraction increases with K = <d> e kv / P*, by more than the time "
+            "step's error of the failing fraction")
+    quantity = ("per-seed change of the failing fraction (mean over the ratios) between two kv "
+                "minus e_a f_a + e_b f_b, e the relative step error of the failing fraction")
+    kv = _curves_by_value(dm)
+    if len(kv) < 2:
+        return [_missing("failing_fraction_rise_beyond_step_error", 9, says, quantity,
+                         "fewer than two kv values", uncertainty_from=PAIRED)]
+    ff = _failing_fractions(dm, kv)
+    rows = []
+    for a, b in _pairs(list(kv)):
+        ea, eb = step_error(a), step_error(b)
+        cid = f"failing_fraction_rise_beyond_step_error_kv{_fmt(a)}_{_fmt(b)}"
+        if not (np.isfinite(ea) and np.isfinite(eb)):
+            rows.append(_missing(cid, 9, says, quantity,
+                                 f"no configured step error (claims.failing_step_error) for kv "
+                                 f"{_fmt(a if not np.isfinite(ea) else b)}", uncertainty_from=PAIRED))
+            continue
+        margin = ff[b] - ff[a] - (ea * ff[a] + eb * ff[b])
+        rows.append(_stat_row(cid, 9, says, quantity, mean_se(margin.dropna().values),
+                              uncertainty_from=PAIRED,
+                              detail=(f"step error {ea:.3g} at kv = {_fmt(a)}, {eb:.3g} at kv = "
+                                      f"{_fmt(b)}; mean failing fraction {ff[a].mean():.4g} -> "
+                                      f"{ff[b].mean():.4g}"),
+                              flagged=_flagged(dm, (kv[a], kv[b]))))
+    return rows

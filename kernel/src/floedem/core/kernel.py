@@ -56,6 +56,7 @@ KERNEL_FIELDS = {
     "law": ("law",),
     "margin": ("margin",),
     "snapshot_times": ("snapshot_steps",),
+    "record_intervals": ("snapshot_steps",),
     "stop": ("stop.enabled", "stop.pressure_min", "stop.pressure_max", "stop.coordination_min",
              "stop.kinetic_energy_max", "stop.speed_max"),
     "scheme": ("scheme",),
@@ -66,6 +67,30 @@ KERNEL_FIELDS = {
     **{name: (name,) for name in ("mu", "kv", "ks", "pstar", "kn", "cn", "max_move_fraction",
                                   "energy_tolerance", "servo_pressure", "drag")},
 }
+
+
+def snapshot_steps(phase: Phase, dt: float, interval_steps: int, n_intervals: int) -> list:
+    """The step indices of ``phase.snapshot_times`` (the nearest step, at most the last)."""
+    return [min(int(round(t / dt)), n_intervals * interval_steps - 1) for t in phase.snapshot_times]
+
+
+def record_steps(phase: Phase, interval_steps: int, n_intervals: int) -> dict:
+    """Interval index (0 the first) -> its last step, for each of ``phase.record_intervals``
+    (negative: from the last), in increasing order."""
+    ks = sorted({int(k) % n_intervals for k in phase.record_intervals})
+    return {k: (k + 1) * interval_steps - 1 for k in ks}
+
+
+def _split_snapshots(snaps: list, phase: Phase, step: tuple) -> tuple:
+    """The kernel's snapshots as (those of ``phase.snapshot_times``, the records of
+    ``phase.record_intervals`` with their ``interval``): a step of both is in both."""
+    dt, _, interval_steps, n_intervals = step
+    by_step = {int(s["step"]): s for s in snaps}
+    timed = [by_step[k] for k in sorted(set(snapshot_steps(phase, dt, interval_steps, n_intervals)))
+             if k in by_step]
+    records = [{**by_step[k], "interval": i}
+               for i, k in record_steps(phase, interval_steps, n_intervals).items() if k in by_step]
+    return timed, records
 
 
 def kernel_params(state: State, phase: Phase, step: Optional[tuple] = None) -> "_kernel.Params":
@@ -81,8 +106,8 @@ def kernel_params(state: State, phase: Phase, step: Optional[tuple] = None) -> "
         setattr(p, name, float(getattr(phase, name)))
     p.dt, p.n_intervals, p.interval_steps = dt, n_intervals, interval_steps
     p.margin = margin_length(state, phase)
-    p.snapshot_steps = sorted({min(int(round(t / dt)), n_intervals * interval_steps - 1)
-                               for t in phase.snapshot_times})
+    p.snapshot_steps = sorted(set(snapshot_steps(phase, dt, interval_steps, n_intervals))
+                              | set(record_steps(phase, interval_steps, n_intervals).values()))
     if phase.stop is not None:
         p.stop.enabled = True
         for f in dataclasses.fields(phase.stop):
@@ -139,11 +164,12 @@ def run_phase(
                           res["solver_residual_last"], float(phase.solver.tolerance))
     if res["status"] == "interrupted":  # a callback asked to stop without raising
         raise KeyboardInterrupt("phase interrupted")
+    timed, records = _split_snapshots(res["snapshots"], phase, step)
     result = PhaseResult(
         intervals=res["intervals"], status=res["status"], dt=dt, dt_limit=dt_limit,
         steps=res["steps"], interval_steps=interval_steps, n_intervals=n_intervals,
         refreshes=res["refreshes"], safety_factor=float(phase.safety_factor),
-        snapshots=res["snapshots"], scheme=phase.scheme,
+        snapshots=timed, records=records, scheme=phase.scheme,
         solver_sweeps_mean=(res["solver_sweeps"] / res["solver_steps"]
                             if res["solver_steps"] else 0.0),
         solver_sweeps_max=int(res["solver_sweeps_max"]),

@@ -212,6 +212,9 @@ class Phase:
     drag: float = 0.0  # background drag on peculiar motion (1/s), for preparation only
     stop: Optional[Stop] = None
     snapshot_times: tuple = ()
+    # intervals (0 the first, -1 the last) at whose last step the contacts are recorded, as a
+    # snapshot's records (i, j, normal, forces): the same bits as a run without them
+    record_intervals: tuple = ()
     scheme: Scheme = EXPLICIT
     solver: SolverSettings = SolverSettings()  # the implicit scheme's solve
     model: Model = Model()  # readings of the contact model the paper leaves open
@@ -256,6 +259,9 @@ class PhaseResult:
     refreshes: int
     safety_factor: float
     snapshots: list = field(default_factory=list)
+    # the contacts at the last step of each of Phase.record_intervals (a snapshot's dict with
+    # ``interval``, the interval's index from 0), in the order of the intervals
+    records: list = field(default_factory=list)
     scheme: Scheme = EXPLICIT
     # the implicit scheme's solves (zero for the explicit scheme): mean and most sweeps per
     # step, the largest final residual of a step (units of P*)
@@ -318,6 +324,15 @@ def validate_phase(phase: Phase) -> None:
     for t in phase.snapshot_times:
         if not (is_finite(t) and 0 <= t <= phase.duration):
             raise ValueError(f"snapshot time {t!r} must lie in [0, duration = {phase.duration}]")
+    if not isinstance(phase.record_intervals, (tuple, list)):
+        raise ValueError(f"record_intervals must be a tuple of interval indices, got "
+                         f"{phase.record_intervals!r}")
+    n_intervals = round(phase.duration / phase.interval)
+    for k in phase.record_intervals:
+        if not (isinstance(k, (int, np.integer)) and not isinstance(k, bool)
+                and -n_intervals <= k < n_intervals):
+            raise ValueError(f"record interval {k!r} must be an interval index in "
+                             f"[-{n_intervals}, {n_intervals})")
     if phase.stop is not None:
         if not isinstance(phase.stop, Stop):
             raise ValueError(f"stop must be a floedem.Stop or None, got {phase.stop!r}")

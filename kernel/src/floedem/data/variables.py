@@ -8,7 +8,8 @@ checked against one table. The groups:
 - :data:`STATE`: a stored state (the disks and their contact history) in every sample file;
 - :data:`SAMPLE_HISTORY`: a sample's compaction history, stored as ``compaction_<name>``;
 - :data:`INTERVAL` and :data:`IMPLICIT`: the per-interval averages of an experiment (the
-  second only for the implicit scheme);
+  second only for the implicit scheme); :data:`RECORD`: its contacts at recorded interval
+  ends;
 - :data:`POINT`: the yield-curve point of an experiment, the variables of a yield-curve file
   (:func:`floedem.analysis.assemble` adds ``_raw``, ``_std``, ... beside them);
 - :data:`SENSITIVITY_RUN`, :data:`SENSITIVITY_SAMPLE` and :data:`SENSITIVITY_VARIANT`: the
@@ -109,6 +110,20 @@ IMPLICIT = {
                          "one Coulomb cap to the opposite one"),
     "slip_reversal_fraction": Var(("interval",), "1",
                                   "slip_reversal over the mean number of contacts"),
+}
+
+# the contacts recorded at interval ends (floedem.runs.experiment.Experiment.record_intervals), a
+# CF contiguous ragged array: record_count(record) counts each record's rows of record_contact
+_RECORD_CONTACT = ("record_contact",)
+RECORD = {
+    "record_interval": Var(("record",), "1", "interval at whose last step the contacts are "
+                                             "recorded (0 the first)"),
+    "record_time": Var(("record",), "s", "time at the start of the recorded step"),
+    "record_count": Var(("record",), "1", "contacts recorded at the step: overlapping pairs "
+                                          "(centre distance below r_i + r_j)"),
+    "record_pairs": Var(_RECORD_CONTACT + ("pair_end",), "1", "disks in contact (i, j)"),
+    "record_normal": Var(_RECORD_CONTACT + ("axis",), "1", "unit normal from i to j"),
+    "record_fn": Var(_RECORD_CONTACT, "N", "normal contact force (P* where failing)"),
 }
 
 # the yield-curve point (floedem.analysis.yield_point), as the mean over the runs of a
@@ -274,6 +289,7 @@ GROUPS = {
     "sample_history": SAMPLE_HISTORY,
     "interval": INTERVAL,
     "implicit": IMPLICIT,
+    "record": RECORD,
     "point": POINT,
     "sensitivity_run": SENSITIVITY_RUN,
     "sensitivity_sample": SENSITIVITY_SAMPLE,

@@ -43,6 +43,9 @@ class Experiment:
     ks: float = CONSTANTS.ks
     pstar: float = CONSTANTS.pstar
     snapshot_times: tuple = ()
+    # intervals (0 the first, -1 the last) at whose last step the contacts are stored
+    # (record_* variables, :func:`records`): the same bits as without them
+    record_intervals: tuple = ()
     set: str = ""
     size: str = "normal"
     # the time scheme and the implicit solver's settings (floedem.core.Phase)
@@ -65,10 +68,11 @@ class Experiment:
 
     def attributes(self) -> dict:
         """The fields as netCDF attributes: the solver's as ``solver_<field>``, without the
-        snapshot times (a file's snapshots carry their own) and the threads (no parameter of
+        snapshot times and the recorded intervals (a file's snapshots and records carry their
+        own) and the threads (no parameter of
         the result)."""
         a = dataclasses.asdict(self)
-        del a["snapshot_times"], a["solver"], a["threads"], a["model"]
+        del a["snapshot_times"], a["record_intervals"], a["solver"], a["threads"], a["model"]
         return {**a, **self.solver.flat(), **self.model.flat()}
 
     def validate(self) -> None:
@@ -93,7 +97,8 @@ class Experiment:
             law="viscous_plastic", duration=self.duration, interval=self.interval,
             strain_rate=self.strain_rate, mu=self.mu, kv=self.kv, ks=self.ks, pstar=self.pstar,
             safety_factor=self.safety_factor, margin=self.margin,
-            snapshot_times=tuple(self.snapshot_times), scheme=self.scheme, solver=self.solver,
+            snapshot_times=tuple(self.snapshot_times),
+            record_intervals=tuple(self.record_intervals), scheme=self.scheme, solver=self.solver,
             threads=self.threads, model=self.model,
         )
 
@@ -189,6 +194,8 @@ def run_experiment_state(sample: io.Sample, exp: Experiment,
     ds.attrs["flagged"] = int(is_flagged(ds.attrs))
     for k, snap in enumerate(res.snapshots):
         ds = ds.merge(_snapshot_vars(snap, k))
+    if res.records:
+        ds = ds.merge(_record_vars(res.records))
     if res.snapshots:
         ds["radius"] = xr.Variable(("disk",), state.radius, {"units": "m", "long_name": "disk radius"})
     io.assert_finite(ds)
@@ -225,6 +232,41 @@ def _snapshot_vars(snap: dict, k: int) -> xr.Dataset:
         f"snapshot_{k}_ft": xr.Variable((dim,), snap["ft"],
                                         {"units": "N", "long_name": "tangential force on j along t"}),
     }, coords={"pair_end": ["i", "j"]})
+
+
+def _record_vars(records: list) -> xr.Dataset:
+    """The contacts at the recorded interval ends as a CF contiguous ragged array: per record
+    its interval, time and count of contacts, the contacts of all records one after the other
+    along ``record_contact`` (:data:`floedem.data.variables.RECORD`)."""
+    R = variables.RECORD
+
+    def var(name, values):
+        return xr.Variable(R[name].dims, values, R[name].attrs)
+
+    count = var("record_count", np.array([len(r["fn"]) for r in records], np.int32))
+    count.attrs["sample_dimension"] = "record_contact"
+    return xr.Dataset({
+        "record_interval": var("record_interval", np.array([r["interval"] for r in records], np.int32)),
+        "record_time": var("record_time", np.array([r["time"] for r in records], float)),
+        "record_count": count,
+        "record_pairs": var("record_pairs", np.concatenate([r["pairs"] for r in records]).astype(np.int32)),
+        "record_normal": var("record_normal", np.concatenate([r["normal"] for r in records])),
+        "record_fn": var("record_fn", np.concatenate([r["fn"] for r in records])),
+    }, coords={"pair_end": ["i", "j"]})
+
+
+def records(ds: xr.Dataset) -> list:
+    """The contacts an experiment recorded (:data:`floedem.data.variables.RECORD`), one dict
+    per recorded interval end, in the file's order: ``interval``, ``time`` and per contact
+    ``pairs`` (m, 2), ``normal`` (m, 2), ``fn`` (m,); empty where the file has none."""
+    if "record_count" not in ds:
+        return []
+    ends = np.cumsum(np.asarray(ds["record_count"].values, np.int64))
+    starts = ends - np.asarray(ds["record_count"].values, np.int64)
+    pairs, normal = np.asarray(ds["record_pairs"].values), np.asarray(ds["record_normal"].values)
+    fn = np.asarray(ds["record_fn"].values)
+    return [dict(interval=int(k), time=float(t), pairs=pairs[a:b], normal=normal[a:b], fn=fn[a:b])
+            for k, t, a, b in zip(ds["record_interval"].values, ds["record_time"].values, starts, ends)]
 
 
 def snapshot(ds: xr.Dataset, k: int = 0) -> xr.Dataset:

@@ -65,7 +65,8 @@ def window_phase(phase: Phase, dt: float, dt_limit: float, steps: int,
     duration = steps * dt
     factor = dt / dt_limit * (0.5 if half else 1.0)
     return dataclasses.replace(phase, duration=duration, interval=duration,
-                               safety_factor=factor, snapshot_times=(), stop=None)
+                               safety_factor=factor, snapshot_times=(), record_intervals=(),
+                               stop=None)
 
 
 def _window_values(res, orientation: str) -> dict:

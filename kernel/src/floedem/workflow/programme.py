@@ -461,10 +461,17 @@ def experiment_job(config: dict, mu, kv, e_v, orientation: str, kind: str = "swe
     return job
 
 
+# the intervals at whose last step a sweep or divergence run stores its contacts (the first and
+# the last: claim 10's network, the failing contacts by orientation; docs/claims.md)
+RECORD_INTERVALS = (0, -1)
+
+
 def experiment_runs(config: dict, kind: str, wildcards) -> list:
-    """One job runs every rate and orientation of one sample and kv (per-job overhead)."""
+    """One job runs every rate and orientation of one sample and kv (per-job overhead), each
+    storing its contacts at the ends of :data:`RECORD_INTERVALS`."""
     size = "doubled" if int(wildcards.n) == n_disks(config, "doubled") else "normal"
-    return [experiment_job(config, wildcards.mu, wildcards.kv, ev, o, kind, size=size)
+    return [experiment_job(config, wildcards.mu, wildcards.kv, ev, o, kind, size=size,
+                           record_intervals=RECORD_INTERVALS)
             for ev in rates(config, kind) for o in config["experiments"]["orientations"]]
 
 
