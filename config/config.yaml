@@ -153,9 +153,10 @@ claims:                       # tolerances of the "nearly constant" / "close to"
                               #   last interval end; the divergent runs' control must exceed it
   orientation_bins: 3         # claim 17: equal bins of the contact normal's angle from the minor
                               #   strain-rate axis, 0 to 90 degrees
-  failing_step_error:         # claim 9: relative error of the failing fraction at the programme's
-                              #   step, the largest over ratios 1 to -1, measured by the run-time-
-                              #   against-error study (mu 0.5, seed 1, N 1000; docs/claims.md)
+  failing_step_error:         # claim 9: how much too low (relative) the programme's step makes the
+                              #   failing fraction, the most over ratios 1 to -1, measured by the
+                              #   run-time-against-error study (mu 0.5, seed 1, N 1000; low in every
+                              #   case; docs/claims.md)
     - {kv: 25, error: 0.023}
     - {kv: 100, error: 0.039}
     - {kv: 2000, error: 0.167}

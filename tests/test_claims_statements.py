@@ -60,7 +60,7 @@ def test_normal_flow_without_a_damping_set():
 # claim 9 beyond the step's error
 # --------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("error, expect", [(0.02, "holds"), (0.5, "fails")])
+@pytest.mark.parametrize("error, expect", [(0.02, "holds"), (1.0, "fails")])
 def test_failing_rise_beyond_step_error(error, expect):
     step = 0.05
     ff = lambda k, s: 0.2 * SCALE[s] + k * (step + 0.1 * JITTER[s])  # noqa: E731 (mean over r)
@@ -72,7 +72,7 @@ def test_failing_rise_beyond_step_error(error, expect):
         kv = (25, 100, 2000)
         x = row(t, f"failing_fraction_rise_beyond_step_error_kv{kv[a]}_{kv[b]}")
         mean = {k: {s: ff(k, s) + 0.01 * ratios.mean() for s in SEEDS} for k in (a, b)}
-        want = [mean[b][s] - mean[a][s] - error * (mean[a][s] + mean[b][s]) for s in SEEDS]
+        want = [mean[b][s] - mean[a][s] * (1 + error) for s in SEEDS]
         assert x["value"] == pytest.approx(np.mean(want))
         assert x["verdict"] == expect and x["number"] == 9
 
@@ -80,11 +80,11 @@ def test_failing_rise_beyond_step_error(error, expect):
 def test_failing_rise_without_a_configured_error():
     yc = damping_set({r: -1.0 for r in (0.5, 0.0, -0.5, -1.0)},
                      extra=lambda k, s, r: {"failing_fraction": 0.2 + 0.05 * k})
-    settings = cl.Settings(failing_step_error=((25.0, 0.01), (100.0, 0.02)))
+    settings = cl.Settings(failing_step_error=((25.0, 0.01), (2000.0, 0.02)))
     t = rows(cl.failing_rise_beyond_step_error(yc, settings.step_error))
     assert row(t, "failing_fraction_rise_beyond_step_error_kv25_100")["verdict"] == "holds"
     x = row(t, "failing_fraction_rise_beyond_step_error_kv100_2000")
-    assert x["verdict"] == "not resolved" and "kv 2000" in x["detail"]
+    assert x["verdict"] == "not resolved" and "kv 100" in x["detail"]
     with pytest.raises(ValueError, match="failing_step_error"):
         cl.Settings(failing_step_error=((25.0, -0.1),))
 

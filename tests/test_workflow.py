@@ -164,7 +164,7 @@ def test_quick_programme_makes_every_product(quick_run):
     assert (claims["confidence"] == 0.95).all()
     header = (quick_run / "results/tables/table1_vs_paper.csv").read_text().splitlines()[0]
     assert header == "mu,part,paper,floedem,uncertainty,difference,relative_difference"
-    assert sorted(claims["number"].unique()) == list(range(1, 15))
+    assert sorted(claims["number"].unique()) == list(range(1, 18))
     # one seed: no spread, so nothing is resolved, and nothing failed to build
     assert claims["uncertainty"].isna().all() and (claims["verdict"] == "not resolved").all()
     drift = pd.read_csv(quick_run / "results/tables/kv2000_drift.csv")

@@ -153,16 +153,18 @@ def failing_fraction_with_K(dm: Optional[xr.Dataset]) -> list:
 
 
 def failing_rise_beyond_step_error(dm: Optional[xr.Dataset], step_error) -> list:
-    """Claim 9 on a quantity the time step cannot explain: per kv pair (paired seeds), the
-    per-seed change of the failing fraction (mean over the ratios) minus the most the step's
-    error could make of it, e_a f_a + e_b f_b, with ``step_error(kv)`` the relative error of
-    the failing fraction at the programme's step (config ``claims.failing_step_error``,
-    measured by the run-time-against-error study; docs/claims.md, claim 9). Increase; not
-    resolved where a kv has no configured error."""
+    """Claim 9 on a quantity the time step cannot explain: per kv pair a < b (paired seeds),
+    the per-seed change of the failing fraction (mean over the ratios) less the most the
+    step's error can have added to it, f_b - f_a (1 + e_a): ``step_error(kv)`` is the
+    relative amount by which the programme's step gives too low a failing fraction (config
+    ``claims.failing_step_error``, measured by the run-time-against-error study, low in every
+    case measured; docs/claims.md, claim 9), so the converged f_a is at most f_a (1 + e_a) and
+    the converged f_b at least f_b. Increase; not resolved where kv a has no configured
+    error."""
     says = ("the failing fraction increases with K = <d> e kv / P*, by more than the time "
             "step's error of the failing fraction")
-    quantity = ("per-seed change of the failing fraction (mean over the ratios) between two kv "
-                "minus e_a f_a + e_b f_b, e the relative step error of the failing fraction")
+    quantity = ("per-seed change of the failing fraction (mean over the ratios) between two kv, "
+                "f_b - f_a (1 + e_a), e_a the most the step lowers the failing fraction at kv a")
     kv = _curves_by_value(dm)
     if len(kv) < 2:
         return [_missing("failing_fraction_rise_beyond_step_error", 9, says, quantity,
@@ -170,18 +172,17 @@ def failing_rise_beyond_step_error(dm: Optional[xr.Dataset], step_error) -> list
     ff = _failing_fractions(dm, kv)
     rows = []
     for a, b in _pairs(list(kv)):
-        ea, eb = step_error(a), step_error(b)
+        ea = step_error(a)
         cid = f"failing_fraction_rise_beyond_step_error_kv{_fmt(a)}_{_fmt(b)}"
-        if not (np.isfinite(ea) and np.isfinite(eb)):
-            rows.append(_missing(cid, 9, says, quantity,
-                                 f"no configured step error (claims.failing_step_error) for kv "
-                                 f"{_fmt(a if not np.isfinite(ea) else b)}", uncertainty_from=PAIRED))
+        if not np.isfinite(ea):
+            rows.append(_missing(cid, 9, says, quantity, f"no configured step error "
+                                 f"(claims.failing_step_error) for kv {_fmt(a)}",
+                                 uncertainty_from=PAIRED))
             continue
-        margin = ff[b] - ff[a] - (ea * ff[a] + eb * ff[b])
+        margin = ff[b] - ff[a] * (1 + ea)
         rows.append(_stat_row(cid, 9, says, quantity, mean_se(margin.dropna().values),
                               uncertainty_from=PAIRED,
-                              detail=(f"step error {ea:.3g} at kv = {_fmt(a)}, {eb:.3g} at kv = "
-                                      f"{_fmt(b)}; mean failing fraction {ff[a].mean():.4g} -> "
-                                      f"{ff[b].mean():.4g}"),
+                              detail=(f"step error {ea:.3g} at kv = {_fmt(a)}; mean failing "
+                                      f"fraction {ff[a].mean():.4g} -> {ff[b].mean():.4g}"),
                               flagged=_flagged(dm, (kv[a], kv[b]))))
     return rows
