@@ -234,6 +234,11 @@ def test_failing_rise_primarily_along_the_minor_axis(extra_bin, expect):
         x = row(t, f"failing_rise_primarily_minor_axis_{tag}_vs_{label}")
         assert x["value"] == pytest.approx(np.mean([change[s][0] - change[s][k] for s in SEEDS]))
         assert x["verdict"] == (expect if k == 2 or expect == "holds" else "not resolved")
+        # the bin's own failing fraction: 30 contacts in every bin, so the change is extra / 30
+        own = row(t, f"failing_rise_primarily_minor_axis_own_{tag}_vs_{label}")
+        assert own["value"] == pytest.approx(np.mean([(change[s][0] - change[s][k]) * 90 / 30
+                                                      for s in SEEDS]))
+        assert own["verdict"] == x["verdict"]
 
 
 # --------------------------------------------------------------------------------------

@@ -32,6 +32,15 @@ def _shares(runs: pd.DataFrame, bins: int) -> pd.DataFrame:
     return out.groupby("seed").mean()
 
 
+def _own(runs: pd.DataFrame, bins: int) -> pd.DataFrame:
+    """Per seed (rows) and bin (columns), the bin's own failing fraction, its failing contacts
+    over its contacts at the last record, orientations averaged."""
+    out = pd.DataFrame({k: runs[f"failing_{k}"] / runs[f"contacts_{k}"].where(runs[f"contacts_{k}"] > 0)
+                        for k in range(bins)})
+    out["seed"] = runs["seed"].values
+    return out.groupby("seed").mean()
+
+
 def _fraction(runs: pd.DataFrame, k: int) -> float:
     """The bin's own failing fraction (failing over contacts in the bin), pooled."""
     n = runs[f"contacts_{k}"].sum()
@@ -43,11 +52,16 @@ def failing_by_orientation(ct: pd.DataFrame) -> list:
     to the largest kv: per bin the per-seed change of the bin's share of the failing fraction
     (``failing_rise_by_orientation_*``, paired seeds, increase); and the change in the bin
     along the minor axis (0 degrees from it) minus the change in each other bin
-    (``failing_rise_primarily_minor_axis_*``, paired seeds, increase)."""
+    (``failing_rise_primarily_minor_axis_*``, paired seeds, increase); and the same on the
+    other reading, each bin's own failing fraction (``failing_rise_primarily_minor_axis_own_*``:
+    failing over contacts in the bin, which leaves out how many contacts each orientation
+    holds)."""
     q_bin = ("per-seed change of (failing contacts with the normal in the bin) / (all contacts) "
              "at the last recorded interval end, ratio 0, smallest to largest kv")
     q_claim = ("per-seed change of the bin's share of the failing fraction along the minor axis "
                "minus that in another bin, ratio 0, smallest to largest kv")
+    q_own = ("per-seed change of the bin's own failing fraction (failing over contacts in the "
+             "bin) along the minor axis minus that in another bin, ratio 0, smallest to largest kv")
     sub = ct[(abs(ct["ratio"] - UNIAXIAL) < 1e-9) & (ct["size"] == "normal")] if len(ct) else ct
     groups = [(mu, g) for mu, g in sub.groupby("mu") if g["kv"].nunique() >= 2] if len(sub) else []
     if not groups:
@@ -62,6 +76,7 @@ def failing_by_orientation(ct: pd.DataFrame) -> list:
         a, b = g[g["kv"] == lo], g[g["kv"] == hi]
         sa, sb = _shares(a, bins), _shares(b, bins)
         change = (sb - sa).dropna()
+        own = (_own(b, bins) - _own(a, bins)).dropna()
         tag = f"mu{_fmt(mu)}_kv{_fmt(lo)}_{_fmt(hi)}"
         mark = bool(a["flagged"].any() or b["flagged"].any())
         for k, (e0, e1) in enumerate(edges):
@@ -78,4 +93,9 @@ def failing_by_orientation(ct: pd.DataFrame) -> list:
                 detail=(f"mean change along the minor axis ({edges[0][0]:g} to {edges[0][1]:g} "
                         f"degrees) {change[0].mean():.4g}, at {e0:g} to {e1:g} degrees "
                         f"{change[k].mean():.4g}")))
+            rows.append(_stat_row(
+                f"failing_rise_primarily_minor_axis_own_{tag}_vs_{_label(e0, e1)}", 17, _SAYS,
+                q_own, paired(own[k], own[0]), uncertainty_from=PAIRED, flagged=mark,
+                detail=(f"mean change of the own failing fraction along the minor axis "
+                        f"{own[0].mean():.4g}, at {e0:g} to {e1:g} degrees {own[k].mean():.4g}")))
     return rows
