@@ -547,7 +547,11 @@ def test_with_the_opt_in_the_sf5_programme_marks_every_flagged_point(sf5_run, mo
     assert dict(drift.groupby("ratio")["flagged"].all()) == {
         r: any(k == ("kv=2000", r) for k in points["damping"]) for r in drift["ratio"].unique()}
     claims = pd.read_csv(tables / "claims.csv").set_index("claim")
-    assert not claims.loc[claims["number"] <= 4, "flagged"].any()  # the friction set
+    damping_normality = claims.index.str.startswith("strain_rates_not_normal_kv")
+    assert not claims.loc[(claims["number"] <= 4) & ~damping_normality, "flagged"].any()  # friction
+    for label in curves["damping"]["curve"].values:  # claim 4 for the damping set, per curve
+        cid = "strain_rates_not_normal_" + str(label).replace("=", "")
+        assert claims.loc[cid, "flagged"] == any(c == str(label) for c, _ in points["damping"]), cid
     assert claims.loc["kv2000_near_infinite_viscosity_limit", "flagged"]
     listed = pd.read_csv(tables / "experiment_flags.csv").set_index("file")["flagged"]
     assert dict(listed) == {str(p.relative_to(cwd)): bool(run_flags(p)["flagged"])

@@ -7,7 +7,7 @@ from __future__ import annotations
 import json
 
 from .figures import FIGURES, made_by
-from .programme import calibration_variants, fmt, n_disks, run_files, set_experiments
+from .programme import calibration_variants, fmt, n_disks, ordered, run_files, set_experiments
 from ..studies.calibration import variant_name
 
 SETS = ("friction", "damping", "divergence", "size_check")
@@ -128,8 +128,9 @@ def drift_runs(config: dict) -> dict:
 
 
 def claims_tolerances(config: dict) -> dict:
-    """The claims tolerances in a fixed order (a param compares by its text)."""
-    return dict(sorted(config["claims"].items()))
+    """The claims tolerances in a fixed order, the keys of nested rows too
+    (:func:`.programme.ordered`)."""
+    return ordered(config["claims"])
 
 
 def calibration_confirmation(checkpoints, wildcards) -> str:

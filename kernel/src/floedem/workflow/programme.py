@@ -395,14 +395,20 @@ def compacted_sample(config: dict, wildcards) -> str:
     return sample_path(config, "compact", wildcards.mu, wildcards.n, wildcards.seed)
 
 
+def ordered(node):
+    """A config node with every mapping's keys in sorted order, nested ones and those of a
+    list's rows too: a param compares by its text, and a config written back by a tool (a
+    YAML dumper sorts the keys) may order them otherwise."""
+    if isinstance(node, dict):
+        return {k: ordered(node[k]) for k in sorted(node)}
+    return [ordered(x) for x in node] if isinstance(node, list) else node
+
+
 def flag_policy(config: dict) -> dict:
     """What a product does with flagged experiments (floedem.runs.flags): refuse them unless
     experiments.allow_flagged; the timing and the stability table name the fix. The timing
     rows in a fixed key order, their solver: blocks too (a param compares by its text, and a
     config written back by a tool may order a block's keys otherwise)."""
-    def ordered(node):
-        return {k: ordered(v) for k, v in sorted(node.items())} if isinstance(node, dict) else node
-
     return dict(allow=bool(config["experiments"]["allow_flagged"]),
                 timing=[ordered(row) for row in config["experiments"]["timing"]],
                 stability="results/tables/stability.csv")
