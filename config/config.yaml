@@ -148,7 +148,9 @@ claims:                       # tolerances of the "nearly constant" / "close to"
   size: 0.05                  # relative size effect of the doubled cell
   aspect_ratio: 0.2           # |e - 2| of the fitted Hibler ellipse
   shape_aspect_ratio: 0.2     # claims 15-16: change of the fitted e between two curves ("similar")
-  shape_distance: 0.05        # claims 15-16: rms distance of two curves, each over its isotropic point
+  shape_distance: 0.02        # claims 15-16: rms difference of two curves' q(p), each over its
+                              #   isotropic point: what a change of e by shape_aspect_ratio at e = 2
+                              #   makes (docs/claims.md)
   network: 0.1                # claim 10: share of a sweep run's contacts lost (or made), first to
                               #   last interval end; the divergent runs' control must exceed it
   orientation_bins: 3         # claim 17: equal bins of the contact normal's angle from the minor

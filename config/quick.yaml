@@ -72,7 +72,7 @@ claims:
   size: 0.05
   aspect_ratio: 0.2
   shape_aspect_ratio: 0.2
-  shape_distance: 0.05
+  shape_distance: 0.02
   network: 0.1
   orientation_bins: 3
   failing_step_error:         # measured at the full programme's steps (config/config.yaml): the

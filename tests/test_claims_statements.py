@@ -12,6 +12,7 @@ import pytest
 from floedem import analysis as an
 from floedem import claims as cl
 from floedem.claims.contacts import minor_axis_angle
+from floedem.claims.similarity import GRID
 from floedem.runs.experiment import _record_vars
 from test_claims import (JITTER, PSTAR, SCALE, SEEDS, SIX, damping_set, experiment, row, rows,
                          yield_curves)
@@ -262,11 +263,15 @@ def ellipse_curves(set_name, key, shapes):
 
 
 def scaled_distance(a, b):
-    """The rms distance of two ellipses' points of equal ratio, each over its P (the seed's
-    scale cancels; the jitter is left out)."""
-    ca, va = an.hibler_ellipse_point(*a, np.array(RATIOS))
-    cb, vb = an.hibler_ellipse_point(*b, np.array(RATIOS))
-    return math.sqrt(np.mean((ca / a[0] - cb / b[0]) ** 2 + (va / a[0] - vb / b[0]) ** 2))
+    """The rms difference of two Hibler ellipses' q(p) over P, q / P = sqrt(1 - (2x - 1)^2) / (2e)
+    at x = p / P, over the range of x both point sets cover (their pure-shear ends to the
+    isotropic point 1), analytic (the code joins the points by straight lines)."""
+    def x_end(P, e):
+        c, v = an.hibler_ellipse_point(P, e, np.array(RATIOS))
+        return ((c + v) / 2 / P).min()
+    x = np.linspace(max(x_end(*a), x_end(*b)), 1.0, 401)
+    arc = np.sqrt(np.clip(1 - (2 * x - 1) ** 2, 0, None))
+    return math.sqrt(np.mean((arc / (2 * a[1]) - arc / (2 * b[1])) ** 2))
 
 
 @pytest.mark.parametrize("es, expect", [((2.0, 2.03, 2.06), "holds"), ((1.5, 2.1, 2.8), "fails")])
@@ -278,8 +283,8 @@ def test_shapes_similar_across_mu_while_the_size_increases(es, expect):
         e = row(t, f"shape_similar_aspect_ratio_{tag}")
         assert e["value"] == pytest.approx(shapes[b][1] - shapes[a][1], abs=0.02)
         d = row(t, f"shape_similar_distance_{tag}")
-        assert d["value"] == pytest.approx(scaled_distance(shapes[a], shapes[b]), abs=0.01)
-        assert d["tolerance"] == 0.05 and e["tolerance"] == 0.2 and e["direction"] == "within"
+        assert d["value"] == pytest.approx(scaled_distance(shapes[a], shapes[b]), abs=0.005)
+        assert d["tolerance"] == 0.02 and e["tolerance"] == 0.2 and e["direction"] == "within"
         if expect == "fails" and (a, b) != (0.1, 0.5):
             assert e["verdict"] == "fails" and d["verdict"] == "fails"
         elif expect == "holds":
@@ -300,8 +305,24 @@ def test_kv_changes_the_shape(es, expect):
         assert e["value"] == pytest.approx(abs(shapes[b][1] - shapes[a][1]), abs=0.02)
         assert e["reference"] == 0.2 and e["direction"] == "increase"
         d = row(t, f"kv_changes_shape_distance_kv{a}_{b}")
-        assert d["value"] == pytest.approx(scaled_distance(shapes[a], shapes[b]), abs=0.01)
+        assert d["value"] == pytest.approx(scaled_distance(shapes[a], shapes[b]), abs=0.005)
         assert e["verdict"] == expect and d["verdict"] == expect
+
+
+def test_the_shape_distance_ignores_where_a_ratio_lands():
+    """Two point sets on one curve at different places along it (kv moves the points along
+    the curve): distance 0 over their common range; a curve scaled in q by 1.2: the rms of
+    0.2 q over that range."""
+    x = np.linspace(0.5, 1.0, 9)
+    q = np.sqrt(1 - (2 * x - 1) ** 2) / 4
+    y = np.linspace(0.55, 1.0, 6)  # other points of the same curve
+    qy = np.sqrt(1 - (2 * y - 1) ** 2) / 4
+    d = cl.curve_distance(x + q, x - q, y + qy, y - qy)
+    assert d == pytest.approx(0.0, abs=0.01)  # the chords of two point sets differ a little
+    d = cl.curve_distance(x + q, x - q, x + 1.2 * q, x - 1.2 * q)
+    grid = np.linspace(0.5, 1.0, GRID)
+    assert d == pytest.approx(math.sqrt(np.mean((0.2 * np.interp(grid, x, q)) ** 2)), rel=1e-9)
+    assert math.isnan(cl.curve_distance(x[:3] + q[:3], x[:3] - q[:3], x[6:] + q[6:], x[6:] - q[6:]))
 
 
 def test_shape_rows_with_one_curve():

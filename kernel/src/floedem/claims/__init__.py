@@ -55,7 +55,8 @@ from .size import doubled_cell
 from .contacts import contact_table, count_by_orientation, turnover
 from .network import network_control, network_kept
 from .orientation import failing_by_orientation
-from .similarity import isotropic_points, kv_changes_shape, scaled_curve, shape_distance, similar_across_mu
+from .similarity import (curve_distance, isotropic_points, kv_changes_shape, scaled_curve,
+                         shape_distance, similar_across_mu)
 from .table import CLAIMS_COLUMNS, claims_table, write_claims
 from .paper_table import TABLE1_VS_PAPER_COLUMNS, table1_vs_paper, write_table1_vs_paper
 from .drift import DRIFT_COLUMNS, kv_drift, write_kv_drift
@@ -74,8 +75,8 @@ __all__ = [
     "fall_rates", "stress_fall_fastest",
     "doubled_cell",
     "contact_table", "count_by_orientation", "turnover", "network_control", "network_kept",
-    "failing_by_orientation", "isotropic_points", "kv_changes_shape", "scaled_curve",
-    "shape_distance", "similar_across_mu", "failing_rise_beyond_step_error",
+    "failing_by_orientation", "curve_distance", "isotropic_points", "kv_changes_shape",
+    "scaled_curve", "shape_distance", "similar_across_mu", "failing_rise_beyond_step_error",
     "CLAIMS_COLUMNS", "claims_table", "write_claims",
     "TABLE1_VS_PAPER_COLUMNS", "table1_vs_paper", "write_table1_vs_paper",
     "DRIFT_COLUMNS", "kv_drift", "write_kv_drift",

@@ -96,7 +96,8 @@ def contact_table(datasets: Iterable, bins: int = 3) -> pd.DataFrame:
     out = pd.DataFrame(rows)
     dup = out.duplicated(list(RUN_KEYS))
     if dup.any():
-        raise ValueError(f"two experiments with the same {out.loc[dup, list(RUN_KEYS)].iloc[0].to_dict()}")
+        first = out.loc[dup, list(RUN_KEYS)].iloc[0].to_dict()
+        raise ValueError(f"two experiments with the same {first}")
     return out
 
 

@@ -16,7 +16,8 @@ from .verdicts import PAIRED, _fmt, _missing, _stat_row
 UNIAXIAL = 0.0
 _SAYS = ("the increase in the fraction of failing contacts (kv rising, uniaxial convergence) "
          "occurs primarily in the direction of the minor principal strain rate")
-_SAYS_BIN = "the fraction of failing contacts in this orientation rises with kv at uniaxial convergence"
+_SAYS_BIN = ("the fraction of failing contacts in this orientation rises with kv at uniaxial "
+             "convergence")
 
 
 def _label(lo: float, hi: float) -> str:
@@ -35,8 +36,8 @@ def _shares(runs: pd.DataFrame, bins: int) -> pd.DataFrame:
 def _own(runs: pd.DataFrame, bins: int) -> pd.DataFrame:
     """Per seed (rows) and bin (columns), the bin's own failing fraction, its failing contacts
     over its contacts at the last record, orientations averaged."""
-    out = pd.DataFrame({k: runs[f"failing_{k}"] / runs[f"contacts_{k}"].where(runs[f"contacts_{k}"] > 0)
-                        for k in range(bins)})
+    n = {k: runs[f"contacts_{k}"] for k in range(bins)}
+    out = pd.DataFrame({k: runs[f"failing_{k}"] / n[k].where(n[k] > 0) for k in range(bins)})
     out["seed"] = runs["seed"].values
     return out.groupby("seed").mean()
 

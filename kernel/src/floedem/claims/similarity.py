@@ -2,7 +2,8 @@
 values of mu are similar while the size increases (Figure 2), and increasing kv changes the
 shape (Figure 3). The shape is read two ways: the aspect ratio of the fitted Hibler ellipse,
 and a shape-only distance between two curves, each scaled to its own isotropic point
-(:func:`shape_distance`)."""
+(:func:`shape_distance`: the curves' q(p) compared over the range of mean stress both
+cover, so that it does not matter where along a curve a ratio's point lies)."""
 
 from __future__ import annotations
 
@@ -36,14 +37,46 @@ def scaled_curve(yc: xr.Dataset, curve: str) -> tuple:
     return c / P, v / P
 
 
+# points of the common range of mean stress at which two scaled curves are compared
+GRID = 41
+
+
+def _q_of_p(c: np.ndarray, v: np.ndarray) -> tuple:
+    """A scaled curve's points as mean stress p = (c + v)/2 (increasing) and deviatoric
+    stress q = |c - v|/2, finite points only."""
+    c, v = np.asarray(c, float), np.asarray(v, float)
+    ok = np.isfinite(c) & np.isfinite(v)
+    p, q = 0.5 * (c[ok] + v[ok]), 0.5 * np.abs(c[ok] - v[ok])
+    order = np.argsort(p)
+    return p[order], q[order]
+
+
+def curve_distance(c_a, v_a, c_b, v_b) -> float:
+    """The shape-only distance of two scaled curves: the rms over :data:`GRID` mean stresses
+    spanning the range both cover of the difference of their q(p), each curve's points
+    joined by straight lines in the (p, q) plane; NaN where the ranges do not overlap. Where
+    along a curve a strain-rate ratio lands (kv moves the points along it, claim 5) does not
+    enter."""
+    pa, qa = _q_of_p(c_a, v_a)
+    pb, qb = _q_of_p(c_b, v_b)
+    if pa.size < 2 or pb.size < 2:
+        return math.nan
+    lo, hi = max(pa[0], pb[0]), min(pa[-1], pb[-1])
+    if not hi > lo:
+        return math.nan
+    x = np.linspace(lo, hi, GRID)
+    return float(np.sqrt(np.mean((np.interp(x, pa, qa) - np.interp(x, pb, qb)) ** 2)))
+
+
 def shape_distance(yc_a: xr.Dataset, a: str, yc_b: xr.Dataset, b: str) -> pd.Series:
-    """Per seed, the rms over the ratios both curves have of the distance between their
-    points of equal ratio after scaling each to its isotropic point (:func:`scaled_curve`):
-    0 for curves of the same shape whatever their sizes (dimensionless)."""
+    """Per seed the seeds both curves have, :func:`curve_distance` of the two curves each
+    scaled to its own isotropic point (:func:`scaled_curve`): 0 for curves of the same shape
+    whatever their sizes (dimensionless)."""
     ca, va = scaled_curve(yc_a, a)
     cb, vb = scaled_curve(yc_b, b)
-    d2 = ((cb - ca) ** 2 + (vb - va) ** 2).dropna(how="all")
-    return np.sqrt(d2.mean(axis=0, skipna=True)).dropna()
+    seeds = [s for s in ca.columns if s in cb.columns]
+    return pd.Series({s: curve_distance(ca[s].values, va[s].values, cb[s].values, vb[s].values)
+                      for s in seeds}, dtype=float).dropna()
 
 
 def _aspect(yc: xr.Dataset, curve: str, seeds) -> float:
@@ -64,8 +97,8 @@ def similar_across_mu(fr: Optional[xr.Dataset], tol: Tolerances) -> list:
     says_shape = "the shapes of the yield curves for the three values of mu are similar"
     says_size = "the size of the yield curve increases with friction"
     q_e = "change of the aspect ratio e of the Hibler ellipse fitted to the mean curve"
-    q_d = ("per seed, rms distance between points of equal ratio, each curve over its own "
-           "isotropic point P")
+    q_d = ("per seed, rms difference of q(p) over the common range of p, each curve over its "
+           "own isotropic point P (p, q = (sigma_c +- sigma_v)/2)")
     q_P = "per-seed change of the isotropic point P (mean stress at ratio 1)"
     curves = _curves_by_value(fr)
     if len(curves) < 2:
@@ -90,7 +123,8 @@ def similar_across_mu(fr: Optional[xr.Dataset], tol: Tolerances) -> list:
             direction="within", tolerance=tol.shape_aspect_ratio, uncertainty_from=JACKKNIFE,
             detail=f"e mu = {_fmt(a)}: {e[a]:.3g}, mu = {_fmt(b)}: {e[b]:.3g}", flagged=mark))
         d = shape_distance(fr, ca, fr, cb)
-        rows.append(_stat_row(f"shape_similar_distance_{tag}", 15, says_shape, q_d, mean_se(d.values),
+        rows.append(_stat_row(f"shape_similar_distance_{tag}", 15, says_shape, q_d,
+                              mean_se(d.values),
                               direction="within", tolerance=tol.shape_distance,
                               uncertainty_from=SEEDS, flagged=mark))
         Pa, Pb = isotropic_points(fr, ca), isotropic_points(fr, cb)
@@ -108,8 +142,8 @@ def kv_changes_shape(dm: Optional[xr.Dataset], tol: Tolerances) -> list:
     ``tol.shape_distance`` that claim 15 calls similar."""
     says = "increasing kv changes the shape of the yield curve"
     q_e = "|change of the aspect ratio e of the Hibler ellipse fitted to the mean curve|"
-    q_d = ("per seed, rms distance between points of equal ratio, each curve over its own "
-           "isotropic point P")
+    q_d = ("per seed, rms difference of q(p) over the common range of p, each curve over its "
+           "own isotropic point P (p, q = (sigma_c +- sigma_v)/2)")
     curves = _curves_by_value(dm)
     if len(curves) < 2:
         reason = "fewer than two kv values"

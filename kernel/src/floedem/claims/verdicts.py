@@ -62,7 +62,7 @@ class Tolerances:
     size: float = 0.05           # claim 13: relative size effect of the doubled cell
     aspect_ratio: float = 0.2    # claim 14: |e - 2| of the fitted Hibler ellipse
     shape_aspect_ratio: float = 0.2  # claims 15-16: change of e between two curves
-    shape_distance: float = 0.05     # claims 15-16: rms distance of the curves over P each
+    shape_distance: float = 0.02     # claims 15-16: rms difference of q(p) / P of two curves
     network: float = 0.1         # claim 10: share of the contacts lost or made over a run
 
     def __post_init__(self):
