@@ -163,7 +163,7 @@ def test_quick_programme_makes_every_product(quick_run):
     assert (claims["confidence"] == 0.95).all()
     header = (quick_run / "results/tables/table1_vs_paper.csv").read_text().splitlines()[0]
     assert header == "mu,part,paper,floedem,uncertainty,difference,relative_difference"
-    assert sorted(claims["number"].unique()) == list(range(1, 15))
+    assert sorted(claims["number"].unique()) == list(range(1, 18))
     # one seed: no spread, so nothing is resolved, and nothing failed to build
     assert claims["uncertainty"].isna().all() and (claims["verdict"] == "not resolved").all()
     drift = pd.read_csv(quick_run / "results/tables/kv2000_drift.csv")
@@ -548,7 +548,11 @@ def test_with_the_opt_in_the_sf5_programme_marks_every_flagged_point(sf5_run, mo
     assert dict(drift.groupby("ratio")["flagged"].all()) == {
         r: any(k == ("kv=2000", r) for k in points["damping"]) for r in drift["ratio"].unique()}
     claims = pd.read_csv(tables / "claims.csv").set_index("claim")
-    assert not claims.loc[claims["number"] <= 4, "flagged"].any()  # the friction set
+    damping_normality = claims.index.str.startswith("strain_rates_not_normal_kv")
+    assert not claims.loc[(claims["number"] <= 4) & ~damping_normality, "flagged"].any()  # friction
+    for label in curves["damping"]["curve"].values:  # claim 4 for the damping set, per curve
+        cid = "strain_rates_not_normal_" + str(label).replace("=", "")
+        assert claims.loc[cid, "flagged"] == any(c == str(label) for c, _ in points["damping"]), cid
     assert claims.loc["kv2000_near_infinite_viscosity_limit", "flagged"]
     listed = pd.read_csv(tables / "experiment_flags.csv").set_index("file")["flagged"]
     assert dict(listed) == {str(p.relative_to(cwd)): bool(run_flags(p)["flagged"])

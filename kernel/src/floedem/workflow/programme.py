@@ -395,6 +395,15 @@ def compacted_sample(config: dict, wildcards) -> str:
     return sample_path(config, "compact", wildcards.mu, wildcards.n, wildcards.seed)
 
 
+def ordered(node):
+    """A config node with every mapping's keys in sorted order, nested ones and those of a
+    list's rows too: a param compares by its text, and a config written back by a tool (a
+    YAML dumper sorts the keys) may order them otherwise."""
+    if isinstance(node, dict):
+        return {k: ordered(node[k]) for k in sorted(node)}
+    return [ordered(x) for x in node] if isinstance(node, list) else node
+
+
 def flag_policy(config: dict, kvs=None) -> dict:
     """What a product does with flagged experiments (floedem.runs.flags): refuse them unless
     experiments.allow_flagged; the timing and the stability table name the fix. Of the timing
@@ -469,10 +478,17 @@ def experiment_job(config: dict, mu, kv, e_v, orientation: str, kind: str = "swe
     return job
 
 
+# the intervals at whose last step a sweep or divergence run stores its contacts (the first and
+# the last: claim 10's network, the failing contacts by orientation; docs/claims.md)
+RECORD_INTERVALS = (0, -1)
+
+
 def experiment_runs(config: dict, kind: str, wildcards) -> list:
-    """One job runs every rate and orientation of one sample and kv (per-job overhead)."""
+    """One job runs every rate and orientation of one sample and kv (per-job overhead), each
+    storing its contacts at the ends of :data:`RECORD_INTERVALS`."""
     size = "doubled" if int(wildcards.n) == n_disks(config, "doubled") else "normal"
-    return [experiment_job(config, wildcards.mu, wildcards.kv, ev, o, kind, size=size)
+    return [experiment_job(config, wildcards.mu, wildcards.kv, ev, o, kind, size=size,
+                           record_intervals=RECORD_INTERVALS)
             for ev in rates(config, kind) for o in config["experiments"]["orientations"]]
 
 
