@@ -2,6 +2,7 @@
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import min_version
 from floedem.workflow import config_file, memory
+from floedem.workflow.campaigns import check_campaign
 from floedem.workflow.programme import check_programme
 
 min_version("9.0")
@@ -15,6 +16,8 @@ try:
     config_file.validate(config, f"{workflow.basedir}/workflow/schemas/config.schema.yaml")
     # the values' meaning, before the first job
     check_programme(config, memory.job_memory_mb(workflow.resource_settings))
+    if "campaign" in config:  # a user's campaign (config/campaigns/<name>.yaml)
+        check_campaign(config, memory.job_memory_mb(workflow.resource_settings))
 except ValueError as e:
     raise WorkflowError(f"config: {e}") from None
 
@@ -30,6 +33,7 @@ include: "workflow/rules/report.smk"
 include: "workflow/rules/benchmarks.smk"
 include: "workflow/rules/studies.smk"
 include: "workflow/rules/size.smk"
+include: "workflow/rules/campaigns.smk"
 include: "workflow/rules/docs.smk"
 
 

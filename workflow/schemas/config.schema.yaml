@@ -17,6 +17,53 @@ definitions:
       relaxation: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 2}
       fail_factor: {type: number, minimum: 1}   # .inf: never fail
       tangential: {enum: [lagged, implicit]}   # optional: lagged unless given
+  # one kv's timing: duration, averaging interval, safety factor, and the scheme and the
+  # implicit solver's setting (the solver on implicit rows only: check_programme)
+  timing_row:
+    type: object
+    additionalProperties: false
+    required: [kv, duration, interval, safety_factor]
+    properties:
+      kv: {$ref: "#/definitions/positive"}
+      duration: {$ref: "#/definitions/positive"}
+      interval: {$ref: "#/definitions/positive"}
+      safety_factor: {$ref: "#/definitions/positive"}
+      scheme: {enum: [explicit, implicit]}
+      solver: {$ref: "#/definitions/solver"}
+  # a user's set (floedem.workflow.campaigns.CampaignSet; defaults: the config's)
+  campaign_set:
+    type: object
+    additionalProperties: false
+    required: [name, mu, kv]
+    properties:
+      name: {type: string, pattern: "^[A-Za-z0-9][A-Za-z0-9_-]*$"}
+      role: {enum: [friction, damping, divergence, size_check]}
+      mu:                     # one value, or several: the set's curves
+        oneOf: [{type: number, minimum: 0},
+                {type: array, minItems: 1, items: {type: number, minimum: 0}}]
+      kv:
+        oneOf: [{type: number, exclusiveMinimum: 0},
+                {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}}]
+      n_disks: {type: integer, minimum: 2}
+      doubled: {type: boolean}
+      sizes:
+        type: object
+        additionalProperties: false
+        required: [distribution]
+        properties:
+          distribution: {enum: [eq9, power_law, lognormal]}
+          ratio: {type: number, exclusiveMinimum: 1, maximum: 10}
+          alpha: {type: number}
+          sigma: {$ref: "#/definitions/positive"}
+      stop_pressure: {$ref: "#/definitions/positive"}
+      ratios: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/rate"}}
+      times: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/positive"}}
+      orientations:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {enum: [x, y]}
+      seeds: {type: array, minItems: 1, items: {$ref: "#/definitions/seed"}, uniqueItems: true}
 required: [constants, preparation, threads, samples, strong, experiments, sets, figure1, calibration,
            sensitivity, claims, convergence, size_convergence, limit]
 properties:
@@ -95,19 +142,7 @@ properties:
       timing:
         type: array
         minItems: 1
-        items:
-          type: object
-          additionalProperties: false
-          required: [kv, duration, interval, safety_factor]
-          properties:
-            kv: {$ref: "#/definitions/positive"}
-            duration: {$ref: "#/definitions/positive"}
-            interval: {$ref: "#/definitions/positive"}
-            safety_factor: {$ref: "#/definitions/positive"}
-            # the scheme and the implicit solver's setting (the solver on implicit rows only:
-            # floedem.workflow.programme.check_programme)
-            scheme: {enum: [explicit, implicit]}
-            solver: {$ref: "#/definitions/solver"}
+        items: {$ref: "#/definitions/timing_row"}
   sets:
     type: object
     additionalProperties: false
@@ -369,3 +404,12 @@ properties:
           interval: {$ref: "#/definitions/positive"}
           safety_factor: {$ref: "#/definitions/positive"}
           reference_safety_factor: {$ref: "#/definitions/positive"}
+  campaign:
+    description: a user's campaign, `snakemake campaign` (floedem.workflow.campaigns)
+    type: object
+    additionalProperties: false
+    required: [name, sets]
+    properties:
+      name: {type: string, pattern: "^[A-Za-z0-9][A-Za-z0-9_-]*$"}
+      timing: {type: array, items: {$ref: "#/definitions/timing_row"}}
+      sets: {type: array, minItems: 1, items: {$ref: "#/definitions/campaign_set"}}

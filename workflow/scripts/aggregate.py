@@ -6,7 +6,8 @@ from floedem.runs.flags import Advice
 from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
-    set_name = snakemake.wildcards.set
+    # a set of the programme ({set}) or of a campaign ({cset})
+    set_name = snakemake.wildcards.get("set") or snakemake.wildcards.get("cset")
     policy = snakemake.params.flags
     log(f"{set_name}: {len(snakemake.input)} experiments")
     io.check_inputs(snakemake.input)  # each is as it was made (floedem.data.digests)

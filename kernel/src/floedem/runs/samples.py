@@ -36,6 +36,7 @@ from ..data import io
 from ..data.io import STAGES
 from ..core import CONSTANTS, Phase, State, Stop, run_phase
 from ..core.numbers import is_finite, is_integer
+from .sizes import SizeDistribution
 
 logger = logging.getLogger(__name__)
 
@@ -75,6 +76,24 @@ class Preparation:
     rest_speed: float = 1e-5            # m/s
     safety_factor: float = 0.2
     margin: float = Phase.margin
+    # the floe-size distribution (floedem.runs.sizes): eq. (9) unless given; the ratio
+    # d_max / d_min, the power law's exponent and the lognormal's sigma apply to their kinds
+    size_distribution: str = "eq9"
+    size_ratio: float = 5.0
+    size_alpha: float = 2.5
+    size_sigma: float = 0.5
+
+    @property
+    def sizes(self) -> SizeDistribution:
+        return SizeDistribution(self.size_distribution, self.size_ratio, self.size_alpha,
+                                self.size_sigma)
+
+    def size_keys(self) -> tuple:
+        """The size fields of this preparation's distribution: none for eq. (9) (so that a
+        default sample's parameters and attributes are those of before)."""
+        kind = self.sizes
+        return () if kind.kind == "eq9" else ("size_distribution",
+                                              *(f"size_{k}" for k in kind.keys()))
 
     @classmethod
     def from_config(cls, cfg: dict) -> "Preparation":
@@ -93,6 +112,8 @@ class Preparation:
                 if v is not None and not (is_finite(v) and v >= 0):
                     raise ValueError(f"preparation.compaction_mu must be null or a non-negative number, got {v!r}")
                 continue
+            if f.name.startswith("size_"):
+                continue
             if f.name == "n_disks":
                 if not is_integer(v) or v < 2:
                     raise ValueError(f"preparation.n_disks must be an integer >= 2, got {v!r}")
@@ -105,6 +126,7 @@ class Preparation:
                 f"addition jams near 0.547), got {self.fill_area_fraction!r}")
         if not self.stop_tolerance < 1:
             raise ValueError(f"preparation.stop_tolerance must be below 1, got {self.stop_tolerance!r}")
+        self.sizes.validate()
 
     def doubled(self) -> "Preparation":
         """The size check's sample: twice N at the same fill density, so twice the area."""
@@ -112,8 +134,9 @@ class Preparation:
 
 
 def draw_diameters(n: int, mean_diameter: float, rng: np.random.Generator) -> np.ndarray:
-    """Eq. (9): d = <d> sqrt(1.5 - R), R uniform in [0, 1)."""
-    return mean_diameter * np.sqrt(1.5 - rng.random(n))
+    """Eq. (9): d = <d> sqrt(1.5 - R), R uniform in [0, 1) (the default
+    :class:`~floedem.runs.sizes.SizeDistribution`)."""
+    return SizeDistribution().draw(n, mean_diameter, rng)
 
 
 def fill(prep: Preparation, seed: int) -> State:
@@ -121,7 +144,7 @@ def fill(prep: Preparation, seed: int) -> State:
     numbered in space (:func:`spatial_order`), random velocities of zero total momentum, all
     drawn from ``seed``."""
     rng = np.random.default_rng([seed, prep.n_disks])
-    d = np.sort(draw_diameters(prep.n_disks, prep.mean_diameter, rng))[::-1]
+    d = np.sort(prep.sizes.draw(prep.n_disks, prep.mean_diameter, rng))[::-1]
     r = 0.5 * d
     area = np.pi * np.sum(r**2) / prep.fill_area_fraction
     lx = math.sqrt(area / prep.aspect_ratio)
@@ -296,10 +319,16 @@ STAGE_KEYS = {
 }
 
 
-def source_keys(stage: str) -> tuple:
-    """The parameters of ``stage`` and of every stage before it (each once, in order)."""
-    keys = [k for s in STAGES[: STAGES.index(stage) + 1] for k in STAGE_KEYS[s]]
+def source_keys(stage: str, prep: Optional["Preparation"] = None) -> tuple:
+    """The parameters of ``stage`` and of every stage before it (each once, in order), with
+    the fill's size fields of ``prep``'s distribution (none for eq. 9)."""
+    keys = [k for s in STAGES[: STAGES.index(stage) + 1] for k in _stage_keys(s, prep)]
     return tuple(dict.fromkeys(keys))
+
+
+def _stage_keys(stage: str, prep: Optional["Preparation"]) -> tuple:
+    sizes = prep.size_keys() if prep is not None and stage == "fill" else ()
+    return STAGE_KEYS[stage] + sizes
 
 
 def attr_value(v):
@@ -309,7 +338,7 @@ def attr_value(v):
 
 def stage_parameters(prep: "Preparation", stage: str, mu: Optional[float] = None) -> dict:
     """The parameters a stage used; the compaction's friction as the number it used."""
-    out = {k: getattr(prep, k) for k in STAGE_KEYS[stage]}
+    out = {k: getattr(prep, k) for k in _stage_keys(stage, prep)}
     if "compaction_mu" in out:
         out["compaction_mu"] = compaction_friction(prep, mu)
     return out
@@ -424,9 +453,13 @@ def check_source(source: io.Sample, prep: Preparation, mu: Optional[float], seed
                          "(prep_compaction_mu): make it again with this version")
     fields = {f.name for f in dataclasses.fields(Preparation)}
     wrong = []
+    made_kind = a.get("prep_size_distribution", "eq9")
+    if str(made_kind) != prep.size_distribution:  # a default sample records no distribution
+        wrong.append(f"size_distribution = {made_kind!r} in the sample, "
+                     f"{prep.size_distribution!r} requested")
     for key, made in a.items():
         name = key[len("prep_"):]
-        if not key.startswith("prep_") or name not in fields:
+        if not key.startswith("prep_") or name not in fields or name == "size_distribution":
             continue  # (prep_cn: derived from kn and the masses)
         wanted = compaction_friction(prep, mu) if name == "compaction_mu" else getattr(prep, name)
         if not _same(made, wanted):

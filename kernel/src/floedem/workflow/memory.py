@@ -15,7 +15,8 @@ from typing import Optional
 
 # The rules whose jobs hold a whole cell (the sample stages and the experiments).
 CELL_RULES = ("prepare_fill", "prepare_compact", "prepare_relax", "run_sweep", "run_divergence",
-              "run_snapshot")
+              "run_snapshot", "campaign_fill", "campaign_compact", "campaign_relax",
+              "campaign_experiment")
 
 # The estimate: the interpreter with its libraries, and each disk's share, about four times
 # the fill's measured 200-270 bytes per disk (N = 5e4 to 2e5, past 140 MB), for the denser

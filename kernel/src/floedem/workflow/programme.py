@@ -380,7 +380,7 @@ def stage_preparation(config: dict, stage: str, wildcards) -> dict:
     check compares with its source; a changed parameter reruns only the stages from the first
     that uses it)."""
     prep = preparation(config, n_disks=int(wildcards.n))
-    return {k: getattr(prep, k) for k in source_keys(stage)}
+    return {k: getattr(prep, k) for k in source_keys(stage, prep)}
 
 
 def sample_path(config: dict, stage: str, mu, n, seed) -> str:

@@ -1,0 +1,61 @@
+"""A campaign's figures (docs/running.md, "Your own campaign"): the yield curves of one set,
+as Figures 2 and 3 draw theirs (points with mirrors, spread, fitted Hibler ellipse dashed,
+e and the flow-rule deviation in the legend), and every set's curves overlaid, a colour per
+set. Stresses in P*/m^2."""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import numpy as np
+import xarray as xr
+
+from .. import analysis as an
+from .canvas import new_figure, save
+from .style import COLOURS, MARKERS, curve_name, curve_style
+from .yield_curves import _draw_curve, _extent, _legend_below, _pm, _principal_axes_frame
+
+SIZE = (6.0, 7.5)
+NOTE = ("filled: measured, open: mirror, dashed: fitted Hibler ellipse, error bars: std over "
+        "samples and orientations")
+
+
+def _label(a: an.CurveAnalysis) -> str:
+    label = curve_name(a.curve)
+    if a.fit is not None:
+        label += f": e = {_pm(a.fit.e, a.e_std)}, P = {a.fit.P:.2f}"
+    return label + f"; flow rule {a.mean_normality:.1f}$^\\circ$ mean"
+
+
+def set_figure(yc: xr.Dataset, path, n_boot: int = 200) -> tuple:
+    """The yield curves of one set of a campaign."""
+    analyses = [an.analyse_curve(yc, str(c), n_boot=n_boot) for c in yc["curve"].values]
+    fig = new_figure("campaign", size=SIZE)
+    ax = fig.add_subplot()
+    _principal_axes_frame(ax, *_extent(analyses))
+    for k, a in enumerate(analyses):
+        colour, marker = curve_style(yc, k)
+        _draw_curve(ax, a, colour, marker, _label(a))
+    _legend_below(fig, ax, NOTE)
+    mu, kv = np.unique(yc["mu"].values), np.unique(yc["kv"].values)
+    fixed = ([f"$\\mu$ = {mu[0]:g}"] if mu.size == 1 else []) + \
+        ([f"$k_v$ = {kv[0]:g} N s m$^{{-1}}$"] if kv.size == 1 else [])
+    ax.set_title(f"Yield curves, set {yc.attrs['set']}"
+                 + (f" ({', '.join(fixed)})" if fixed else ""), fontsize=9)
+    return save(fig, path)
+
+
+def overlay_figure(curves: Mapping[str, xr.Dataset], path) -> tuple:
+    """Every set's curves in one frame: a colour per set, a marker per curve within it."""
+    analyses = {s: [an.analyse_curve(yc, str(c), n_boot=0) for c in yc["curve"].values]
+                for s, yc in curves.items()}
+    fig = new_figure("campaign", size=SIZE)
+    ax = fig.add_subplot()
+    _principal_axes_frame(ax, *_extent([a for v in analyses.values() for a in v]))
+    for j, (s, group) in enumerate(analyses.items()):
+        for k, a in enumerate(group):
+            _draw_curve(ax, a, COLOURS[j % len(COLOURS)], MARKERS[k % len(MARKERS)],
+                        f"{s}, {_label(a)}")
+    _legend_below(fig, ax, NOTE)
+    ax.set_title("Yield curves, every set of the campaign", fontsize=9)
+    return save(fig, path)
