@@ -82,8 +82,11 @@ class SizeDistribution:
         if self.kind == "eq9":  # d^2 uniform on [<d>^2 / 2, 1.5 <d>^2]
             return mean_diameter * np.sqrt(0.5 + u)
         d_min, _ = self.bounds(mean_diameter)
-        if self.kind == "power_law":  # truncpareto: density ~ x^-(b + 1) on [scale, c scale]
-            return stats.truncpareto.ppf(u, b=self.alpha - 1.0, c=self.ratio, scale=d_min)
+        if self.kind == "power_law":  # the inverse of the integral of x^-alpha over [1, x]
+            k, q = 1.0 - self.alpha, self.ratio
+            if abs(k) < 1e-12:
+                return d_min * q**u
+            return d_min * (1.0 + u * (q**k - 1.0)) ** (1.0 / k)
         half = 0.5 * math.log(self.ratio) / self.sigma
         median = d_min * math.sqrt(self.ratio)
         return np.exp(stats.truncnorm.ppf(u, -half, half, loc=math.log(median), scale=self.sigma))

@@ -32,7 +32,9 @@ from . import programme
 from .memory import check_cell
 from .programme import configured_row, distinct_names, fmt
 
-ROLES = ("friction", "damping", "divergence", "size_check")
+# a set's role (the paper's sets' names) and the coordinate its curves differ in
+ROLE_KEYS = {"friction": "mu", "damping": "kv", "divergence": "time", "size_check": "size"}
+ROLES = tuple(ROLE_KEYS)
 SIZE_FIELDS = {"distribution": "size_distribution", "ratio": "size_ratio",
                "alpha": "size_alpha", "sigma": "size_sigma"}
 
@@ -56,8 +58,11 @@ class CampaignSet:
 
     @property
     def curve_key(self) -> str:
-        """What tells the set's curves apart: the cell (doubled), the read-out time, mu or
-        kv (the one given as a list of several; mu for a single curve)."""
+        """What tells the set's curves apart: its role's (:data:`ROLE_KEYS`) where it has
+        one; else the cell (doubled), the read-out time, mu or kv (the one given as a list of
+        several; mu for a single curve)."""
+        if self.role:
+            return ROLE_KEYS[self.role]
         if self.doubled:
             return "size"
         if self.times:
@@ -117,6 +122,33 @@ def campaign_sets(config: dict) -> list:
 
 def _tuple(v) -> tuple:
     return tuple(float(x) for x in (v if isinstance(v, list) else [v]))
+
+
+def programme_sets(config: dict) -> list:
+    """The paper's programme as a campaign's sets (``sets:``, each with its role, its name):
+    what each varies, at the preparation of ``preparation:``. The programme keeps its own
+    rules and file layout (``results/samples``, ``results/experiments``,
+    ``results/yield_curves``); claims and figures find its sets by these roles."""
+    e_c = float(config["experiments"]["e_c"])
+    sweep = tuple(float(e) / e_c for e in config["experiments"]["e_v"])
+    sets, prep = config["sets"], config["preparation"]
+    common = dict(n_disks=int(prep["n_disks"]), sizes=SizeDistribution(),
+                  stop_pressure=float(prep.get("stop_pressure", Preparation.stop_pressure)),
+                  orientations=tuple(config["experiments"]["orientations"]),
+                  seeds=tuple(int(k) for k in config["samples"]["seeds"]))
+    div = sets["divergence"]
+    return [CampaignSet(name=r, role=r, mu=_tuple(sets[r]["mu"]), kv=_tuple(sets[r]["kv"]),
+                        doubled=r == "size_check",
+                        ratios=sweep + (tuple(float(e) / e_c for e in div["e_v"])
+                                        if r == "divergence" else ()),
+                        times=tuple(float(t) for t in div["times"]) if r == "divergence" else (),
+                        **common)
+            for r in ROLES]
+
+
+def role_curves(sets: list, curve_file) -> dict:
+    """role -> the yield-curve file (``curve_file(name)``) of the set with that role."""
+    return {s.role: curve_file(s.name) for s in sets if s.role}
 
 
 def find_set(config: dict, set_name: str) -> CampaignSet:
@@ -294,6 +326,7 @@ def check_campaign(config: dict, memory_mb: Optional[float] = None) -> None:
             why = "the doubled cell" if s.doubled else "read-out times" if s.times else "both"
             raise ValueError(f"{key}.{several[-1]} = {raw[k][several[-1]]!r}: a set's curves "
                              f"differ in one thing, and this set has {why}: split it into sets")
+        _check_role(s, key, raw[k])
         if s.doubled and s.times:
             raise ValueError(f"{key}.times = {list(s.times)!r}: a doubled set's curves are the "
                              f"two cells; read the times in a set of its own")
@@ -312,6 +345,24 @@ def check_campaign(config: dict, memory_mb: Optional[float] = None) -> None:
             check_cell(n, what, memory_mb)
         _check_set_timing(config, s, key, prep)
     _check_files(config, sets)
+
+
+def _check_role(s: CampaignSet, key: str, raw: dict) -> None:
+    """A role's set has what its curves differ in: the divergence set read-out times, the
+    size check the doubled cell; the friction set one kv, the damping set one mu."""
+    fixed = {"friction": "kv", "damping": "mu", "divergence": "mu", "size_check": "mu"}
+    if s.role == "divergence" and not s.times:
+        raise ValueError(f"{key}.role = 'divergence' needs the read-out times ({key}.times), "
+                         f"its curves")
+    if s.role == "size_check" and not s.doubled:
+        raise ValueError(f"{key}.role = 'size_check' needs the doubled cell ({key}.doubled: "
+                         f"true), its second curve")
+    if s.role and len(getattr(s, fixed[s.role])) > 1:
+        f = fixed[s.role]
+        raise ValueError(f"{key}.{f} = {raw[f]!r}: a {s.role} set's curves differ in "
+                         f"{ROLE_KEYS[s.role]}, so it has one {f}: split it into sets")
+    if s.role in ("divergence", "size_check") and len(s.kv) > 1:
+        raise ValueError(f"{key}.kv = {raw['kv']!r}: a {s.role} set has one kv")
 
 
 def _check_set_timing(config: dict, s: CampaignSet, key: str, prep: Preparation) -> None:

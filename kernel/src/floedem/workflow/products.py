@@ -6,18 +6,20 @@ from __future__ import annotations
 
 import json
 
+from .campaigns import ROLE_KEYS, ROLES, programme_sets, role_curves
 from .figures import FIGURES, made_by
 from .programme import calibration_variants, fmt, n_disks, run_files, set_experiments
 from ..studies.calibration import variant_name
 
-SETS = ("friction", "damping", "divergence", "size_check")
+# the programme's sets, each named by its role (floedem.workflow.campaigns.programme_sets)
+SETS = ROLES
 PROGRAMME_FIGURES = made_by("fig1", "yield_curve_figure")
 TABLES = ("table1", "yield_fits", "size_check", "point_vs_last", "divergence_intercepts")
 CLAIMS_TABLES = ("claims", "kv2000_drift", "table1_vs_paper")
 # the yield-curve figures and the sets each reads
 FIGURE_SETS = {name: FIGURES[name].sets for name in made_by("yield_curve_figure")}
-# the coordinate along which a set's curves differ
-CURVE_KEY = {"friction": "mu", "damping": "kv", "divergence": "time", "size_check": "size"}
+# the coordinate along which a set's curves differ: its role's
+CURVE_KEY = ROLE_KEYS
 
 
 def final_products() -> list:
@@ -76,7 +78,7 @@ def claims_inputs(config: dict, wildcards) -> dict:
     contact network over a run, the kv = 2000 drift) and the divergence runs (their
     mechanism)."""
     d = config["sets"]["divergence"]
-    inputs = curves(*SETS)
+    inputs = role_curves(programme_sets(config), lambda name: curves(name)[name])
     inputs["sweeps"] = sorted(set(set_experiments(config, "friction")
                                   + set_experiments(config, "damping")))
     inputs["divergence_runs"] = [f for seed in config["samples"]["seeds"]

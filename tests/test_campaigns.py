@@ -1,0 +1,180 @@
+"""Campaigns as data (floedem.workflow.campaigns, workflow/rules/campaigns.smk): a tiny
+campaign with a set the paper has not runs end to end from its config file alone; a
+meaningless campaign is refused naming the key; the shipped campaigns plan without error; the
+paper's programme as a campaign's sets finds its sets by role; the per-sample fits against
+fits of each sample's points made here."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+import xarray as xr
+import yaml
+
+from floedem import analysis as an
+from floedem.data import io
+from floedem.workflow import campaigns, config_file
+from floedem.workflow.programme import check_programme
+from workflow_runs import ROOT, copy_workflow, merged_config, planned_jobs, snakemake
+from yield_data import ellipse_set
+
+TINY = "tests/configs/tiny_campaign.yaml"
+
+
+def _campaign(**set_changes) -> dict:
+    """The tiny campaign over config/config.yaml, its set changed."""
+    override = yaml.safe_load((ROOT / TINY).read_text())
+    override["campaign"]["sets"][0].update(set_changes)
+    return merged_config(override)
+
+
+def _check(config: dict) -> None:
+    config_file.validate(config)
+    check_programme(config)
+    campaigns.check_campaign(config)
+
+
+def test_a_tiny_campaign_runs_end_to_end_from_its_file_alone(tmp_path):
+    copy_workflow(tmp_path)
+    snakemake(tmp_path, "-j2", "campaign", "--configfile", TINY)
+    out = tmp_path / "results/campaigns/tiny"
+    run = out / "experiments/pl2.5r3-sp0.0399_mu0.7_kv500_N60_normal_seed1"
+    assert sorted(p.name for p in run.iterdir()) == ["ev-0.02_x.nc", "ev0.02_x.nc", "ev0_x.nc"]
+    sample = io.read_sample(out / "samples/relax/pl2.5r3-sp0.0399_mu0.7_N60_seed1.nc")
+    r = sample.state.radius
+    assert sample.attrs["prep_size_distribution"] == "power_law" and 2 < r.max() / r.min() <= 3
+    ds = io.open_dataset(run / "ev-0.02_x.nc")
+    assert (ds.attrs["mu"], ds.attrs["kv"], ds.attrs["duration"]) == (0.7, 500.0, 0.004)
+    yc = an.load_yield_curve(out / "yield_curves/stiff.nc")
+    assert list(yc["curve"].values) == ["mu=0.7"] and yc.sizes["ratio"] == 3
+    fits = pd.read_csv(out / "fits.csv")
+    assert list(fits.columns[:5]) == ["set", "role", "size_distribution", "stop_pressure",
+                                      "sample_area_fraction"]
+    assert list(fits.columns[5:]) == list(an.FITS_COLUMNS[1:])
+    row = fits.iloc[0]
+    assert row["size_distribution"] == "pl2.5r3" and row["n_samples"] == 1
+    assert row["sample_area_fraction"] == pytest.approx(sample.attrs["area_fraction"], rel=1e-5)
+    pure = yc.sel(ratio=-1.0).isel(curve=0)
+    expected = 0.5 * (float(pure["sigma_c"]) - float(pure["sigma_v"])) / float(yc.attrs["pstar"])
+    assert row["pure_shear_strength"] == pytest.approx(expected, rel=1e-5)
+    assert np.isfinite(row["ellipse_e"]) and math.isnan(row["ellipse_e_se"])  # one sample
+    for figure in ("stiff", "all_sets"):
+        assert (out / f"figures/{figure}.png").stat().st_size > 10_000
+
+
+MEANINGLESS = {
+    "two sets of one name": (dict(), "campaign.sets[1].name"),
+    "a role twice": (dict(role="friction"), "campaign.sets[1].role"),
+    "mu and kv both lists": (dict(mu=[0.3, 0.7], kv=[100, 500]), "campaign.sets[0].kv"),
+    "a friction set with several kv": (dict(role="friction", kv=[100, 500]),
+                                       "campaign.sets[0].kv"),
+    "a divergence set without times": (dict(role="divergence"), "campaign.sets[0].role"),
+    "times between interval ends": (dict(times=[0.0015]), "campaign.sets[0].times[0]"),
+    "times beyond the run": (dict(times=[0.005]), "campaign.sets[0].times[0]"),
+    "two ratios naming one file": (dict(ratios=[-1.0, -1.0000001]), "campaign.sets[0].ratios[1]"),
+    "a ratio past the bound": (dict(sizes={"distribution": "power_law", "ratio": 12}),
+                               "campaign.sets[0].sizes.ratio"),
+    "a cell past memory": (dict(n_disks=10**9), "campaign.sets[0].n_disks"),
+    "a stop pressure naming another's file": (dict(stop_pressure=0.03990001),
+                                              "campaign.sets[1]"),
+    "an unknown key": (dict(colour="blue"), "campaign.sets[0]"),
+    "a timing row's interval that does not divide": (None, "campaign.timing[0].interval"),
+}
+
+
+@pytest.mark.parametrize("case", MEANINGLESS)
+def test_a_meaningless_campaign_is_refused_naming_the_key(case):
+    changes, key = MEANINGLESS[case]
+    config = _campaign()
+    first = config["campaign"]["sets"][0]
+    if case in ("two sets of one name", "a role twice", "a stop pressure naming another's file"):
+        first.update(role="friction") if case == "a role twice" else None
+        second = {**first, **changes}
+        if case != "two sets of one name":
+            second["name"] = "other"
+        if case == "a stop pressure naming another's file":
+            first["stop_pressure"] = 0.0399
+        config["campaign"]["sets"].append(second)
+    elif changes is None:
+        config["campaign"]["timing"][0]["interval"] = 0.0015
+    else:
+        first.update(changes)
+    with pytest.raises(ValueError) as e:
+        _check(config)
+    message = str(e.value)
+    assert key in message and "\n" not in message, message
+
+
+def test_a_kv_without_a_row_takes_the_nearest_configured_row():
+    rows = {25.0: "a", 100.0: "b", 2000.0: "c"}
+    assert [campaigns.nearest_row(rows, kv) for kv in (10, 50, 300, 500, 1e4)] == \
+        ["a", "b", "b", "c", "c"]  # 50: log-halfway, the larger; 300 < sqrt(100 * 2000)
+    config = _campaign(kv=[700, 5000], mu=0.7)  # the campaign's own row (500) is configured too
+    rows = {float(r["kv"]): r for r in campaigns.timing_rows(config)}
+    assert rows[700.0] == {**rows[500.0], "kv": 700.0}
+    assert rows[5000.0] == {**rows[2000.0], "kv": 5000.0}
+    assert rows[500.0]["duration"] == 0.004 and rows[2000.0]["duration"] == 0.03
+
+
+def test_the_example_campaign_plans_without_error(tmp_path):
+    copy_workflow(tmp_path)
+    counts = planned_jobs(tmp_path, "campaign", "--configfile", "config/campaigns/example.yaml")
+    # stiff_floes: 1 mu x 1 kv x 2 seeds x 5 ratios x 2 orientations; lognormal_friction: 3 mu
+    # x 3 seeds x 6 ratios x 2; samples: a fill and a compaction per seed of each preparation,
+    # a relaxation per mu and seed
+    assert counts["campaign_experiment"] == 20 + 108
+    assert (counts["campaign_fill"], counts["campaign_compact"], counts["campaign_relax"]) == \
+        (2 + 3, 2 + 3, 2 + 9)
+    assert (counts["campaign_curves"], counts["campaign_fits"], counts["campaign_figure"]) == \
+        (2, 1, 3)
+
+
+def test_the_atlas_means_something_and_makes_its_products():
+    config = merged_config(yaml.safe_load((ROOT / "config/campaigns/atlas.yaml").read_text()))
+    _check(config)
+    sets = campaigns.campaign_sets(config)
+    assert sum(len(campaigns.set_experiments(config, s)) for s in sets) == 5 * 3 * 3 * 6 * 2
+    assert len({p for s in sets for p in campaigns.set_samples(config, s)}) == 5 * 3
+    assert all(s.tag == "eq9-sp0.0399" and s.n_disks == 1000 for s in sets)
+    assert len(campaigns.products(config)) == 3 + 1 + 3 + 1
+
+
+def test_the_programme_is_a_campaign_whose_sets_have_roles():
+    from floedem.workflow import products
+
+    config = merged_config({})
+    sets = campaigns.programme_sets(config)
+    assert {s.name: s.curve_key for s in sets} == products.CURVE_KEY
+    assert [s.role for s in sets] == list(products.SETS)
+    size = next(s for s in sets if s.role == "size_check")
+    assert size.cells() == [(1000, "normal"), (2000, "doubled")]
+    claims = products.claims_inputs(config, None)
+    assert {k: v for k, v in claims.items() if k in products.SETS} == \
+        products.curves(*products.SETS)
+
+
+def test_per_sample_fits_and_their_standard_error():
+    """Two samples on ellipses of different size and shape: each sample's fit is the fit of
+    its own points (its own set, made here); the standard error is their spread over sqrt 2
+    (std ddof=1 of two values over sqrt 2 = half their difference)."""
+    parts = [ellipse_set(10.0, 2.0, seeds=(0,)), ellipse_set(12.0, 1.8, seeds=(1,))]
+    yc = an.assemble(parts[0] + parts[1], "two", "mu")
+    own = [an.assemble(p, "one", "mu") for p in parts]
+    per = [an.fit_hibler_ellipse(*_points(o)) for o in own]
+    row = an.set_fits(yc).iloc[0]
+    assert row["n_samples"] == 2
+    assert row["ellipse_P_se"] == pytest.approx(abs(per[0].P - per[1].P) / 2, rel=1e-6)
+    assert row["ellipse_e_se"] == pytest.approx(abs(per[0].e - per[1].e) / 2, rel=1e-6)
+    assert row["ellipse_P"] == pytest.approx(11.0, rel=0.02)
+    one = an.one_sample(yc, 1)
+    assert np.array_equal(one["sigma_c"].values, own[1]["sigma_c"].values)
+    assert one["n_runs"].values.tolist() == own[1]["n_runs"].values.tolist()
+    # the pure-shear strength: (sigma_c - sigma_v) / 2 at ratio -1 of the ellipse
+    c, v = an.hibler_ellipse_point(12.0, 1.8, -1.0)
+    assert an.set_fits(own[1]).iloc[0]["pure_shear_strength"] == pytest.approx(0.5 * (c - v))
+
+
+def _points(yc):
+    cp = an.curve_points(yc, str(yc["curve"].values[0]))
+    return cp.sigma_c, cp.sigma_v
