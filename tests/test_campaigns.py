@@ -17,6 +17,7 @@ from floedem.data import io
 from floedem.workflow import campaigns, config_file
 from floedem.workflow.programme import check_programme
 from workflow_runs import ROOT, copy_workflow, merged_config, planned_jobs, snakemake
+from test_cf_compliance import cf_errors
 from yield_data import ellipse_set
 
 TINY = "tests/configs/tiny_campaign.yaml"
@@ -61,6 +62,9 @@ def test_a_tiny_campaign_runs_end_to_end_from_its_file_alone(tmp_path):
     assert np.isfinite(row["ellipse_e"]) and math.isnan(row["ellipse_e_se"])  # one sample
     for figure in ("stiff", "all_sets"):
         assert (out / f"figures/{figure}.png").stat().st_size > 10_000
+    atlas = io.open_dataset(out / "yield_atlas.nc")
+    assert atlas["ellipse_aspect_ratio"].sel(mu=0.7, kv=500.0) == row["ellipse_e"]
+    assert cf_errors(out / "yield_atlas.nc", tmp_path) == []
 
 
 MEANINGLESS = {
@@ -137,7 +141,7 @@ def test_the_atlas_means_something_and_makes_its_products():
     assert sum(len(campaigns.set_experiments(config, s)) for s in sets) == 5 * 3 * 3 * 6 * 2
     assert len({p for s in sets for p in campaigns.set_samples(config, s)}) == 5 * 3
     assert all(s.tag == "eq9-sp0.0399" and s.n_disks == 1000 for s in sets)
-    assert len(campaigns.products(config)) == 3 + 1 + 3 + 1
+    assert len(campaigns.products(config)) == 3 + 1 + 3 + 1 + 1  # curves, fits, figures, atlas
 
 
 def test_the_programme_is_a_campaign_whose_sets_have_roles():
@@ -178,3 +182,37 @@ def test_per_sample_fits_and_their_standard_error():
 def _points(yc):
     cp = an.curve_points(yc, str(yc["curve"].values[0]))
     return cp.sigma_c, cp.sigma_v
+
+
+def test_the_atlas_puts_each_fit_at_its_mu_and_kv(tmp_path):
+    """A fits table of three curves on a 2 x 2 grid: each value at its (mu, kv), stresses
+    times P*, the fourth point NaN, the file CF-1.8; a (mu, kv) twice is refused."""
+    rows = [(0.1, 25.0, 1.5), (0.5, 25.0, 1.8), (0.5, 100.0, 2.1)]
+    fits = pd.DataFrame([{"mu": mu, "kv": kv, "ellipse_e": e, "ellipse_e_se": e / 10,
+                          "ellipse_P": 10 * e, "ellipse_P_se": e, "pure_shear_strength": 3 * e,
+                          "pure_shear_strength_se": 0.3, "flow_rule_angle_mean": 7 * e,
+                          "flow_rule_angle_mean_se": 0.7, "n_samples": 3} for mu, kv, e in rows])
+    atlas = an.yield_atlas(fits, pstar=2.0)
+    assert atlas["ellipse_aspect_ratio"].dims == ("mu", "kv")
+    for mu, kv, e in rows:
+        at = atlas.sel(mu=mu, kv=kv)
+        assert float(at["ellipse_aspect_ratio"]) == e
+        assert float(at["ellipse_strength"]) == 2.0 * 10 * e
+        assert float(at["ellipse_strength_standard_error"]) == 2.0 * e
+        assert float(at["pure_shear_strength"]) == 2.0 * 3 * e
+        assert float(at["flow_rule_angle"]) == 7 * e and int(at["n_samples"]) == 3
+    assert math.isnan(float(atlas["ellipse_aspect_ratio"].sel(mu=0.1, kv=100.0)))
+    assert int(atlas["n_samples"].sel(mu=0.1, kv=100.0)) == 0
+    atlas.attrs.update(io.provenance())
+    path = io.write_atomic(atlas, tmp_path / "yield_atlas.nc")
+    assert cf_errors(path, tmp_path) == []
+    with pytest.raises(ValueError, match=r"several curves at \[\(0.5, 25.0\)\]"):
+        an.yield_atlas(pd.concat([fits, fits.iloc[[1]]]), pstar=2.0)
+
+
+def test_an_atlas_with_a_point_twice_is_refused_naming_the_sets():
+    config = merged_config(yaml.safe_load((ROOT / "config/campaigns/atlas.yaml").read_text()))
+    config["campaign"]["sets"].append({"name": "again", "mu": 0.5, "kv": 100})
+    with pytest.raises(ValueError, match=r"campaign.sets\[3\] \('again'\) runs mu = 0.5, "
+                                         r"kv = 100 as campaign.sets\[1\] does"):
+        _check(config)

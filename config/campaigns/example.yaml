@@ -1,5 +1,5 @@
 # An example campaign: your own sets beside the paper's programme, run with
-#   snakemake -j2 --configfile config/campaigns/example.yaml campaign
+#   snakemake -j2 campaign --configfile config/campaigns/example.yaml
 # into results/campaigns/example/ (docs/running.md, "Your own campaign"). Merged over
 # config/config.yaml: a set gives what it changes, the config gives the rest (the preparation,
 # e_c, the samples, the timing rows of experiments.timing).

@@ -66,3 +66,12 @@ set-resources:
   calibration_table: {runtime: 5, mem_mb: 1000, cpus_per_task: 1}
   calibrate: {runtime: 5, mem_mb: 1000, cpus_per_task: 1}
   convergence_case: {runtime: 10, mem_mb: 1000, cpus_per_task: 1}
+  # a campaign (workflow/rules/campaigns.smk): its samples as the programme's, one experiment
+  # a job (grouped as the programme's, `group: experiments`); scale with N as above
+  campaign_fill: {runtime: 5, mem_mb: 500, cpus_per_task: 1}
+  campaign_compact: {runtime: 5, mem_mb: 500, cpus_per_task: 1}
+  campaign_relax: {runtime: 5, mem_mb: 500, cpus_per_task: 1}
+  campaign_experiment: {runtime: 5, mem_mb: 500, cpus_per_task: 1}
+  campaign_curves: {runtime: 5, mem_mb: 1000, cpus_per_task: 1}
+  campaign_fits: {runtime: 5, mem_mb: 1000, cpus_per_task: 1}
+  campaign_figure: {runtime: 5, mem_mb: 1000, cpus_per_task: 1}

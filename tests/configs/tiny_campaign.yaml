@@ -3,6 +3,7 @@
 # short intervals; merged over config/config.yaml like any campaign.
 campaign:
   name: tiny
+  atlas: true                 # also yield_atlas.nc (dims mu, kv)
   timing:
     - {kv: 500, duration: 0.004, interval: 0.001, safety_factor: 3, scheme: implicit,
        solver: {tangential: implicit, max_sweeps: 10, fail_factor: .inf}}

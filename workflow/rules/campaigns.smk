@@ -171,3 +171,21 @@ rule campaign_figure:
         CAMPAIGN_BENCHMARKS + "/figures/{cset}.tsv"
     script:
         "../scripts/campaign_figure.py"
+
+
+rule campaign_atlas:
+    input:
+        CAMPAIGN + "/fits.csv",
+    output:
+        CAMPAIGN + "/yield_atlas.nc",
+    wildcard_constraints:
+        **CAMPAIGN_CONSTRAINTS,
+    params:
+        pstar=float(config["constants"]["pstar"]),
+        code=ANALYSIS_CODE,
+    log:
+        CAMPAIGN_LOGS + "/yield_atlas.log",
+    benchmark:
+        CAMPAIGN_BENCHMARKS + "/yield_atlas.tsv"
+    script:
+        "../scripts/campaign_atlas.py"

@@ -212,7 +212,8 @@ properties:
                  fill_speed, kn, damping_ratio, compaction_rate, compaction_mu, drag,
                  stop_pressure, stop_tolerance, stop_coordination, stop_speed,
                  compaction_interval, compaction_max_time, relax_interval, relax_max_time,
-                 rest_speed, safety_factor, margin]
+                 rest_speed, safety_factor, margin, size_distribution, size_ratio,
+                 size_alpha, size_sigma]
         additionalProperties:
           type: array
           minItems: 1
@@ -220,6 +221,7 @@ properties:
             anyOf:
               - {type: number, minimum: 0}
               - {enum: [own, none, null]}   # compaction_mu: the sample's own friction
+              - {enum: [eq9, power_law, lognormal]}   # size_distribution (floedem.runs.sizes)
       overlap_limit: {$ref: "#/definitions/positive"}
       result: {type: string}   # a path inside the project (check_programme)
   sensitivity:
@@ -411,5 +413,6 @@ properties:
     required: [name, sets]
     properties:
       name: {type: string, pattern: "^[A-Za-z0-9][A-Za-z0-9_-]*$"}
+      atlas: {type: boolean}  # also yield_atlas.nc: the fits on a grid of mu and kv
       timing: {type: array, items: {$ref: "#/definitions/timing_row"}}
       sets: {type: array, minItems: 1, items: {$ref: "#/definitions/campaign_set"}}

@@ -19,6 +19,7 @@ choices are listed in docs/choices.md ("Measurement"). One concept per module:
 - :mod:`.tables`: the tables of ``results/tables/``;
 - :mod:`.sample_fits`: the fits of every curve with their uncertainty over samples (a
   campaign's ``fits.csv``);
+- :mod:`.atlas`: those fits on a grid of mu and kv (a campaign's ``yield_atlas.nc``);
 - :mod:`.statistics`: means and standard errors over samples, paired and unpaired
   differences, the jackknife, Richardson extrapolation.
 
@@ -43,6 +44,7 @@ from .tables import (SIZE_CHECK_COLUMNS, TABLE1_COLUMNS, YIELD_FITS_COLUMNS,
                      write_point_vs_last, write_size_check, write_table1, write_yield_fits,
                      yield_fits)
 from .sample_fits import FITS_COLUMNS, one_sample, set_fits
+from .atlas import yield_atlas
 from .statistics import Estimate, Richardson, jackknife, mean_se, paired, richardson, unpaired
 
 __all__ = [
@@ -62,6 +64,6 @@ __all__ = [
     "per_sample", "point_vs_last", "size_check", "size_check_verdict", "table1",
     "write_divergence_intercepts", "write_point_vs_last", "write_size_check", "write_table1",
     "write_yield_fits", "yield_fits",
-    "FITS_COLUMNS", "one_sample", "set_fits",
+    "FITS_COLUMNS", "one_sample", "set_fits", "yield_atlas",
     "Estimate", "Richardson", "jackknife", "mean_se", "paired", "richardson", "unpaired",
 ]

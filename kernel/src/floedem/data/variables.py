@@ -15,7 +15,8 @@ checked against one table. The groups:
   model-sensitivity study's per-run scalars and per-seed samples of a variant, and the
   per-run deviatoric stresses of every variant;
 - :data:`FLAG_RUN`: the per-run flag records of in-memory runs (``run_<name>``);
-- :data:`STUDY_RUN` and :data:`STUDY_WINDOW`: the run-time-against-error study's runs.
+- :data:`STUDY_RUN` and :data:`STUDY_WINDOW`: the run-time-against-error study's runs;
+- :data:`ATLAS`: a campaign's yield atlas over mu and kv (each with ``<name>_standard_error``).
 
 A new kind of file adds its own group (a module-level dict of :class:`Var`, named in
 :data:`GROUPS`); a name may appear in several groups, with the dims of each file.
@@ -269,6 +270,19 @@ STUDY_WINDOW = {
     "window_wall_s": Var(_RUN_WINDOW, "s", "wall time of the half-step check at this window"),
 }
 
+# a campaign's yield atlas (results/campaigns/<name>/yield_atlas.nc, floedem.analysis.atlas):
+# the fits of each (mu, kv) curve, stresses in N m-1, each with its standard error over samples
+_MU_KV = ("mu", "kv")
+ATLAS = {
+    "ellipse_aspect_ratio": Var(_MU_KV, "1", "aspect ratio e of the fitted Hibler ellipse"),
+    "ellipse_strength": Var(_MU_KV, "N m-1", "strength P of the fitted Hibler ellipse"),
+    "pure_shear_strength": Var(_MU_KV, "N m-1",
+                               "deviatoric principal stress (sigma_c - sigma_v)/2 in pure shear"),
+    "flow_rule_angle": Var(_MU_KV, "degree",
+                           "mean angle of the strain rate from the yield curve's outward normal"),
+    "n_samples": Var(_MU_KV, "1", "number of samples behind the point"),
+}
+
 GROUPS = {
     "state": STATE,
     "sample_history": SAMPLE_HISTORY,
@@ -281,4 +295,5 @@ GROUPS = {
     "flag_run": FLAG_RUN,
     "study_run": STUDY_RUN,
     "study_window": STUDY_WINDOW,
+    "atlas": ATLAS,
 }

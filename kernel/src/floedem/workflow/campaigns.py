@@ -228,10 +228,15 @@ OVERLAY = "all_sets"
 
 def products(config: dict) -> list:
     """What ``snakemake campaign`` makes: the yield curves of every set, the fits, a figure
-    per set and one of them all."""
+    per set and one of them all; with ``campaign.atlas`` the yield atlas."""
     sets = [s.name for s in campaign_sets(config)]
+    atlas = [atlas_file(config)] if config["campaign"].get("atlas") else []
     return ([curve_file(config, s) for s in sets] + [f"{root(config)}/fits.csv"]
-            + [figure_file(config, f) for f in (*sets, OVERLAY)])
+            + [figure_file(config, f) for f in (*sets, OVERLAY)] + atlas)
+
+
+def atlas_file(config: dict) -> str:
+    return f"{root(config)}/yield_atlas.nc"
 
 
 # --------------------------------------------------------------------------------------
@@ -345,6 +350,26 @@ def check_campaign(config: dict, memory_mb: Optional[float] = None) -> None:
             check_cell(n, what, memory_mb)
         _check_set_timing(config, s, key, prep)
     _check_files(config, sets)
+    if config["campaign"].get("atlas"):
+        _check_atlas(sets)
+
+
+def _check_atlas(sets: list) -> None:
+    """An atlas's curves: each (mu, kv) once, one curve each (no read-out times, no doubled
+    cell)."""
+    seen = {}
+    for k, s in enumerate(sets):
+        if s.doubled or s.times:
+            raise ValueError(f"campaign.atlas: campaign.sets[{k}] ({s.name!r}) has "
+                             f"{'the doubled cell' if s.doubled else 'read-out times'}: an "
+                             f"atlas holds one curve per (mu, kv)")
+        for mu in s.mu:
+            for kv in s.kv:
+                if (mu, kv) in seen:
+                    raise ValueError(f"campaign.atlas: campaign.sets[{k}] ({s.name!r}) runs mu = "
+                                     f"{mu:g}, kv = {kv:g} as campaign.sets[{seen[mu, kv]}] does: "
+                                     f"an atlas holds one curve per (mu, kv)")
+                seen[mu, kv] = k
 
 
 def _check_role(s: CampaignSet, key: str, raw: dict) -> None:
