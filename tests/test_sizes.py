@@ -52,7 +52,14 @@ def lognormal(sigma, q):
             lambda d: base.pdf(d) / (hi - lo))
 
 
+def eq9():
+    """(d_min, cdf, pdf) of eq. (9): d^2 / D^2 = 1.5 - R uniform on [0.5, 1.5]."""
+    lo, hi = D / math.sqrt(2), D * math.sqrt(1.5)
+    return lo, lambda d: np.clip(d, lo, hi) ** 2 / D**2 - 0.5, lambda d: 2 * d / D**2
+
+
 CASES = {
+    "eq9": (SizeDistribution(), eq9()),
     "power law 2.5, 5": (SizeDistribution("power_law", ratio=5, alpha=2.5), power_law(2.5, 5)),
     "power law 3, 8 (log moment)": (SizeDistribution("power_law", ratio=8, alpha=3.0),
                                     power_law(3.0, 8)),
@@ -69,7 +76,8 @@ def test_draws_follow_the_distribution(case):
     d = dist.draw(N, D, np.random.default_rng(7))
     assert stats.kstest(d, cdf).pvalue > 1e-3
     lo, hi = dist.bounds(D)
-    assert lo == pytest.approx(d_min, rel=1e-10) and hi / lo == pytest.approx(dist.ratio)
+    ratio = math.sqrt(3) if dist.kind == "eq9" else dist.ratio
+    assert lo == pytest.approx(d_min, rel=1e-10) and hi / lo == pytest.approx(ratio)
     assert d.min() >= lo * (1 - 1e-12) and d.max() <= hi * (1 + 1e-12)
     # the sample's mean d^2 within four standard errors of <d>^2
     assert abs(np.mean(d**2) - D**2) < 4 * np.std(d**2) / math.sqrt(N)
