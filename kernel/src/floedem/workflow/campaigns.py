@@ -87,11 +87,16 @@ class CampaignSet:
         return cells + [(2 * self.n_disks, "doubled")] if self.doubled else cells
 
 
-def name(config: dict) -> str:
+def section(config: dict) -> dict:
+    """The config's ``campaign:`` section; ``ValueError`` saying how to give one."""
     if "campaign" not in config:
-        raise ValueError("no campaign in the config: give one with --configfile "
-                         "config/campaigns/<name>.yaml (docs/running.md)")
-    return config["campaign"]["name"]
+        raise ValueError("no campaign in the config: give one, snakemake -j2 campaign "
+                         "--configfile config/campaigns/<name>.yaml (docs/running.md)")
+    return config["campaign"]
+
+
+def name(config: dict) -> str:
+    return section(config)["name"]
 
 
 def root(config: dict) -> str:
@@ -103,7 +108,7 @@ def campaign_sets(config: dict) -> list:
     prep = config["preparation"]
     e_c = float(config["experiments"]["e_c"])
     out = []
-    for s in config["campaign"]["sets"]:
+    for s in section(config)["sets"]:
         sizes = s.get("sizes", {})
         out.append(CampaignSet(
             name=s["name"], role=s.get("role"), mu=_tuple(s["mu"]), kv=_tuple(s["kv"]),
