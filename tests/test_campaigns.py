@@ -65,6 +65,7 @@ def test_a_tiny_campaign_runs_end_to_end_from_its_file_alone(tmp_path):
     atlas = io.open_dataset(out / "yield_atlas.nc")
     assert atlas["ellipse_aspect_ratio"].sel(mu=0.7, kv=500.0) == row["ellipse_e"]
     assert cf_errors(out / "yield_atlas.nc", tmp_path) == []
+    assert (out / "yield_atlas.png").stat().st_size > 10_000
 
 
 MEANINGLESS = {
@@ -141,7 +142,8 @@ def test_the_atlas_means_something_and_makes_its_products():
     assert sum(len(campaigns.set_experiments(config, s)) for s in sets) == 5 * 3 * 3 * 6 * 2
     assert len({p for s in sets for p in campaigns.set_samples(config, s)}) == 5 * 3
     assert all(s.tag == "eq9-sp0.0399" and s.n_disks == 1000 for s in sets)
-    assert len(campaigns.products(config)) == 3 + 1 + 3 + 1 + 1  # curves, fits, figures, atlas
+    # curves, fits, figures, the atlas and its figure
+    assert len(campaigns.products(config)) == 3 + 1 + 3 + 1 + 2
 
 
 def test_the_programme_is_a_campaign_whose_sets_have_roles():

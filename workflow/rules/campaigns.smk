@@ -177,7 +177,8 @@ rule campaign_atlas:
     input:
         CAMPAIGN + "/fits.csv",
     output:
-        CAMPAIGN + "/yield_atlas.nc",
+        atlas=CAMPAIGN + "/yield_atlas.nc",
+        figure=CAMPAIGN + "/yield_atlas.png",
     wildcard_constraints:
         **CAMPAIGN_CONSTRAINTS,
     params:

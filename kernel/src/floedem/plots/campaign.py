@@ -59,3 +59,29 @@ def overlay_figure(curves: Mapping[str, xr.Dataset], path) -> tuple:
     _legend_below(fig, ax, NOTE)
     ax.set_title("Yield curves, every set of the campaign", fontsize=9)
     return save(fig, path)
+
+
+def atlas_figure(atlas: xr.Dataset, path) -> tuple:
+    """A yield atlas (:func:`floedem.analysis.yield_atlas`): the fitted ellipse's aspect ratio
+    e and strength P against mu, one line per kv, with two standard errors over samples."""
+    fig = new_figure("campaign", size=(9.0, 4.0))
+    axes = fig.subplots(1, 2)
+    pstar = float(atlas.attrs["pstar"])
+    for k, kv in enumerate(atlas["kv"].values):
+        at = atlas.sel(kv=kv)
+        for ax, name, scale in ((axes[0], "ellipse_aspect_ratio", 1.0),
+                                (axes[1], "ellipse_strength", pstar)):
+            y = at[name].values / scale
+            se = at[f"{name}_standard_error"].values / scale
+            ax.errorbar(at["mu"].values, y, yerr=2 * np.where(np.isfinite(se), se, 0.0),
+                        fmt=MARKERS[k % len(MARKERS)] + "-", color=COLOURS[k % len(COLOURS)],
+                        ms=5, capsize=2, lw=1.0, label=f"$k_v$ = {kv:g} N s m$^{{-1}}$")
+    axes[0].set_ylabel("ellipse aspect ratio e")
+    axes[1].set_ylabel("ellipse strength P (P*/m$^2$)")
+    for ax in axes:
+        ax.set_xlabel(r"friction $\mu$")
+    axes[0].axhline(2.0, color="0.6", ls=":", lw=0.8)
+    axes[0].legend(fontsize=7, frameon=False)
+    fig.suptitle("Yield atlas: fitted Hibler ellipse against friction per kv "
+                 "(error bars: two standard errors over samples; dotted: e = 2)", fontsize=8)
+    return save(fig, path)

@@ -233,9 +233,10 @@ OVERLAY = "all_sets"
 
 def products(config: dict) -> list:
     """What ``snakemake campaign`` makes: the yield curves of every set, the fits, a figure
-    per set and one of them all; with ``campaign.atlas`` the yield atlas."""
+    per set and one of them all; with ``campaign.atlas`` the yield atlas and its figure."""
     sets = [s.name for s in campaign_sets(config)]
-    atlas = [atlas_file(config)] if config["campaign"].get("atlas") else []
+    atlas = ([atlas_file(config), atlas_file(config).replace(".nc", ".png")]
+             if config["campaign"].get("atlas") else [])
     return ([curve_file(config, s) for s in sets] + [f"{root(config)}/fits.csv"]
             + [figure_file(config, f) for f in (*sets, OVERLAY)] + atlas)
 
