@@ -7,7 +7,7 @@ from floedem.workflow.support import job_log
 
 with job_log(snakemake.log[0]) as log:
     # a set of the programme ({set}) or of a campaign ({cset})
-    set_name = snakemake.wildcards.get("set") or snakemake.wildcards.get("cset")
+    set_name = getattr(snakemake.wildcards, "set", None) or snakemake.wildcards.cset
     policy = snakemake.params.flags
     log(f"{set_name}: {len(snakemake.input)} experiments")
     io.check_inputs(snakemake.input)  # each is as it was made (floedem.data.digests)
