@@ -28,6 +28,7 @@ include: "workflow/rules/report.smk"
 include: "workflow/rules/benchmarks.smk"
 include: "workflow/rules/studies.smk"
 include: "workflow/rules/size.smk"
+include: "workflow/rules/campaigns.smk"
 include: "workflow/rules/docs.smk"
 
 
