@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.floedem-installed
 KERNEL_FILES := $(wildcard kernel/cpp/* kernel/src/floedem/*.py kernel/src/floedem/*/*.py) kernel/pyproject.toml kernel/CMakeLists.txt workflow/schemas/config.schema.yaml
 
-.PHONY: install reproduce quick test test-slurm benchmarks time-programme liggghts siconos calibrate sensitivity report clean-venv
+.PHONY: install reproduce quick test test-long test-slurm benchmarks time-programme liggghts siconos calibrate sensitivity report clean-venv
 
 $(STAMP): requirements.lock $(KERNEL_FILES)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -28,6 +28,11 @@ quick: install
 # workflow tests read, tests/workflow_runs.py), the slowest named at the end.
 test: install
 	$(BIN)/python -m pytest -q -n auto --dist worksteal --durations=15 tests
+
+# The workflow targets end to end on the quick programme (pytest marker `long`: the flagged
+# programme, the calibration, the size and limit targets, a campaign), beside `make test`.
+test-long: install
+	$(BIN)/python -m pytest -q -n auto --dist worksteal --durations=10 -m long tests
 
 # The workflow through a real single-node SLURM (root: installs and starts the daemons).
 test-slurm: install

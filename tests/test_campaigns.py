@@ -36,6 +36,7 @@ def _check(config: dict) -> None:
     campaigns.check_campaign(config)
 
 
+@pytest.mark.long
 def test_a_tiny_campaign_runs_end_to_end_from_its_file_alone(tmp_path):
     copy_workflow(tmp_path)
     snakemake(tmp_path, "-j2", "campaign", "--configfile", TINY)

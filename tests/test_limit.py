@@ -253,6 +253,7 @@ def test_the_products_have_their_columns_and_units(small_sweep, tmp_path):
     assert v.verdict == "not resolved" and math.isfinite(v.distance)  # one seed: no SE
 
 
+@pytest.mark.long
 def test_the_limit_target_runs_on_the_quick_config(tmp_path):
     """`snakemake -j2 limit` on config/quick.yaml (about 20 s)."""
     from test_workflow import QUICK, copy_workflow, snakemake

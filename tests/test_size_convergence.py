@@ -114,6 +114,7 @@ def test_a_bad_size_section_is_refused_before_the_first_job(tmp_path):
         cwd, *edited_config(cwd, "bad.yaml", no_timing))
 
 
+@pytest.mark.long
 def test_the_size_target_runs_on_the_quick_programme(quick_copy):
     """`snakemake -j2 size` on the quick run: its N = 200 seed-1 sample is the programme's, and
     its experiments there are the programme's sweep runs, bit for bit."""

@@ -280,6 +280,7 @@ def test_report_is_built(quick_copy):
         assert FIGURES[name].caption[:30] in html, name
 
 
+@pytest.mark.long
 def test_quick_calibration_runs_and_its_check_is_enforced_on_request(tmp_path):
     """The quick programme's calibration end to end (N = 200, one seed: reported, not
     enforced); then the same with calibration.enforce true fails naming both numbers, and
@@ -472,6 +473,7 @@ def expected_marks(cwd, set_name, curves) -> set:
     return out
 
 
+@pytest.mark.long
 def test_the_sf5_programme_stops_with_the_error_naming_the_flagged_runs(sf5_run):
     cwd, (refused, made), logs, _ = sf5_run
     assert refused.returncode != 0
@@ -501,6 +503,7 @@ def test_the_sf5_programme_stops_with_the_error_naming_the_flagged_runs(sf5_run)
                 "experiment_flags" not in f and "table1_vs_paper" not in f}, made
 
 
+@pytest.mark.long
 def test_the_chatter_warnings_are_in_the_experiment_jobs_logs(sf5_run):
     cwd = sf5_run[0]
     for kind in ("sweep", "divergence"):
@@ -511,6 +514,7 @@ def test_the_chatter_warnings_are_in_the_experiment_jobs_logs(sf5_run):
         assert chattered, kind  # a safety factor of 5 chatters
 
 
+@pytest.mark.long
 def test_with_the_opt_in_the_sf5_programme_marks_every_flagged_point(sf5_run, monkeypatch,
                                                                     tmp_path):
     from matplotlib.figure import Figure
