@@ -62,13 +62,15 @@ SHARED_RUNS = ("quick_run", "quick_copy", "sf5_run")
 
 def pytest_collection_modifyitems(items):
     """The longest chain of shared runs starts first: one reader of the sf5 run (which needs
-    the quick run) leads, so that one worker makes both while the others run the tests that
+    the quick run), or where none is collected one of the quick run, leads, so that one worker makes both while the others run the tests that
     need no programme; the other readers of the shared runs come last, when the runs are
     made. The order is the same in every pytest-xdist worker, as xdist requires."""
     def uses(item, names):
         return any(name in getattr(item, "fixturenames", ()) for name in names)
 
-    lead = [next((i for i in items if uses(i, ("sf5_run",))), None)]
+    # (without the long tests, `make test`, a reader of the quick run leads instead)
+    lead = [next((i for i in items if uses(i, ("sf5_run",))), None)
+            or next((i for i in items if uses(i, ("quick_run", "quick_copy"))), None)]
     lead = [i for i in lead if i is not None]
     readers = [i for i in items if uses(i, SHARED_RUNS) and i not in lead]
     rest = [i for i in items if not uses(i, SHARED_RUNS)]
