@@ -62,9 +62,9 @@ SHARED_RUNS = ("quick_run", "quick_copy", "sf5_run")
 
 def pytest_collection_modifyitems(items):
     """The longest chain of shared runs starts first: one reader of the sf5 run (which needs
-    the quick run), or where none is collected one of the quick run, leads, so that one worker makes both while the others run the tests that
-    need no programme; the other readers of the shared runs come last, when the runs are
-    made. The order is the same in every pytest-xdist worker, as xdist requires."""
+    the quick run), or where none is collected one of the quick run, leads, so that one
+    worker makes them while the others run the tests that need no programme; the other
+    readers of the shared runs come last, when the runs are made. The order is the same in every pytest-xdist worker, as xdist requires."""
     def uses(item, names):
         return any(name in getattr(item, "fixturenames", ()) for name in names)
 
