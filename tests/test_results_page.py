@@ -365,3 +365,20 @@ def test_the_flag_table_of_the_page_is_the_studys_not_the_programmes_part():
     ctx, = flag_quality_context(pd.DataFrame(rows))
     assert (ctx["n_high"], ctx["n_quiet"]) == (69, 111)
     assert ctx["own"]["false_flags"] == 13 and ctx["best"]["false_flags"] == 13
+
+
+def test_the_atlas_is_shown_where_published_and_left_out_where_not(published):
+    """The atlas's fits (optional input): e and P per mu and kv with their standard errors,
+    a flagged curve marked; without the file the section is absent."""
+    assert "The yield atlas" not in rp.render(published, TEMPLATES)["results"]
+    path = published / "campaigns/atlas/fits.csv"
+    path.parent.mkdir(parents=True)
+    pd.DataFrame([dict(mu=mu, kv=kv, curve=f"mu={mu:g}", ellipse_e=e, ellipse_e_se=0.0123,
+                       ellipse_P=P, ellipse_P_se=0.456, flagged=(mu, kv) == (1.0, 2000.0))
+                  for mu, kv, e, P in [(0.1, 25.0, 2.187, 21.64), (0.1, 2000.0, 2.061, 22.31),
+                                       (1.0, 25.0, 1.526, 26.61), (1.0, 2000.0, 1.479, 26.81)]]
+                 ).to_csv(path, index=False)
+    page = rp.render(published, TEMPLATES)["results"]
+    assert "| mu | e at kv = 25 | e at kv = 2000 | P at kv = 25 | P at kv = 2000 |" in page
+    assert "| 0.1 | 2.187 +- 0.012 | 2.061 +- 0.012 | 21.64 +- 0.46 | 22.31 +- 0.46 |" in page
+    assert "1.479 +- 0.012 (flagged)" in page and "kv = 2000, mu=1." in page

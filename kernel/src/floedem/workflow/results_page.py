@@ -95,6 +95,8 @@ SOURCES: Mapping[str, Source] = {
                                     "results/tables/runtime_vs_error.csv"),
     "stability": _benchmarks("tables/stability.csv", "results/tables/stability.csv"),
     "flag_quality": _benchmarks("tables/flag_quality.csv", "results/tables/flag_quality.csv"),
+    "atlas": Source("campaigns/atlas/fits.csv", "results/campaigns/atlas/fits.csv",
+                    "snakemake -j2 campaign --configfile config/campaigns/atlas.yaml", optional=True),
 }
 
 
@@ -343,6 +345,13 @@ def kernel_context(k: dict) -> dict:
                 threads=k["threads"])
 
 
+def atlas_context(fits: Optional[pd.DataFrame]) -> Optional[dict]:
+    """The atlas's ellipse per mu (rows) and kv (columns), and its flagged curves."""
+    return None if fits is None else dict(kv=sorted(set(fits["kv"])), rows=[
+        dict(mu=mu, at={r.kv: r for r in g.itertuples()}) for mu, g in fits.groupby("mu")],
+        flagged=fits[fits["flagged"]].to_dict("records"))
+
+
 def liggghts_context(g: Optional[dict]) -> Optional[dict]:
     if g is None:
         return None
@@ -503,6 +512,7 @@ def context(inputs: Mapping[str, Any], root: Path) -> dict:
                             inputs["kv_limit_checks"], inputs["kv2000_long"]),
         kernel=kernel_context(inputs["kernel"]),
         liggghts=liggghts_context(inputs["liggghts"]),
+        atlas=atlas_context(inputs["atlas"]), atlas_source=SOURCES["atlas"],
         liggghts_source=SOURCES["liggghts"],
         implicit=implicit_context(inputs["implicit"]),
         runtime=runtime_context(inputs["runtime_vs_error"], inputs["stability"],
