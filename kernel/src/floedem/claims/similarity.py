@@ -89,6 +89,19 @@ def _shared_seeds(yc: xr.Dataset, a: str, b: str) -> list:
     return sorted(set(_seeds(yc, a)) & set(_seeds(yc, b)))
 
 
+# the quantity of the shape distance (claims 15 and 16)
+Q_DISTANCE = ("per seed, rms difference of q(p) over the common range of p, each curve over its "
+              "own isotropic point P (p, q = (sigma_c +- sigma_v)/2)")
+
+
+def _shape_pair(yc: xr.Dataset, ca: str, cb: str) -> tuple:
+    """What claims 15 and 16 compare of two curves: their shared seeds, the aspect ratio of
+    each one's mean curve over those seeds (NaN without any), and the shape distance."""
+    seeds = _shared_seeds(yc, ca, cb)
+    e_a, e_b = (_aspect(yc, c, seeds) if seeds else math.nan for c in (ca, cb))
+    return seeds, e_a, e_b, shape_distance(yc, ca, yc, cb)
+
+
 def similar_across_mu(fr: Optional[xr.Dataset], tol: Tolerances) -> list:
     """Claim 15, per pair of mu values of the friction set: the shapes are similar (the
     change of the fitted aspect ratio within ``tol.shape_aspect_ratio``, jackknife over the
@@ -97,8 +110,7 @@ def similar_across_mu(fr: Optional[xr.Dataset], tol: Tolerances) -> list:
     says_shape = "the shapes of the yield curves for the three values of mu are similar"
     says_size = "the size of the yield curve increases with friction"
     q_e = "change of the aspect ratio e of the Hibler ellipse fitted to the mean curve"
-    q_d = ("per seed, rms difference of q(p) over the common range of p, each curve over its "
-           "own isotropic point P (p, q = (sigma_c +- sigma_v)/2)")
+    q_d = Q_DISTANCE
     q_P = "per-seed change of the isotropic point P (mean stress at ratio 1)"
     curves = _curves_by_value(fr)
     if len(curves) < 2:
@@ -115,14 +127,12 @@ def similar_across_mu(fr: Optional[xr.Dataset], tol: Tolerances) -> list:
         ca, cb = curves[a], curves[b]
         tag = f"mu{_fmt(a)}_{_fmt(b)}"
         mark = _flagged(fr, (ca, cb))
-        seeds = _shared_seeds(fr, ca, cb)
-        e = {m: _aspect(fr, c, seeds) if seeds else math.nan for m, c in ((a, ca), (b, cb))}
+        seeds, e_a, e_b, d = _shape_pair(fr, ca, cb)
         rows.append(_stat_row(
             f"shape_similar_aspect_ratio_{tag}", 15, says_shape, q_e,
             jackknife(lambda s: _aspect(fr, cb, s) - _aspect(fr, ca, s), seeds),
             direction="within", tolerance=tol.shape_aspect_ratio, uncertainty_from=JACKKNIFE,
-            detail=f"e mu = {_fmt(a)}: {e[a]:.3g}, mu = {_fmt(b)}: {e[b]:.3g}", flagged=mark))
-        d = shape_distance(fr, ca, fr, cb)
+            detail=f"e mu = {_fmt(a)}: {e_a:.3g}, mu = {_fmt(b)}: {e_b:.3g}", flagged=mark))
         rows.append(_stat_row(f"shape_similar_distance_{tag}", 15, says_shape, q_d,
                               mean_se(d.values),
                               direction="within", tolerance=tol.shape_distance,
@@ -142,8 +152,7 @@ def kv_changes_shape(dm: Optional[xr.Dataset], tol: Tolerances) -> list:
     ``tol.shape_distance`` that claim 15 calls similar."""
     says = "increasing kv changes the shape of the yield curve"
     q_e = "|change of the aspect ratio e of the Hibler ellipse fitted to the mean curve|"
-    q_d = ("per seed, rms difference of q(p) over the common range of p, each curve over its "
-           "own isotropic point P (p, q = (sigma_c +- sigma_v)/2)")
+    q_d = Q_DISTANCE
     curves = _curves_by_value(dm)
     if len(curves) < 2:
         reason = "fewer than two kv values"
@@ -156,14 +165,12 @@ def kv_changes_shape(dm: Optional[xr.Dataset], tol: Tolerances) -> list:
         ca, cb = curves[a], curves[b]
         tag = f"kv{_fmt(a)}_{_fmt(b)}"
         mark = _flagged(dm, (ca, cb))
-        seeds = _shared_seeds(dm, ca, cb)
-        e = {k: _aspect(dm, c, seeds) if seeds else math.nan for k, c in ((a, ca), (b, cb))}
+        seeds, e_a, e_b, d = _shape_pair(dm, ca, cb)
         rows.append(_stat_row(
             f"kv_changes_shape_aspect_ratio_{tag}", 16, says, q_e,
             jackknife(lambda s: abs(_aspect(dm, cb, s) - _aspect(dm, ca, s)), seeds),
             reference=tol.shape_aspect_ratio, uncertainty_from=JACKKNIFE,
-            detail=f"e kv = {_fmt(a)}: {e[a]:.3g}, kv = {_fmt(b)}: {e[b]:.3g}", flagged=mark))
-        d = shape_distance(dm, ca, dm, cb)
+            detail=f"e kv = {_fmt(a)}: {e_a:.3g}, kv = {_fmt(b)}: {e_b:.3g}", flagged=mark))
         rows.append(_stat_row(f"kv_changes_shape_distance_{tag}", 16, says, q_d,
                               mean_se(d.values), reference=tol.shape_distance,
                               uncertainty_from=SEEDS, flagged=mark))

@@ -126,7 +126,7 @@ def campaign_sets(config: dict) -> list:
 
 
 def _tuple(v) -> tuple:
-    return tuple(float(x) for x in (v if isinstance(v, list) else [v]))
+    return tuple(programme.floats(v))
 
 
 def programme_sets(config: dict) -> list:

@@ -19,9 +19,10 @@ def check(config: dict, configfiles: Sequence, schema=config_file.SCHEMA,
     job; ``resource_settings`` Snakemake's (``workflow.resource_settings``), where given."""
     config_file.check_files(configfiles)
     config_file.validate(config, schema)
-    check_programme(config, memory.job_memory_mb(resource_settings))
+    memory_mb = memory.job_memory_mb(resource_settings)
+    check_programme(config, memory_mb)
     if "campaign" in config:  # a user's campaign (config/campaigns/<name>.yaml)
-        check_campaign(config, memory.job_memory_mb(resource_settings))
+        check_campaign(config, memory_mb)
     size.check(config)
     try:
         limit.from_programme(config)

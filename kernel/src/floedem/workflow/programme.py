@@ -419,10 +419,14 @@ def flag_policy(config: dict, kvs=None) -> dict:
                 stability="results/tables/stability.csv")
 
 
+def floats(value) -> list:
+    """A config value that is a list or one number, as a list of floats."""
+    return [float(v) for v in value] if isinstance(value, (list, tuple)) else [float(value)]
+
+
 def set_kvs(config: dict, name: str) -> list:
     """The kvs of a set's runs (``sets.<name>.kv``, a list or one value)."""
-    kv = config["sets"][name]["kv"]
-    return [float(v) for v in kv] if isinstance(kv, (list, tuple)) else [float(kv)]
+    return floats(config["sets"][name]["kv"])
 
 
 def rates(config: dict, kind: str) -> list:
