@@ -183,6 +183,7 @@ rule campaign_atlas:
         **CAMPAIGN_CONSTRAINTS,
     params:
         pstar=float(config["constants"]["pstar"]),
+        sets=lambda wildcards: [s.name for s in campaigns.atlas_sets(config)],
         code=ANALYSIS_CODE,
     log:
         CAMPAIGN_LOGS + "/yield_atlas.log",
@@ -190,3 +191,24 @@ rule campaign_atlas:
         CAMPAIGN_BENCHMARKS + "/yield_atlas.tsv"
     script:
         "../scripts/campaign_atlas.py"
+
+
+rule campaign_concentration:
+    input:
+        unpack(lambda wildcards: campaigns.concentration_inputs(config)),
+    output:
+        densities=CAMPAIGN + "/concentration.csv",
+        fits=CAMPAIGN + "/concentration_fit.csv",
+        figure=CAMPAIGN + "/concentration.png",
+    wildcard_constraints:
+        **CAMPAIGN_CONSTRAINTS,
+    params:
+        series=lambda wildcards: campaigns.concentration_params(config),
+        flags=lambda wildcards: _campaign_params()["flags"],
+        code=ANALYSIS_CODE,
+    log:
+        CAMPAIGN_LOGS + "/concentration.log",
+    benchmark:
+        CAMPAIGN_BENCHMARKS + "/concentration.tsv"
+    script:
+        "../scripts/campaign_concentration.py"

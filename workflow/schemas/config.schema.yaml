@@ -429,6 +429,16 @@ properties:
     required: [name, sets]
     properties:
       name: {type: string, pattern: "^[A-Za-z0-9][A-Za-z0-9_-]*$"}
-      atlas: {type: boolean}  # also yield_atlas.nc: the fits on a grid of mu and kv
+      atlas:                  # also yield_atlas.nc: the fits on a grid of mu and kv, of
+        oneOf: [{type: boolean},  # every set (true) or of the sets named
+                {type: array, minItems: 1, items: {type: string}}]
+      concentration:          # also concentration.csv: strength against the area fraction
+        type: object
+        additionalProperties: false
+        required: [mu, kv, sets]
+        properties:
+          mu: {type: number, minimum: 0}
+          kv: {type: number, exclusiveMinimum: 0}
+          sets: {type: array, minItems: 1, items: {type: string}}  # one density each
       timing: {type: array, items: {$ref: "#/definitions/timing_row"}}
       sets: {type: array, minItems: 1, items: {$ref: "#/definitions/campaign_set"}}

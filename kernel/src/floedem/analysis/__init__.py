@@ -20,6 +20,8 @@ choices are listed in docs/choices.md ("Measurement"). One concept per module:
 - :mod:`.sample_fits`: the fits of every curve with their uncertainty over samples (a
   campaign's ``fits.csv``);
 - :mod:`.atlas`: those fits on a grid of mu and kv (a campaign's ``yield_atlas.nc``);
+- :mod:`.concentration`: strength against the area fraction over several densities (a
+  campaign's ``concentration.csv``);
 - :mod:`.statistics`: means and standard errors over samples, paired and unpaired
   differences, the jackknife, Richardson extrapolation.
 
@@ -28,9 +30,10 @@ Every public name of these modules is importable from ``floedem.analysis`` itsel
 
 from .stresses import (check_orientation, experiment_principal, interval_tensors, principal_axes,
                        principal_stresses, project_on_axes, role_stresses, symmetric_part)
-from .points import NoIntervalError, interval_at, yield_point
+from .points import NoIntervalError, interval_at, point_window, yield_point
 from .curves import (CURVE_KEYS, CurvePoints, assemble, curve_flagged, curve_label, curve_points,
-                     isotropic_strength, load_yield_curve, mirrored, nanstat, point_flags)
+                     isotropic_strength, load_yield_curve, mirrored, nanstat, point_flags,
+                     run_ratio)
 from .ellipse import (FIT_TOLERANCE, EllipseFit, bootstrap_aspect_ratio, ellipse_closest,
                       ellipse_curve, ellipse_normal, fit_hibler_ellipse, hibler_ellipse_point)
 from .rothrock import (ZR_KINDS, ZRFit, aic, fit_zr_size, polyline_distance, zr_curve, zr_misfit,
@@ -45,14 +48,16 @@ from .tables import (SIZE_CHECK_COLUMNS, TABLE1_COLUMNS, YIELD_FITS_COLUMNS,
                      yield_fits)
 from .sample_fits import FITS_COLUMNS, one_sample, set_fits
 from .atlas import yield_atlas
+from .concentration import (HIBLER_C, PowerLaw, concentration_fits, power_law, run_values,
+                            sample_values)
 from .statistics import Estimate, Richardson, jackknife, mean_se, paired, richardson, unpaired
 
 __all__ = [
     "check_orientation", "experiment_principal", "interval_tensors", "principal_axes",
     "principal_stresses", "project_on_axes", "role_stresses", "symmetric_part",
-    "NoIntervalError", "interval_at", "yield_point",
+    "NoIntervalError", "interval_at", "point_window", "yield_point",
     "CURVE_KEYS", "CurvePoints", "assemble", "curve_flagged", "curve_label", "curve_points",
-    "isotropic_strength", "load_yield_curve", "mirrored", "nanstat", "point_flags",
+    "isotropic_strength", "load_yield_curve", "mirrored", "nanstat", "point_flags", "run_ratio",
     "FIT_TOLERANCE", "EllipseFit", "bootstrap_aspect_ratio", "ellipse_closest",
     "ellipse_curve", "ellipse_normal", "fit_hibler_ellipse", "hibler_ellipse_point",
     "ZR_KINDS", "ZRFit", "aic", "fit_zr_size", "polyline_distance", "zr_curve", "zr_misfit",
@@ -65,5 +70,6 @@ __all__ = [
     "write_divergence_intercepts", "write_point_vs_last", "write_size_check", "write_table1",
     "write_yield_fits", "yield_fits",
     "FITS_COLUMNS", "one_sample", "set_fits", "yield_atlas",
+    "HIBLER_C", "PowerLaw", "concentration_fits", "power_law", "run_values", "sample_values",
     "Estimate", "Richardson", "jackknife", "mean_se", "paired", "richardson", "unpaired",
 ]

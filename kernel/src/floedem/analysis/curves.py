@@ -39,7 +39,9 @@ def _as_dataset(d) -> xr.Dataset:
     return d if isinstance(d, xr.Dataset) else open_dataset(d)
 
 
-def _ratio(attrs: dict) -> float:
+def run_ratio(attrs: dict) -> float:
+    """An experiment's strain-rate ratio e_v / e_c (its attributes), checked against its
+    ``ratio`` attribute and rounded to 9 digits."""
     e_c, e_v = float(attrs["e_c"]), float(attrs["e_v"])
     ratio = float(attrs.get("ratio", e_v / e_c))
     if not math.isclose(ratio, e_v / e_c, rel_tol=1e-6, abs_tol=1e-9):
@@ -133,7 +135,7 @@ def assemble(datasets: Iterable, set_name: str, curve_key: str,
     records = []
     for ds in exps:
         a = ds.attrs
-        ratio = _ratio(a)
+        ratio = run_ratio(a)
         run_key = (int(a["seed"]), check_orientation(a["orientation"]))
         if curve_key == "time":
             for t in times:

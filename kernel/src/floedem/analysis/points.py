@@ -39,6 +39,16 @@ def interval_at(ds: xr.Dataset, at_time: float, time_tolerance: Optional[float] 
     return k
 
 
+def point_window(ds: xr.Dataset, at_time: Optional[float] = None,
+                 time_tolerance: Optional[float] = None) -> np.ndarray:
+    """The intervals a yield point averages (:func:`yield_point`): those after the first (all
+    of them if there is only one), or with ``at_time`` the one that ends then."""
+    if at_time is None:
+        n = ds.sizes["interval"]
+        return np.arange(1, n) if n > 1 else np.arange(n)
+    return np.array([interval_at(ds, at_time, time_tolerance)])
+
+
 def yield_point(ds: xr.Dataset, at_time: Optional[float] = None,
                 time_tolerance: Optional[float] = None) -> dict:
     """The yield-curve point of one experiment.
@@ -53,12 +63,8 @@ def yield_point(ds: xr.Dataset, at_time: Optional[float] = None,
     intervals), ``sigma_c_last, sigma_v_last, sigma_dev_last`` (the last interval alone),
     ``t_start, t_end`` (window) and ``n_intervals``.
     """
-    n = ds.sizes["interval"]
     t = ds["time"].values
-    if at_time is None:
-        sel = np.arange(1, n) if n > 1 else np.arange(n)
-    else:
-        sel = np.array([interval_at(ds, at_time, time_tolerance)])
+    sel = point_window(ds, at_time, time_tolerance)
     mean = {name: interval_tensors(ds, name)[sel].mean(axis=0)
             for name in ("stress", "stress_normal", "stress_tangential")}
     out = {k: float(v) for k, v in role_stresses(mean["stress"], ds.attrs["orientation"],

@@ -85,3 +85,49 @@ def atlas_figure(atlas: xr.Dataset, path) -> tuple:
     fig.suptitle("Yield atlas: fitted Hibler ellipse against friction per kv "
                  "(error bars: two standard errors over samples; dotted: e = 2)", fontsize=8)
     return save(fig, path)
+
+
+def concentration_figure(samples, densities, fits, laws: Mapping, series: Mapping, path) -> tuple:
+    """Strength against concentration (:func:`floedem.analysis.concentration_fits`): left,
+    ln P against the area fraction A with the exponential fit and Hibler's C = 20 through the
+    densest point; right, P against A - A_J on log axes with the power law. Points: the
+    density's mean with two standard errors over samples; dots: each sample."""
+    fig = new_figure("campaign", size=(9.0, 4.2))
+    axes = fig.subplots(1, 2)
+    names = {"isotropic": "isotropic (e$_v$ = e$_c$)", "pure_shear": "pure shear (e$_v$ = -e$_c$)"}
+    for k, (kind, law) in enumerate(laws.items()):
+        colour, marker = COLOURS[k % len(COLOURS)], MARKERS[k % len(MARKERS)]
+        d = densities[densities["point"] == kind]
+        s = samples[samples["point"] == kind]
+        value = fits[fits["point"] == kind].set_index("quantity")
+        a_fine = np.linspace(d["area_fraction"].min(), d["area_fraction"].max(), 100)
+        slope = value.loc["d_ln_P_dA_area_fraction"]
+        top = d.iloc[-1]
+        for ax, x_of in ((axes[0], lambda a: a), (axes[1], lambda a: a - law.a_j)):
+            ax.plot(x_of(s["area_fraction"]), s["strength"], ".", color=colour, ms=3, alpha=0.5)
+            ax.errorbar(x_of(d["area_fraction"]), d["strength"],
+                        xerr=2 * d["area_fraction_se"].fillna(0),
+                        yerr=2 * d["strength_se"].fillna(0), fmt=marker, color=colour, ms=5,
+                        capsize=2, lw=1.0, label=f"{names[kind]}")
+            ax.plot(x_of(a_fine), law(a_fine), "-", color=colour, lw=0.9)
+        axes[0].plot(a_fine, top["strength"] * np.exp(slope["value"] * (a_fine - top["area_fraction"])),
+                     "--", color=colour, lw=0.9,
+                     label=f"exp fit: d ln P/dA = {_pm(slope['value'], slope['se'])}")
+        axes[0].plot(a_fine, top["strength"] * np.exp(an.HIBLER_C * (a_fine - top["area_fraction"])),
+                     ":", color=colour, lw=0.9, label=f"C = {an.HIBLER_C:g} through the densest point"
+                     if k == 0 else None)
+        axes[1].plot([], [], "-", color=colour, lw=0.9,
+                     label=(f"P$_0$ (A - A$_J$)$^\\beta$: A$_J$ = {law.a_j:.4f}, "
+                            f"$\\beta$ = {law.beta:.2f}"))
+    axes[0].set_yscale("log")
+    axes[1].set_xscale("log")
+    axes[1].set_yscale("log")
+    axes[0].set_xlabel("area fraction A over the yield point's window")
+    axes[1].set_xlabel("A - A$_J$ (the power law's A$_J$)")
+    for ax in axes:
+        ax.set_ylabel("strength (P*/m$^2$)")
+        ax.legend(fontsize=6, frameon=False)
+    fig.suptitle(f"Strength against concentration, $\\mu$ = {series['mu']:g}, "
+                 f"$k_v$ = {series['kv']:g} N s m$^{{-1}}$ (error bars: two standard errors "
+                 f"over samples; dots: samples)", fontsize=8)
+    return save(fig, path)

@@ -207,12 +207,14 @@ def run_dir(config: dict, tag: str, mu, kv, n, size: str, seed) -> str:
             f"_seed{seed}")
 
 
-def set_experiments(config: dict, s: CampaignSet) -> list:
-    """Every experiment file of a set."""
+def set_experiments(config: dict, s: CampaignSet, mu=None, kv=None, ratios=None,
+                    cells=None) -> list:
+    """Every experiment file of a set; with ``mu``, ``kv``, ``ratios`` or ``cells`` those
+    only (a list of each)."""
     e_c = float(config["experiments"]["e_c"])
-    return [f"{run_dir(config, s.tag, mu, kv, n, size, seed)}/ev{fmt(r * e_c)}_{o}.nc"
-            for mu in s.mu for kv in s.kv for n, size in s.cells() for seed in s.seeds
-            for r in s.ratios for o in s.orientations]
+    return [f"{run_dir(config, s.tag, m, k, n, size, seed)}/ev{fmt(r * e_c)}_{o}.nc"
+            for m in (mu or s.mu) for k in (kv or s.kv) for n, size in (cells or s.cells())
+            for seed in s.seeds for r in (ratios or s.ratios) for o in s.orientations]
 
 
 def set_samples(config: dict, s: CampaignSet) -> list:
@@ -233,16 +235,57 @@ OVERLAY = "all_sets"
 
 def products(config: dict) -> list:
     """What ``snakemake campaign`` makes: the yield curves of every set, the fits, a figure
-    per set and one of them all; with ``campaign.atlas`` the yield atlas and its figure."""
+    per set and one of them all; with ``campaign.atlas`` the yield atlas and its figure, with
+    ``campaign.concentration`` the strength against concentration (:func:`concentration_files`)."""
     sets = [s.name for s in campaign_sets(config)]
     atlas = ([atlas_file(config), atlas_file(config).replace(".nc", ".png")]
              if config["campaign"].get("atlas") else [])
+    series = (list(concentration_files(config).values())
+              if config["campaign"].get("concentration") else [])
     return ([curve_file(config, s) for s in sets] + [f"{root(config)}/fits.csv"]
-            + [figure_file(config, f) for f in (*sets, OVERLAY)] + atlas)
+            + [figure_file(config, f) for f in (*sets, OVERLAY)] + atlas + series)
 
 
 def atlas_file(config: dict) -> str:
     return f"{root(config)}/yield_atlas.nc"
+
+
+def atlas_sets(config: dict) -> list:
+    """The sets in the atlas: ``campaign.atlas``'s names, or every set with ``true``."""
+    atlas = config["campaign"].get("atlas")
+    sets = campaign_sets(config)
+    return sets if atlas is True else [s for s in sets if s.name in (atlas or [])]
+
+
+# the strength against concentration (floedem.analysis.concentration): its points' ratios
+CONCENTRATION_RATIOS = (1.0, -1.0)
+
+
+def concentration_files(config: dict) -> dict:
+    r = root(config)
+    return dict(densities=f"{r}/concentration.csv", fits=f"{r}/concentration_fit.csv",
+                figure=f"{r}/concentration.png")
+
+
+def concentration_sets(config: dict) -> list:
+    """The sets of ``campaign.concentration``, one density each, in their order there."""
+    by_name = {s.name: s for s in campaign_sets(config)}
+    return [by_name[n] for n in config["campaign"]["concentration"]["sets"]]
+
+
+def concentration_inputs(config: dict, wildcards=None) -> dict:
+    """set name -> its experiments at the series' mu and kv, normal cell, e_v = +-e_c."""
+    c = config["campaign"]["concentration"]
+    return {s.name: set_experiments(config, s, mu=[float(c["mu"])], kv=[float(c["kv"])],
+                                    ratios=list(CONCENTRATION_RATIOS),
+                                    cells=[(s.n_disks, "normal")])
+            for s in concentration_sets(config)}
+
+
+def concentration_params(config: dict) -> dict:
+    c = config["campaign"]["concentration"]
+    return dict(mu=float(c["mu"]), kv=float(c["kv"]),
+                stop_pressure={s.name: s.stop_pressure for s in concentration_sets(config)})
 
 
 # --------------------------------------------------------------------------------------
@@ -356,15 +399,59 @@ def check_campaign(config: dict, memory_mb: Optional[float] = None) -> None:
             check_cell(n, what, memory_mb)
         _check_set_timing(config, s, key, prep)
     _check_files(config, sets)
-    if config["campaign"].get("atlas"):
-        _check_atlas(sets)
+    atlas = config["campaign"].get("atlas")
+    if atlas:
+        _check_names(sets, atlas if atlas is not True else [], "campaign.atlas")
+        names = {s.name for s in atlas_sets(config)}
+        _check_atlas([(k, s) for k, s in enumerate(sets) if s.name in names])
+    if config["campaign"].get("concentration"):
+        _check_concentration(config, sets)
+
+
+def _check_names(sets: list, names: list, key: str) -> None:
+    known = [s.name for s in sets]
+    for k, n in enumerate(names):
+        if n not in known:
+            raise ValueError(f"{key}[{k}] = {n!r} is no set of the campaign (its sets: {known})")
+        if n in names[:k]:
+            raise ValueError(f"{key}[{k}] = {n!r} repeats an earlier name")
+
+
+def _check_concentration(config: dict, sets: list) -> None:
+    """The series: four or more sets of one floe-size distribution and N, each running the
+    series' mu and kv at e_v = +-e_c, each at its own density (stop_pressure)."""
+    c, key = config["campaign"]["concentration"], "campaign.concentration"
+    _check_names(sets, list(c["sets"]), f"{key}.sets")
+    series = concentration_sets(config)
+    mu, kv = float(c["mu"]), float(c["kv"])
+    for k, s in enumerate(series):
+        what = f"{key}.sets[{k}] ({s.name!r})"
+        if mu not in s.mu or kv not in s.kv:
+            raise ValueError(f"{what} runs mu {list(s.mu)}, kv {list(s.kv)}: not the series' "
+                             f"mu = {mu:g}, kv = {kv:g}")
+        missing = [r for r in CONCENTRATION_RATIOS if not any(math.isclose(r, q) for q in s.ratios)]
+        if missing:
+            raise ValueError(f"{what} has no ratio {missing}: the series needs the isotropic "
+                             f"(1) and pure-shear (-1) points")
+        if s.times:
+            raise ValueError(f"{what} has read-out times: a density's points are the sweep's")
+        first = series[0]
+        if (s.sizes, s.n_disks) != (first.sizes, first.n_disks):
+            raise ValueError(f"{what}: sizes {s.sizes.tag()}, N = {s.n_disks}, against "
+                             f"{first.sizes.tag()}, N = {first.n_disks} of {first.name!r}: the "
+                             f"series varies the density alone")
+        if s.stop_pressure in [t.stop_pressure for t in series[:k]]:
+            raise ValueError(f"{what}: stop_pressure {s.stop_pressure:g} is an earlier set's: "
+                             f"one density a set")
+    if len(series) < 4:
+        raise ValueError(f"{key}.sets has {len(series)} densities: the fit needs four or more")
 
 
 def _check_atlas(sets: list) -> None:
-    """An atlas's curves: each (mu, kv) once, one curve each (no read-out times, no doubled
-    cell)."""
+    """An atlas's curves (``sets``: its (index, set) pairs): each (mu, kv) once, one curve
+    each (no read-out times, no doubled cell)."""
     seen = {}
-    for k, s in enumerate(sets):
+    for k, s in sets:
         if s.doubled or s.times:
             raise ValueError(f"campaign.atlas: campaign.sets[{k}] ({s.name!r}) has "
                              f"{'the doubled cell' if s.doubled else 'read-out times'}: an "
