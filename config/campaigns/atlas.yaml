@@ -13,7 +13,7 @@ campaign:
   concentration:
     mu: 0.5
     kv: 100
-    sets: [density_sp0.0025, density_sp0.005, density_sp0.01, density_sp0.02, kv100]
+    sets: [density1, density2, density3, density4, kv100]
   sets:
     - {name: kv25, mu: [0.1, 0.3, 0.5, 0.7, 1.0], kv: 25}
     - {name: kv100, mu: [0.1, 0.3, 0.5, 0.7, 1.0], kv: 100}
@@ -22,8 +22,9 @@ campaign:
     # is sqrt 3), the same mean d^2, not recalibrated: their density is reported (fits.csv)
     - {name: power_law, mu: 0.5, kv: 100, sizes: {distribution: power_law, alpha: 2.5, ratio: 5}}
     - {name: lognormal, mu: 0.5, kv: 100, sizes: {distribution: lognormal, sigma: 0.5, ratio: 5}}
-    # looser samples: the stop criterion's pressure (units of kn, about the mean overlap / d)
-    - {name: density_sp0.0025, mu: 0.5, kv: 100, stop_pressure: 0.0025}
-    - {name: density_sp0.005, mu: 0.5, kv: 100, stop_pressure: 0.005}
-    - {name: density_sp0.01, mu: 0.5, kv: 100, stop_pressure: 0.01}
-    - {name: density_sp0.02, mu: 0.5, kv: 100, stop_pressure: 0.02}
+    # looser samples, loosest first: the stop criterion's pressure (units of kn, about the
+    # mean overlap / d); the paper's is 0.0399
+    - {name: density1, mu: 0.5, kv: 100, stop_pressure: 0.0025}
+    - {name: density2, mu: 0.5, kv: 100, stop_pressure: 0.005}
+    - {name: density3, mu: 0.5, kv: 100, stop_pressure: 0.01}
+    - {name: density4, mu: 0.5, kv: 100, stop_pressure: 0.02}
