@@ -32,8 +32,14 @@ def is_package(name: str) -> bool:
 
 def imports(name: str) -> set:
     """The floedem modules that module ``name`` imports, anywhere in its source."""
-    tree = ast.parse(MODULES[name].read_text(), filename=str(MODULES[name]))
     here = name if is_package(name) else name.rpartition(".")[0]
+    return source_imports(MODULES[name], here) - {name}
+
+
+def source_imports(path: Path, here: str = "") -> set:
+    """The floedem modules a source file imports (``here``: its package, for relative
+    imports)."""
+    tree = ast.parse(path.read_text(), filename=str(path))
     out = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
@@ -50,7 +56,7 @@ def imports(name: str) -> set:
             for a in node.names:
                 sub = f"{base}.{a.name}"
                 out.add(sub if sub in KNOWN else base)
-    return {m for m in out if m != name}
+    return out
 
 
 GRAPH = {name: imports(name) for name in MODULES}
@@ -115,3 +121,45 @@ def test_no_module_over_600_lines():
     long = {name: n for name, path in MODULES.items()
             if (n := len(path.read_text().splitlines())) > 600}
     assert not long, f"modules over 600 lines: {long}"
+
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def closure(modules: set) -> set:
+    """``modules`` and every floedem module they import, directly or not."""
+    seen, todo = set(), [m for m in modules if m in GRAPH]
+    while todo:
+        m = todo.pop()
+        if m not in seen:
+            seen.add(m)
+            todo += [n for n in GRAPH[m] if n in GRAPH]
+    return seen
+
+
+def code_hashes() -> dict:
+    """The module lists of ``workflow/rules/common.smk``'s ``<NAME>_CODE = code_hash(...)``."""
+    import re
+
+    text = (ROOT / "workflow/rules/common.smk").read_text()
+    return {m[1]: set(ast.literal_eval(f"({m[2]},)"))
+            for m in re.finditer(r"^(\w+_CODE) = code_hash\((.*?)\)$", text, re.S | re.M)}
+
+
+@pytest.mark.parametrize("code, script", [("SAMPLES_CODE", "prepare_sample.py"),
+                                          ("EXPERIMENT_CODE", "run_experiments.py")])
+def test_a_jobs_code_hash_is_the_code_it_runs(code, script):
+    """The costly jobs rerun when the code they import changes, and only then: the hash's
+    modules are those the script imports, directly or not (the job log's module and the
+    packages' faces aside)."""
+    names = code_hashes()[code]
+    used = {m.removeprefix("floedem.") for m in closure(
+        source_imports(ROOT / "workflow/scripts" / script))
+        if not is_package(m) and m != "floedem.workflow.support"}
+
+    def covered(m):
+        return any(m == n or m.startswith(n + ".") for n in names)
+
+    assert not {m for m in used if not covered(m)}, f"{code} misses modules its job runs"
+    needless = {n for n in names if not any(m == n or m.startswith(n + ".") for m in used)}
+    assert not needless, f"{code} names modules its job does not run: {needless}"

@@ -7,9 +7,9 @@ from floedem.workflow.support import code_hash
 
 # Code versions as params: a job reruns when the kernel or the modules it runs change.
 KERNEL = code_hash("core")
-SAMPLES_CODE = code_hash("core", "data.io", "data.digests", "data.variables", "runs.samples")
+SAMPLES_CODE = code_hash("core", "data.io", "data.digests", "data.variables", "runs.samples", "runs.sizes")
 EXPERIMENT_CODE = code_hash("core", "data.io", "data.digests", "data.variables", "runs.experiment", "runs.checks", "runs.step_check",
-                            "runs.stress_error", "analysis", "runs.flags")
+                            "runs.stress_error", "runs.flags")
 CALIBRATION_CODE = code_hash("core", "data.io", "data.digests", "data.variables", "runs.samples", "runs.experiment", "runs.checks",
                              "runs.step_check", "runs.stress_error", "analysis", "studies.calibration", "runs.flags")
 CALIBRATION_TABLE_CODE = code_hash("studies.calibration", "plots", "runs.flags", "core.numbers")
