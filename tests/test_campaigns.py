@@ -24,10 +24,17 @@ TINY = "tests/configs/tiny_campaign.yaml"
 
 
 def _campaign(**set_changes) -> dict:
-    """The tiny campaign over config/config.yaml, its set changed."""
+    """The tiny campaign's first set over config/config.yaml, changed (no concentration)."""
     override = yaml.safe_load((ROOT / TINY).read_text())
+    del override["campaign"]["concentration"]
+    override["campaign"]["sets"] = override["campaign"]["sets"][:1]
     override["campaign"]["sets"][0].update(set_changes)
     return merged_config(override)
+
+
+def _series() -> dict:
+    """The tiny campaign whole, its concentration series included."""
+    return merged_config(yaml.safe_load((ROOT / TINY).read_text()))
 
 
 def _check(config: dict) -> None:
@@ -63,10 +70,24 @@ def test_a_tiny_campaign_runs_end_to_end_from_its_file_alone(tmp_path):
     assert np.isfinite(row["ellipse_e"]) and math.isnan(row["ellipse_e_se"])  # one sample
     for figure in ("stiff", "all_sets"):
         assert (out / f"figures/{figure}.png").stat().st_size > 10_000
+    assert list(fits["set"]) == ["stiff", "loose1", "loose2", "loose3"]
+    assert list(fits["in_atlas"]) == [True, False, False, False]
     atlas = io.open_dataset(out / "yield_atlas.nc")
     assert atlas["ellipse_aspect_ratio"].sel(mu=0.7, kv=500.0) == row["ellipse_e"]
+    assert atlas.sizes == {"mu": 1, "kv": 1}  # the atlas's set alone
     assert cf_errors(out / "yield_atlas.nc", tmp_path) == []
     assert (out / "yield_atlas.png").stat().st_size > 10_000
+    # the strength against concentration: four densities, the loosest the least dense
+    densities = pd.read_csv(out / "concentration.csv")
+    assert list(densities.columns) == list(an.concentration.DENSITY_COLUMNS)
+    iso = densities[densities["point"] == "isotropic"]
+    assert list(iso["set"]) == ["loose1", "loose2", "loose3", "stiff"]
+    assert iso.loc[iso["set"] == "stiff", "strength"].item() == pytest.approx(
+        float(yc["sigma_c"].sel(ratio=1.0).isel(curve=0)) / float(yc.attrs["pstar"]), rel=1e-6)
+    fit = pd.read_csv(out / "concentration_fit.csv").set_index(["point", "quantity"])
+    assert np.isfinite(fit.loc[("isotropic", "d_ln_P_dA_area_fraction"), "value"])
+    assert 0.8 < fit.loc[("preparation", "jamming_A_J"), "value"] < 0.9
+    assert (out / "concentration.png").stat().st_size > 10_000
 
 
 MEANINGLESS = {
@@ -112,6 +133,51 @@ def test_a_meaningless_campaign_is_refused_naming_the_key(case):
     assert key in message and "\n" not in message, message
 
 
+SERIES_REFUSED = {
+    "a set it has not": (lambda c: c["concentration"]["sets"].__setitem__(0, "nosuch"),
+                         r"campaign.concentration.sets\[0\] = 'nosuch' is no set"),
+    "three densities": (lambda c: c["concentration"]["sets"].pop(0),
+                        "campaign.concentration.sets has 3 densities"),
+    "another mu": (lambda c: c["concentration"].update(mu=0.5),
+                   r"campaign.concentration.sets\[0\] \('loose1'\) runs mu \[0.7\]"),
+    "no pure-shear point": (lambda c: c["sets"][1].update(ratios=[1.0, 0.0]),
+                            r"\('loose1'\) has no ratio \[-1.0\]"),
+    "another distribution": (lambda c: c["sets"][2].pop("sizes"),
+                             r"\('loose2'\): sizes eq9, N = 60, against pl2.5r3"),
+    "one density twice": (lambda c: c["sets"][2].update(stop_pressure=0.005),
+                          r"\('loose2'\): stop_pressure 0.005 is an earlier set's"),
+    "an atlas set it has not": (lambda c: c.update(atlas=["stiff", "nosuch"]),
+                                r"campaign.atlas\[1\] = 'nosuch' is no set"),
+    "an atlas with a point twice": (lambda c: c.update(atlas=True),
+                                    r"campaign.sets\[1\] \('loose1'\) runs mu = 0.7, kv = 500 "
+                                    r"as campaign.sets\[0\] does"),
+}
+
+
+@pytest.mark.parametrize("case", SERIES_REFUSED)
+def test_a_meaningless_concentration_series_is_refused_naming_the_key(case):
+    config = _series()
+    _check(config)  # as shipped: a series of four densities
+    change, message = SERIES_REFUSED[case]
+    change(config["campaign"])
+    with pytest.raises(ValueError, match=message) as e:
+        _check(config)
+    assert "\n" not in str(e.value)
+
+
+def test_the_series_takes_each_densitys_isotropic_and_pure_shear_runs():
+    config = _series()
+    inputs = campaigns.concentration_inputs(config)
+    assert list(inputs) == ["loose1", "loose2", "loose3", "stiff"]
+    assert inputs["loose1"] == [
+        f"results/campaigns/tiny/experiments/pl2.5r3-sp0.005_mu0.7_kv500_N60_normal_seed1/"
+        f"ev{e}_x.nc" for e in ("0.02", "-0.02")]
+    assert [p.rpartition("/")[2] for p in inputs["stiff"]] == ["ev0.02_x.nc", "ev-0.02_x.nc"]
+    assert campaigns.concentration_params(config)["stop_pressure"] == {
+        "loose1": 0.005, "loose2": 0.01, "loose3": 0.02, "stiff": 0.0399}
+    assert set(campaigns.concentration_files(config).values()) <= set(campaigns.products(config))
+
+
 def test_a_kv_without_a_row_takes_the_nearest_configured_row():
     rows = {25.0: "a", 100.0: "b", 2000.0: "c"}
     assert [campaigns.nearest_row(rows, kv) for kv in (10, 50, 300, 500, 1e4)] == \
@@ -140,11 +206,15 @@ def test_the_atlas_means_something_and_makes_its_products():
     config = merged_config(yaml.safe_load((ROOT / "config/campaigns/atlas.yaml").read_text()))
     _check(config)
     sets = campaigns.campaign_sets(config)
-    assert sum(len(campaigns.set_experiments(config, s)) for s in sets) == 5 * 3 * 3 * 6 * 2
-    assert len({p for s in sets for p in campaigns.set_samples(config, s)}) == 5 * 3
-    assert all(s.tag == "eq9-sp0.0399" and s.n_disks == 1000 for s in sets)
-    # curves, fits, figures, the atlas and its figure
-    assert len(campaigns.products(config)) == 3 + 1 + 3 + 1 + 2
+    # the atlas's 15 curves and at mu = 0.5, kv = 100 two distributions and four densities
+    assert sum(len(campaigns.set_experiments(config, s)) for s in sets) == (15 + 6) * 3 * 6 * 2
+    assert len({p for s in sets for p in campaigns.set_samples(config, s)}) == (5 + 6) * 3
+    assert [s.tag for s in sets] == ["eq9-sp0.0399"] * 3 + ["pl2.5r5-sp0.0399", "ln0.5r5-sp0.0399",
+                                     "eq9-sp0.0025", "eq9-sp0.005", "eq9-sp0.01", "eq9-sp0.02"]
+    assert all(s.n_disks == 1000 for s in sets)
+    # curves, fits, figures, the atlas and its figure, the concentration's tables and figure
+    assert len(campaigns.products(config)) == 9 + 1 + 9 + 1 + 2 + 3
+    assert [s.name for s in campaigns.atlas_sets(config)] == ["kv25", "kv100", "kv2000"]
 
 
 def test_the_programme_is_a_campaign_whose_sets_have_roles():
@@ -216,6 +286,8 @@ def test_the_atlas_puts_each_fit_at_its_mu_and_kv(tmp_path):
 def test_an_atlas_with_a_point_twice_is_refused_naming_the_sets():
     config = merged_config(yaml.safe_load((ROOT / "config/campaigns/atlas.yaml").read_text()))
     config["campaign"]["sets"].append({"name": "again", "mu": 0.5, "kv": 100})
-    with pytest.raises(ValueError, match=r"campaign.sets\[3\] \('again'\) runs mu = 0.5, "
+    _check(config)  # outside the atlas: the curve is in fits.csv alone
+    config["campaign"]["atlas"].append("again")
+    with pytest.raises(ValueError, match=r"campaign.sets\[9\] \('again'\) runs mu = 0.5, "
                                          r"kv = 100 as campaign.sets\[1\] does"):
         _check(config)

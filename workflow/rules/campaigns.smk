@@ -183,7 +183,6 @@ rule campaign_atlas:
         **CAMPAIGN_CONSTRAINTS,
     params:
         pstar=float(config["constants"]["pstar"]),
-        sets=lambda wildcards: [s.name for s in campaigns.atlas_sets(config)],
         code=ANALYSIS_CODE,
     log:
         CAMPAIGN_LOGS + "/yield_atlas.log",

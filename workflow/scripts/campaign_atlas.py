@@ -11,7 +11,7 @@ from floedem.workflow.support import job_log
 with job_log(snakemake.log[0]) as log:
     io.check_inputs(snakemake.input)  # each is as it was made (floedem.data.digests)
     fits = pd.read_csv(snakemake.input[0])
-    fits = fits[fits["set"].isin(snakemake.params.sets)]  # the atlas's sets (campaign.atlas)
+    fits = fits[fits["in_atlas"]]  # the curves of the atlas's sets (campaign.atlas)
     atlas = analysis.yield_atlas(fits, snakemake.params.pstar,
                                  title=f"yield atlas of campaign {snakemake.wildcards.campaign}")
     atlas.attrs.update(io.provenance())

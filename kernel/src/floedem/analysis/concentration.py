@@ -25,6 +25,7 @@ against the stop criterion's pressure, extrapolated to zero pressure (a straight
 
 from __future__ import annotations
 
+import logging
 import math
 from typing import Iterable, Mapping
 
@@ -36,6 +37,8 @@ from scipy import optimize, stats
 from .curves import run_ratio
 from .points import point_window, yield_point
 from .statistics import mean_se
+
+logger = logging.getLogger(__name__)
 
 HIBLER_C = 20.0  # Hibler (1979): P = P* h exp(-C (1 - A))
 # a point of the curve: its strain-rate ratio and its strength from the principal stresses
@@ -105,7 +108,8 @@ class PowerLaw:
 
 
 def power_law(a, p) -> PowerLaw:
-    """The least-squares fit of ln p = ln P0 + beta ln(a - A_J) (A_J below every a)."""
+    """The least-squares fit of ln p = ln P0 + beta ln(a - A_J) (A_J below every a, beta
+    at least 0); NaN parameters, with a warning, where the fit does not converge."""
     a, lnp = np.asarray(a, float), np.log(np.asarray(p, float))
     if a.size < 4:
         raise ValueError(f"a power law with A_J free needs four points or more, got {a.size}")
@@ -117,8 +121,12 @@ def power_law(a, p) -> PowerLaw:
     def model(x, ln_p0, beta, a_j):
         return ln_p0 + beta * np.log(x - a_j)
 
-    params, cov = optimize.curve_fit(model, a, lnp, p0=start,
-                                     bounds=([-np.inf, 0.0, lo], [np.inf, np.inf, hi]))
+    try:
+        params, cov = optimize.curve_fit(model, a, lnp, p0=start,
+                                         bounds=([-np.inf, 0.0, lo], [np.inf, np.inf, hi]))
+    except RuntimeError as e:  # no convergence: the law's numbers are NaN, the rest stands
+        logger.warning(f"the power law P0 (A - A_J)^beta did not converge: {e}")
+        return PowerLaw([math.nan] * 3, np.full((3, 3), math.nan), math.nan)
     rms = float(np.sqrt(np.mean((lnp - model(a, *params)) ** 2)))
     return PowerLaw(params, cov, rms)
 
@@ -162,10 +170,15 @@ def concentration_fits(samples: pd.DataFrame) -> tuple:
         put(kind, "area_fraction_min", a.min(), math.nan, n, "1", "the loosest sample's A")
         put(kind, "area_fraction_max", a.max(), math.nan, n, "1", "the densest sample's A")
         for q, what in (("area_fraction", "A"), ("covered_fraction", "the covered fraction")):
-            lin = stats.linregress(g[q].to_numpy(), np.log(p))
+            x = g[q].to_numpy()
+            lin = stats.linregress(x, np.log(p))
             put(kind, f"d_ln_P_dA_{q}", lin.slope, lin.stderr, n, "1",
                 f"d ln P / d{'A' if q == 'area_fraction' else 'C'} over the range, "
                 f"least squares of ln P on {what}")
+            if q == "area_fraction":
+                rms = np.sqrt(np.mean((np.log(p) - lin.intercept - lin.slope * x) ** 2))
+                put(kind, "exponential_rms_ln_P", rms, math.nan, n, "1",
+                    "rms of ln P about the exponential law")
         law = laws[kind] = power_law(a, p)
         se = np.sqrt(np.diag(law.cov))
         put(kind, "power_law_P0", math.exp(law.ln_p0), math.exp(law.ln_p0) * se[0], n,

@@ -346,9 +346,12 @@ def fits_inputs(config: dict, wildcards=None) -> dict:
 
 
 def set_table(config: dict) -> list:
-    """What the fits table says of each set: its role, distribution and density."""
+    """What the fits table says of each set: its role, distribution and density, and whether
+    the atlas holds its curves."""
+    atlas = {s.name for s in atlas_sets(config)}
     return [dict(set=s.name, role=s.role or "", size_distribution=s.sizes.tag(),
-                 stop_pressure=s.stop_pressure, n_samples_configured=len(s.seeds))
+                 stop_pressure=s.stop_pressure, n_samples_configured=len(s.seeds),
+                 in_atlas=s.name in atlas)
             for s in campaign_sets(config)]
 
 

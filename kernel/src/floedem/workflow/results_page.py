@@ -5,8 +5,9 @@ Every number of the page is read from a table or JSON file under ``results/publi
 (:data:`SOURCES`) and formatted by the Jinja2 templates in ``docs/templates/``; none is typed
 into a document. A missing input is an error naming the Snakemake target that makes it
 (:class:`MissingInputError`); only LIGGGHTS's benchmark may be absent (LIGGGHTS is an optional
-system package), and its section then says so. The claims' part of the page is
-:mod:`.page_claims`.
+system package), and its section then says so, and so may the atlas's campaign. The claims'
+part of the page is :mod:`.page_claims`, the campaigns' :mod:`.page_campaigns`, the run time
+against error's :mod:`.page_runtime`.
 
 This module reads files and formats them: it imports the standard library, jinja2, pandas and
 :mod:`floedem.data.paper` only, so that it does not depend on how the rest of the package is laid
@@ -29,7 +30,9 @@ import jinja2
 import pandas as pd
 
 from ..data import paper
+from .page_campaigns import atlas_context, concentration_context, distributions_context
 from .page_claims import claims_context, paper_table_context, samples_context
+from .page_runtime import runtime_context
 from .results_sensitivity import sensitivity_context
 
 # The README's block that rule docs renders (docs/templates/table1.md.j2).
@@ -54,6 +57,11 @@ def _programme(name: str) -> Source:
 
 def _benchmarks(path: str, made: str) -> Source:
     return Source(path, made, "snakemake -j2 benchmarks")
+
+
+def _atlas(name: str) -> Source:
+    return Source(f"campaigns/atlas/{name}", f"results/campaigns/atlas/{name}",
+                  "snakemake -j2 campaign --configfile config/campaigns/atlas.yaml", optional=True)
 
 
 def _limit(name: str) -> Source:
@@ -95,8 +103,9 @@ SOURCES: Mapping[str, Source] = {
                                     "results/tables/runtime_vs_error.csv"),
     "stability": _benchmarks("tables/stability.csv", "results/tables/stability.csv"),
     "flag_quality": _benchmarks("tables/flag_quality.csv", "results/tables/flag_quality.csv"),
-    "atlas": Source("campaigns/atlas/fits.csv", "results/campaigns/atlas/fits.csv",
-                    "snakemake -j2 campaign --configfile config/campaigns/atlas.yaml", optional=True),
+    "atlas": _atlas("fits.csv"),
+    "concentration": _atlas("concentration.csv"),
+    "concentration_fit": _atlas("concentration_fit.csv"),
 }
 
 
@@ -345,13 +354,6 @@ def kernel_context(k: dict) -> dict:
                 threads=k["threads"])
 
 
-def atlas_context(fits: Optional[pd.DataFrame]) -> Optional[dict]:
-    """The atlas's ellipse per mu (rows) and kv (columns), and its flagged curves."""
-    return None if fits is None else dict(kv=sorted(set(fits["kv"])), rows=[
-        dict(mu=mu, at={r.kv: r for r in g.itertuples()}) for mu, g in fits.groupby("mu")],
-        flagged=fits[fits["flagged"]].to_dict("records"))
-
-
 def liggghts_context(g: Optional[dict]) -> Optional[dict]:
     if g is None:
         return None
@@ -372,119 +374,6 @@ def implicit_context(b: dict) -> dict:
 
 
 # --- run time against error, stability, flags -------------------------------------------------
-
-def runtime_context(rt: pd.DataFrame, stab: pd.DataFrame, fq: pd.DataFrame) -> dict:
-    """The largest error over the study's ratios per kv and safety factor (explicit sweep at
-    the main N and margin; the implicit scheme per solver setting), the stability table, and
-    each flag's misses and false flags at its own threshold."""
-    main_n = int(rt["N"].mode().iloc[0])
-    ex = rt[(rt["scheme"] == "explicit") & (rt["N"] == main_n)]
-    margin = float(ex["neighbour_margin"].mode().iloc[0])
-    ex = ex[ex["neighbour_margin"] == margin]
-    ratios = sorted(set(ex["ratio"].astype(float)), reverse=True)
-    explicit = []
-    for kv, g in ex.groupby("kv", sort=True):
-        # the sweep's grid: the safety factors run at every ratio (bisections are per ratio)
-        counts = g.groupby("safety_factor")["ratio"].nunique()
-        grid = sorted(float(s) for s, c in counts.items() if c == len(ratios))
-        cells = []
-        for sf in grid:
-            at = g[g["safety_factor"] == sf]
-            cells.append(dict(sf=sf, mean=float(at["rel_error_mean"].max()),
-                              dev=float(at["rel_error_dev"].max()),
-                              steps=int(at["steps"].max()), flagged=bool(at["flagged"].any())))
-        explicit.append(dict(kv=float(kv), cells=cells))
-    im, implicit = _with_tangential(rt[rt["scheme"] == "implicit"]), []
-    for (kv, tangential, sweeps, relax), g in im.groupby(
-            ["kv", "solver_tangential", "solver_max_sweeps", "solver_relaxation"], sort=True):
-        cells = []
-        for sf, at in g.groupby("safety_factor", sort=True):
-            cells.append(dict(sf=float(sf), mean=float(at["rel_error_mean"].max()),
-                              dev=float(at["rel_error_dev"].max()), steps=int(at["steps"].max()),
-                              sweeps=float(at["solver_sweeps_mean"].mean()),
-                              flagged=bool(at["flagged"].any())))
-        implicit.append(dict(kv=float(kv), max_sweeps=int(sweeps), relaxation=float(relax),
-                             tangential=str(tangential), cells=cells))
-    lagged, tangential = ([r for r in implicit if (r["tangential"] == "implicit") == t] for t in (0, 1))
-    sf_im, sf_tan = (sorted({c["sf"] for r in rows for c in r["cells"]}) for rows in (lagged, tangential))
-    sizes = []
-    other = rt[(rt["scheme"] == "explicit") & (rt["N"] != main_n) & (rt["neighbour_margin"] == margin)]
-    for (kv, n), g in other.groupby(["kv", "N"], sort=True):
-        sizes.append(dict(kv=float(kv), n=int(n), ratios=sorted(set(g["ratio"].astype(float))),
-                          cells={float(sf): float(at["rel_error"].max())
-                                 for sf, at in g.groupby("safety_factor")}))
-    sf_sizes = sorted({sf for r in sizes for sf in r["cells"]})
-    sf_ex = sorted({c["sf"] for r in explicit for c in r["cells"]})
-    fastest = fastest_within(rt, main_n, margin, ratios)
-    return dict(main_n=main_n, margin=margin, ratios=ratios, explicit=explicit,
-                sf_explicit=sf_ex, implicit=lagged, sf_implicit=sf_im, tangential=tangential,
-                sf_tangential=sf_tan, sizes=sizes, sf_sizes=sf_sizes,
-                n_explicit=int((rt["scheme"] == "explicit").sum()),
-                n_implicit=int((rt["scheme"] == "implicit").sum()),
-                stability=stab.sort_values("kv").to_dict("records"),
-                flags=flag_quality_context(fq), fastest=fastest)
-
-
-def _with_tangential(rt: pd.DataFrame) -> pd.DataFrame:
-    """The study's table with ``solver_tangential`` (older tables: implicit rows lagged)."""
-    old = (rt["solver_tangential"] if "solver_tangential" in rt else pd.Series("", index=rt.index)).fillna("")
-    return rt.assign(solver_tangential=old.mask((rt["scheme"] == "implicit") & (old == ""), "lagged"))
-
-
-def _solver_words(max_sweeps, relaxation, tangential: str) -> str:
-    """An implicit solver setting as floedem.studies.convergence.solver_label words it."""
-    return (f"{int(max_sweeps)} sweeps, omega {float(relaxation):g}"
-            + (", tangential implicit" if tangential == "implicit" else ""))
-
-
-def fastest_within(rt: pd.DataFrame, main_n: int, margin: float, ratios: Sequence[float],
-                   tolerance: Optional[float] = None, count: int = 4) -> list:
-    """Per kv, the settings (scheme, safety factor, solver) run at every ratio at the main N
-    whose largest error (``rel_error``) is under ``tolerance`` and none flagged, fastest
-    first by the summed wall time over the ratios: at most ``count`` of them. ``tolerance``:
-    the study's, from the stability table's configured error where not given."""
-    tol = 0.01 if tolerance is None else tolerance
-    d = rt[(rt["N"] == main_n) & (rt["neighbour_margin"] == margin)].copy()
-    d = _with_tangential(d)
-    d["solver"] = [("-" if s == "explicit" else _solver_words(m, r, t))
-                   for s, m, r, t in zip(d["scheme"], d["solver_max_sweeps"].fillna(0),
-                                         d["solver_relaxation"].fillna(0), d["solver_tangential"])]
-    out = []
-    for kv, g in d.groupby("kv", sort=True):
-        # the explicit reference (the smallest explicit safety factor) is no setting to choose
-        ref = g.loc[g["scheme"] == "explicit", "safety_factor"].min()
-        g = g[~((g["scheme"] == "explicit") & (g["safety_factor"] == ref))]
-        settings = []
-        for (scheme, solver, sf), at in g.groupby(["scheme", "solver", "safety_factor"]):
-            if at["ratio"].nunique() != len(ratios):
-                continue
-            if at["rel_error"].max() < tol and not at["flagged"].any():
-                settings.append(dict(scheme=scheme, solver=solver, sf=float(sf),
-                                     wall=float(at["wall_s"].sum()), steps=int(at["steps"].max()),
-                                     error=float(at["rel_error"].max())))
-        settings.sort(key=lambda s: s["wall"])
-        out.append(dict(kv=float(kv), settings=settings[:count], n=len(settings)))
-    return out
-
-
-def flag_quality_context(fq: pd.DataFrame) -> list:
-    """Per scheme and indicator: the misses and false flags at its own threshold (``own``),
-    and the fewest false flags any threshold reaches with no miss; on every run of the study
-    (``domain = study``, where the table has the programme's runs apart)."""
-    out = []
-    if "domain" in fq:
-        fq = fq[fq["domain"] == "study"]
-    for (scheme, name), g in fq.groupby(["scheme", "indicator"], sort=False):
-        own = g[g["own"] == 1]
-        clean = g[g["missed"] == 0]
-        best = clean.loc[clean["false_flags"].idxmin()] if len(clean) else None
-        out.append(dict(
-            scheme=scheme, indicator=name, n_high=int(g["n_high"].iloc[0]),
-            n_quiet=int(g["n_quiet"].iloc[0]),
-            own=own.iloc[0].to_dict() if len(own) else None,
-            best=best.to_dict() if best is not None else None))
-    return out
-
 
 # --- rendering ---------------------------------------------------------------------------------
 
@@ -513,6 +402,10 @@ def context(inputs: Mapping[str, Any], root: Path) -> dict:
         kernel=kernel_context(inputs["kernel"]),
         liggghts=liggghts_context(inputs["liggghts"]),
         atlas=atlas_context(inputs["atlas"]), atlas_source=SOURCES["atlas"],
+        distributions=distributions_context(inputs["atlas"]),
+        concentration=concentration_context(inputs["concentration"],
+                                            inputs["concentration_fit"]),
+        concentration_source=SOURCES["concentration"],
         liggghts_source=SOURCES["liggghts"],
         implicit=implicit_context(inputs["implicit"]),
         runtime=runtime_context(inputs["runtime_vs_error"], inputs["stability"],

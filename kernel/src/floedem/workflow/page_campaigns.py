@@ -1,0 +1,62 @@
+"""The campaigns' part of the results page (:mod:`.results_page`): the yield atlas's ellipse
+per mu and kv, the yield curve at the other floe-size distributions beside the paper's, and
+the strength against concentration (a campaign's ``fits.csv``, ``concentration.csv`` and
+``concentration_fit.csv``, docs/running.md).
+
+Like :mod:`.results_page` it reads the published tables only (pandas), so that it does not
+depend on how the rest of the package is laid out."""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import pandas as pd
+
+
+def _atlas_rows(fits: pd.DataFrame) -> pd.DataFrame:
+    """The curves of the atlas's sets (all of them in a table from before ``in_atlas``)."""
+    return fits[fits["in_atlas"].astype(bool)] if "in_atlas" in fits else fits
+
+
+def atlas_context(fits: Optional[pd.DataFrame]) -> Optional[dict]:
+    """The atlas's ellipse per mu (rows) and kv (columns), and its flagged curves."""
+    if fits is None:
+        return None
+    fits = _atlas_rows(fits)
+    return dict(kv=sorted(set(fits["kv"])), rows=[
+        dict(mu=mu, at={r.kv: r for r in g.itertuples()}) for mu, g in fits.groupby("mu")],
+        flagged=fits[fits["flagged"]].to_dict("records"),
+        stop_pressure=float(fits["stop_pressure"].iloc[0]))
+
+
+def distributions_context(fits: Optional[pd.DataFrame]) -> Optional[list]:
+    """The curves outside the atlas at its density and at one of its (mu, kv), each after the
+    atlas's curve of that (mu, kv): the yield curve at another floe-size distribution."""
+    if fits is None or "in_atlas" not in fits:
+        return None
+    atlas = _atlas_rows(fits)
+    others = fits[~fits["in_atlas"].astype(bool)
+                  & fits["stop_pressure"].isin(atlas["stop_pressure"])]
+    rows = []
+    for (mu, kv), g in others.groupby(["mu", "kv"]):
+        base = atlas[(atlas["mu"] == mu) & (atlas["kv"] == kv)]
+        rows += base.to_dict("records") + g.to_dict("records")
+    return rows or None
+
+
+def concentration_context(densities: Optional[pd.DataFrame],
+                          fits: Optional[pd.DataFrame]) -> Optional[dict]:
+    """Per point (isotropic, pure shear) its densities and its fits by quantity; the
+    preparation's jamming point."""
+    if densities is None or fits is None:
+        return None
+
+    def by_quantity(point):
+        g = fits[fits["point"] == point]
+        return {r.quantity: r for r in g.itertuples()}
+
+    points = [dict(point=p, densities=g.to_dict("records"), fit=by_quantity(p))
+              for p, g in densities.groupby("point", sort=False)]
+    return dict(points=points, preparation=by_quantity("preparation"),
+                sets=list(dict.fromkeys(densities["set"])),
+                stop_pressures=sorted(set(densities["stop_pressure"])))
