@@ -102,6 +102,17 @@ def test_the_preparations_jamming_point_is_the_intercept():
     assert fit(fits, "preparation", "dA_d_stop_pressure")[0] == pytest.approx(2.0, rel=1e-9)
 
 
+def test_a_jamming_law_at_the_preparations_jamming_point():
+    """A law that vanishes at the preparation's A_J (0.84 in :func:`series`) is fitted with
+    A_J held there; one that does not vanish there misses it."""
+    _, fits, _ = an.concentration_fits(series(lambda a: 5.0 * (a - 0.84) ** 0.7))
+    assert fit(fits, "isotropic", "jamming_law_beta")[0] == pytest.approx(0.7, rel=1e-9)
+    assert fit(fits, "isotropic", "jamming_law_rms_ln_P")[0] < 1e-9
+    _, fits, _ = an.concentration_fits(series(lambda a: 5.0 * (a - 0.80) ** 0.7))
+    assert fit(fits, "isotropic", "jamming_law_rms_ln_P")[0] > 0.01
+    assert fit(fits, "isotropic", "power_law_A_J")[0] == pytest.approx(0.80, abs=1e-6)
+
+
 def test_noise_gives_a_standard_error_that_covers_the_truth():
     rng = np.random.default_rng(5)
     noise = iter(rng.normal(0.0, 0.02, 1000))

@@ -20,7 +20,8 @@ Two fits over the samples' points (one per sample and density) of each kind:
 
 Beside them, the jamming point as the preparation gives it: the relaxed samples' area fraction
 against the stop criterion's pressure, extrapolated to zero pressure (a straight line,
-``linregress``'s intercept). Strengths in P*/m^2 (the fits table's unit).
+``linregress``'s intercept), and the power law with A_J held there (a jamming law: strength
+that vanishes where the pack unjams). Strengths in P*/m^2 (the fits table's unit).
 """
 
 from __future__ import annotations
@@ -158,6 +159,12 @@ def concentration_fits(samples: pd.DataFrame) -> tuple:
         rows.append(dict(point=kind, quantity=quantity, value=float(value), se=float(se), n=n,
                          units=units, meaning=meaning))
 
+    prep = samples.drop_duplicates(["set", "seed"])
+    jam = stats.linregress(prep["stop_pressure"].to_numpy(), prep["sample_area_fraction"].to_numpy())
+    put("preparation", "jamming_A_J", jam.intercept, jam.intercept_stderr, len(prep), "1",
+        "the relaxed samples' A extrapolated to zero stop pressure (a straight line)")
+    put("preparation", "dA_d_stop_pressure", jam.slope, jam.stderr, len(prep), "1",
+        "the slope of the relaxed samples' A against the stop pressure (units of kn)")
     for kind in POINTS:
         g = samples[samples["point"] == kind]
         if g["stop_pressure"].nunique() < 4:
@@ -186,16 +193,21 @@ def concentration_fits(samples: pd.DataFrame) -> tuple:
         put(kind, "power_law_beta", law.beta, se[1], n, "1", "P = P0 (A - A_J)^beta")
         put(kind, "power_law_A_J", law.a_j, se[2], n, "1", "the jamming point of the power law")
         put(kind, "power_law_rms_ln_P", law.rms, math.nan, n, "1", "rms of ln P about the law")
+        if np.all(a > jam.intercept):  # A_J at the preparation's jamming point
+            fixed = stats.linregress(np.log(a - jam.intercept), np.log(p))
+            rms = np.sqrt(np.mean((np.log(p) - fixed.intercept
+                                   - fixed.slope * np.log(a - jam.intercept)) ** 2))
+            beta, beta_se, fixed_rms = fixed.slope, fixed.stderr, rms
+        else:
+            beta, beta_se, fixed_rms = math.nan, math.nan, math.nan
+        put(kind, "jamming_law_beta", beta, beta_se, n, "1",
+            "P = P0 (A - A_J)^beta with A_J the preparation's jamming_A_J")
+        put(kind, "jamming_law_rms_ln_P", fixed_rms, math.nan, n, "1",
+            "rms of ln P about that law")
         for end, at in (("loosest", a.min()), ("densest", a.max())):
             slope, slope_se = law.local_slope(at)
             put(kind, f"local_slope_{end}", slope, slope_se, n, "1",
                 f"d ln P / dA of the power law at the {end} sample")
         put(kind, "hibler_C", HIBLER_C, math.nan, 0, "1",
             "d ln P / dA of Hibler's P = P* h exp(-C (1 - A))")
-    prep = samples.drop_duplicates(["set", "seed"])
-    lin = stats.linregress(prep["stop_pressure"].to_numpy(), prep["sample_area_fraction"].to_numpy())
-    put("preparation", "jamming_A_J", lin.intercept, lin.intercept_stderr, len(prep), "1",
-        "the relaxed samples' A extrapolated to zero stop pressure (a straight line)")
-    put("preparation", "dA_d_stop_pressure", lin.slope, lin.stderr, len(prep), "1",
-        "the slope of the relaxed samples' A against the stop pressure (units of kn)")
     return density_table(samples, laws), pd.DataFrame(rows, columns=list(FIT_COLUMNS)), laws

@@ -119,6 +119,9 @@ def concentration_figure(samples, densities, fits, laws: Mapping, series: Mappin
         axes[1].plot([], [], "-", color=colour, lw=0.9,
                      label=(f"P$_0$ (A - A$_J$)$^\\beta$: A$_J$ = {law.a_j:.4f}, "
                             f"$\\beta$ = {law.beta:.2f}"))
+    jam = fits[(fits["point"] == "preparation") & (fits["quantity"] == "jamming_A_J")]
+    axes[0].axvline(float(jam["value"].iloc[0]), color="0.5", ls="-.", lw=0.8,
+                    label="the preparation's jamming point")
     axes[0].set_yscale("log")
     axes[1].set_xscale("log")
     axes[1].set_yscale("log")

@@ -8,6 +8,7 @@ depend on how the rest of the package is laid out."""
 
 from __future__ import annotations
 
+import math
 from typing import Optional
 
 import pandas as pd
@@ -55,8 +56,21 @@ def concentration_context(densities: Optional[pd.DataFrame],
         g = fits[fits["point"] == point]
         return {r.quantity: r for r in g.itertuples()}
 
-    points = [dict(point=p, densities=g.to_dict("records"), fit=by_quantity(p))
-              for p, g in densities.groupby("point", sort=False)]
-    return dict(points=points, preparation=by_quantity("preparation"),
+    prep = by_quantity("preparation")
+    jam = prep["jamming_A_J"]
+    points = []
+    for p, g in densities.groupby("point", sort=False):
+        f = by_quantity(p)
+        free = f["power_law_A_J"]
+        points.append(dict(
+            point=p, densities=g.to_dict("records"), fit=f,
+            of_hibler=f["d_ln_P_dA_area_fraction"].value / f["hibler_C"].value,
+            loosest_of_densest=g["strength"].iloc[0] / g["strength"].iloc[-1],
+            # the free law's A_J from the preparation's, in their combined standard errors
+            below_jamming=(jam.value - free.value) / math.hypot(jam.se, free.se),
+            jamming_law_worse=f["jamming_law_rms_ln_P"].value / f["power_law_rms_ln_P"].value))
+    return dict(points=points, preparation=prep,
+                weaker=all(p["of_hibler"] < 0.5 for p in points),
+                no_vanish=all(p["below_jamming"] > 2 for p in points),
                 sets=list(dict.fromkeys(densities["set"])),
                 stop_pressures=sorted(set(densities["stop_pressure"])))
