@@ -45,7 +45,7 @@ HIBLER_C = 20.0  # Hibler (1979): P = P* h exp(-C (1 - A))
 # a point of the curve: its strain-rate ratio and its strength from the principal stresses
 POINTS = {"isotropic": (1.0, lambda p: 0.5 * (p["sigma_c"] + p["sigma_v"])),
           "pure_shear": (-1.0, lambda p: 0.5 * (p["sigma_c"] - p["sigma_v"]))}
-DENSITY_COLUMNS = ("point", "set", "stop_pressure", "n_samples", "sample_area_fraction",
+DENSITY_COLUMNS = ("point", "set", "mu", "kv", "stop_pressure", "n_samples", "sample_area_fraction",
                    "sample_area_fraction_se", "area_fraction", "area_fraction_se",
                    "covered_fraction", "covered_fraction_se", "strength", "strength_se",
                    "local_slope", "local_slope_se", "flagged")
@@ -60,7 +60,8 @@ def run_values(ds: xr.Dataset) -> dict:
     if kind is None:
         return None
     sel = point_window(ds)
-    return dict(point=kind, seed=int(ds.attrs["seed"]),
+    return dict(point=kind, seed=int(ds.attrs["seed"]), mu=float(ds.attrs["mu"]),
+                kv=float(ds.attrs["kv"]),
                 strength=POINTS[kind][1](yield_point(ds)) / float(ds.attrs["pstar"]),
                 area_fraction=float(ds["area_fraction"].values[sel].mean()),
                 covered_fraction=float(1.0 - ds["open_area_fraction"].values[sel].mean()),
@@ -80,7 +81,7 @@ def sample_values(runs: Mapping[str, Iterable[xr.Dataset]],
         raise ValueError("no run at e_v = e_c or e_v = -e_c: the concentration series needs "
                          "the isotropic and pure-shear points")
     table = pd.DataFrame(rows)
-    keys = ["point", "set", "stop_pressure", "seed"]
+    keys = ["point", "set", "mu", "kv", "stop_pressure", "seed"]
     return (table.groupby(keys, sort=False)
             .agg(strength=("strength", "mean"), area_fraction=("area_fraction", "mean"),
                  covered_fraction=("covered_fraction", "mean"),
@@ -136,8 +137,10 @@ def density_table(samples: pd.DataFrame, law: Mapping[str, PowerLaw]) -> pd.Data
     """One row per (point, density): means over samples with standard errors, and the power
     law's local slope d ln P / dA at the density's mean area fraction."""
     rows = []
-    for (kind, name, sp), g in samples.groupby(["point", "set", "stop_pressure"], sort=False):
-        row = {"point": kind, "set": name, "stop_pressure": sp, "n_samples": len(g),
+    for (kind, name, mu, kv, sp), g in samples.groupby(["point", "set", "mu", "kv",
+                                                         "stop_pressure"], sort=False):
+        row = {"point": kind, "set": name, "mu": mu, "kv": kv, "stop_pressure": sp,
+               "n_samples": len(g),
                "flagged": bool(g["flagged"].any())}
         for q in ("sample_area_fraction", "area_fraction", "covered_fraction", "strength"):
             e = mean_se(g[q])

@@ -45,12 +45,17 @@ def distributions_context(fits: Optional[pd.DataFrame]) -> Optional[list]:
     return rows or None
 
 
-def concentration_context(densities: Optional[pd.DataFrame],
-                          fits: Optional[pd.DataFrame]) -> Optional[dict]:
+def concentration_context(densities: Optional[pd.DataFrame], fits: Optional[pd.DataFrame],
+                          curves: Optional[pd.DataFrame] = None) -> Optional[dict]:
     """Per point (isotropic, pure shear) its densities and its fits by quantity; the
-    preparation's jamming point."""
+    preparation's jamming point; with the campaign's ``fits.csv`` (``curves``) each density's
+    fitted ellipse."""
     if densities is None or fits is None:
         return None
+    ellipses = []
+    if curves is not None:
+        at = densities.drop_duplicates("set")[["set", "mu", "kv", "area_fraction"]]
+        ellipses = at.merge(curves, on=["set", "mu", "kv"]).to_dict("records")
 
     def by_quantity(point):
         g = fits[fits["point"] == point]
@@ -69,7 +74,7 @@ def concentration_context(densities: Optional[pd.DataFrame],
             # the free law's A_J from the preparation's, in their combined standard errors
             below_jamming=(jam.value - free.value) / math.hypot(jam.se, free.se),
             jamming_law_worse=f["jamming_law_rms_ln_P"].value / f["power_law_rms_ln_P"].value))
-    return dict(points=points, preparation=prep,
+    return dict(points=points, preparation=prep, ellipses=ellipses,
                 weaker=all(p["of_hibler"] < 0.5 for p in points),
                 no_vanish=all(p["below_jamming"] > 2 for p in points),
                 sets=list(dict.fromkeys(densities["set"])),

@@ -404,7 +404,7 @@ def context(inputs: Mapping[str, Any], root: Path) -> dict:
         atlas=atlas_context(inputs["atlas"]), atlas_source=SOURCES["atlas"],
         distributions=distributions_context(inputs["atlas"]),
         concentration=concentration_context(inputs["concentration"],
-                                            inputs["concentration_fit"]),
+                                            inputs["concentration_fit"], inputs["atlas"]),
         concentration_source=SOURCES["concentration"],
         liggghts_source=SOURCES["liggghts"],
         implicit=implicit_context(inputs["implicit"]),
