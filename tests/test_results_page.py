@@ -355,7 +355,7 @@ def test_the_committed_page_and_readme_block_are_current():
 def test_the_flag_table_of_the_page_is_the_studys_not_the_programmes_part():
     import pandas as pd
 
-    from floedem.workflow.results_page import flag_quality_context
+    from floedem.workflow.page_runtime import flag_quality_context
 
     rows = [dict(indicator="flagged", threshold=t, missed=m, false_flags=f, n_high=nh,
                  n_quiet=nq, own=o, scheme="explicit", domain=d)
@@ -382,3 +382,42 @@ def test_the_atlas_is_shown_where_published_and_left_out_where_not(published):
     assert "| mu | e at kv = 25 | e at kv = 2000 | P at kv = 25 | P at kv = 2000 |" in page
     assert "| 0.1 | 2.187 +- 0.012 | 2.061 +- 0.012 | 21.64 +- 0.46 | 22.31 +- 0.46 |" in page
     assert "1.479 +- 0.012 (flagged)" in page and "kv = 2000, mu=1." in page
+
+
+def test_other_floe_sizes_and_the_concentration_are_shown_where_published(published):
+    """Beside the atlas's curves (in_atlas) the campaign's others at the atlas's density are
+    the other floe sizes; the concentration tables give the slope against Hibler's C, the
+    jamming point and each density's ellipse, the reading computed from them."""
+    from floedem import analysis as an
+    from test_analysis_concentration import series
+
+    folder = published / "campaigns/atlas"
+    folder.mkdir(parents=True)
+    samples = series(lambda a: 9.0 * (a - 0.80) ** 0.4)  # A_J 0.80, below the preparation's
+    densities, fits, _ = an.concentration_fits(samples)
+    densities.to_csv(folder / "concentration.csv", index=False)
+    fits.to_csv(folder / "concentration_fit.csv", index=False)
+    curve = dict(mu=0.5, kv=100.0, curve="mu=0.5", ellipse_e_se=0.01, ellipse_P_se=0.1,
+                 pure_shear_strength=7.0, pure_shear_strength_se=0.05, isotropic_P=25.6,
+                 isotropic_P_se=0.08, flow_rule_angle_mean=10.8, flow_rule_angle_mean_se=0.2,
+                 flagged=False)
+    rows = [dict(curve, set="kv100", size_distribution="eq9", stop_pressure=0.05,
+                 sample_area_fraction=0.915, ellipse_e=1.726, ellipse_P=25.58, in_atlas=True),
+            dict(curve, set="power_law", size_distribution="pl2.5r5", stop_pressure=0.05,
+                 sample_area_fraction=0.926, ellipse_e=1.721, ellipse_P=26.25, in_atlas=False)]
+    rows += [dict(curve, set=name, size_distribution="eq9", stop_pressure=sp,
+                  sample_area_fraction=0.85, ellipse_e=2.1 - sp, ellipse_P=20.0, in_atlas=False)
+             for name, sp in densities.drop_duplicates("set")[["set", "stop_pressure"]].values
+             if name != "kv100"]
+    pd.DataFrame(rows).to_csv(folder / "fits.csv", index=False)
+    page = rp.render(published, TEMPLATES)["results"]
+    assert "| mu | e at kv = 100 | P at kv = 100 |" in page  # the atlas: its own curve alone
+    assert "| eq9 | 0.9150 | 1.726 +- 0.01 |" in page and "| pl2.5r5 | 0.9260 | 1.721" in page
+    iso = fits[(fits["point"] == "isotropic")].set_index("quantity")["value"]
+    slope = iso["d_ln_P_dA_area_fraction"]
+    assert f"d ln P / dA = {slope:.1f}" in page and f"{slope / 20:.0%} of Hibler's C" in page
+    assert "jamming point at A_J = 0.8400" in page
+    assert "so it is no law that vanishes at jamming" in page and "(it misses the curve)" in page
+    assert "| d0 | 0.01 | 0.8500 | 2.090 +- 0.01 | 20.00 +- 0.1 |" in page
+    assert "e falls from 2.09 to 2.05" in page and "depends on compaction" in page
+    assert "less than half as strongly as Hibler's law" in page

@@ -26,8 +26,7 @@ def atlas_context(fits: Optional[pd.DataFrame]) -> Optional[dict]:
     fits = _atlas_rows(fits)
     return dict(kv=sorted(set(fits["kv"])), rows=[
         dict(mu=mu, at={r.kv: r for r in g.itertuples()}) for mu, g in fits.groupby("mu")],
-        flagged=fits[fits["flagged"]].to_dict("records"),
-        stop_pressure=float(fits["stop_pressure"].iloc[0]))
+        flagged=fits[fits["flagged"]].to_dict("records"))
 
 
 def distributions_context(fits: Optional[pd.DataFrame]) -> Optional[list]:
@@ -55,7 +54,8 @@ def concentration_context(densities: Optional[pd.DataFrame], fits: Optional[pd.D
     ellipses = []
     if curves is not None:
         at = densities.drop_duplicates("set")[["set", "mu", "kv", "area_fraction"]]
-        ellipses = at.merge(curves, on=["set", "mu", "kv"]).to_dict("records")
+        ellipses = (at.merge(curves, on=["set", "mu", "kv"]).sort_values("area_fraction")
+                    .to_dict("records"))
 
     def by_quantity(point):
         g = fits[fits["point"] == point]
