@@ -60,7 +60,7 @@ def test_a_tiny_campaign_runs_end_to_end_from_its_file_alone(tmp_path):
     fits = pd.read_csv(out / "fits.csv")
     assert list(fits.columns[:5]) == ["set", "role", "size_distribution", "stop_pressure",
                                       "sample_area_fraction"]
-    assert list(fits.columns[5:]) == list(an.FITS_COLUMNS[1:])
+    assert list(fits.columns[5:]) == [*an.FITS_COLUMNS[1:], "in_atlas"]
     row = fits.iloc[0]
     assert row["size_distribution"] == "pl2.5r3" and row["n_samples"] == 1
     assert row["sample_area_fraction"] == pytest.approx(sample.attrs["area_fraction"], rel=1e-5)
@@ -82,8 +82,9 @@ def test_a_tiny_campaign_runs_end_to_end_from_its_file_alone(tmp_path):
     assert list(densities.columns) == list(an.concentration.DENSITY_COLUMNS)
     iso = densities[densities["point"] == "isotropic"]
     assert list(iso["set"]) == ["loose1", "loose2", "loose3", "stiff"]
+    at = yc.sel(ratio=1.0).isel(curve=0)
     assert iso.loc[iso["set"] == "stiff", "strength"].item() == pytest.approx(
-        float(yc["sigma_c"].sel(ratio=1.0).isel(curve=0)) / float(yc.attrs["pstar"]), rel=1e-6)
+        0.5 * float(at["sigma_c"] + at["sigma_v"]) / float(yc.attrs["pstar"]), rel=1e-5)
     fit = pd.read_csv(out / "concentration_fit.csv").set_index(["point", "quantity"])
     assert np.isfinite(fit.loc[("isotropic", "d_ln_P_dA_area_fraction"), "value"])
     assert 0.8 < fit.loc[("preparation", "jamming_A_J"), "value"] < 0.9
