@@ -179,6 +179,55 @@ def test_the_series_takes_each_densitys_isotropic_and_pure_shear_runs():
     assert set(campaigns.concentration_files(config).values()) <= set(campaigns.products(config))
 
 
+def _job(config, **wildcards):
+    from types import SimpleNamespace
+
+    w = dict(prep="pl2.5r3-sp0.0399", mu="0.7", kv="500", n="60", size="normal", seed="1",
+             ev="-0.02", o="x")
+    job, = campaigns.experiment_job(config, SimpleNamespace(**{**w, **wildcards}))
+    return job
+
+
+def test_a_sets_own_timing_times_its_runs_alone():
+    """A set's ``timing`` over its kv's row (as sets.divergence.timing): its runs take it, a
+    set of the same kv without one keeps the row; a scheme named comes with its own solver."""
+    config = _campaign(timing={"safety_factor": 1.5})
+    config["campaign"]["sets"].append({**config["campaign"]["sets"][0], "name": "other",
+                                       "mu": 0.3, "timing": {"scheme": "explicit",
+                                                             "safety_factor": 0.2}})
+    del config["campaign"]["sets"][1]["timing"]
+    _check(config)
+    own = _job(config)
+    assert own["safety_factor"] == 1.5 and own["scheme"] == "implicit"
+    assert own["solver"]["max_sweeps"] == 10  # the row's solver block
+    assert own["duration"] == 0.004
+    assert _job(config, mu="0.3")["safety_factor"] == 3  # the row's
+    config["campaign"]["sets"][1]["timing"] = {"scheme": "explicit", "safety_factor": 0.2}
+    other = _job(config, mu="0.3")
+    assert other["safety_factor"] == 0.2 and "scheme" not in other  # explicit: the defaults
+    with pytest.raises(ValueError, match="no set of the campaign runs pl2.5r3-sp0.0399, mu 0.5"):
+        _job(config, mu="0.5")
+
+
+def test_two_sets_that_share_a_run_must_time_it_alike():
+    config = _campaign()
+    config["campaign"]["sets"].append({**config["campaign"]["sets"][0], "name": "again",
+                                       "timing": {"safety_factor": 1.0}})
+    with pytest.raises(ValueError, match=r"campaign.sets\[1\] \('again'\) runs results/campaigns/"
+                                         r"tiny/experiments/pl2.5r3-sp0.0399_mu0.7_kv500_N60_"
+                                         r"normal_seed1/ev0.02_x.nc as campaign.sets\[0\] \('stiff'\) "
+                                         r"does, with another timing"):
+        _check(config)
+    config["campaign"]["sets"][1]["timing"] = {"safety_factor": 1e-9}
+    config["campaign"]["sets"][1]["mu"] = 0.3
+    _check(config)  # no run in common: any timing
+    config["campaign"]["sets"][1]["timing"] = {"scheme": "explicit", "safety_factor": 1e-6}
+    with pytest.raises(ValueError, match=r"campaign.sets\[1\].timing.kv = 500 needs about "
+                                         r".* explicit steps.*set campaign.sets\[1\].timing."
+                                         r"scheme: implicit"):
+        _check(config)  # a step no run can take
+
+
 def test_a_kv_without_a_row_takes_the_nearest_configured_row():
     rows = {25.0: "a", 100.0: "b", 2000.0: "c"}
     assert [campaigns.nearest_row(rows, kv) for kv in (10, 50, 300, 500, 1e4)] == \

@@ -30,6 +30,15 @@ definitions:
       safety_factor: {$ref: "#/definitions/positive"}
       scheme: {enum: [explicit, implicit]}
       solver: {$ref: "#/definitions/solver"}
+  # a set's own step and scheme over its kv's timing row (floedem.workflow.programme.over_row)
+  timing_overlay:
+    type: object
+    additionalProperties: false
+    minProperties: 1
+    properties:
+      safety_factor: {$ref: "#/definitions/positive"}
+      scheme: {enum: [explicit, implicit]}
+      solver: {$ref: "#/definitions/solver"}
   # a user's set (floedem.workflow.campaigns.CampaignSet; defaults: the config's)
   campaign_set:
     type: object
@@ -58,6 +67,7 @@ definitions:
       stop_pressure: {$ref: "#/definitions/positive"}
       ratios: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/rate"}}
       times: {type: array, minItems: 1, uniqueItems: true, items: {$ref: "#/definitions/positive"}}
+      timing: {$ref: "#/definitions/timing_overlay"}  # the set's own, over its kvs' rows
       orientations:
         type: array
         minItems: 1
@@ -165,14 +175,8 @@ properties:
           mu: {type: number, minimum: 0}
           e_v: {type: array, minItems: 1, items: {$ref: "#/definitions/rate"}}
           times: {type: array, minItems: 1, items: {$ref: "#/definitions/positive"}}
-          timing:             # the divergence runs' own step and scheme, over kv's timing row
-            type: object
-            additionalProperties: false
-            minProperties: 1
-            properties:
-              safety_factor: {$ref: "#/definitions/positive"}
-              scheme: {enum: [explicit, implicit]}
-              solver: {$ref: "#/definitions/solver"}
+          # the divergence runs' own step and scheme, over kv's timing row
+          timing: {$ref: "#/definitions/timing_overlay"}
       size_check:
         type: object
         additionalProperties: false

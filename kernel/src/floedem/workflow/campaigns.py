@@ -8,12 +8,13 @@ A set gives mu and kv (one of them may be a list: the set's curves), N (``n_disk
 ``doubled`` also twice N, the size check), the floe-size distribution (``sizes``,
 :mod:`floedem.runs.sizes`), the preparation's density (``stop_pressure``), the strain-rate
 ratios e_v / e_c, the read-out times (``times``: one curve per time, as the divergence set
-has), orientations and seeds, and an optional ``role`` (:data:`ROLES`) by which claims and
-figures find it. Everything else is the config's: the preparation, e_c, the margin, the flag
-policy and the timing rows, to which the campaign's own ``timing`` rows are added (one
-replaces the programme's row of its kv). A kv with no row takes the row of the nearest
-configured kv in log kv (:func:`nearest_row`; the larger kv on a tie): a shorter duration
-and the smaller step of the larger kv are the safe side.
+has), orientations and seeds, its own ``timing`` over its kvs' rows (safety factor, scheme,
+solver, as the programme's ``sets.divergence.timing``), and an optional ``role``
+(:data:`ROLES`) by which claims and figures find it. Everything else is the config's: the
+preparation, e_c, the margin, the flag policy and the timing rows, to which the campaign's
+own ``timing`` rows are added (one replaces the programme's row of its kv). A kv with no row
+takes the row of the nearest configured kv in log kv (:func:`nearest_row`; the larger kv on
+a tie): a shorter duration and the smaller step of the larger kv are the safe side.
 
 Every file's name carries what makes it differ: the preparation's tag (the distribution and
 the density, :func:`CampaignSet.tag`), mu, kv, N, the cell (normal or doubled), the seed, the
@@ -23,8 +24,8 @@ rate and the orientation; two sets that name one file name the same job or are r
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Optional
+from dataclasses import dataclass, field
+from typing import Mapping, Optional
 
 from ..runs.samples import Preparation, compaction_friction, source_keys
 from ..runs.sizes import SizeDistribution
@@ -55,6 +56,7 @@ class CampaignSet:
     times: tuple
     orientations: tuple
     seeds: tuple
+    timing: Mapping = field(default_factory=dict)  # the set's own over its kvs' rows
 
     @property
     def curve_key(self) -> str:
@@ -121,7 +123,8 @@ def campaign_sets(config: dict) -> list:
                 "ratios", [float(e) / e_c for e in config["experiments"]["e_v"]])),
             times=tuple(float(t) for t in s.get("times", ())),
             orientations=tuple(s.get("orientations", config["experiments"]["orientations"])),
-            seeds=tuple(int(k) for k in s.get("seeds", config["samples"]["seeds"]))))
+            seeds=tuple(int(k) for k in s.get("seeds", config["samples"]["seeds"])),
+            timing=dict(s.get("timing", {}))))
     return out
 
 
@@ -184,10 +187,30 @@ def nearest_row(rows: dict, kv: float) -> dict:
     return rows[min(rows, key=lambda k: (abs(math.log(k / kv)), -k))]
 
 
-def campaign_config(config: dict) -> dict:
+def campaign_config(config: dict, s: Optional[CampaignSet] = None) -> dict:
     """The config the programme's helpers see for a campaign's jobs: its timing rows
-    (:func:`timing_rows`) as ``experiments.timing``."""
-    return {**config, "experiments": {**config["experiments"], "timing": timing_rows(config)}}
+    (:func:`timing_rows`) as ``experiments.timing``; with a set ``s``, its own ``timing`` over
+    each row (:func:`floedem.workflow.programme.over_row`)."""
+    rows = timing_rows(config)
+    if s is not None and s.timing:
+        rows = [programme.over_row(r, s.timing) for r in rows]
+    return {**config, "experiments": {**config["experiments"], "timing": rows}}
+
+
+def job_set(config: dict, wildcards) -> CampaignSet:
+    """The first set that runs the experiment of ``wildcards`` (sets that share an experiment
+    time it alike: :func:`_check_files`)."""
+    e_c = float(config["experiments"]["e_c"])
+    mu, kv, ev = float(wildcards.mu), float(wildcards.kv), float(wildcards.ev)
+    for s in campaign_sets(config):
+        if (s.tag == wildcards.prep and mu in s.mu and kv in s.kv and wildcards.o in s.orientations
+                and (int(wildcards.n), wildcards.size) in s.cells()
+                and int(wildcards.seed) in s.seeds
+                and any(math.isclose(r * e_c, ev, rel_tol=1e-9, abs_tol=1e-12) for r in s.ratios)):
+            return s
+    raise ValueError(f"no set of the campaign runs {wildcards.prep}, mu {mu:g}, kv {kv:g}, "
+                     f"N {wildcards.n} ({wildcards.size}), seed {wildcards.seed}, e_v {ev:g}, "
+                     f"{wildcards.o}")
 
 
 # --------------------------------------------------------------------------------------
@@ -317,8 +340,9 @@ def compacted_sample(config: dict, wildcards) -> str:
 
 def experiment_job(config: dict, wildcards) -> list:
     """One experiment's params (a list of one run, as run_experiments.py takes)."""
-    return [programme.experiment_job(campaign_config(config), wildcards.mu, wildcards.kv,
-                                     float(wildcards.ev), wildcards.o, size=wildcards.size)]
+    return [programme.experiment_job(campaign_config(config, job_set(config, wildcards)),
+                                     wildcards.mu, wildcards.kv, float(wildcards.ev),
+                                     wildcards.o, size=wildcards.size)]
 
 
 def aggregate_inputs(config: dict, wildcards) -> list:
@@ -497,13 +521,17 @@ def _check_set_timing(config: dict, s: CampaignSet, key: str, prep: Preparation)
     for k, kv in enumerate(s.kv):
         row = configured_row(rows, kv, f"{key}.kv[{k}]", "the campaign's timing")
         programme._check_scheme(row, f"{key}.kv[{k}] (its timing row)", constants)
+        if s.timing:
+            row = programme.over_row(row, s.timing)
+            programme._check_scheme(row, f"{key}.timing", constants)
         for j, t in enumerate(s.times):
             programme._check_interval_end(t, row, f"{key}.times[{j}]", f"{key}.kv")
 
 
 def _check_files(config: dict, sets: list) -> None:
-    """Two sets that name one sample must prepare it alike, and one preparation tag names one
-    preparation (its values apart by more than a file name's digits)."""
+    """Two sets that name one sample must prepare it alike, one preparation tag names one
+    preparation (its values apart by more than a file name's digits), and two sets that name
+    one experiment must time it alike (their own ``timing``)."""
     seen = {}
     for k, s in enumerate(sets):
         prior = seen.setdefault(s.tag, (k, s))
@@ -512,3 +540,13 @@ def _check_files(config: dict, sets: list) -> None:
                              f"campaign.sets[{prior[0]}] ({prior[1].name!r}) does, with another "
                              f"preparation: give their stop_pressure or sizes apart by more "
                              f"than the file name's 6 significant digits")
+    if not any(s.timing for s in sets):
+        return
+    runs = {}
+    for k, s in enumerate(sets):
+        for path in set_experiments(config, s):
+            j, other = runs.setdefault(path, (k, s))
+            if other.timing != s.timing:
+                raise ValueError(f"campaign.sets[{k}] ({s.name!r}) runs {path} as "
+                                 f"campaign.sets[{j}] ({other.name!r}) does, with another "
+                                 f"timing: give the two sets the same timing or no run in common")

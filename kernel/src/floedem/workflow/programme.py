@@ -316,11 +316,16 @@ def timing_row(config: dict, kv, study: Optional[str] = None, kind: str = "sweep
             if float(over["kv"]) == float(kv):
                 row = {**row, **over}
     if kind == "divergence":
-        over = config["sets"]["divergence"].get("timing", {})
-        if "scheme" in over:
-            row = {k: v for k, v in row.items() if k != "solver"}
-        row = {**row, **over}
+        row = over_row(row, config["sets"]["divergence"].get("timing", {}))
     return row
+
+
+def over_row(row: dict, over: dict) -> dict:
+    """A timing row with a set's own ``timing`` over it (safety factor, scheme, solver): a
+    scheme named there comes with its own solver block or the defaults, never the row's."""
+    if "scheme" in over:
+        row = {k: v for k, v in row.items() if k != "solver"}
+    return {**row, **over}
 
 
 def scheme_settings(row: dict) -> dict:
