@@ -21,7 +21,11 @@ time, cpu s the process time of the run (this process alone: read it on a loaded
 hstep the half-step check's change (with ``--step-check``), resid the largest final residual
 of a step's solve (P*), flg the programme's flag.
 ``--out FILE`` also writes the rows as JSON lines; with more than one case (seeds x kv x
-ratios x orientations) a summary per kv and setting follows.
+ratios x orientations) a summary per kv and setting follows. ``--cache FILE`` keeps the
+references and floors (JSON lines, keyed by mu, kv, ratio, orientation, seed and the
+reference's safety factor) and reuses them on the next call: the explicit scheme is bitwise
+reproducible and kept bitwise unchanged by kernel changes (kernel/tools/simd_digests.py), so a
+cached reference is the one the call would make; delete the file after a change that moves it.
 """
 
 from __future__ import annotations
@@ -84,6 +88,26 @@ def run(sample, base: dict, fields: dict, step_check: bool) -> dict:
                 residual=float(a.get("solver_residual_max", 0.0) or 0.0))
 
 
+class Cache:
+    """References and floors by their inputs and the kernel version (``--cache``)."""
+
+    def __init__(self, path):
+        self.path, self.rows = path, {}
+        if path and Path(path).exists():
+            for text in open(path):
+                row = json.loads(text)
+                self.rows[row["key"]] = row["run"]
+
+    def get(self, key: dict, make) -> dict:
+        text = json.dumps(key, sort_keys=True)
+        if text not in self.rows:
+            self.rows[text] = make()
+            if self.path:
+                with open(self.path, "a") as f:
+                    f.write(json.dumps(dict(key=text, run=self.rows[text])) + "\n")
+        return self.rows[text]
+
+
 def errors(r: dict, ref: dict) -> dict:
     from floedem.runs.stress_error import rel_errors, relative_to
 
@@ -135,7 +159,10 @@ def main(argv=None) -> int:
                     help="the settings' runs with the half-step check, as the programme runs "
                          "them (its change: column hstep; flagged as the programme flags)")
     ap.add_argument("--out", default=None)
+    ap.add_argument("--cache", default=None,
+                    help="JSON lines of references and floors, read and extended")
     a = ap.parse_args(argv)
+    cache = Cache(a.cache)
     out = open(a.out, "w") if a.out else None
     print(line(), flush=True)
     cases = [(seed, kv, ratio, o) for seed in a.seeds for kv in a.kv for ratio in a.ratios
@@ -148,11 +175,16 @@ def main(argv=None) -> int:
         perturbed = dataclasses.replace(sample, state=state)
         base = dict(mu=a.mu, kv=kv, e_c=0.02, e_v=0.02 * ratio, orientation=orientation,
                     **timing(kv))
-        ref = run(sample, base, dict(safety_factor=a.reference), False)
+        key = dict(seed=seed, **base, reference=a.reference)
+        ref = cache.get(dict(key, what="reference"),
+                        lambda: run(sample, base, dict(safety_factor=a.reference), False))
         todo = [] if a.no_floor else [("floor", perturbed, dict(safety_factor=a.reference))]
         todo += [(s, sample, parse_setting(s)) for s in a.settings]
         for name, smp, fields in todo:
-            r = run(smp, base, fields, a.step_check and name != "floor")
+            if name == "floor":
+                r = cache.get(dict(key, what="floor"), lambda: run(smp, base, fields, False))
+            else:
+                r = run(smp, base, fields, a.step_check)
             row = dict(seed=seed, orientation=orientation, kv=kv, ratio=ratio, setting=name,
                        sf=fields["safety_factor"],
                        **{k: r[k] for k in ("dt", "steps", "sweeps", "kernel_s", "cpu_s",
