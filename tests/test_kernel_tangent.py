@@ -185,3 +185,66 @@ def test_a_bad_tangential_setting_is_refused(value):
         run_phase(samples.dense(4, 4, seed=1),
                   Phase(duration=1e-4, interval=1e-4, scheme="implicit",
                         solver=dict(tangential=value)))
+
+
+@pytest.mark.parametrize("omega_t", [0.0, 1.0, 0.6, 1.7])
+def test_one_sweep_over_relaxes_each_row_by_its_own_factor(omega_t):
+    """One contact, one sweep from a warm start (F0, T0): each row's scalar problem has its
+    exact root g = clamp(-kv un0 / (1 + a)) (normal) and h = (T_old - ks dt ut0) / (1 + b)
+    (tangential) whatever the warm start, so the sweep gives F = clamp(F0 + omega (g - F0),
+    0, P*) and T = clamp(T0 + omega_t (h - T0), -mu F, mu F), omega_t the
+    ``tangential_relaxation`` (0: the ``relaxation``)."""
+    angle, sep, dt, mu, ks, kv, rate, r = 0.3, 0.045, 1e-4, 0.5, 2.5e5, 5.0, (0.02, -0.01), (0.02, 0.03)
+    omega, f0, t_old, closing, slip = 1.4, 2e-4, 3e-5, 1e-4, -1e-7
+    state = State.from_kernel(_kernel.refresh_neighbours(
+        samples.two_disks(sep, angle=angle, r=r).to_kernel(), 0.01))
+    state.fn, state.ft = np.array([f0]), np.array([t_old])
+    n = np.array([math.cos(angle), math.sin(angle)])
+    t = np.array([-n[1], n[0]])
+    spin = ((-np.array(rate) * sep * n) @ t - slip) / r[0]  # a tangential speed of `slip`
+    state.v = np.array([0.5 * closing * n, -0.5 * closing * n])
+    state.omega = np.array([spin, 0.0])
+    solver = dict(tangential="implicit", max_sweeps=1, relaxation=omega,
+                  tangential_relaxation=omega_t, fail_factor=math.inf)
+    out, res = fixed_step(state, dt, kv=kv, mu=mu, ks=ks, strain_rate=rate, solver=solver)
+    m, inertia = state.mass, state.inertia
+    space = -np.array(rate) * sep * n
+    un0, ut0 = -closing + space @ n, space @ t - spin * r[0]
+    a = kv * dt * np.sum(1 / m)
+    b = ks * dt * dt * (np.sum(1 / m) + np.sum(np.array(r) ** 2 / inertia))
+    g = min(PSTAR, max(0.0, -kv * un0 / (1 + a)))
+    h = (t_old - ks * dt * ut0) / (1 + b)
+    f = min(PSTAR, max(0.0, f0 + omega * (g - f0)))
+    t0 = min(mu * f0, max(-mu * f0, t_old))
+    ft = float(np.clip(t0 + (omega_t or omega) * (h - t0), -mu * f, mu * f))
+    assert 0 < f < PSTAR and abs(ft) < mu * f  # the rows inside their bounds: the factors show
+    assert res.solver_sweeps_max == 1
+    assert out.fn[0] == pytest.approx(f, rel=1e-12)
+    assert out.ft[0] == pytest.approx(ft, rel=1e-12)
+
+
+@pytest.mark.parametrize("omega_t", [1.0, 0.7])
+def test_a_tangential_relaxation_solves_the_same_step(omega_t):
+    """Solved to convergence, the step does not depend on how the sweeps relax: the normal
+    row at omega 1.4 and the tangential row at omega_t give the NumPy Gauss-Seidel's
+    solution; ``tangential_relaxation`` 0 is the relaxation's bit for bit."""
+    seed, dt = 2, 2e-4
+    state, _, law, prob, _, warm_f = one_step(seed, dt)
+    f, ft, _ = reference.tangent_nsgs(prob, law, warm_f, prob["t_old"])
+    c = prob["c"]
+    solver = dict(TANGENT, relaxation=1.4, tangential_relaxation=omega_t)
+    out, _ = fixed_step(state, dt, solver=solver, **LAW)
+    got = {(int(a), int(b)): (float(x), float(y)) for (a, b), x, y in zip(out.pairs, out.fn, out.ft)}
+    kernel = np.array([got[(int(a), int(b))] for a, b in zip(c["i"], c["j"])])
+    np.testing.assert_allclose(kernel[:, 0], f, rtol=1e-8, atol=1e-10 * PSTAR)
+    np.testing.assert_allclose(kernel[:, 1], ft, rtol=1e-8, atol=1e-10 * PSTAR)
+    same, _ = fixed_step(state, dt, solver=dict(TANGENT, relaxation=1.4), **LAW)
+    zero, _ = fixed_step(state, dt, solver=dict(TANGENT, relaxation=1.4,
+                                                tangential_relaxation=0.0), **LAW)
+    assert np.array_equal(same.fn, zero.fn) and np.array_equal(same.ft, zero.ft)
+
+
+@pytest.mark.parametrize("value", [-0.5, 2.0, math.nan, math.inf])
+def test_a_bad_tangential_relaxation_is_refused(value):
+    with pytest.raises(ValueError, match=r"solver.tangential_relaxation must lie in \(0, 2\)"):
+        SolverSettings(tangential_relaxation=value).validate()

@@ -8,7 +8,10 @@ namespace floedem {
 
 ImplicitScheme::ImplicitScheme(const Params& p, std::size_t n_disks)
     : kv_(p.kv), pstar_(p.pstar), mu_(p.mu), tol_(p.solver.tolerance * p.pstar),
-      omega_(p.solver.relaxation), fail_(p.solver.fail_factor),
+      omega_(p.solver.relaxation),
+      omega_t_(p.solver.tangential_relaxation > 0.0 ? p.solver.tangential_relaxation
+                                                    : p.solver.relaxation),
+      fail_(p.solver.fail_factor),
       tangent_(p.solver.tangential == Tangential::Implicit),
       max_sweeps_(p.solver.max_sweeps), vx_(n_disks), vy_(n_disks),
       wz_(p.solver.tangential == Tangential::Implicit ? n_disks : 0) {}
@@ -290,7 +293,7 @@ void ImplicitScheme::sweep_tangent(Contact* __restrict cs, TangentRow* __restric
     double* __restrict vx = vx_.data();
     double* __restrict vy = vy_.data();
     double* __restrict wz = wz_.data();
-    const double omega = omega_, pstar = pstar_, mu = mu_;
+    const double omega = omega_, omega_t = omega_t_, pstar = pstar_, mu = mu_;
     do {
         double res = 0.0;
         for (std::size_t m = 0; m < nc; ++m) {
@@ -308,7 +311,7 @@ void ImplicitScheme::sweep_tangent(Contact* __restrict cs, TangentRow* __restric
             const double h = (t.At * ft + t.Ct) - t.Bt * ut;
             const double cap = CapPrevious ? t.cap : mu * fnew;
             res = std::max(res, std::abs(std::min(cap, std::max(-cap, h)) - ft));
-            const double ftnew = std::min(cap, std::max(-cap, ft + omega * (h - ft)));
+            const double ftnew = std::min(cap, std::max(-cap, ft + omega_t * (h - ft)));
             const double df = fnew - f, dft = ftnew - ft;
             c.fn = fnew;
             t.ft = ftnew;

@@ -54,7 +54,7 @@
 // translation and the rotation enters the tangential row only), so F_k is today's scalar
 // solution g above and T_k, with b_k = ks dt (dt/m_i + dt/m_j + r_i^2 dt/I_i + r_j^2 dt/I_j),
 //
-//     h = (b_k T_k + T_k^{n-1} - ks dt U_k) / (1 + b_k),  T_k <- clamp(T_k + omega (h - T_k), +-mu F_k),
+//     h = (b_k T_k + T_k^{n-1} - ks dt U_k) / (1 + b_k),  T_k <- clamp(T_k + omega_t (h - T_k), +-mu F_k),
 //
 // the exact solution of the scalar problem T = clamp(T^{n-1} - ks dt U(T), +-mu F_k) (the
 // unconstrained root, projected: the map is a contraction composed with a projection). The
@@ -63,7 +63,10 @@
 // stability bound remains: what bounds the step is the accuracy (docs/implicit.md). The
 // problem is not symmetric (the cap follows F): at omega = 1.4 the sweeps can stall at
 // residuals of 0.4 P* (measured, docs/implicit.md); at omega = 1 or with a fixed number of
-// sweeps they do not hold the run up.
+// sweeps they do not hold the run up. omega_t (SolverSettings::tangential_relaxation, the
+// relaxation unless given) over-relaxes the tangential row alone: the normal row at omega =
+// 1.4 and the tangential at 1 keep the normal row's speed-up without the cycling of the cap
+// (measured at kv = 100, docs/implicit.md).
 //
 // The readings of ModelReading (Params.h) enter as in the explicit pair loop: without
 // rotation dt / I is 0 (the spins stay zero); U_t without the strain rate of space drops its
@@ -131,7 +134,7 @@ private:
         double cap;     // mu times the previous step's normal force (CoulombCap::Previous)
     };
 
-    double kv_, pstar_, mu_, tol_, omega_, fail_;
+    double kv_, pstar_, mu_, tol_, omega_, omega_t_, fail_;
     bool tangent_;  // the tangentially implicit variant
     std::int64_t max_sweeps_;
     std::vector<Contact> c_;

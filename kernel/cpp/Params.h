@@ -30,6 +30,10 @@ struct SolverSettings {
     double tolerance = 1e-3;       // residual that ends the sweeps, in units of P*
     std::int64_t max_sweeps = 200; // most sweeps per step
     double relaxation = 1.4;       // over-relaxation factor, in (0, 2)
+    // over-relaxation of the tangentially implicit variant's tangential row, in (0, 2); 0:
+    // the relaxation's (at mu = 1 an over-relaxed tangential row, capped by the iterate's
+    // normal force, cycles: docs/implicit.md)
+    double tangential_relaxation = 0.0;
     double fail_factor = 100.0;    // fail where the residual ends above this many tolerances
     Tangential tangential = Tangential::Lagged;
 };

@@ -290,6 +290,7 @@ void bind_params(py::module_& m) {
         .def_readwrite("tolerance", &SolverSettings::tolerance)
         .def_readwrite("max_sweeps", &SolverSettings::max_sweeps)
         .def_readwrite("relaxation", &SolverSettings::relaxation)
+        .def_readwrite("tangential_relaxation", &SolverSettings::tangential_relaxation)
         .def_readwrite("fail_factor", &SolverSettings::fail_factor);
     // a string, as floedem.core.SolverSettings spells it
     string_enum(solver, "tangential", &SolverSettings::tangential, "solver.tangential",

@@ -17,6 +17,7 @@ definitions:
       relaxation: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 2}
       fail_factor: {type: number, minimum: 1}   # .inf: never fail
       tangential: {enum: [lagged, implicit]}   # optional: lagged unless given
+      tangential_relaxation: {type: number, minimum: 0, exclusiveMaximum: 2}   # 0: relaxation's
   # one kv's timing: duration, averaging interval, safety factor, and the scheme and the
   # implicit solver's setting (the solver on implicit rows only: check_programme)
   timing_row:

@@ -143,6 +143,8 @@ HELP = {
     "solver_tangential": ("implicit scheme: the tangential force lagged (explicit spring, the "
                           "step bound by it) or implicit (solved with the normal force; the "
                           "step bound by accuracy only, docs/implicit.md)"),
+    "solver_tangential_relaxation": ("implicit solve: over-relaxation of the implicit "
+                                     "tangential row alone, in (0, 2); 0: the relaxation's"),
     "step_check": "the half-step check of the final state (floedem.runs.step_check)",
     "threads": ("threads of the kernel (the same bits on any count; a cell uses at most one "
                 "a 256 disks)"),

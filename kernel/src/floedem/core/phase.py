@@ -54,15 +54,17 @@ class SolverSettings:
     only ones (measured in docs/implicit.md): the residual that ends a step's sweeps, in units
     of P*; the most sweeps per step; the over-relaxation factor; and the residual over the
     tolerance at the sweep limit above which the phase fails (math.inf: never, for a fixed
-    number of sweeps); and how the tangential force is taken (``"lagged"``: explicit, or
-    ``"implicit"``: solved with the normal force). The config spells it the same, as a
-    ``solver:`` block."""
+    number of sweeps); how the tangential force is taken (``"lagged"``: explicit, or
+    ``"implicit"``: solved with the normal force); and the over-relaxation of the implicit
+    tangential row alone (0: ``relaxation``). The config spells it the same, as a ``solver:``
+    block."""
 
     tolerance: float = _SOLVER.tolerance
     max_sweeps: int = _SOLVER.max_sweeps
     relaxation: float = _SOLVER.relaxation
     fail_factor: float = _SOLVER.fail_factor
     tangential: Tangential = _SOLVER.tangential
+    tangential_relaxation: float = _SOLVER.tangential_relaxation
 
     @classmethod
     def of(cls, value: Union["SolverSettings", Mapping, None], **changes) -> "SolverSettings":
@@ -98,6 +100,10 @@ class SolverSettings:
         if not (is_finite(w) and 0 < w < 2):
             raise ValueError(f"solver.relaxation must lie in (0, 2) (projected Gauss-Seidel "
                              f"converges there), got {w!r}")
+        wt = self.tangential_relaxation
+        if not (is_finite(wt) and (wt == 0 or 0 < wt < 2)):
+            raise ValueError(f"solver.tangential_relaxation must lie in (0, 2), or be 0 (the "
+                             f"relaxation's), got {wt!r}")
         f = self.fail_factor
         if not (is_real(f) and not math.isnan(f) and f >= 1):
             raise ValueError(f"solver.fail_factor must be at least 1 (math.inf: never fail), "
