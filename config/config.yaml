@@ -68,8 +68,11 @@ experiments:
   timing:
     - {kv: 25, duration: 0.1, interval: 0.02, safety_factor: 30, scheme: implicit,
        solver: {tangential: implicit, max_sweeps: 20, fail_factor: .inf}}
-    - {kv: 100, duration: 0.1, interval: 0.02, safety_factor: 5, scheme: implicit,
-       solver: {tangential: implicit, max_sweeps: 20, fail_factor: .inf}}
+    # kv = 100: the tangential row not over-relaxed (at mu = 1 it cycles at omega 1.4), the
+    # normal row at the default 1.4 (docs/implicit.md, "The solve at kv = 100")
+    - {kv: 100, duration: 0.1, interval: 0.02, safety_factor: 3, scheme: implicit,
+       solver: {tangential: implicit, max_sweeps: 10, tangential_relaxation: 1.0,
+                fail_factor: .inf}}
     - {kv: 2000, duration: 0.03, interval: 0.002, safety_factor: 10, scheme: implicit,
        solver: {tangential: implicit, max_sweeps: 10, fail_factor: .inf}}
 

@@ -163,7 +163,7 @@ def test_false_flags_on_runs_whose_failing_fraction_is_off_are_counted_apart():
 
 @pytest.mark.parametrize("base, expected", [
     ({}, [("implicit", 2000.0, 200, [-5.0, -1.5]), ("implicit_tangential", 25.0, 20, [-1.0, 1.0]),
-          ("implicit_tangential", 100.0, 20, [-1.0, 1.0]),
+          ("implicit_tangential", 100.0, 10, [-1.0, 1.0]),
           ("implicit_tangential", 2000.0, 10, [-1.0, 1.0])]),
     ("config/quick.yaml", [("explicit", 100.0, 0, [-1.0, 1.0]),
                            ("implicit", 2000.0, 200, [-5.0, -2.0]),

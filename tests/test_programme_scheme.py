@@ -254,16 +254,17 @@ def test_the_sf5_overlay_pins_the_explicit_scheme_for_kv_2000():
 
 def test_the_default_rows_are_the_measured_settings():
     """docs/implicit.md ("The programme's defaults"): every kv the tangentially implicit
-    variant with a fixed number of sweeps, at safety factors 30, 5 and 10; the divergence
-    runs the lagged scheme at 0.3, solved to its tolerance. The quick programme runs the same
-    schemes and solvers at kv = 25 and 2000 (kv = 2000 at a smaller step, kv = 100 explicit:
-    N = 200, config/quick.yaml)."""
+    variant with a fixed number of sweeps, at safety factors 30, 3 and 10 (kv = 100 with its
+    tangential row not over-relaxed); the divergence runs the lagged scheme at 0.3, solved to
+    its tolerance. The quick programme runs the same schemes and solvers at kv = 25 and 2000
+    (kv = 2000 at a smaller step, kv = 100 explicit: N = 200, config/quick.yaml)."""
     config = shipped()
-    for kv, factor, sweeps in ((25, 30, 20), (100, 5, 20), (2000, 10, 10)):
+    for kv, factor, sweeps, omega_t in ((25, 30, 20, 0.0), (100, 3, 10, 1.0), (2000, 10, 10, 0.0)):
         row = config_row(config, kv)
         assert (row["scheme"], row["safety_factor"]) == ("implicit", factor)
         assert SolverSettings.of(row["solver"]) == SolverSettings(
-            tangential="implicit", max_sweeps=sweeps, fail_factor=math.inf)
+            tangential="implicit", max_sweeps=sweeps, fail_factor=math.inf,
+            tangential_relaxation=omega_t)
     div = programme.timing_row(config, 2000, kind="divergence")
     assert (div["scheme"], div["safety_factor"], "solver" in div) == ("implicit", 0.3, False)
     quick = shipped("config/quick.yaml")
