@@ -248,3 +248,51 @@ def test_a_tangential_relaxation_solves_the_same_step(omega_t):
 def test_a_bad_tangential_relaxation_is_refused(value):
     with pytest.raises(ValueError, match=r"solver.tangential_relaxation must lie in \(0, 2\)"):
         SolverSettings(tangential_relaxation=value).validate()
+
+
+@pytest.mark.parametrize("theta", [1.0, 0.75, 0.5])
+def test_the_spring_weighs_the_new_velocity_by_theta(theta):
+    """One contact, sticking: T = T_old - ks dt ((1 - theta) ut0 + theta ut(v)), ut(v) = ut0 +
+    dt (1/m_1 + 1/m_2 + r_1^2/I_1 + r_2^2/I_2) T, so T = (T_old - ks dt ut0) / (1 + theta b):
+    backward Euler at theta = 1, the trapezoidal rule at 0.5 (``tangential_theta``)."""
+    angle, sep, dt, mu, ks, kv, rate, r = 0.3, 0.045, 1e-4, 0.5, 2.5e5, 5.0, (0.02, -0.01), (0.02, 0.03)
+    t_old, closing, slip = 1e-5, 1e-4, -1e-7
+    state = State.from_kernel(_kernel.refresh_neighbours(
+        samples.two_disks(sep, angle=angle, r=r).to_kernel(), 0.01))
+    state.ft = np.array([t_old])
+    n = np.array([math.cos(angle), math.sin(angle)])
+    t = np.array([-n[1], n[0]])
+    spin = ((-np.array(rate) * sep * n) @ t - slip) / r[0]
+    state.v = np.array([0.5 * closing * n, -0.5 * closing * n])
+    state.omega = np.array([spin, 0.0])
+    solver = dict(TANGENT, tangential_theta=theta)
+    out, _ = fixed_step(state, dt, kv=kv, mu=mu, ks=ks, strain_rate=rate, solver=solver)
+    m, inertia = state.mass, state.inertia
+    space = -np.array(rate) * sep * n
+    ut0 = space @ t - spin * r[0]
+    b = ks * dt * dt * (np.sum(1 / m) + np.sum(np.array(r) ** 2 / inertia))
+    ft = (t_old - ks * dt * ut0) / (1 + theta * b)
+    assert abs(ft) < mu * out.fn[0]  # sticking
+    assert out.ft[0] == pytest.approx(ft, rel=1e-10)
+    ut_new = (out.v[1] - out.v[0]) @ t + space @ t - out.omega @ np.array(r)
+    assert ft == pytest.approx(t_old - ks * dt * ((1 - theta) * ut0 + theta * ut_new), rel=1e-9)
+
+
+def test_theta_one_is_backward_euler_bit_for_bit():
+    state = samples.dense(6, 6, seed=7)
+    phase = dict(duration=4e-4, interval=2e-4, kv=2000.0, mu=1.0, strain_rate=(0.02, -0.02),
+                 scheme="implicit", safety_factor=3.0)  # slow: some contacts stick
+    _, default = run_phase(state, Phase(**phase, solver=dict(tangential="implicit")))
+    _, one = run_phase(state, Phase(**phase, solver=dict(tangential="implicit",
+                                                         tangential_theta=1.0)))
+    _, half = run_phase(state, Phase(**phase, solver=dict(tangential="implicit",
+                                                          tangential_theta=0.5)))
+    for name in ("stress", "solver_sweeps", "kinetic_energy"):
+        assert np.array_equal(default.intervals[name], one.intervals[name]), name
+    assert not np.array_equal(default.intervals["stress"], half.intervals["stress"])
+
+
+@pytest.mark.parametrize("value", [0.4, 1.1, math.nan])
+def test_a_bad_tangential_theta_is_refused(value):
+    with pytest.raises(ValueError, match=r"solver.tangential_theta must lie in \[0.5, 1\]"):
+        SolverSettings(tangential_theta=value).validate()

@@ -11,7 +11,7 @@ ImplicitScheme::ImplicitScheme(const Params& p, std::size_t n_disks)
       omega_(p.solver.relaxation),
       omega_t_(p.solver.tangential_relaxation > 0.0 ? p.solver.tangential_relaxation
                                                     : p.solver.relaxation),
-      fail_(p.solver.fail_factor),
+      theta_(p.solver.tangential_theta), fail_(p.solver.fail_factor),
       tangent_(p.solver.tangential == Tangential::Implicit),
       max_sweeps_(p.solver.max_sweeps), vx_(n_disks), vy_(n_disks),
       wz_(p.solver.tangential == Tangential::Implicit ? n_disks : 0) {}
@@ -96,9 +96,18 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m,
                                        ((r[i] * r[i]) * dt_i[i] + (r[j] * r[j]) * dt_i[j]));
             TangentRow& t = tw[nc];
             t.s = a.ut_space ? along_tangent(n, ScalarPlane{ex * b.x, ey * b.y}, 0.0, 0.0) : 0.0;
-            t.At = bk / (1.0 + bk);
-            t.Bt = ks_dt / (1.0 + bk);
-            t.Ct = ftang[k] / (1.0 + bk);
+            const double theta = theta_, tb = theta * bk;
+            double spring = ftang[k];
+            if (theta != 1.0) {  // the old velocity's share: eq. (3), (6) at v^{n-1/2}
+                const ScalarPlane u =
+                    a.ut_space ? relative_velocity<ScalarLane>(a.vx[i], a.vy[i], a.vx[j],
+                                                               a.vy[j], ex, ey, b)
+                               : ScalarPlane{a.vx[j] - a.vx[i], a.vy[j] - a.vy[i]};
+                spring -= (1.0 - theta) * ks_dt * along_tangent(n, u, w[i] * r[i], w[j] * r[j]);
+            }
+            t.At = tb / (1.0 + tb);
+            t.Bt = theta * ks_dt / (1.0 + tb);
+            t.Ct = spring / (1.0 + tb);
             t.ri = r[i];
             t.rj = r[j];
             t.qi = r[i] * dt_i[i];

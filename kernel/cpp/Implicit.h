@@ -66,7 +66,11 @@
 // sweeps they do not hold the run up. omega_t (SolverSettings::tangential_relaxation, the
 // relaxation unless given) over-relaxes the tangential row alone: the normal row at omega =
 // 1.4 and the tangential at 1 keep the normal row's speed-up without the cycling of the cap
-// (measured at kv = 100, docs/implicit.md).
+// (measured at kv = 100, docs/implicit.md). theta (SolverSettings::tangential_theta) weighs
+// the new velocity in the spring, T = clamp(T^{n-1} - ks dt ((1 - theta) U^{n-1/2} + theta
+// U(v))): b_k, ks dt and the constant then read theta b_k, theta ks dt and T^{n-1} - (1 -
+// theta) ks dt U^{n-1/2}; 1 is backward Euler (the default, its bits unchanged), 0.5 the
+// trapezoidal rule, which does not damp the spring.
 //
 // The readings of ModelReading (Params.h) enter as in the explicit pair loop: without
 // rotation dt / I is 0 (the spins stay zero); U_t without the strain rate of space drops its
@@ -134,7 +138,7 @@ private:
         double cap;     // mu times the previous step's normal force (CoulombCap::Previous)
     };
 
-    double kv_, pstar_, mu_, tol_, omega_, omega_t_, fail_;
+    double kv_, pstar_, mu_, tol_, omega_, omega_t_, theta_, fail_;
     bool tangent_;  // the tangentially implicit variant
     std::int64_t max_sweeps_;
     std::vector<Contact> c_;

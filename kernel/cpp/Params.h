@@ -34,6 +34,9 @@ struct SolverSettings {
     // the relaxation's (at mu = 1 an over-relaxed tangential row, capped by the iterate's
     // normal force, cycles: docs/implicit.md)
     double tangential_relaxation = 0.0;
+    // weight theta of the new velocity in the implicit tangential spring, in [0.5, 1]: 1,
+    // backward Euler (damps the spring); 0.5, the trapezoidal rule (does not)
+    double tangential_theta = 1.0;
     double fail_factor = 100.0;    // fail where the residual ends above this many tolerances
     Tangential tangential = Tangential::Lagged;
 };

@@ -291,6 +291,7 @@ void bind_params(py::module_& m) {
         .def_readwrite("max_sweeps", &SolverSettings::max_sweeps)
         .def_readwrite("relaxation", &SolverSettings::relaxation)
         .def_readwrite("tangential_relaxation", &SolverSettings::tangential_relaxation)
+        .def_readwrite("tangential_theta", &SolverSettings::tangential_theta)
         .def_readwrite("fail_factor", &SolverSettings::fail_factor);
     // a string, as floedem.core.SolverSettings spells it
     string_enum(solver, "tangential", &SolverSettings::tangential, "solver.tangential",

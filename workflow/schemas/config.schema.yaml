@@ -18,6 +18,7 @@ definitions:
       fail_factor: {type: number, minimum: 1}   # .inf: never fail
       tangential: {enum: [lagged, implicit]}   # optional: lagged unless given
       tangential_relaxation: {type: number, minimum: 0, exclusiveMaximum: 2}   # 0: relaxation's
+      tangential_theta: {type: number, minimum: 0.5, maximum: 1}   # 1: backward Euler
   # one kv's timing: duration, averaging interval, safety factor, and the scheme and the
   # implicit solver's setting (the solver on implicit rows only: check_programme)
   timing_row:

@@ -145,6 +145,9 @@ HELP = {
                           "step bound by accuracy only, docs/implicit.md)"),
     "solver_tangential_relaxation": ("implicit solve: over-relaxation of the implicit "
                                      "tangential row alone, in (0, 2); 0: the relaxation's"),
+    "solver_tangential_theta": ("implicit solve: weight of the new velocity in the implicit "
+                                "tangential spring, in [0.5, 1] (1: backward Euler, 0.5: "
+                                "the trapezoidal rule)"),
     "step_check": "the half-step check of the final state (floedem.runs.step_check)",
     "threads": ("threads of the kernel (the same bits on any count; a cell uses at most one "
                 "a 256 disks)"),

@@ -62,7 +62,8 @@ KERNEL_FIELDS = {
     "scheme": ("scheme",),
     "threads": ("threads",),
     "solver": ("solver.tolerance", "solver.max_sweeps", "solver.relaxation", "solver.fail_factor",
-               "solver.tangential", "solver.tangential_relaxation"),
+               "solver.tangential", "solver.tangential_relaxation",
+               "solver.tangential_theta"),
     "model": ("model.rotation", "model.coulomb_cap", "model.tangential_space"),
     **{name: (name,) for name in ("mu", "kv", "ks", "pstar", "kn", "cn", "max_move_fraction",
                                   "energy_tolerance", "servo_pressure", "drag")},
@@ -120,6 +121,7 @@ def kernel_params(state: State, phase: Phase, step: Optional[tuple] = None) -> "
     p.solver.fail_factor = float(phase.solver.fail_factor)
     p.solver.tangential = str(phase.solver.tangential)
     p.solver.tangential_relaxation = float(phase.solver.tangential_relaxation)
+    p.solver.tangential_theta = float(phase.solver.tangential_theta)
     p.model.rotation = bool(phase.model.rotation)
     p.model.coulomb_cap = str(phase.model.coulomb_cap)
     p.model.tangential_space = bool(phase.model.tangential_space)

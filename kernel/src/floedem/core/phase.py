@@ -56,7 +56,8 @@ class SolverSettings:
     tolerance at the sweep limit above which the phase fails (math.inf: never, for a fixed
     number of sweeps); how the tangential force is taken (``"lagged"``: explicit, or
     ``"implicit"``: solved with the normal force); and the over-relaxation of the implicit
-    tangential row alone (0: ``relaxation``). The config spells it the same, as a ``solver:``
+    tangential row alone (0: ``relaxation``); the weight of the new velocity in the implicit
+    spring (1: backward Euler; 0.5: the trapezoidal rule). The config spells it the same, as a ``solver:``
     block."""
 
     tolerance: float = _SOLVER.tolerance
@@ -65,6 +66,7 @@ class SolverSettings:
     fail_factor: float = _SOLVER.fail_factor
     tangential: Tangential = _SOLVER.tangential
     tangential_relaxation: float = _SOLVER.tangential_relaxation
+    tangential_theta: float = _SOLVER.tangential_theta
 
     @classmethod
     def of(cls, value: Union["SolverSettings", Mapping, None], **changes) -> "SolverSettings":
@@ -104,6 +106,9 @@ class SolverSettings:
         if not (is_finite(wt) and (wt == 0 or 0 < wt < 2)):
             raise ValueError(f"solver.tangential_relaxation must lie in (0, 2), or be 0 (the "
                              f"relaxation's), got {wt!r}")
+        th = self.tangential_theta
+        if not (is_finite(th) and 0.5 <= th <= 1):
+            raise ValueError(f"solver.tangential_theta must lie in [0.5, 1], got {th!r}")
         f = self.fail_factor
         if not (is_real(f) and not math.isnan(f) and f >= 1):
             raise ValueError(f"solver.fail_factor must be at least 1 (math.inf: never fail), "
