@@ -185,3 +185,114 @@ def test_a_bad_tangential_setting_is_refused(value):
         run_phase(samples.dense(4, 4, seed=1),
                   Phase(duration=1e-4, interval=1e-4, scheme="implicit",
                         solver=dict(tangential=value)))
+
+
+@pytest.mark.parametrize("omega_t", [0.0, 1.0, 0.6, 1.7])
+def test_one_sweep_over_relaxes_each_row_by_its_own_factor(omega_t):
+    """One contact, one sweep from a warm start (F0, T0): each row's scalar problem has its
+    exact root g = clamp(-kv un0 / (1 + a)) (normal) and h = (T_old - ks dt ut0) / (1 + b)
+    (tangential) whatever the warm start, so the sweep gives F = clamp(F0 + omega (g - F0),
+    0, P*) and T = clamp(T0 + omega_t (h - T0), -mu F, mu F), omega_t the
+    ``tangential_relaxation`` (0: the ``relaxation``)."""
+    angle, sep, dt, mu, ks, kv, rate, r = 0.3, 0.045, 1e-4, 0.5, 2.5e5, 5.0, (0.02, -0.01), (0.02, 0.03)
+    omega, f0, t_old, closing, slip = 1.4, 2e-4, 3e-5, 1e-4, -1e-7
+    state = State.from_kernel(_kernel.refresh_neighbours(
+        samples.two_disks(sep, angle=angle, r=r).to_kernel(), 0.01))
+    state.fn, state.ft = np.array([f0]), np.array([t_old])
+    n = np.array([math.cos(angle), math.sin(angle)])
+    t = np.array([-n[1], n[0]])
+    spin = ((-np.array(rate) * sep * n) @ t - slip) / r[0]  # a tangential speed of `slip`
+    state.v = np.array([0.5 * closing * n, -0.5 * closing * n])
+    state.omega = np.array([spin, 0.0])
+    solver = dict(tangential="implicit", max_sweeps=1, relaxation=omega,
+                  tangential_relaxation=omega_t, fail_factor=math.inf)
+    out, res = fixed_step(state, dt, kv=kv, mu=mu, ks=ks, strain_rate=rate, solver=solver)
+    m, inertia = state.mass, state.inertia
+    space = -np.array(rate) * sep * n
+    un0, ut0 = -closing + space @ n, space @ t - spin * r[0]
+    a = kv * dt * np.sum(1 / m)
+    b = ks * dt * dt * (np.sum(1 / m) + np.sum(np.array(r) ** 2 / inertia))
+    g = min(PSTAR, max(0.0, -kv * un0 / (1 + a)))
+    h = (t_old - ks * dt * ut0) / (1 + b)
+    f = min(PSTAR, max(0.0, f0 + omega * (g - f0)))
+    t0 = min(mu * f0, max(-mu * f0, t_old))
+    ft = float(np.clip(t0 + (omega_t or omega) * (h - t0), -mu * f, mu * f))
+    assert 0 < f < PSTAR and abs(ft) < mu * f  # the rows inside their bounds: the factors show
+    assert res.solver_sweeps_max == 1
+    assert out.fn[0] == pytest.approx(f, rel=1e-12)
+    assert out.ft[0] == pytest.approx(ft, rel=1e-12)
+
+
+@pytest.mark.parametrize("omega_t", [1.0, 0.7])
+def test_a_tangential_relaxation_solves_the_same_step(omega_t):
+    """Solved to convergence, the step does not depend on how the sweeps relax: the normal
+    row at omega 1.4 and the tangential row at omega_t give the NumPy Gauss-Seidel's
+    solution; ``tangential_relaxation`` 0 is the relaxation's bit for bit."""
+    seed, dt = 2, 2e-4
+    state, _, law, prob, _, warm_f = one_step(seed, dt)
+    f, ft, _ = reference.tangent_nsgs(prob, law, warm_f, prob["t_old"])
+    c = prob["c"]
+    solver = dict(TANGENT, relaxation=1.4, tangential_relaxation=omega_t)
+    out, _ = fixed_step(state, dt, solver=solver, **LAW)
+    got = {(int(a), int(b)): (float(x), float(y)) for (a, b), x, y in zip(out.pairs, out.fn, out.ft)}
+    kernel = np.array([got[(int(a), int(b))] for a, b in zip(c["i"], c["j"])])
+    np.testing.assert_allclose(kernel[:, 0], f, rtol=1e-8, atol=1e-10 * PSTAR)
+    np.testing.assert_allclose(kernel[:, 1], ft, rtol=1e-8, atol=1e-10 * PSTAR)
+    same, _ = fixed_step(state, dt, solver=dict(TANGENT, relaxation=1.4), **LAW)
+    zero, _ = fixed_step(state, dt, solver=dict(TANGENT, relaxation=1.4,
+                                                tangential_relaxation=0.0), **LAW)
+    assert np.array_equal(same.fn, zero.fn) and np.array_equal(same.ft, zero.ft)
+
+
+@pytest.mark.parametrize("value", [-0.5, 2.0, math.nan, math.inf])
+def test_a_bad_tangential_relaxation_is_refused(value):
+    with pytest.raises(ValueError, match=r"solver.tangential_relaxation must lie in \(0, 2\)"):
+        SolverSettings(tangential_relaxation=value).validate()
+
+
+@pytest.mark.parametrize("theta", [1.0, 0.75, 0.5])
+def test_the_spring_weighs_the_new_velocity_by_theta(theta):
+    """One contact, sticking: T = T_old - ks dt ((1 - theta) ut0 + theta ut(v)), ut(v) = ut0 +
+    dt (1/m_1 + 1/m_2 + r_1^2/I_1 + r_2^2/I_2) T, so T = (T_old - ks dt ut0) / (1 + theta b):
+    backward Euler at theta = 1, the trapezoidal rule at 0.5 (``tangential_theta``)."""
+    angle, sep, dt, mu, ks, kv, rate, r = 0.3, 0.045, 1e-4, 0.5, 2.5e5, 5.0, (0.02, -0.01), (0.02, 0.03)
+    t_old, closing, slip = 1e-5, 1e-4, -1e-7
+    state = State.from_kernel(_kernel.refresh_neighbours(
+        samples.two_disks(sep, angle=angle, r=r).to_kernel(), 0.01))
+    state.ft = np.array([t_old])
+    n = np.array([math.cos(angle), math.sin(angle)])
+    t = np.array([-n[1], n[0]])
+    spin = ((-np.array(rate) * sep * n) @ t - slip) / r[0]
+    state.v = np.array([0.5 * closing * n, -0.5 * closing * n])
+    state.omega = np.array([spin, 0.0])
+    solver = dict(TANGENT, tangential_theta=theta)
+    out, _ = fixed_step(state, dt, kv=kv, mu=mu, ks=ks, strain_rate=rate, solver=solver)
+    m, inertia = state.mass, state.inertia
+    space = -np.array(rate) * sep * n
+    ut0 = space @ t - spin * r[0]
+    b = ks * dt * dt * (np.sum(1 / m) + np.sum(np.array(r) ** 2 / inertia))
+    ft = (t_old - ks * dt * ut0) / (1 + theta * b)
+    assert abs(ft) < mu * out.fn[0]  # sticking
+    assert out.ft[0] == pytest.approx(ft, rel=1e-10)
+    ut_new = (out.v[1] - out.v[0]) @ t + space @ t - out.omega @ np.array(r)
+    assert ft == pytest.approx(t_old - ks * dt * ((1 - theta) * ut0 + theta * ut_new), rel=1e-9)
+
+
+def test_theta_one_is_backward_euler_bit_for_bit():
+    state = samples.dense(6, 6, seed=7)
+    phase = dict(duration=4e-4, interval=2e-4, kv=2000.0, mu=1.0, strain_rate=(0.02, -0.02),
+                 scheme="implicit", safety_factor=3.0)  # slow: some contacts stick
+    _, default = run_phase(state, Phase(**phase, solver=dict(tangential="implicit")))
+    _, one = run_phase(state, Phase(**phase, solver=dict(tangential="implicit",
+                                                         tangential_theta=1.0)))
+    _, half = run_phase(state, Phase(**phase, solver=dict(tangential="implicit",
+                                                          tangential_theta=0.5)))
+    for name in ("stress", "solver_sweeps", "kinetic_energy"):
+        assert np.array_equal(default.intervals[name], one.intervals[name]), name
+    assert not np.array_equal(default.intervals["stress"], half.intervals["stress"])
+
+
+@pytest.mark.parametrize("value", [0.4, 1.1, math.nan])
+def test_a_bad_tangential_theta_is_refused(value):
+    with pytest.raises(ValueError, match=r"solver.tangential_theta must lie in \[0.5, 1\]"):
+        SolverSettings(tangential_theta=value).validate()

@@ -8,7 +8,10 @@ namespace floedem {
 
 ImplicitScheme::ImplicitScheme(const Params& p, std::size_t n_disks)
     : kv_(p.kv), pstar_(p.pstar), mu_(p.mu), tol_(p.solver.tolerance * p.pstar),
-      omega_(p.solver.relaxation), fail_(p.solver.fail_factor),
+      omega_(p.solver.relaxation),
+      omega_t_(p.solver.tangential_relaxation > 0.0 ? p.solver.tangential_relaxation
+                                                    : p.solver.relaxation),
+      theta_(p.solver.tangential_theta), fail_(p.solver.fail_factor),
       tangent_(p.solver.tangential == Tangential::Implicit),
       max_sweeps_(p.solver.max_sweeps), vx_(n_disks), vy_(n_disks),
       wz_(p.solver.tangential == Tangential::Implicit ? n_disks : 0) {}
@@ -93,9 +96,18 @@ bool ImplicitScheme::solve(const PairArgs& a, double* fn, const double* dt_m,
                                        ((r[i] * r[i]) * dt_i[i] + (r[j] * r[j]) * dt_i[j]));
             TangentRow& t = tw[nc];
             t.s = a.ut_space ? along_tangent(n, ScalarPlane{ex * b.x, ey * b.y}, 0.0, 0.0) : 0.0;
-            t.At = bk / (1.0 + bk);
-            t.Bt = ks_dt / (1.0 + bk);
-            t.Ct = ftang[k] / (1.0 + bk);
+            const double theta = theta_, tb = theta * bk;
+            double spring = ftang[k];
+            if (theta != 1.0) {  // the old velocity's share: eq. (3), (6) at v^{n-1/2}
+                const ScalarPlane u =
+                    a.ut_space ? relative_velocity<ScalarLane>(a.vx[i], a.vy[i], a.vx[j],
+                                                               a.vy[j], ex, ey, b)
+                               : ScalarPlane{a.vx[j] - a.vx[i], a.vy[j] - a.vy[i]};
+                spring -= (1.0 - theta) * ks_dt * along_tangent(n, u, w[i] * r[i], w[j] * r[j]);
+            }
+            t.At = tb / (1.0 + tb);
+            t.Bt = theta * ks_dt / (1.0 + tb);
+            t.Ct = spring / (1.0 + tb);
             t.ri = r[i];
             t.rj = r[j];
             t.qi = r[i] * dt_i[i];
@@ -290,7 +302,7 @@ void ImplicitScheme::sweep_tangent(Contact* __restrict cs, TangentRow* __restric
     double* __restrict vx = vx_.data();
     double* __restrict vy = vy_.data();
     double* __restrict wz = wz_.data();
-    const double omega = omega_, pstar = pstar_, mu = mu_;
+    const double omega = omega_, omega_t = omega_t_, pstar = pstar_, mu = mu_;
     do {
         double res = 0.0;
         for (std::size_t m = 0; m < nc; ++m) {
@@ -308,7 +320,7 @@ void ImplicitScheme::sweep_tangent(Contact* __restrict cs, TangentRow* __restric
             const double h = (t.At * ft + t.Ct) - t.Bt * ut;
             const double cap = CapPrevious ? t.cap : mu * fnew;
             res = std::max(res, std::abs(std::min(cap, std::max(-cap, h)) - ft));
-            const double ftnew = std::min(cap, std::max(-cap, ft + omega * (h - ft)));
+            const double ftnew = std::min(cap, std::max(-cap, ft + omega_t * (h - ft)));
             const double df = fnew - f, dft = ftnew - ft;
             c.fn = fnew;
             t.ft = ftnew;
