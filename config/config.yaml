@@ -163,7 +163,9 @@ claims:                       # tolerances of the "nearly constant" / "close to"
                               #   run-time-against-error study (mu 0.5, seed 1, N 1000; low in every
                               #   case; docs/claims.md)
     - {kv: 25, error: 0.023}
-    - {kv: 100, error: 0.039}
+    - {kv: 100, error: 0.039}     # measured at kv = 100's setting before (safety factor 5, 20
+                                  #   sweeps); the present one gives 0.025 against that one's 0.032
+                                  #   (kernel/tools/implicit_steps.py, the same cases), so 0.039 bounds it
     - {kv: 2000, error: 0.167}
 
 convergence:                  # run time against error, stability: `snakemake -j2 benchmarks`
