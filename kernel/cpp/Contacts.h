@@ -78,14 +78,13 @@ inline StepSums reduce(const PairSums& t) {
 }
 
 // Forces on every disk from the listed pairs begin, begin + 1, ...: adds to the forces and
-// torques (f4, see Paths.h) and to the partial sums; where a.fk is set, stores each pair's
-// force there instead, and where a.terms is set too, each pair's terms of the sums (Paths.h,
-// PairArgs). Returns false on coincident centres. Friction = false skips the tangential
-// spring and the torques (mu = 0).
+// torques (f4, see Paths.h) and to the partial sums; where a.deferred is set, keeps what a pair
+// gives a disk whose first listed pair precedes the range there instead, and where a.terms is
+// set, each pair's terms of the sums (Paths.h, PairArgs). Returns false on coincident centres.
+// Friction = false skips the tangential spring and the torques (mu = 0).
 template <ForceLaw Law, bool Friction, bool Record>
 inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums,
                            std::vector<ContactRecord>* record) {
-    double* const fk = a.fk;
     double* const terms = a.terms;
     const std::int64_t stride = a.term_stride;
     // a sum's term of pair k: into its partial sum (lane k mod 8), or stored
@@ -102,6 +101,23 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
     double* __restrict ftang = a.ft;
     std::int8_t* __restrict fstate = a.fstate;
     double* __restrict f4 = a.f4;
+    // what pair k gives disk d, (fx, fy, torque): added to f4, or kept (PairArgs::deferred)
+    auto give = [&a, f4](std::int32_t d, double fx, double fy, double torque) {
+        if (a.first_pair[d] < a.range_begin) {
+            DeferredForces& df = *a.deferred;
+            double* row = df.rows + 4 * df.n;
+            row[0] = fx;
+            row[1] = fy;
+            row[2] = torque;
+            row[3] = 0.0;
+            df.disks[df.n++] = d;
+            return;
+        }
+        double* out = f4 + 4 * d;
+        out[0] += fx;
+        out[1] += fy;
+        out[2] += torque;
+    };
     const double lx = a.lx, ly = a.ly, ex = a.ex, ey = a.ey;
     const double kv = a.kv, pstar = a.pstar, kn = a.kn, cn = a.cn, mu = a.mu;
     const double ks_dt = a.ks_dt;
@@ -115,11 +131,8 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
             ftang[k] = 0.0;
             fstate[k] = 0;
             if (a.fn_prev) a.fn_prev[k] = 0.0;
-            if (fk) {  // no force, and terms that add nothing
-                for (int c = 0; c < 8; ++c) fk[8 * k + c] = 0.0;
-                if (terms)
-                    for (int c = 0; c < kSumTerms; ++c) terms[c * stride + k] = 0.0;
-            }
+            if (terms)  // terms that add nothing
+                for (int c = 0; c < kSumTerms; ++c) terms[c * stride + k] = 0.0;
             continue;
         }
         if (g.d2 == 0.0) return false;
@@ -168,7 +181,7 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
             if (cap < f) f = cap;
             if (-cap > f) f = -cap;
             ftang[k] = f;
-            if (!fk) {
+            if (!a.deferred) {
                 f4[4 * i + 2] -= r[i] * f;
                 f4[4 * j + 2] -= r[j] * f;
             }
@@ -176,16 +189,9 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
         if (a.fn_prev) a.fn_prev[k] = fn;
         const double fxk = fn * nx + f * tx;
         const double fyk = fn * ny + f * ty;
-        if (fk) {
-            double* row = fk + 8 * k;
-            row[0] = fxk;
-            row[1] = fyk;
-            row[2] = f;
-            row[3] = 0.0;
-            row[4] = -fxk;
-            row[5] = -fyk;
-            row[6] = f;
-            row[7] = 0.0;
+        if (a.deferred) {  // x - y is x + (-y), bit for bit
+            give(j, fxk, fyk, -(r[j] * f));
+            give(i, -fxk, -fyk, -(r[i] * f));
         } else {
             f4[4 * j] += fxk;
             f4[4 * j + 1] += fyk;

@@ -12,10 +12,11 @@
 //   ((p0 + p1) + (p2 + p3)) + ((p4 + p5) + (p6 + p7));
 // - the kinetic energy: likewise over disks, disk i into partial i mod 8;
 // - the energy balance of the elastic law (EnergySums): as the stress sums.
-// On T threads (Threaded.h) every sum keeps this order: the pair forces are stored per pair
-// (PairArgs::fk) and gathered per disk in list order (GatherArgs), and the pairs of threads
-// 1 .. T-1 store their sums' terms (PairArgs::terms), which continue thread 0's partial sums
-// pair by pair.
+// On T threads (Threaded.h) every sum keeps this order: each thread adds its range's pair
+// forces to the disks whose first listed pair lies in the range, and keeps the others
+// (PairArgs::deferred) to be added after the earlier ranges' in list order; the pairs of
+// threads 1 .. T-1 store their sums' terms (PairArgs::terms), which continue thread 0's
+// partial sums pair by pair.
 //
 // This header is shared by the generic and the SIMD translation units, so it holds plain data
 // only: an inline function compiled with -mavx512f could otherwise be picked by the linker for
@@ -48,6 +49,15 @@ struct EnergySums {
     double slip[8];       // f (f* - f) (ks times the Coulomb slip dissipation of the step)
 };
 
+// What pairs of one thread's range give disks whose first listed pair lies in an earlier range
+// (Threaded.h), in list order: row e (rows + 4 e, 32-byte aligned: fx, fy, torque, 0, as the
+// pair adds it to f4) is disk disks[e]'s; n rows so far.
+struct DeferredForces {
+    double* rows;
+    std::int32_t* disks;
+    std::int64_t n;
+};
+
 // The pair loop's inputs and outputs (raw pointers into the State and the force array).
 // Forces and torques are interleaved, four doubles per disk: f4[4 i ..] = fx, fy, torque, 0,
 // so that one pair adds to each of its disks with one 256-bit add.
@@ -61,12 +71,15 @@ struct PairArgs {
     double lx, ly, ex, ey;
     double kv, pstar, kn, cn, mu, ks_dt;
     EnergySums* energy;       // the elastic law's energy sums; unused by viscous-plastic
-    // Threaded.h: where fk is set, each pair's force goes there, not into f4: fk[8 k ..] =
-    // fx, fy, f, 0 (what j gets: F on j and the tangential force) and fk[8 k + 4 ..] = -fx,
-    // -fy, f, 0 (what i gets), 32-byte aligned; where terms is set too,
-    // each pair's terms of the sums go to terms[c * term_stride + k] (c: SumTerm, 64-byte
-    // aligned, term_stride a multiple of 8), not into the partial sums.
-    double* fk = nullptr;
+    // Threaded.h: where deferred is set, the pairs are the range of the list that begins at
+    // pair range_begin (the per-pair pointers above offset to it), and what a pair gives a
+    // disk whose first listed pair lies before the range (first_pair[d] < range_begin) goes
+    // to deferred, not into f4; where terms is set, each pair's terms of the sums go to
+    // terms[c * term_stride + k] (c: SumTerm, 64-byte aligned, term_stride a multiple of 8),
+    // not into the partial sums. The SIMD paths take both or neither, as Threaded.h sets them.
+    DeferredForces* deferred = nullptr;
+    const std::int32_t* first_pair = nullptr;
+    std::int64_t range_begin = 0;
     double* terms = nullptr;
     std::int64_t term_stride = 0;
     // the readings of ModelReading (Params.h) the pair loop takes: U_t without the strain rate
@@ -83,22 +96,6 @@ struct PairArgs {
 enum SumTerm : int {
     kSnXx, kSnXy, kSnYy, kStXx, kStXy, kStYx, kStYy,                      // eq. (8)
     kSpring, kDashpot, kVirialX, kVirialY, kTangent2, kSlip, kSumTerms,  // EnergySums
-};
-
-// The forces on disks begin .. end - 1 gathered from the pairs' rows (PairArgs::fk) in list
-// order, into f4 (overwritten): disk d's rows are fk + 4 slots[kGatherSlots d + s], s = 0 ..
-// kGatherSlots - 1, then fk + 4 more[more_start[d] ..  more_start[d + 1] - 1]; unused slots
-// name a row of zeros (adding +-0 to a force sum changes no bit, as in the pair loop). Each
-// row adds itself times (1, 1, -r_d, 0).
-constexpr int kGatherSlots = 8;
-struct GatherArgs {
-    const double* fk;
-    const double* r;
-    const std::int32_t* slots;
-    const std::int64_t* more_start;
-    const std::int32_t* more;
-    double* f4;
-    std::int64_t begin, end;
 };
 
 // eq. (8) before division by the area: eight partial sums per component (see above).
@@ -132,7 +129,6 @@ struct DiskSums {
 struct SimdLoops {
     std::int64_t (*pairs)(const PairArgs& a, int law, bool friction, PairSums& s);
     std::int64_t (*disks)(const DiskArgs& a, bool friction, bool drag, DiskSums& s);
-    void (*gather)(const GatherArgs& a);  // every disk of a
 };
 // defined by Simd_avx2.cc and Simd_avx512.cc on x86-64, elsewhere by Paths.cc (never called)
 extern const SimdLoops avx2_loops, avx512_loops;

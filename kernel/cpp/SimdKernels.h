@@ -76,10 +76,10 @@ struct EnergyAcc {
     typename T::V spring, dashpot, virial_x, virial_y, tangent2, slip;
 };
 
-// Where a pair's force and sums' terms go (PairArgs::fk, terms): into f4 and the partial sums
-// (one thread), into fk and the partial sums (thread 0 of several), into fk and terms (the
-// others).
-enum PairOut : int { kScatter = 0, kRows = 1, kRowsTerms = 2 };
+// Where a pair's force and sums' terms go (PairArgs::deferred, terms): into f4 and the partial
+// sums (one thread, and thread 0 of several), into f4 or deferred, and into terms (the other
+// threads' ranges).
+enum PairOut : int { kScatter = 0, kDeferTerms = 1 };
 
 // vectors a block of eight pairs (disks), the unit of the partial sums (Paths.h)
 template <class T>
@@ -126,7 +126,7 @@ FLOEDEM_SIMD_INLINE typename T::I index(const std::int32_t* p) {  // T::W int32
 template <class T, int Out>
 FLOEDEM_SIMD_INLINE void add_term(typename T::V& acc, const PairArgs& a, int c, std::int64_t k,
                                   typename T::V x) {
-    if constexpr (Out == kRowsTerms) store<T>(a.terms + c * a.term_stride + k, x);
+    if constexpr (Out == kDeferTerms) store<T>(a.terms + c * a.term_stride + k, x);
     else acc = acc + x;
 }
 
@@ -206,22 +206,15 @@ FLOEDEM_SIMD_INLINE bool force_law(const PairArgs& a, const PairConsts<T>& p,
         f = T::max(-cap_f, f);  // (-cap > f) ? -cap : f
         f = T::keep(closed, f);  // open: the history is dropped
         storeu<T>(a.ft + k, f);
-        if constexpr (Out == kScatter) {
-            ti = -(ri * f);
-            tj = -(rj * f);
-        }
+        ti = -(ri * f);
+        tj = -(rj * f);
     } else {
         T::store_zero_unless(a.ft + k, closed);
     }
     const V fx = fn * nx + f * tx;
     const V fy = fn * ny + f * ty;
-    if constexpr (Out == kScatter) {
-        T::rows(c.rowj + 4 * q, fx, fy, tj);
-        T::rows(c.rowi + 4 * q, -fx, -fy, ti);
-    } else {  // PairArgs::fk
-        T::rows(c.rowj + 4 * q, fx, fy, f);
-        T::rows(c.rowi + 4 * q, -fx, -fy, f);
-    }
+    T::rows(c.rowj + 4 * q, fx, fy, tj);
+    T::rows(c.rowi + 4 * q, -fx, -fy, ti);
 
     // eq. (8); an open pair adds zeros, which leaves the sums' bits unchanged
     const V rfn = g.reach * fn;
@@ -248,6 +241,25 @@ FLOEDEM_SIMD_INLINE bool force_law(const PairArgs& a, const PairConsts<T>& p,
     return true;
 }
 
+// pass 3 for one disk of a pair: its row (fx, fy, torque, 0) added to the disk's forces at
+// byte offset `offset` in f4, or kept as deferred row `deferred` where the disk's first listed
+// pair precedes the range (PairArgs::deferred)
+template <int Out>
+FLOEDEM_SIMD_INLINE void add_row(const PairArgs& a, std::int64_t offset, const double* row,
+                                 std::int64_t& deferred) {
+    const __m256d f = _mm256_load_pd(row);
+    if constexpr (Out == kDeferTerms) {
+        const std::int32_t d = static_cast<std::int32_t>(offset >> 5);
+        if (a.first_pair[d] < a.range_begin) {
+            _mm256_store_pd(a.deferred->rows + 4 * deferred, f);
+            a.deferred->disks[deferred++] = d;
+            return;
+        }
+    }
+    double* out = reinterpret_cast<double*>(reinterpret_cast<char*>(a.f4) + offset);
+    _mm256_store_pd(out, _mm256_add_pd(_mm256_load_pd(out), f));
+}
+
 // The leading multiple of 8 pairs (Paths.h); -1 on coincident centres.
 template <class T, int Law, bool Friction, int Out>
 std::int64_t pairs(const PairArgs& args, PairSums& s) {
@@ -263,6 +275,7 @@ std::int64_t pairs(const PairArgs& args, PairSums& s) {
     for (EnergyAcc<T>& t : en) t = {V{}, V{}, V{}, V{}, V{}, V{}};
     Counts n;
     PairChunk c;
+    std::int64_t deferred = Out == kDeferTerms ? a.deferred->n : 0;  // rows kept so far
     const std::int64_t nb = whole_blocks(a.n_pairs);
     for (std::int64_t k0 = 0; k0 < nb; k0 += kChunk) {
         const std::int64_t m = (k0 + kChunk < nb ? k0 + kChunk : nb) - k0;
@@ -274,26 +287,15 @@ std::int64_t pairs(const PairArgs& args, PairSums& s) {
                                                       acc[h], en[h], n))
                     return -1;
         }
-        if constexpr (Out != kScatter) {  // pass 3: the forces to fk, in list order
-            for (std::int64_t q = 0; q < m; ++q) {
-                const std::int64_t row = 4 * T::row(q);
-                double* out = a.fk + 8 * (k0 + q);
-                _mm256_store_pd(out, _mm256_load_pd(c.rowj + row));
-                _mm256_store_pd(out + 4, _mm256_load_pd(c.rowi + row));
-            }
-            continue;
-        }
         // pass 3: the forces in list order. An open pair adds zeros (a force sum is never -0,
         // so adding +-0 changes no bit).
-        char* const f4 = reinterpret_cast<char*>(a.f4);
         for (std::int64_t q = 0; q < m; ++q) {
             const std::int64_t row = 4 * T::row(q);
-            double* fj = reinterpret_cast<double*>(f4 + c.oj[q]);
-            double* fi = reinterpret_cast<double*>(f4 + c.oi[q]);
-            _mm256_store_pd(fj, _mm256_add_pd(_mm256_load_pd(fj), _mm256_load_pd(c.rowj + row)));
-            _mm256_store_pd(fi, _mm256_add_pd(_mm256_load_pd(fi), _mm256_load_pd(c.rowi + row)));
+            add_row<Out>(a, c.oj[q], c.rowj + row, deferred);
+            add_row<Out>(a, c.oi[q], c.rowi + row, deferred);
         }
     }
+    if constexpr (Out == kDeferTerms) a.deferred->n = deferred;
     for (int h = 0; h < kVectors<T>; ++h) {
         storeu<T>(s.sn_xx + W * h, acc[h].sn_xx);
         storeu<T>(s.sn_xy + W * h, acc[h].sn_xy);
@@ -400,27 +402,8 @@ std::int64_t pair_loop_to(const PairArgs& a, int law, bool friction, PairSums& s
 
 template <class T>
 std::int64_t pair_loop(const PairArgs& a, int law, bool friction, PairSums& s) {
-    if (!a.fk) return pair_loop_to<T, kScatter>(a, law, friction, s);
-    if (!a.terms) return pair_loop_to<T, kRows>(a, law, friction, s);
-    return pair_loop_to<T, kRowsTerms>(a, law, friction, s);
-}
-
-// The forces on the disks from the pairs' rows (GatherArgs, Paths.h): each pair adds (fx, fy,
-// -(r f)) to j and (-fx, -fy, -(r f)) to i (a row times (1, 1, -r, 0), bit for bit), in list
-// order from +0, as the pair loop's pass 3 adds them; a fixed number of slots a disk, so that
-// the loop does not branch on the disk's count.
-void gather_forces(const GatherArgs& a) {
-    for (std::int64_t d = a.begin; d < a.end; ++d) {
-        const __m256d m = _mm256_setr_pd(1.0, 1.0, -a.r[d], 0.0);
-        const std::int32_t* slot = a.slots + kGatherSlots * d;
-        __m256d f = _mm256_setzero_pd();
-#pragma GCC unroll 8
-        for (int s = 0; s < kGatherSlots; ++s)
-            f = _mm256_add_pd(f, _mm256_mul_pd(_mm256_load_pd(a.fk + 4 * std::int64_t(slot[s])), m));
-        for (std::int64_t e = a.more_start[d]; e < a.more_start[d + 1]; ++e)
-            f = _mm256_add_pd(f, _mm256_mul_pd(_mm256_load_pd(a.fk + 4 * std::int64_t(a.more[e])), m));
-        _mm256_store_pd(a.f4 + 4 * d, f);
-    }
+    if (!a.deferred) return pair_loop_to<T, kScatter>(a, law, friction, s);
+    return pair_loop_to<T, kDeferTerms>(a, law, friction, s);
 }
 
 template <class T>

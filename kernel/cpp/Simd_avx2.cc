@@ -113,8 +113,7 @@ struct SimdAvx2Traits {
 
 }  // namespace
 
-const SimdLoops avx2_loops = {pair_loop<SimdAvx2Traits>, disk_update<SimdAvx2Traits>,
-                               gather_forces};
+const SimdLoops avx2_loops = {pair_loop<SimdAvx2Traits>, disk_update<SimdAvx2Traits>};
 
 }  // namespace floedem
 

@@ -100,8 +100,7 @@ struct SimdAvx512Traits {
 
 }  // namespace
 
-const SimdLoops avx512_loops = {pair_loop<SimdAvx512Traits>, disk_update<SimdAvx512Traits>,
-                                 gather_forces};
+const SimdLoops avx512_loops = {pair_loop<SimdAvx512Traits>, disk_update<SimdAvx512Traits>};
 
 }  // namespace floedem
 

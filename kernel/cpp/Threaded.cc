@@ -106,31 +106,6 @@ std::int64_t split(std::int64_t n, int parts, int t) {
     return (n / parts * t + n % parts * t / parts) & ~std::int64_t(7);
 }
 
-void DiskPairs::build(const State& s, std::int32_t zero_row) {
-    const std::size_t n = s.n(), np = s.n_pairs();
-    // the rows of pair k: 2 k (what j gets) and 2 k + 1 (what i gets), PairArgs::fk
-    std::vector<std::int32_t> count(n, 0);
-    slots.assign(kGatherSlots * n, zero_row);
-    more_start.assign(n + 1, 0);
-    for (std::size_t k = 0; k < np; ++k)  // pass 1: the slots, and how many more
-        for (int side = 0; side < 2; ++side) {
-            const std::int32_t d = side ? s.pair_i[k] : s.pair_j[k];
-            if (count[d] < kGatherSlots) slots[kGatherSlots * d + count[d]] = 2 * k + side;
-            else ++more_start[d + 1];
-            ++count[d];
-        }
-    for (std::size_t d = 0; d < n; ++d) more_start[d + 1] += more_start[d];
-    more.resize(more_start[n]);
-    if (more.empty()) return;
-    std::vector<std::int64_t> fill(more_start.begin(), more_start.end() - 1);
-    count.assign(n, 0);
-    for (std::size_t k = 0; k < np; ++k)  // pass 2: the rest, in list order
-        for (int side = 0; side < 2; ++side) {
-            const std::int32_t d = side ? s.pair_i[k] : s.pair_j[k];
-            if (count[d]++ >= kGatherSlots) more[fill[d]++] = 2 * k + side;
-        }
-}
-
 void continue_sums(double* partial, const double* terms, std::int64_t begin, std::int64_t end) {
     double p[8];
     for (int l = 0; l < 8; ++l) p[l] = partial[l];
@@ -142,34 +117,11 @@ void continue_sums(double* partial, const double* terms, std::int64_t begin, std
     for (int l = 0; l < 8; ++l) partial[l] = p[l];
 }
 
-void gather_forces_scalar(const GatherArgs& a) {
-    for (std::int64_t d = a.begin; d < a.end; ++d) {
-        const double r = a.r[d];
-        double fx = 0.0, fy = 0.0, torque = 0.0;
-        auto add = [&](std::int32_t row) {  // + row times (1, 1, -r), bit for bit
-            const double* f = a.fk + 4 * std::int64_t(row);
-            fx += f[0];
-            fy += f[1];
-            torque -= r * f[2];
-        };
-        for (int s = 0; s < kGatherSlots; ++s) add(a.slots[kGatherSlots * d + s]);
-        for (std::int64_t e = a.more_start[d]; e < a.more_start[d + 1]; ++e) add(a.more[e]);
-        double* out = a.f4 + 4 * d;
-        out[0] = fx;
-        out[1] = fy;
-        out[2] = torque;
-        out[3] = 0.0;
-    }
-}
-
-ThreadedLoops::ThreadedLoops(int threads, Path path, std::size_t n_disks)
-    : workers_(threads),
-      gather_(path == Path::Avx512 ? avx512_loops.gather
-              : path == Path::Avx2 ? avx2_loops.gather
-                                   : gather_forces_scalar),
-      pair_edges_(threads + 1, 0), pair_cost_(threads, 1.0), pair_seconds_(threads, 0.0),
-      pair_sums_(threads), energy_(threads), disk_sums_(threads), bad_(threads), ok_(threads),
-      finite_(threads) {
+ThreadedLoops::ThreadedLoops(int threads, std::size_t n_disks)
+    : workers_(threads), pair_edges_(threads + 1, 0), pair_cost_(threads, 1.0),
+      pair_seconds_(threads, 0.0), pair_sums_(threads), energy_(threads), disk_sums_(threads),
+      bad_(threads), ok_(threads), finite_(threads), deferred_rows_(threads),
+      deferred_disks_(threads), deferred_(threads, DeferredForces{nullptr, nullptr, 0}) {
     ke_terms_.assign(n_disks, 0.0);
 }
 
@@ -192,12 +144,30 @@ void ThreadedLoops::list_changed(const State& s) {
     n_pairs_ = static_cast<std::int64_t>(s.n_pairs());
     if (n_pairs_ >= (std::int64_t(1) << 30))
         throw std::length_error("more than 2^30 listed pairs for the threaded pair loop");
-    adj_.build(s, static_cast<std::int32_t>(2 * n_pairs_));  // the row after the last pair's
-    r_ = s.radius.data();
+    const std::size_t np = static_cast<std::size_t>(n_pairs_);
+    first_pair_.assign(s.n(), static_cast<std::int32_t>(n_pairs_));
+    for (std::size_t k = np; k-- > 0;) {
+        first_pair_[s.pair_i[k]] = static_cast<std::int32_t>(k);
+        first_pair_[s.pair_j[k]] = static_cast<std::int32_t>(k);
+    }
     stride_ = (n_pairs_ + 7) & ~std::int64_t(7);
-    fk_ = align64(fk_store_, 8 * static_cast<std::size_t>(n_pairs_) + 4);
-    for (int c = 0; c < 4; ++c) fk_[8 * n_pairs_ + c] = 0.0;  // the row of zeros
     terms_ = align64(terms_store_, kSumTerms * static_cast<std::size_t>(stride_));
+    for (int t = 1; t < threads(); ++t) {  // room for both disks of every pair
+        deferred_[t].rows = align64(deferred_rows_[t], 8 * np);
+        if (deferred_disks_[t].size() < 2 * np) deferred_disks_[t].resize(2 * np);
+        deferred_[t].disks = deferred_disks_[t].data();
+    }
+}
+
+void ThreadedLoops::add_deferred(double* f4, std::int64_t d0, std::int64_t d1) const {
+    for (int t = 1; t < threads(); ++t) {
+        const DeferredForces& df = deferred_[t];
+        for (std::int64_t e = 0; e < df.n; ++e) {
+            const std::int32_t d = df.disks[e];
+            if (d < d0 || d >= d1) continue;
+            for (int c = 0; c < 3; ++c) f4[4 * d + c] += df.rows[4 * e + c];
+        }
+    }
 }
 
 }  // namespace floedem

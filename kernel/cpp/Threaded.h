@@ -4,20 +4,23 @@
 //
 // A step of the explicit scheme on T threads:
 // 1. the pairs in T contiguous ranges (boundaries on blocks of eight, so a pair keeps its
-//    lane k mod 8): each pair's force stored per pair (PairArgs::fk); thread 0 adds its pairs'
-//    terms of the stress sums (and of the elastic law's energy sums) to the eight partial sums
-//    as one thread does, the other threads store theirs per pair (PairArgs::terms). The ranges
+//    lane k mod 8). A disk's force sum belongs to the range of its first listed pair: the
+//    thread of that range adds its pairs' forces to the disk directly, in list order, as one
+//    thread does, and no other thread writes there; a later range keeps what its pairs give
+//    the disk (PairArgs::deferred), in list order. Thread 0 adds its pairs' terms of the
+//    stress sums (and of the elastic law's energy sums) to the eight partial sums as one
+//    thread does, the other threads store theirs per pair (PairArgs::terms). The ranges
 //    follow each thread's measured time per pair (storing the terms costs more than adding
 //    them), so that the threads meet at once; no sum's order depends on where they lie;
 // 2. after a barrier: the partial sums continued over the stored terms pair by pair in list
-//    order, one sum a thread (each sum's order is one thread's); the forces gathered per disk
-//    in list order (DiskPairs: first the pairs where the disk is j, then those where it is i,
-//    as one thread adds them) over T contiguous ranges of disks, and each range's disk update
-//    (eq. 1-2) right after its gather; thread 0's disks add their kinetic energy to its
-//    partial sums, the others store theirs per disk, which then continue the sums in disk
-//    order. The largest displacement and speed are maxima (exact in any order).
+//    order, one sum a thread (each sum's order is one thread's); over T contiguous ranges of
+//    disks, the kept forces added to their disks range by range (so each disk's sum goes on
+//    in list order), then each range's disk update (eq. 1-2); thread 0's disks add their
+//    kinetic energy to its partial sums, the others store theirs per disk, which then
+//    continue the sums in disk order. The largest displacement and speed are maxima (exact
+//    in any order).
 // The implicit scheme's contact solve (Implicit.h) and the steps with a snapshot of the
-// contacts run on one thread, and their disk update on T (step 2 without the gather).
+// contacts run on one thread, and their disk update on T (step 2 without the kept forces).
 //
 // After an instability the phase reports the same step, disk and message for any T; the
 // state it stopped in is not a result (the Python layer raises InstabilityError) and may
@@ -84,24 +87,13 @@ inline int threads_for(int threads, std::size_t n) {
 // Range t of n items split in `parts`, its boundaries multiples of 8: [split(t), split(t + 1)).
 std::int64_t split(std::int64_t n, int parts, int t);
 
-// The pair list seen from the disks, for the gather (GatherArgs, Paths.h): each disk's rows
-// in list order, built again with the list. zero_row: the index of a row of zeros.
-struct DiskPairs {
-    std::vector<std::int32_t> slots, more;
-    std::vector<std::int64_t> more_start;
-    void build(const State& s, std::int32_t zero_row);
-};
-
 // partial[k mod 8] += terms[k] for k = begin .. end - 1 in order, begin a multiple of 8
 void continue_sums(double* partial, const double* terms, std::int64_t begin, std::int64_t end);
-
-// The scalar path's gather (the SIMD paths': SimdLoops::gather).
-void gather_forces_scalar(const GatherArgs& a);
 
 // The threads of one phase and their scratch.
 class ThreadedLoops {
 public:
-    ThreadedLoops(int threads, Path path, std::size_t n_disks);
+    ThreadedLoops(int threads, std::size_t n_disks);
     int threads() const { return workers_.size(); }
 
     // After every refresh of the list (and before the first step).
@@ -117,7 +109,7 @@ public:
               std::int64_t& bad, bool& finite, bool friction, bool elastic,
               PairRange& pair_range, DiskRange& disk_range);
 
-    // Step 2 without the sums and the gather, for forces already in f4.
+    // Step 2 without the sums and the kept forces, for forces already in f4.
     template <class DiskRange>
     void disks(const DiskArgs& da, DiskSums& ds, std::int64_t& bad, bool& finite,
                DiskRange& disk_range) {
@@ -127,26 +119,31 @@ public:
 private:
     template <class DiskRange>
     void run_disks(const DiskArgs& da, DiskSums& ds, std::int64_t& bad, bool& finite,
-                   DiskRange& disk_range, bool gather, double* const* partial,
+                   DiskRange& disk_range, bool deferred, double* const* partial,
                    const int* sums, int n_sums);
+
+    // the forces that ranges 1 .. T - 1 kept (PairArgs::deferred), added to disks d0 .. d1 - 1
+    // range by range
+    void add_deferred(double* f4, std::int64_t d0, std::int64_t d1) const;
 
     // the pair ranges of this step, from each thread's time per pair (seconds, smoothed)
     void balance_pairs(std::int64_t n_pairs);
 
     Workers workers_;
-    void (*gather_)(const GatherArgs&);
     std::vector<std::int64_t> pair_edges_;  // thread t's pairs: [pair_edges_[t], pair_edges_[t + 1])
     std::vector<double> pair_cost_, pair_seconds_;
-    DiskPairs adj_;
-    const double* r_ = nullptr;  // the radii (State::radius)
+    std::vector<std::int32_t> first_pair_;  // disk d's first listed pair (n_pairs_ if none)
     std::int64_t n_pairs_ = 0, stride_ = 0;
-    std::vector<double> fk_store_, terms_store_, ke_terms_;
-    double *fk_ = nullptr, *terms_ = nullptr;
+    std::vector<double> terms_store_, ke_terms_;
+    double* terms_ = nullptr;
     std::vector<PairSums> pair_sums_;
     std::vector<EnergySums> energy_;
     std::vector<DiskSums> disk_sums_;
     std::vector<std::int64_t> bad_;
     std::vector<char> ok_, finite_;
+    std::vector<std::vector<double>> deferred_rows_;  // thread t's DeferredForces
+    std::vector<std::vector<std::int32_t>> deferred_disks_;
+    std::vector<DeferredForces> deferred_;
 };
 
 template <class PairRange, class DiskRange>
@@ -163,13 +160,16 @@ bool ThreadedLoops::step(const PairArgs& pa, PairSums& ps, const DiskArgs& da, D
         a.pi += k0; a.pj += k0; a.shx += k0; a.shy += k0; a.ft += k0; a.fstate += k0;
         if (a.fn_prev) a.fn_prev += k0;  // the cap on the previous normal force (Paths.h)
         a.n_pairs = k1 - k0;
-        a.fk = fk_ + 8 * k0;
         PairSums& s = t == 0 ? ps : pair_sums_[t];
         if (t > 0) {
             s = PairSums{};
             a.terms = terms_ + k0;
             a.term_stride = stride_;
             a.energy = &energy_[t];
+            deferred_[t].n = 0;
+            a.deferred = &deferred_[t];
+            a.first_pair = first_pair_.data();
+            a.range_begin = k0;
         }
         ok_[t] = pair_range(a, s);
         pair_seconds_[t] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -208,7 +208,7 @@ bool ThreadedLoops::step(const PairArgs& pa, PairSums& ps, const DiskArgs& da, D
 
 template <class DiskRange>
 void ThreadedLoops::run_disks(const DiskArgs& da, DiskSums& ds, std::int64_t& bad,
-                              bool& finite, DiskRange& disk_range, bool gather,
+                              bool& finite, DiskRange& disk_range, bool deferred,
                               double* const* partial, const int* sums, int n_sums) {
     const int nt = threads();
     const std::int64_t n = da.n;
@@ -217,9 +217,7 @@ void ThreadedLoops::run_disks(const DiskArgs& da, DiskSums& ds, std::int64_t& ba
         for (int m = t; m < n_sums; m += nt)  // the sums' continuation, one sum a thread
             continue_sums(partial[sums[m]], terms_ + sums[m] * stride_, k1, n_pairs_);
         const std::int64_t d0 = split(n, nt, t), d1 = split(n, nt, t + 1);
-        if (gather)
-            gather_({fk_, r_, adj_.slots.data(), adj_.more_start.data(), adj_.more.data(),
-                     da.f4, d0, d1});
+        if (deferred) add_deferred(da.f4, d0, d1);
         DiskArgs a = da;
         a.x += d0; a.y += d0; a.vx += d0; a.vy += d0; a.w += d0;
         a.disp_x += d0; a.disp_y += d0; a.f4 += 4 * d0;
