@@ -132,7 +132,7 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
             fstate[k] = 0;
             if (a.fn_prev) a.fn_prev[k] = 0.0;
             if (terms)  // terms that add nothing
-                for (int c = 0; c < kSumTerms; ++c) terms[c * stride + k] = 0.0;
+                for (int c = 0; c < kTermRows; ++c) terms[c * stride + k] = 0.0;
             continue;
         }
         if (g.d2 == 0.0) return false;
@@ -200,16 +200,23 @@ inline bool contact_forces(const PairArgs& a, std::int64_t begin, PairSums& sums
         }
 
         // eq. (8): both disks together contribute (r_i + r_j) n_a F_b, F the force on j
-        const double rfn = g.reach * fn;
-        add(sums.sn_xx, kSnXx, k, rfn * nx * nx);
-        add(sums.sn_xy, kSnXy, k, rfn * nx * ny);
-        add(sums.sn_yy, kSnYy, k, rfn * ny * ny);
-        if constexpr (Friction) {
-            const double rft = g.reach * f;
-            add(sums.st_xx, kStXx, k, rft * nx * tx);
-            add(sums.st_xy, kStXy, k, rft * nx * ty);
-            add(sums.st_yx, kStYx, k, rft * ny * tx);
-            add(sums.st_yy, kStYy, k, rft * ny * ty);
+        const double rfn = g.reach * fn, rft = g.reach * f;
+        if (terms) {  // the factors (Paths.h, TermRow)
+            terms[kReachFn * stride + k] = rfn;
+            terms[kReachF * stride + k] = rft;
+            terms[kNx * stride + k] = nx;
+            terms[kNy * stride + k] = ny;
+        } else {
+            const int l = k & 7;
+            sums.sn_xx[l] += rfn * nx * nx;
+            sums.sn_xy[l] += rfn * nx * ny;
+            sums.sn_yy[l] += rfn * ny * ny;
+            if constexpr (Friction) {
+                sums.st_xx[l] += rft * nx * tx;
+                sums.st_xy[l] += rft * nx * ty;
+                sums.st_yx[l] += rft * ny * tx;
+                sums.st_yy[l] += rft * ny * ty;
+            }
         }
         if constexpr (Law == ForceLaw::Elastic) {  // the energy balance (Energy.h)
             EnergySums& e = *a.energy;

@@ -169,7 +169,7 @@ void time_loop(State& s, const Params& p, const Hooks& hooks, Path path, PhaseRe
     std::optional<ThreadedLoops> par;  // Threaded.h; none on one thread
     const int threads = threads_for(p.threads, n);
     if (threads > 1) {
-        par.emplace(threads, n);
+        par.emplace(threads, path, n);
         par->list_changed(s);
     }
     // the pair loop over a's pairs, and the disk update over a's disks (eq. 2 then eq. 1)

@@ -75,7 +75,7 @@ struct PairArgs {
     // pair range_begin (the per-pair pointers above offset to it), and what a pair gives a
     // disk whose first listed pair lies before the range (first_pair[d] < range_begin) goes
     // to deferred, not into f4; where terms is set, each pair's terms of the sums go to
-    // terms[c * term_stride + k] (c: SumTerm, 64-byte aligned, term_stride a multiple of 8),
+    // terms[c * term_stride + k] (c: TermRow, 64-byte aligned, term_stride a multiple of 8),
     // not into the partial sums. The SIMD paths take both or neither, as Threaded.h sets them.
     DeferredForces* deferred = nullptr;
     const std::int32_t* first_pair = nullptr;
@@ -92,10 +92,13 @@ struct PairArgs {
     double* fn_prev = nullptr;
 };
 
-// The sums' terms as PairArgs::terms holds them, one row of term_stride each.
-enum SumTerm : int {
-    kSnXx, kSnXy, kSnYy, kStXx, kStXy, kStYx, kStYy,                      // eq. (8)
-    kSpring, kDashpot, kVirialX, kVirialY, kTangent2, kSlip, kSumTerms,  // EnergySums
+// The sums' terms as PairArgs::terms holds them, one row of term_stride each: of eq. (8) the
+// factors (r_i + r_j) fn, (r_i + r_j) f and the unit normal, of which each stress term is a
+// product (formed again where the sums go on, as the pair loop forms it), and the terms of
+// the elastic law's energy sums (EnergySums). Open pairs store zeros or terms that add zero.
+enum TermRow : int {
+    kReachFn, kReachF, kNx, kNy,                                         // eq. (8)
+    kSpring, kDashpot, kVirialX, kVirialY, kTangent2, kSlip, kTermRows,  // EnergySums
 };
 
 // eq. (8) before division by the area: eight partial sums per component (see above).
@@ -129,6 +132,13 @@ struct DiskSums {
 struct SimdLoops {
     std::int64_t (*pairs)(const PairArgs& a, int law, bool friction, PairSums& s);
     std::int64_t (*disks)(const DiskArgs& a, bool friction, bool drag, DiskSums& s);
+    // Threaded.h: eq. (8)'s normal (tangential) partial sums out[0 .. 2] (out[0 .. 3]) continued
+    // over pairs begin, begin + 1, ... (begin a multiple of 8) from the factors f of TermRow
+    // kReachFn (kReachF) and the unit normal, each term formed as the pair loop forms it;
+    // returns the end of the whole blocks of eight it did
+    std::int64_t (*stress)(double* const* out, const double* f, const double* nx,
+                           const double* ny, std::int64_t begin, std::int64_t end,
+                           bool tangential);
 };
 // defined by Simd_avx2.cc and Simd_avx512.cc on x86-64, elsewhere by Paths.cc (never called)
 extern const SimdLoops avx2_loops, avx512_loops;

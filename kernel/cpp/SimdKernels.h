@@ -218,15 +218,22 @@ FLOEDEM_SIMD_INLINE bool force_law(const PairArgs& a, const PairConsts<T>& p,
 
     // eq. (8); an open pair adds zeros, which leaves the sums' bits unchanged
     const V rfn = g.reach * fn;
-    add_term<T, Out>(acc.sn_xx, a, kSnXx, k, (rfn * nx) * nx);
-    add_term<T, Out>(acc.sn_xy, a, kSnXy, k, (rfn * nx) * ny);
-    add_term<T, Out>(acc.sn_yy, a, kSnYy, k, (rfn * ny) * ny);
-    if constexpr (Friction) {
-        const V rft = g.reach * f;
-        add_term<T, Out>(acc.st_xx, a, kStXx, k, (rft * nx) * tx);
-        add_term<T, Out>(acc.st_xy, a, kStXy, k, (rft * nx) * ty);
-        add_term<T, Out>(acc.st_yx, a, kStYx, k, (rft * ny) * tx);
-        add_term<T, Out>(acc.st_yy, a, kStYy, k, (rft * ny) * ty);
+    const V rft = Friction ? g.reach * f : zero;
+    if constexpr (Out == kDeferTerms) {  // the factors (Paths.h, TermRow)
+        store<T>(a.terms + kReachFn * a.term_stride + k, rfn);
+        store<T>(a.terms + kNx * a.term_stride + k, nx);
+        store<T>(a.terms + kNy * a.term_stride + k, ny);
+        if constexpr (Friction) store<T>(a.terms + kReachF * a.term_stride + k, rft);
+    } else {
+        acc.sn_xx = acc.sn_xx + (rfn * nx) * nx;
+        acc.sn_xy = acc.sn_xy + (rfn * nx) * ny;
+        acc.sn_yy = acc.sn_yy + (rfn * ny) * ny;
+        if constexpr (Friction) {
+            acc.st_xx = acc.st_xx + (rft * nx) * tx;
+            acc.st_xy = acc.st_xy + (rft * nx) * ty;
+            acc.st_yx = acc.st_yx + (rft * ny) * tx;
+            acc.st_yy = acc.st_yy + (rft * ny) * ty;
+        }
     }
     if constexpr (Law == 1) {  // the energy balance; an open pair adds zeros (as above)
         add_term<T, Out>(en.spring, a, kSpring, k, T::keep(closed, spring * delta));
@@ -404,6 +411,47 @@ template <class T>
 std::int64_t pair_loop(const PairArgs& a, int law, bool friction, PairSums& s) {
     if (!a.deferred) return pair_loop_to<T, kScatter>(a, law, friction, s);
     return pair_loop_to<T, kDeferTerms>(a, law, friction, s);
+}
+
+// SimdLoops::stress: the partial sums of eq. (8) continued over stored factors (Paths.h)
+template <class T, bool Tangential>
+std::int64_t continue_stress(double* const* out, const double* f, const double* nx,
+                             const double* ny, std::int64_t begin, std::int64_t end) {
+    using V = typename T::V;
+    constexpr int W = T::W, H = kVectors<T>, C = Tangential ? 4 : 3;
+    V p[C][H];
+    for (int c = 0; c < C; ++c)
+        for (int h = 0; h < H; ++h) p[c][h] = loadu<T>(out[c] + W * h);
+    const std::int64_t stop = begin + whole_blocks(end - begin);
+    for (std::int64_t k = begin; k < stop; k += 8) {
+#pragma GCC unroll 8
+        for (int h = 0; h < H; ++h) {
+            const std::int64_t b = k + W * h;
+            const V vnx = load<T>(nx + b), vny = load<T>(ny + b), vf = load<T>(f + b);
+            const V a = vf * vnx, c = vf * vny;
+            if constexpr (Tangential) {  // t = (-n_y, n_x)
+                const V tx = -vny;
+                p[0][h] = p[0][h] + a * tx;
+                p[1][h] = p[1][h] + a * vnx;
+                p[2][h] = p[2][h] + c * tx;
+                p[3][h] = p[3][h] + c * vnx;
+            } else {
+                p[0][h] = p[0][h] + a * vnx;
+                p[1][h] = p[1][h] + a * vny;
+                p[2][h] = p[2][h] + c * vny;
+            }
+        }
+    }
+    for (int c = 0; c < C; ++c)
+        for (int h = 0; h < H; ++h) storeu<T>(out[c] + W * h, p[c][h]);
+    return stop;
+}
+
+template <class T>
+std::int64_t stress_sums(double* const* out, const double* f, const double* nx,
+                         const double* ny, std::int64_t begin, std::int64_t end, bool tangential) {
+    return tangential ? continue_stress<T, true>(out, f, nx, ny, begin, end)
+                      : continue_stress<T, false>(out, f, nx, ny, begin, end);
 }
 
 template <class T>

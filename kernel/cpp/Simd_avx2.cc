@@ -113,7 +113,7 @@ struct SimdAvx2Traits {
 
 }  // namespace
 
-const SimdLoops avx2_loops = {pair_loop<SimdAvx2Traits>, disk_update<SimdAvx2Traits>};
+const SimdLoops avx2_loops = {pair_loop<SimdAvx2Traits>, disk_update<SimdAvx2Traits>, stress_sums<SimdAvx2Traits>};
 
 }  // namespace floedem
 

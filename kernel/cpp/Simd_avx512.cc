@@ -100,7 +100,7 @@ struct SimdAvx512Traits {
 
 }  // namespace
 
-const SimdLoops avx512_loops = {pair_loop<SimdAvx512Traits>, disk_update<SimdAvx512Traits>};
+const SimdLoops avx512_loops = {pair_loop<SimdAvx512Traits>, disk_update<SimdAvx512Traits>, stress_sums<SimdAvx512Traits>};
 
 }  // namespace floedem
 

@@ -106,6 +106,48 @@ std::int64_t split(std::int64_t n, int parts, int t) {
     return (n / parts * t + n % parts * t / parts) & ~std::int64_t(7);
 }
 
+namespace {
+
+// eq. (8)'s normal (tangential) partial sums continued over pairs begin .. end - 1 from their
+// factors f = (r_i + r_j) fn ((r_i + r_j) f) and the unit normal, each term formed as the pair
+// loops form it (t = (-n_y, n_x)); eight pairs at a time, each lane's sum in its own register
+template <bool Tangential>
+std::int64_t continue_stress(double* const* out, const double* f, const double* nx,
+                             const double* ny, std::int64_t begin, std::int64_t end) {
+    constexpr int C = Tangential ? 4 : 3;
+    double p[C][8];
+    for (int c = 0; c < C; ++c)
+        for (int l = 0; l < 8; ++l) p[c][l] = out[c][l];
+    auto add = [&](std::int64_t k, int l) {
+        const double a = f[k] * nx[k], b = f[k] * ny[k];
+        if constexpr (Tangential) {
+            p[0][l] += a * -ny[k];
+            p[1][l] += a * nx[k];
+            p[2][l] += b * -ny[k];
+            p[3][l] += b * nx[k];
+        } else {
+            p[0][l] += a * nx[k];
+            p[1][l] += a * ny[k];
+            p[2][l] += b * ny[k];
+        }
+    };
+    std::int64_t k = begin;
+    for (; k + 8 <= end; k += 8)
+        for (int l = 0; l < 8; ++l) add(k + l, l);
+    for (; k < end; ++k) add(k, static_cast<int>(k & 7));
+    for (int c = 0; c < C; ++c)
+        for (int l = 0; l < 8; ++l) out[c][l] = p[c][l];
+    return end;
+}
+
+std::int64_t stress_scalar(double* const* out, const double* f, const double* nx,
+                           const double* ny, std::int64_t begin, std::int64_t end, bool tangential) {
+    return tangential ? continue_stress<true>(out, f, nx, ny, begin, end)
+                      : continue_stress<false>(out, f, nx, ny, begin, end);
+}
+
+}  // namespace
+
 void continue_sums(double* partial, const double* terms, std::int64_t begin, std::int64_t end) {
     double p[8];
     for (int l = 0; l < 8; ++l) p[l] = partial[l];
@@ -117,8 +159,12 @@ void continue_sums(double* partial, const double* terms, std::int64_t begin, std
     for (int l = 0; l < 8; ++l) partial[l] = p[l];
 }
 
-ThreadedLoops::ThreadedLoops(int threads, std::size_t n_disks)
-    : workers_(threads), pair_edges_(threads + 1, 0), pair_cost_(threads, 1.0),
+ThreadedLoops::ThreadedLoops(int threads, Path path, std::size_t n_disks)
+    : workers_(threads),
+      stress_(path == Path::Avx512 ? avx512_loops.stress
+              : path == Path::Avx2 ? avx2_loops.stress
+                                   : stress_scalar),
+      pair_edges_(threads + 1, 0), pair_cost_(threads, 1.0),
       pair_seconds_(threads, 0.0), pair_sums_(threads), energy_(threads), disk_sums_(threads),
       bad_(threads), ok_(threads), finite_(threads), deferred_rows_(threads),
       deferred_disks_(threads), deferred_(threads, DeferredForces{nullptr, nullptr, 0}) {
@@ -151,12 +197,31 @@ void ThreadedLoops::list_changed(const State& s) {
         first_pair_[s.pair_j[k]] = static_cast<std::int32_t>(k);
     }
     stride_ = (n_pairs_ + 7) & ~std::int64_t(7);
-    terms_ = align64(terms_store_, kSumTerms * static_cast<std::size_t>(stride_));
+    terms_ = align64(terms_store_, kTermRows * static_cast<std::size_t>(stride_));
     for (int t = 1; t < threads(); ++t) {  // room for both disks of every pair
         deferred_[t].rows = align64(deferred_rows_[t], 8 * np);
         if (deferred_disks_[t].size() < 2 * np) deferred_disks_[t].resize(2 * np);
         deferred_[t].disks = deferred_disks_[t].data();
     }
+}
+
+void ThreadedLoops::continue_job(const Continued& sums, int job) const {
+    const std::int64_t begin = pair_edges_[1], end = n_pairs_;  // a multiple of 8, the last
+    const double* row = terms_ + job * stride_;
+    if (job >= kSpring) {
+        EnergySums& e = *sums.energy;
+        double* energy[] = {e.spring, e.dashpot, e.virial_x, e.virial_y, e.tangent2, e.slip};
+        continue_sums(energy[job - kSpring], row, begin, end);
+        return;
+    }
+    const double *nx = terms_ + kNx * stride_, *ny = terms_ + kNy * stride_;
+    PairSums& s = *sums.ps;
+    double* const normal[] = {s.sn_xx, s.sn_xy, s.sn_yy};
+    double* const tangential[] = {s.st_xx, s.st_xy, s.st_yx, s.st_yy};
+    const bool t = job == kReachF;
+    double* const* out = t ? tangential : normal;
+    const std::int64_t done = stress_(out, row, nx, ny, begin, end, t);  // then the last pairs
+    stress_scalar(out, row, nx, ny, done, end, t);
 }
 
 void ThreadedLoops::add_deferred(double* f4, std::int64_t d0, std::int64_t d1) const {

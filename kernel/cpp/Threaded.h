@@ -93,7 +93,7 @@ void continue_sums(double* partial, const double* terms, std::int64_t begin, std
 // The threads of one phase and their scratch.
 class ThreadedLoops {
 public:
-    ThreadedLoops(int threads, std::size_t n_disks);
+    ThreadedLoops(int threads, Path path, std::size_t n_disks);
     int threads() const { return workers_.size(); }
 
     // After every refresh of the list (and before the first step).
@@ -113,14 +113,27 @@ public:
     template <class DiskRange>
     void disks(const DiskArgs& da, DiskSums& ds, std::int64_t& bad, bool& finite,
                DiskRange& disk_range) {
-        run_disks(da, ds, bad, finite, disk_range, false, nullptr, nullptr, 0);
+        run_disks(da, ds, bad, finite, disk_range, nullptr);
     }
 
 private:
+    // the sums of step 2 to continue over the stored terms: jobs (TermRow, continue_job)
+    struct Continued {
+        PairSums* ps;
+        EnergySums* energy;
+        const int* jobs;
+        int n_jobs;
+    };
+
+    // step 2; with sums, the sums continued and the kept forces added first
     template <class DiskRange>
     void run_disks(const DiskArgs& da, DiskSums& ds, std::int64_t& bad, bool& finite,
-                   DiskRange& disk_range, bool deferred, double* const* partial,
-                   const int* sums, int n_sums);
+                   DiskRange& disk_range, const Continued* sums);
+
+    // the partial sums continued over the terms stored by ranges 1 .. T - 1, in list order:
+    // job kReachFn the normal stress sums, kReachF the tangential ones, job c >= kSpring the
+    // energy sum of row c
+    void continue_job(const Continued& sums, int job) const;
 
     // the forces that ranges 1 .. T - 1 kept (PairArgs::deferred), added to disks d0 .. d1 - 1
     // range by range
@@ -130,6 +143,7 @@ private:
     void balance_pairs(std::int64_t n_pairs);
 
     Workers workers_;
+    decltype(SimdLoops::stress) stress_;  // the path's (continue_job)
     std::vector<std::int64_t> pair_edges_;  // thread t's pairs: [pair_edges_[t], pair_edges_[t + 1])
     std::vector<double> pair_cost_, pair_seconds_;
     std::vector<std::int32_t> first_pair_;  // disk d's first listed pair (n_pairs_ if none)
@@ -186,38 +200,28 @@ bool ThreadedLoops::step(const PairArgs& pa, PairSums& ps, const DiskArgs& da, D
         ps.failing += pair_sums_[t].failing;
         ps.chatter += pair_sums_[t].chatter;
     }
-    // the sums to continue: SumTerm c's partial sums
-    double* partial[kSumTerms] = {ps.sn_xx, ps.sn_xy, ps.sn_yy, ps.st_xx, ps.st_xy,
-                                  ps.st_yx, ps.st_yy, nullptr, nullptr, nullptr,
-                                  nullptr, nullptr, nullptr};
-    if (elastic) {
-        EnergySums& e = *pa.energy;
-        double* energy[] = {e.spring, e.dashpot, e.virial_x, e.virial_y, e.tangent2, e.slip};
-        for (int c = kSpring; c < kSumTerms; ++c) partial[c] = energy[c - kSpring];
-    }
-    int sums[kSumTerms], n_sums = 0;
-    for (int c = 0; c < kSumTerms; ++c) {
-        const bool tangential = (c >= kStXx && c <= kStYy) || c == kTangent2 || c == kSlip;
-        if (c >= kSpring && !elastic) continue;
-        if (tangential && !friction) continue;
-        sums[n_sums++] = c;
-    }
-    run_disks(da, ds, bad, finite, disk_range, true, partial, sums, n_sums);
+    // the sums to continue, one job a thread (continue_job)
+    int jobs[kTermRows], n_jobs = 0;
+    jobs[n_jobs++] = kReachFn;
+    if (friction) jobs[n_jobs++] = kReachF;
+    for (int c = kSpring; elastic && c < kTermRows; ++c)
+        if (friction || (c != kTangent2 && c != kSlip)) jobs[n_jobs++] = c;
+    const Continued sums{&ps, pa.energy, jobs, n_jobs};
+    run_disks(da, ds, bad, finite, disk_range, &sums);
     return true;
 }
 
 template <class DiskRange>
 void ThreadedLoops::run_disks(const DiskArgs& da, DiskSums& ds, std::int64_t& bad,
-                              bool& finite, DiskRange& disk_range, bool deferred,
-                              double* const* partial, const int* sums, int n_sums) {
+                              bool& finite, DiskRange& disk_range, const Continued* sums) {
     const int nt = threads();
     const std::int64_t n = da.n;
-    const std::int64_t k1 = pair_edges_[1];  // the first pair whose terms are stored
     auto disks = [&](int t) {
-        for (int m = t; m < n_sums; m += nt)  // the sums' continuation, one sum a thread
-            continue_sums(partial[sums[m]], terms_ + sums[m] * stride_, k1, n_pairs_);
         const std::int64_t d0 = split(n, nt, t), d1 = split(n, nt, t + 1);
-        if (deferred) add_deferred(da.f4, d0, d1);
+        if (sums) {
+            for (int m = t; m < sums->n_jobs; m += nt) continue_job(*sums, sums->jobs[m]);
+            add_deferred(da.f4, d0, d1);
+        }
         DiskArgs a = da;
         a.x += d0; a.y += d0; a.vx += d0; a.vy += d0; a.w += d0;
         a.disp_x += d0; a.disp_y += d0; a.f4 += 4 * d0;
