@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import kernel_samples as samples
-from floedem import Phase, _kernel, run_phase
+from floedem import Phase, State, _kernel, run_phase
 from floedem.runs.experiment import Experiment
 from floedem.workflow.programme import job_threads
 from test_kernel_simd import assert_same_run
@@ -48,6 +48,53 @@ def test_every_thread_count_gives_the_bits_of_one(name, path, state, monkeypatch
         assert ref[1].refreshes > 1
     for threads in (2, 3):
         assert_same_run(ref, run_phase(state, dataclasses.replace(phase, threads=threads)))
+
+
+def shuffled(s, seed):
+    """The sample with its disks numbered at random: most disks then have listed pairs in
+    several threads' ranges of the pair list (their forces kept and added after the earlier
+    ranges', kernel/cpp/Threaded.h)."""
+    p = np.random.default_rng(seed).permutation(s.n)
+    return State.from_disks(s.x[p], s.radius[p], s.cell, v=s.v[p], omega=s.omega[p])
+
+
+def ranges_of_each_disk(s, threads):
+    """How many of ``threads`` equal ranges of the pair list (the first step's) hold a pair
+    of each disk."""
+    np_ = s.pairs.shape[0]
+    edges = [(np_ * t // threads) & ~7 for t in range(threads)] + [np_]
+    seen = np.zeros((s.n, threads), dtype=bool)
+    for t in range(threads):
+        seen[s.pairs[edges[t]:edges[t + 1]].ravel(), t] = True
+    return seen.sum(axis=1)
+
+
+@pytest.mark.parametrize("path", PATHS)
+@pytest.mark.parametrize("name", ["viscous-plastic", "elastic"])
+def test_a_disk_in_many_ranges_keeps_its_sums_order(name, path, monkeypatch):
+    monkeypatch.setenv("FLOEDEM_SIMD", path)
+    state = shuffled(samples.dense(48, 44, seed=5, speed=0.2, spin=10.0), seed=6)  # 2112 disks
+    phase = Phase(**PHASES[name])
+    ref = run_phase(state, phase)
+    assert np.max(ranges_of_each_disk(ref[0], 8)) >= 3
+    for threads in (2, 5, 8):
+        assert_same_run(ref, run_phase(state, dataclasses.replace(phase, threads=threads)))
+
+
+@pytest.mark.parametrize("path", PATHS)
+def test_fewer_pairs_than_threads_and_empty_ranges(path, monkeypatch):
+    monkeypatch.setenv("FLOEDEM_SIMD", path)
+    d = samples.MEAN_D
+    gas = samples.hexagonal(32, 32, 2.5 * d, d)  # 1024 disks, none listed with another
+    gas.v = np.random.default_rng(7).normal(0.0, 0.05, gas.v.shape)
+    phase = Phase(**PHASES["viscous-plastic"])
+    few = gas.copy()
+    few.x[[1, 40]] = few.x[[0, 39]] + [0.9 * d, 0.0]  # two pairs in contact
+    for s, listed in ((gas, 0), (few, 2)):
+        ref = run_phase(s, phase)
+        assert ref[0].pairs.shape[0] == listed
+        for threads in (2, 4):
+            assert_same_run(ref, run_phase(s, dataclasses.replace(phase, threads=threads)))
 
 
 def test_the_serial_measurement_aid_gives_the_same_bits(state, monkeypatch):

@@ -101,9 +101,27 @@ void Workers::serve(int t) {
     }
 }
 
-std::int64_t split(std::int64_t n, int parts, int t) {
-    if (t >= parts) return n;
-    return (n / parts * t + n % parts * t / parts) & ~std::int64_t(7);
+Ranges::Ranges(int threads) : edges(threads + 1, 0), cost(threads, 1.0), seconds(threads, 0.0) {}
+
+void Ranges::split(std::int64_t n) {
+    const int nt = static_cast<int>(cost.size());
+    double total = 0.0;
+    for (int t = 0; t < nt; ++t) total += 1.0 / cost[t];
+    double before = 0.0;  // the share of the threads before t
+    for (int t = 1; t < nt; ++t) {
+        before += 1.0 / cost[t - 1] / total;
+        const std::int64_t edge = static_cast<std::int64_t>(before * static_cast<double>(n)) &
+                                  ~std::int64_t(7);
+        edges[t] = edge < edges[t - 1] ? edges[t - 1] : (edge > n ? n : edge);
+    }
+    edges[nt] = n;
+}
+
+void Ranges::measured() {
+    for (std::size_t t = 0; t < cost.size(); ++t) {
+        const std::int64_t count = edges[t + 1] - edges[t];
+        if (count > 0) cost[t] = 0.8 * cost[t] + 0.2 * seconds[t] / static_cast<double>(count);
+    }
 }
 
 namespace {
@@ -164,26 +182,10 @@ ThreadedLoops::ThreadedLoops(int threads, Path path, std::size_t n_disks)
       stress_(path == Path::Avx512 ? avx512_loops.stress
               : path == Path::Avx2 ? avx2_loops.stress
                                    : stress_scalar),
-      pair_edges_(threads + 1, 0), pair_cost_(threads, 1.0),
-      pair_seconds_(threads, 0.0), pair_sums_(threads), energy_(threads), disk_sums_(threads),
+      pairs_(threads), disks_(threads), pair_sums_(threads), energy_(threads), disk_sums_(threads),
       bad_(threads), ok_(threads), finite_(threads), deferred_rows_(threads),
       deferred_disks_(threads), deferred_(threads, DeferredForces{nullptr, nullptr, 0}) {
     ke_terms_.assign(n_disks, 0.0);
-}
-
-void ThreadedLoops::balance_pairs(std::int64_t n_pairs) {
-    const int nt = threads();
-    double total = 0.0;
-    for (int t = 0; t < nt; ++t) total += 1.0 / pair_cost_[t];
-    double before = 0.0;  // the share of the threads before t
-    pair_edges_[0] = 0;
-    for (int t = 1; t < nt; ++t) {
-        before += 1.0 / pair_cost_[t - 1] / total;
-        const std::int64_t edge = static_cast<std::int64_t>(before * static_cast<double>(n_pairs)) &
-                                  ~std::int64_t(7);
-        pair_edges_[t] = edge < pair_edges_[t - 1] ? pair_edges_[t - 1] : (edge > n_pairs ? n_pairs : edge);
-    }
-    pair_edges_[nt] = n_pairs;
 }
 
 void ThreadedLoops::list_changed(const State& s) {
@@ -206,7 +208,7 @@ void ThreadedLoops::list_changed(const State& s) {
 }
 
 void ThreadedLoops::continue_job(const Continued& sums, int job) const {
-    const std::int64_t begin = pair_edges_[1], end = n_pairs_;  // a multiple of 8, the last
+    const std::int64_t begin = pairs_.edges[1], end = n_pairs_;  // a multiple of 8, the last
     const double* row = terms_ + job * stride_;
     if (job >= kSpring) {
         EnergySums& e = *sums.energy;

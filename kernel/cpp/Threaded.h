@@ -9,16 +9,18 @@
 //    thread does, and no other thread writes there; a later range keeps what its pairs give
 //    the disk (PairArgs::deferred), in list order. Thread 0 adds its pairs' terms of the
 //    stress sums (and of the elastic law's energy sums) to the eight partial sums as one
-//    thread does, the other threads store theirs per pair (PairArgs::terms). The ranges
-//    follow each thread's measured time per pair (storing the terms costs more than adding
-//    them), so that the threads meet at once; no sum's order depends on where they lie;
+//    thread does, the other threads store theirs per pair (PairArgs::terms: of the stress
+//    sums the terms' factors, TermRow);
 // 2. after a barrier: the partial sums continued over the stored terms pair by pair in list
-//    order, one sum a thread (each sum's order is one thread's); over T contiguous ranges of
-//    disks, the kept forces added to their disks range by range (so each disk's sum goes on
-//    in list order), then each range's disk update (eq. 1-2); thread 0's disks add their
-//    kinetic energy to its partial sums, the others store theirs per disk, which then
-//    continue the sums in disk order. The largest displacement and speed are maxima (exact
-//    in any order).
+//    order, one sum (of the stress, one part) a thread, by threads 1 .. T - 1, whose caches
+//    hold them; over T contiguous ranges of disks, the kept forces added to their disks range
+//    by range (so each disk's sum goes on in list order), then each range's disk update
+//    (eq. 1-2); thread 0's disks add their kinetic energy to its partial sums, the others
+//    store theirs per disk, which then continue the sums in disk order. The largest
+//    displacement and speed are maxima (exact in any order).
+// The ranges of pairs and of disks follow each thread's measured time per item (Ranges), so
+// that the threads meet at once: a thread that stores its terms, or continues sums before its
+// disks, gets fewer. No sum's order depends on where the boundaries lie.
 // The implicit scheme's contact solve (Implicit.h) and the steps with a snapshot of the
 // contacts run on one thread, and their disk update on T (step 2 without the kept forces).
 //
@@ -84,8 +86,17 @@ inline int threads_for(int threads, std::size_t n) {
     return most < 2 ? 1 : (static_cast<std::size_t>(threads) < most ? threads : static_cast<int>(most));
 }
 
-// Range t of n items split in `parts`, its boundaries multiples of 8: [split(t), split(t + 1)).
-std::int64_t split(std::int64_t n, int parts, int t);
+// Contiguous ranges of items (pairs, disks), one a thread, their boundaries multiples of 8,
+// sized by each thread's measured time per item (smoothed over steps: a preempted step weighs
+// little), so that the threads finish together: a thread that does more per item, or has a
+// fixed task besides, gets fewer. No sum's order depends on where the boundaries lie.
+struct Ranges {
+    explicit Ranges(int threads);
+    void split(std::int64_t n);  // the boundaries for n items, from the costs
+    void measured();            // the costs, from seconds (thread t's time on its range)
+    std::vector<std::int64_t> edges;  // thread t's items: [edges[t], edges[t + 1])
+    std::vector<double> cost, seconds;
+};
 
 // partial[k mod 8] += terms[k] for k = begin .. end - 1 in order, begin a multiple of 8
 void continue_sums(double* partial, const double* terms, std::int64_t begin, std::int64_t end);
@@ -139,13 +150,9 @@ private:
     // range by range
     void add_deferred(double* f4, std::int64_t d0, std::int64_t d1) const;
 
-    // the pair ranges of this step, from each thread's time per pair (seconds, smoothed)
-    void balance_pairs(std::int64_t n_pairs);
-
     Workers workers_;
     decltype(SimdLoops::stress) stress_;  // the path's (continue_job)
-    std::vector<std::int64_t> pair_edges_;  // thread t's pairs: [pair_edges_[t], pair_edges_[t + 1])
-    std::vector<double> pair_cost_, pair_seconds_;
+    Ranges pairs_, disks_;
     std::vector<std::int32_t> first_pair_;  // disk d's first listed pair (n_pairs_ if none)
     std::int64_t n_pairs_ = 0, stride_ = 0;
     std::vector<double> terms_store_, ke_terms_;
@@ -166,10 +173,10 @@ bool ThreadedLoops::step(const PairArgs& pa, PairSums& ps, const DiskArgs& da, D
                          PairRange& pair_range, DiskRange& disk_range) {
     const int nt = threads();
     const std::int64_t np = pa.n_pairs;
-    balance_pairs(np);
+    pairs_.split(np);
     auto pairs = [&](int t) {
         const auto start = std::chrono::steady_clock::now();
-        const std::int64_t k0 = pair_edges_[t], k1 = pair_edges_[t + 1];
+        const std::int64_t k0 = pairs_.edges[t], k1 = pairs_.edges[t + 1];
         PairArgs a = pa;
         a.pi += k0; a.pj += k0; a.shx += k0; a.shy += k0; a.ft += k0; a.fstate += k0;
         if (a.fn_prev) a.fn_prev += k0;  // the cap on the previous normal force (Paths.h)
@@ -186,13 +193,10 @@ bool ThreadedLoops::step(const PairArgs& pa, PairSums& ps, const DiskArgs& da, D
             a.range_begin = k0;
         }
         ok_[t] = pair_range(a, s);
-        pair_seconds_[t] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        pairs_.seconds[t] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     };
     workers_.run(pairs);
-    for (int t = 0; t < nt; ++t) {  // smoothed time per pair: a preempted step weighs little
-        const std::int64_t count = pair_edges_[t + 1] - pair_edges_[t];
-        if (count > 0) pair_cost_[t] = 0.8 * pair_cost_[t] + 0.2 * pair_seconds_[t] / count;
-    }
+    pairs_.measured();
     for (int t = 0; t < nt; ++t)
         if (!ok_[t]) return false;
     for (int t = 1; t < nt; ++t) {
@@ -216,10 +220,13 @@ void ThreadedLoops::run_disks(const DiskArgs& da, DiskSums& ds, std::int64_t& ba
                               bool& finite, DiskRange& disk_range, const Continued* sums) {
     const int nt = threads();
     const std::int64_t n = da.n;
+    disks_.split(n);
     auto disks = [&](int t) {
-        const std::int64_t d0 = split(n, nt, t), d1 = split(n, nt, t + 1);
-        if (sums) {
-            for (int m = t; m < sums->n_jobs; m += nt) continue_job(*sums, sums->jobs[m]);
+        const auto start = std::chrono::steady_clock::now();
+        const std::int64_t d0 = disks_.edges[t], d1 = disks_.edges[t + 1];
+        if (sums) {  // the threads that stored the terms continue them, thread 0 has more disks
+            for (int m = t - 1; t > 0 && m < sums->n_jobs; m += nt - 1)
+                continue_job(*sums, sums->jobs[m]);
             add_deferred(da.f4, d0, d1);
         }
         DiskArgs a = da;
@@ -236,8 +243,10 @@ void ThreadedLoops::run_disks(const DiskArgs& da, DiskSums& ds, std::int64_t& ba
         const std::int64_t b = disk_range(a, s, fin);
         bad_[t] = b < 0 ? -1 : d0 + b;
         finite_[t] = fin;
+        disks_.seconds[t] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     };
     workers_.run(disks);
+    disks_.measured();
     bad = -1;
     for (int t = 0; t < nt; ++t) {
         if (bad_[t] >= 0) {
@@ -246,7 +255,7 @@ void ThreadedLoops::run_disks(const DiskArgs& da, DiskSums& ds, std::int64_t& ba
             return;
         }
     }
-    continue_sums(ds.ke, ke_terms_.data(), split(n, nt, 1), n);
+    continue_sums(ds.ke, ke_terms_.data(), disks_.edges[1], n);
     for (int t = 1; t < nt; ++t) {
         ds.disp2 = ds.disp2 < disk_sums_[t].disp2 ? disk_sums_[t].disp2 : ds.disp2;
         ds.speed2 = ds.speed2 < disk_sums_[t].speed2 ? disk_sums_[t].speed2 : ds.speed2;
