@@ -252,19 +252,18 @@ FLOEDEM_SIMD_INLINE bool force_law(const PairArgs& a, const PairConsts<T>& p,
 // byte offset `offset` in f4, or kept as deferred row `deferred` where the disk's first listed
 // pair precedes the range (PairArgs::deferred)
 template <int Out>
-FLOEDEM_SIMD_INLINE void add_row(const PairArgs& a, std::int64_t offset, const double* row,
-                                 std::int64_t& deferred) {
-    const __m256d f = _mm256_load_pd(row);
+FLOEDEM_SIMD_INLINE void add_row(const PairArgs& a, char* f4, std::int64_t offset,
+                                 const double* row, std::int64_t& deferred) {
     if constexpr (Out == kDeferTerms) {
         const std::int32_t d = static_cast<std::int32_t>(offset >> 5);
         if (a.first_pair[d] < a.range_begin) {
-            _mm256_store_pd(a.deferred->rows + 4 * deferred, f);
+            _mm256_store_pd(a.deferred->rows + 4 * deferred, _mm256_load_pd(row));
             a.deferred->disks[deferred++] = d;
             return;
         }
     }
-    double* out = reinterpret_cast<double*>(reinterpret_cast<char*>(a.f4) + offset);
-    _mm256_store_pd(out, _mm256_add_pd(_mm256_load_pd(out), f));
+    double* out = reinterpret_cast<double*>(f4 + offset);
+    _mm256_store_pd(out, _mm256_add_pd(_mm256_load_pd(out), _mm256_load_pd(row)));
 }
 
 // The leading multiple of 8 pairs (Paths.h); -1 on coincident centres.
@@ -296,10 +295,11 @@ std::int64_t pairs(const PairArgs& args, PairSums& s) {
         }
         // pass 3: the forces in list order. An open pair adds zeros (a force sum is never -0,
         // so adding +-0 changes no bit).
+        char* const f4 = reinterpret_cast<char*>(a.f4);
         for (std::int64_t q = 0; q < m; ++q) {
             const std::int64_t row = 4 * T::row(q);
-            add_row<Out>(a, c.oj[q], c.rowj + row, deferred);
-            add_row<Out>(a, c.oi[q], c.rowi + row, deferred);
+            add_row<Out>(a, f4, c.oj[q], c.rowj + row, deferred);
+            add_row<Out>(a, f4, c.oi[q], c.rowi + row, deferred);
         }
     }
     if constexpr (Out == kDeferTerms) a.deferred->n = deferred;
