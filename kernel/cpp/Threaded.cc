@@ -200,10 +200,15 @@ void ThreadedLoops::list_changed(const State& s) {
     }
     stride_ = (n_pairs_ + 7) & ~std::int64_t(7);
     terms_ = align64(terms_store_, kTermRows * static_cast<std::size_t>(stride_));
-    for (int t = 1; t < threads(); ++t) {  // room for both disks of every pair
-        deferred_[t].rows = align64(deferred_rows_[t], 8 * np);
-        if (deferred_disks_[t].size() < 2 * np) deferred_disks_[t].resize(2 * np);
-        deferred_[t].disks = deferred_disks_[t].data();
+    if (deferred_room_ < 2 * np) {
+        deferred_room_ = 2 * np;
+        for (int t = 1; t < threads(); ++t) {
+            deferred_rows_[t].reset(new double[4 * deferred_room_ + 4]);  // + 32-byte alignment
+            deferred_disks_[t].reset(new std::int32_t[deferred_room_]);
+            const std::uintptr_t p = reinterpret_cast<std::uintptr_t>(deferred_rows_[t].get());
+            deferred_[t].rows = reinterpret_cast<double*>((p + 31) & ~std::uintptr_t(31));
+            deferred_[t].disks = deferred_disks_[t].get();
+        }
     }
 }
 

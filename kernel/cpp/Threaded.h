@@ -33,6 +33,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -162,8 +163,11 @@ private:
     std::vector<DiskSums> disk_sums_;
     std::vector<std::int64_t> bad_;
     std::vector<char> ok_, finite_;
-    std::vector<std::vector<double>> deferred_rows_;  // thread t's DeferredForces
-    std::vector<std::vector<std::int32_t>> deferred_disks_;
+    // thread t's DeferredForces: room for both disks of every pair, left uninitialised, so
+    // that only the pages of the rows kept are ever touched
+    std::vector<std::unique_ptr<double[]>> deferred_rows_;
+    std::vector<std::unique_ptr<std::int32_t[]>> deferred_disks_;
+    std::size_t deferred_room_ = 0;
     std::vector<DeferredForces> deferred_;
 };
 
