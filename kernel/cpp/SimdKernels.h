@@ -76,10 +76,10 @@ struct EnergyAcc {
     typename T::V spring, dashpot, virial_x, virial_y, tangent2, slip;
 };
 
-// Where a pair's force and sums' terms go (PairArgs::fk, terms): into f4 and the partial sums
-// (one thread), into fk and the partial sums (thread 0 of several), into fk and terms (the
-// others).
-enum PairOut : int { kScatter = 0, kRows = 1, kRowsTerms = 2 };
+// Where a pair's force and sums' terms go (PairArgs::deferred, terms): into f4 and the partial
+// sums (one thread, and thread 0 of several), into f4 or deferred, and into terms (the other
+// threads' ranges).
+enum PairOut : int { kScatter = 0, kDeferTerms = 1 };
 
 // vectors a block of eight pairs (disks), the unit of the partial sums (Paths.h)
 template <class T>
@@ -126,7 +126,7 @@ FLOEDEM_SIMD_INLINE typename T::I index(const std::int32_t* p) {  // T::W int32
 template <class T, int Out>
 FLOEDEM_SIMD_INLINE void add_term(typename T::V& acc, const PairArgs& a, int c, std::int64_t k,
                                   typename T::V x) {
-    if constexpr (Out == kRowsTerms) store<T>(a.terms + c * a.term_stride + k, x);
+    if constexpr (Out == kDeferTerms) store<T>(a.terms + c * a.term_stride + k, x);
     else acc = acc + x;
 }
 
@@ -206,34 +206,34 @@ FLOEDEM_SIMD_INLINE bool force_law(const PairArgs& a, const PairConsts<T>& p,
         f = T::max(-cap_f, f);  // (-cap > f) ? -cap : f
         f = T::keep(closed, f);  // open: the history is dropped
         storeu<T>(a.ft + k, f);
-        if constexpr (Out == kScatter) {
-            ti = -(ri * f);
-            tj = -(rj * f);
-        }
+        ti = -(ri * f);
+        tj = -(rj * f);
     } else {
         T::store_zero_unless(a.ft + k, closed);
     }
     const V fx = fn * nx + f * tx;
     const V fy = fn * ny + f * ty;
-    if constexpr (Out == kScatter) {
-        T::rows(c.rowj + 4 * q, fx, fy, tj);
-        T::rows(c.rowi + 4 * q, -fx, -fy, ti);
-    } else {  // PairArgs::fk
-        T::rows(c.rowj + 4 * q, fx, fy, f);
-        T::rows(c.rowi + 4 * q, -fx, -fy, f);
-    }
+    T::rows(c.rowj + 4 * q, fx, fy, tj);
+    T::rows(c.rowi + 4 * q, -fx, -fy, ti);
 
     // eq. (8); an open pair adds zeros, which leaves the sums' bits unchanged
     const V rfn = g.reach * fn;
-    add_term<T, Out>(acc.sn_xx, a, kSnXx, k, (rfn * nx) * nx);
-    add_term<T, Out>(acc.sn_xy, a, kSnXy, k, (rfn * nx) * ny);
-    add_term<T, Out>(acc.sn_yy, a, kSnYy, k, (rfn * ny) * ny);
-    if constexpr (Friction) {
-        const V rft = g.reach * f;
-        add_term<T, Out>(acc.st_xx, a, kStXx, k, (rft * nx) * tx);
-        add_term<T, Out>(acc.st_xy, a, kStXy, k, (rft * nx) * ty);
-        add_term<T, Out>(acc.st_yx, a, kStYx, k, (rft * ny) * tx);
-        add_term<T, Out>(acc.st_yy, a, kStYy, k, (rft * ny) * ty);
+    const V rft = Friction ? g.reach * f : zero;
+    if constexpr (Out == kDeferTerms) {  // the factors (Paths.h, TermRow)
+        store<T>(a.terms + kReachFn * a.term_stride + k, rfn);
+        store<T>(a.terms + kNx * a.term_stride + k, nx);
+        store<T>(a.terms + kNy * a.term_stride + k, ny);
+        if constexpr (Friction) store<T>(a.terms + kReachF * a.term_stride + k, rft);
+    } else {
+        acc.sn_xx = acc.sn_xx + (rfn * nx) * nx;
+        acc.sn_xy = acc.sn_xy + (rfn * nx) * ny;
+        acc.sn_yy = acc.sn_yy + (rfn * ny) * ny;
+        if constexpr (Friction) {
+            acc.st_xx = acc.st_xx + (rft * nx) * tx;
+            acc.st_xy = acc.st_xy + (rft * nx) * ty;
+            acc.st_yx = acc.st_yx + (rft * ny) * tx;
+            acc.st_yy = acc.st_yy + (rft * ny) * ty;
+        }
     }
     if constexpr (Law == 1) {  // the energy balance; an open pair adds zeros (as above)
         add_term<T, Out>(en.spring, a, kSpring, k, T::keep(closed, spring * delta));
@@ -246,6 +246,24 @@ FLOEDEM_SIMD_INLINE bool force_law(const PairArgs& a, const PairConsts<T>& p,
         }
     }
     return true;
+}
+
+// pass 3 for one disk of a pair: its row (fx, fy, torque, 0) added to the disk's forces at
+// byte offset `offset` in f4, or kept as deferred row `deferred` where the disk's first listed
+// pair precedes the range (PairArgs::deferred)
+template <int Out>
+FLOEDEM_SIMD_INLINE void add_row(const PairArgs& a, char* f4, std::int64_t offset,
+                                 const double* row, std::int64_t& deferred) {
+    if constexpr (Out == kDeferTerms) {
+        const std::int32_t d = static_cast<std::int32_t>(offset >> 5);
+        if (a.first_pair[d] < a.range_begin) {
+            _mm256_store_pd(a.deferred->rows + 4 * deferred, _mm256_load_pd(row));
+            a.deferred->disks[deferred++] = d;
+            return;
+        }
+    }
+    double* out = reinterpret_cast<double*>(f4 + offset);
+    _mm256_store_pd(out, _mm256_add_pd(_mm256_load_pd(out), _mm256_load_pd(row)));
 }
 
 // The leading multiple of 8 pairs (Paths.h); -1 on coincident centres.
@@ -263,6 +281,7 @@ std::int64_t pairs(const PairArgs& args, PairSums& s) {
     for (EnergyAcc<T>& t : en) t = {V{}, V{}, V{}, V{}, V{}, V{}};
     Counts n;
     PairChunk c;
+    std::int64_t deferred = Out == kDeferTerms ? a.deferred->n : 0;  // rows kept so far
     const std::int64_t nb = whole_blocks(a.n_pairs);
     for (std::int64_t k0 = 0; k0 < nb; k0 += kChunk) {
         const std::int64_t m = (k0 + kChunk < nb ? k0 + kChunk : nb) - k0;
@@ -274,26 +293,16 @@ std::int64_t pairs(const PairArgs& args, PairSums& s) {
                                                       acc[h], en[h], n))
                     return -1;
         }
-        if constexpr (Out != kScatter) {  // pass 3: the forces to fk, in list order
-            for (std::int64_t q = 0; q < m; ++q) {
-                const std::int64_t row = 4 * T::row(q);
-                double* out = a.fk + 8 * (k0 + q);
-                _mm256_store_pd(out, _mm256_load_pd(c.rowj + row));
-                _mm256_store_pd(out + 4, _mm256_load_pd(c.rowi + row));
-            }
-            continue;
-        }
         // pass 3: the forces in list order. An open pair adds zeros (a force sum is never -0,
         // so adding +-0 changes no bit).
         char* const f4 = reinterpret_cast<char*>(a.f4);
         for (std::int64_t q = 0; q < m; ++q) {
             const std::int64_t row = 4 * T::row(q);
-            double* fj = reinterpret_cast<double*>(f4 + c.oj[q]);
-            double* fi = reinterpret_cast<double*>(f4 + c.oi[q]);
-            _mm256_store_pd(fj, _mm256_add_pd(_mm256_load_pd(fj), _mm256_load_pd(c.rowj + row)));
-            _mm256_store_pd(fi, _mm256_add_pd(_mm256_load_pd(fi), _mm256_load_pd(c.rowi + row)));
+            add_row<Out>(a, f4, c.oj[q], c.rowj + row, deferred);
+            add_row<Out>(a, f4, c.oi[q], c.rowi + row, deferred);
         }
     }
+    if constexpr (Out == kDeferTerms) a.deferred->n = deferred;
     for (int h = 0; h < kVectors<T>; ++h) {
         storeu<T>(s.sn_xx + W * h, acc[h].sn_xx);
         storeu<T>(s.sn_xy + W * h, acc[h].sn_xy);
@@ -400,27 +409,49 @@ std::int64_t pair_loop_to(const PairArgs& a, int law, bool friction, PairSums& s
 
 template <class T>
 std::int64_t pair_loop(const PairArgs& a, int law, bool friction, PairSums& s) {
-    if (!a.fk) return pair_loop_to<T, kScatter>(a, law, friction, s);
-    if (!a.terms) return pair_loop_to<T, kRows>(a, law, friction, s);
-    return pair_loop_to<T, kRowsTerms>(a, law, friction, s);
+    if (!a.deferred) return pair_loop_to<T, kScatter>(a, law, friction, s);
+    return pair_loop_to<T, kDeferTerms>(a, law, friction, s);
 }
 
-// The forces on the disks from the pairs' rows (GatherArgs, Paths.h): each pair adds (fx, fy,
-// -(r f)) to j and (-fx, -fy, -(r f)) to i (a row times (1, 1, -r, 0), bit for bit), in list
-// order from +0, as the pair loop's pass 3 adds them; a fixed number of slots a disk, so that
-// the loop does not branch on the disk's count.
-void gather_forces(const GatherArgs& a) {
-    for (std::int64_t d = a.begin; d < a.end; ++d) {
-        const __m256d m = _mm256_setr_pd(1.0, 1.0, -a.r[d], 0.0);
-        const std::int32_t* slot = a.slots + kGatherSlots * d;
-        __m256d f = _mm256_setzero_pd();
+// SimdLoops::stress: the partial sums of eq. (8) continued over stored factors (Paths.h)
+template <class T, bool Tangential>
+std::int64_t continue_stress(double* const* out, const double* f, const double* nx,
+                             const double* ny, std::int64_t begin, std::int64_t end) {
+    using V = typename T::V;
+    constexpr int W = T::W, H = kVectors<T>, C = Tangential ? 4 : 3;
+    V p[C][H];
+    for (int c = 0; c < C; ++c)
+        for (int h = 0; h < H; ++h) p[c][h] = loadu<T>(out[c] + W * h);
+    const std::int64_t stop = begin + whole_blocks(end - begin);
+    for (std::int64_t k = begin; k < stop; k += 8) {
 #pragma GCC unroll 8
-        for (int s = 0; s < kGatherSlots; ++s)
-            f = _mm256_add_pd(f, _mm256_mul_pd(_mm256_load_pd(a.fk + 4 * std::int64_t(slot[s])), m));
-        for (std::int64_t e = a.more_start[d]; e < a.more_start[d + 1]; ++e)
-            f = _mm256_add_pd(f, _mm256_mul_pd(_mm256_load_pd(a.fk + 4 * std::int64_t(a.more[e])), m));
-        _mm256_store_pd(a.f4 + 4 * d, f);
+        for (int h = 0; h < H; ++h) {
+            const std::int64_t b = k + W * h;
+            const V vnx = load<T>(nx + b), vny = load<T>(ny + b), vf = load<T>(f + b);
+            const V a = vf * vnx, c = vf * vny;
+            if constexpr (Tangential) {  // t = (-n_y, n_x)
+                const V tx = -vny;
+                p[0][h] = p[0][h] + a * tx;
+                p[1][h] = p[1][h] + a * vnx;
+                p[2][h] = p[2][h] + c * tx;
+                p[3][h] = p[3][h] + c * vnx;
+            } else {
+                p[0][h] = p[0][h] + a * vnx;
+                p[1][h] = p[1][h] + a * vny;
+                p[2][h] = p[2][h] + c * vny;
+            }
+        }
     }
+    for (int c = 0; c < C; ++c)
+        for (int h = 0; h < H; ++h) storeu<T>(out[c] + W * h, p[c][h]);
+    return stop;
+}
+
+template <class T>
+std::int64_t stress_sums(double* const* out, const double* f, const double* nx,
+                         const double* ny, std::int64_t begin, std::int64_t end, bool tangential) {
+    return tangential ? continue_stress<T, true>(out, f, nx, ny, begin, end)
+                      : continue_stress<T, false>(out, f, nx, ny, begin, end);
 }
 
 template <class T>

@@ -101,35 +101,70 @@ void Workers::serve(int t) {
     }
 }
 
-std::int64_t split(std::int64_t n, int parts, int t) {
-    if (t >= parts) return n;
-    return (n / parts * t + n % parts * t / parts) & ~std::int64_t(7);
+Ranges::Ranges(int threads) : edges(threads + 1, 0), cost(threads, 1.0), seconds(threads, 0.0) {}
+
+void Ranges::split(std::int64_t n) {
+    const int nt = static_cast<int>(cost.size());
+    double total = 0.0;
+    for (int t = 0; t < nt; ++t) total += 1.0 / cost[t];
+    double before = 0.0;  // the share of the threads before t
+    for (int t = 1; t < nt; ++t) {
+        before += 1.0 / cost[t - 1] / total;
+        const std::int64_t edge = static_cast<std::int64_t>(before * static_cast<double>(n)) &
+                                  ~std::int64_t(7);
+        edges[t] = edge < edges[t - 1] ? edges[t - 1] : (edge > n ? n : edge);
+    }
+    edges[nt] = n;
 }
 
-void DiskPairs::build(const State& s, std::int32_t zero_row) {
-    const std::size_t n = s.n(), np = s.n_pairs();
-    // the rows of pair k: 2 k (what j gets) and 2 k + 1 (what i gets), PairArgs::fk
-    std::vector<std::int32_t> count(n, 0);
-    slots.assign(kGatherSlots * n, zero_row);
-    more_start.assign(n + 1, 0);
-    for (std::size_t k = 0; k < np; ++k)  // pass 1: the slots, and how many more
-        for (int side = 0; side < 2; ++side) {
-            const std::int32_t d = side ? s.pair_i[k] : s.pair_j[k];
-            if (count[d] < kGatherSlots) slots[kGatherSlots * d + count[d]] = 2 * k + side;
-            else ++more_start[d + 1];
-            ++count[d];
-        }
-    for (std::size_t d = 0; d < n; ++d) more_start[d + 1] += more_start[d];
-    more.resize(more_start[n]);
-    if (more.empty()) return;
-    std::vector<std::int64_t> fill(more_start.begin(), more_start.end() - 1);
-    count.assign(n, 0);
-    for (std::size_t k = 0; k < np; ++k)  // pass 2: the rest, in list order
-        for (int side = 0; side < 2; ++side) {
-            const std::int32_t d = side ? s.pair_i[k] : s.pair_j[k];
-            if (count[d]++ >= kGatherSlots) more[fill[d]++] = 2 * k + side;
-        }
+void Ranges::measured() {
+    for (std::size_t t = 0; t < cost.size(); ++t) {
+        const std::int64_t count = edges[t + 1] - edges[t];
+        if (count > 0) cost[t] = 0.8 * cost[t] + 0.2 * seconds[t] / static_cast<double>(count);
+    }
 }
+
+namespace {
+
+// eq. (8)'s normal (tangential) partial sums continued over pairs begin .. end - 1 from their
+// factors f = (r_i + r_j) fn ((r_i + r_j) f) and the unit normal, each term formed as the pair
+// loops form it (t = (-n_y, n_x)); eight pairs at a time, each lane's sum in its own register
+template <bool Tangential>
+std::int64_t continue_stress(double* const* out, const double* f, const double* nx,
+                             const double* ny, std::int64_t begin, std::int64_t end) {
+    constexpr int C = Tangential ? 4 : 3;
+    double p[C][8];
+    for (int c = 0; c < C; ++c)
+        for (int l = 0; l < 8; ++l) p[c][l] = out[c][l];
+    auto add = [&](std::int64_t k, int l) {
+        const double a = f[k] * nx[k], b = f[k] * ny[k];
+        if constexpr (Tangential) {
+            p[0][l] += a * -ny[k];
+            p[1][l] += a * nx[k];
+            p[2][l] += b * -ny[k];
+            p[3][l] += b * nx[k];
+        } else {
+            p[0][l] += a * nx[k];
+            p[1][l] += a * ny[k];
+            p[2][l] += b * ny[k];
+        }
+    };
+    std::int64_t k = begin;
+    for (; k + 8 <= end; k += 8)
+        for (int l = 0; l < 8; ++l) add(k + l, l);
+    for (; k < end; ++k) add(k, static_cast<int>(k & 7));
+    for (int c = 0; c < C; ++c)
+        for (int l = 0; l < 8; ++l) out[c][l] = p[c][l];
+    return end;
+}
+
+std::int64_t stress_scalar(double* const* out, const double* f, const double* nx,
+                           const double* ny, std::int64_t begin, std::int64_t end, bool tangential) {
+    return tangential ? continue_stress<true>(out, f, nx, ny, begin, end)
+                      : continue_stress<false>(out, f, nx, ny, begin, end);
+}
+
+}  // namespace
 
 void continue_sums(double* partial, const double* terms, std::int64_t begin, std::int64_t end) {
     double p[8];
@@ -142,62 +177,69 @@ void continue_sums(double* partial, const double* terms, std::int64_t begin, std
     for (int l = 0; l < 8; ++l) partial[l] = p[l];
 }
 
-void gather_forces_scalar(const GatherArgs& a) {
-    for (std::int64_t d = a.begin; d < a.end; ++d) {
-        const double r = a.r[d];
-        double fx = 0.0, fy = 0.0, torque = 0.0;
-        auto add = [&](std::int32_t row) {  // + row times (1, 1, -r), bit for bit
-            const double* f = a.fk + 4 * std::int64_t(row);
-            fx += f[0];
-            fy += f[1];
-            torque -= r * f[2];
-        };
-        for (int s = 0; s < kGatherSlots; ++s) add(a.slots[kGatherSlots * d + s]);
-        for (std::int64_t e = a.more_start[d]; e < a.more_start[d + 1]; ++e) add(a.more[e]);
-        double* out = a.f4 + 4 * d;
-        out[0] = fx;
-        out[1] = fy;
-        out[2] = torque;
-        out[3] = 0.0;
-    }
-}
-
 ThreadedLoops::ThreadedLoops(int threads, Path path, std::size_t n_disks)
     : workers_(threads),
-      gather_(path == Path::Avx512 ? avx512_loops.gather
-              : path == Path::Avx2 ? avx2_loops.gather
-                                   : gather_forces_scalar),
-      pair_edges_(threads + 1, 0), pair_cost_(threads, 1.0), pair_seconds_(threads, 0.0),
-      pair_sums_(threads), energy_(threads), disk_sums_(threads), bad_(threads), ok_(threads),
-      finite_(threads) {
+      stress_(path == Path::Avx512 ? avx512_loops.stress
+              : path == Path::Avx2 ? avx2_loops.stress
+                                   : stress_scalar),
+      pairs_(threads), disks_(threads), pair_sums_(threads), energy_(threads), disk_sums_(threads),
+      bad_(threads), ok_(threads), finite_(threads), deferred_rows_(threads),
+      deferred_disks_(threads), deferred_(threads, DeferredForces{nullptr, nullptr, 0}) {
     ke_terms_.assign(n_disks, 0.0);
-}
-
-void ThreadedLoops::balance_pairs(std::int64_t n_pairs) {
-    const int nt = threads();
-    double total = 0.0;
-    for (int t = 0; t < nt; ++t) total += 1.0 / pair_cost_[t];
-    double before = 0.0;  // the share of the threads before t
-    pair_edges_[0] = 0;
-    for (int t = 1; t < nt; ++t) {
-        before += 1.0 / pair_cost_[t - 1] / total;
-        const std::int64_t edge = static_cast<std::int64_t>(before * static_cast<double>(n_pairs)) &
-                                  ~std::int64_t(7);
-        pair_edges_[t] = edge < pair_edges_[t - 1] ? pair_edges_[t - 1] : (edge > n_pairs ? n_pairs : edge);
-    }
-    pair_edges_[nt] = n_pairs;
 }
 
 void ThreadedLoops::list_changed(const State& s) {
     n_pairs_ = static_cast<std::int64_t>(s.n_pairs());
     if (n_pairs_ >= (std::int64_t(1) << 30))
         throw std::length_error("more than 2^30 listed pairs for the threaded pair loop");
-    adj_.build(s, static_cast<std::int32_t>(2 * n_pairs_));  // the row after the last pair's
-    r_ = s.radius.data();
+    const std::size_t np = static_cast<std::size_t>(n_pairs_);
+    first_pair_.assign(s.n(), static_cast<std::int32_t>(n_pairs_));
+    for (std::size_t k = np; k-- > 0;) {
+        first_pair_[s.pair_i[k]] = static_cast<std::int32_t>(k);
+        first_pair_[s.pair_j[k]] = static_cast<std::int32_t>(k);
+    }
     stride_ = (n_pairs_ + 7) & ~std::int64_t(7);
-    fk_ = align64(fk_store_, 8 * static_cast<std::size_t>(n_pairs_) + 4);
-    for (int c = 0; c < 4; ++c) fk_[8 * n_pairs_ + c] = 0.0;  // the row of zeros
-    terms_ = align64(terms_store_, kSumTerms * static_cast<std::size_t>(stride_));
+    terms_ = align64(terms_store_, kTermRows * static_cast<std::size_t>(stride_));
+    if (deferred_room_ < 2 * np) {
+        deferred_room_ = 2 * np;
+        for (int t = 1; t < threads(); ++t) {
+            deferred_rows_[t].reset(new double[4 * deferred_room_ + 4]);  // + 32-byte alignment
+            deferred_disks_[t].reset(new std::int32_t[deferred_room_]);
+            const std::uintptr_t p = reinterpret_cast<std::uintptr_t>(deferred_rows_[t].get());
+            deferred_[t].rows = reinterpret_cast<double*>((p + 31) & ~std::uintptr_t(31));
+            deferred_[t].disks = deferred_disks_[t].get();
+        }
+    }
+}
+
+void ThreadedLoops::continue_job(const Continued& sums, int job) const {
+    const std::int64_t begin = pairs_.edges[1], end = n_pairs_;  // a multiple of 8, the last
+    const double* row = terms_ + job * stride_;
+    if (job >= kSpring) {
+        EnergySums& e = *sums.energy;
+        double* energy[] = {e.spring, e.dashpot, e.virial_x, e.virial_y, e.tangent2, e.slip};
+        continue_sums(energy[job - kSpring], row, begin, end);
+        return;
+    }
+    const double *nx = terms_ + kNx * stride_, *ny = terms_ + kNy * stride_;
+    PairSums& s = *sums.ps;
+    double* const normal[] = {s.sn_xx, s.sn_xy, s.sn_yy};
+    double* const tangential[] = {s.st_xx, s.st_xy, s.st_yx, s.st_yy};
+    const bool t = job == kReachF;
+    double* const* out = t ? tangential : normal;
+    const std::int64_t done = stress_(out, row, nx, ny, begin, end, t);  // then the last pairs
+    stress_scalar(out, row, nx, ny, done, end, t);
+}
+
+void ThreadedLoops::add_deferred(double* f4, std::int64_t d0, std::int64_t d1) const {
+    for (int t = 1; t < threads(); ++t) {
+        const DeferredForces& df = deferred_[t];
+        for (std::int64_t e = 0; e < df.n; ++e) {
+            const std::int32_t d = df.disks[e];
+            if (d < d0 || d >= d1) continue;
+            for (int c = 0; c < 3; ++c) f4[4 * d + c] += df.rows[4 * e + c];
+        }
+    }
 }
 
 }  // namespace floedem
