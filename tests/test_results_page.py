@@ -421,3 +421,11 @@ def test_other_floe_sizes_and_the_concentration_are_shown_where_published(publis
     assert "| d0 | 0.01 | 0.8500 | 2.090 +- 0.01 | 20.00 +- 0.1 |" in page
     assert "e falls from 2.09 to 2.05" in page and "depends on compaction" in page
     assert "less than half as strongly as Hibler's law" in page
+
+
+def test_the_kernel_benchmarks_thread_counts_read_as_one_or_a_list():
+    import json
+
+    k = json.loads((ROOT / "results/published/benchmarks/kernel.json").read_text())
+    for threads, shown in ((1, 1), ([1], "1"), ([1, 2], "1, 2")):
+        assert rp.kernel_context({**k, "threads": threads})["threads"] == shown

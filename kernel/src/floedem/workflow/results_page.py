@@ -351,7 +351,9 @@ def kernel_context(k: dict) -> dict:
                 cpu=k.get("cpu", "?"), simd_path=k.get("simd_path", "?"),
                 build_flags=k.get("build_flags", ""), kv=k["kv"], mu=k["mu"],
                 strain_rate=k["strain_rate"], safety_factor=k["safety_factor"],
-                threads=k["threads"])
+                # one count, or the list the bench ran (--threads 1 2)
+                threads=(", ".join(str(t) for t in k["threads"])
+                         if isinstance(k["threads"], list) else k["threads"]))
 
 
 def liggghts_context(g: Optional[dict]) -> Optional[dict]:
