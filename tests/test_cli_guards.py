@@ -131,15 +131,18 @@ def test_ctrl_c_exits_130_with_one_line(tmp_path, small_stages):
 
     sample = io.write_sample(small_stages["relax"], tmp_path / "s.nc")
     out = tmp_path / "run.nc"
+    # SIGINT at its default in the child, as in a terminal: a suite run as a background job
+    # of a shell without job control (`make test &`, nohup, a CI step) inherits SIGINT
+    # ignored (SigIgn 0x7), and Python keeps an ignored SIGINT ignored, so no Ctrl-C could
+    # reach the run: the cause of this test's old failures
     p = subprocess.Popen([sys.executable, "-m", "floedem", "experiment", "--sample", str(sample),
                           "--output", str(out), "--duration", "100", "--interval", "0.0005"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         assert "interval 1:" in p.stdout.readline()  # the kernel is running
         t0 = time.monotonic()
-        # Ctrl-C, again every 5 s until it ends: in 2 of 5 full suites this session the
-        # first signal was not acted on (the run went on), cause not found (issue 19's note);
-        # a second Ctrl-C is what a user does
+        # Ctrl-C, again every 5 s until it ends (a second Ctrl-C is what a user does)
         sent, err = 0, ""
         for _ in range(6):
             p.send_signal(signal.SIGINT)
