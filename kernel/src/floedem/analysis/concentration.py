@@ -44,7 +44,7 @@ logger = logging.getLogger(__name__)
 HIBLER_C = 20.0  # Hibler (1979): P = P* h exp(-C (1 - A))
 # a point of the curve: its strain-rate ratio and its strength from the principal stresses
 POINTS = {"isotropic": (1.0, lambda p: 0.5 * (p["sigma_c"] + p["sigma_v"])),
-          "pure_shear": (-1.0, lambda p: 0.5 * (p["sigma_c"] - p["sigma_v"]))}
+          "pure_shear": (-1.0, lambda p: p["sigma_dev"])}
 DENSITY_COLUMNS = ("point", "set", "mu", "kv", "stop_pressure", "n_samples", "sample_area_fraction",
                    "sample_area_fraction_se", "area_fraction", "area_fraction_se",
                    "covered_fraction", "covered_fraction_se", "strength", "strength_se",
