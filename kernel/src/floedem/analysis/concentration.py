@@ -179,12 +179,12 @@ def concentration_fits(samples: pd.DataFrame) -> tuple:
                              f"(min {p.min():.4g} P*/m^2): no logarithm to fit")
         put(kind, "area_fraction_min", a.min(), math.nan, n, "1", "the loosest sample's A")
         put(kind, "area_fraction_max", a.max(), math.nan, n, "1", "the densest sample's A")
-        for q, what in (("area_fraction", "A"), ("covered_fraction", "the covered fraction")):
+        for q, by, what in (("area_fraction", "A", "A"),
+                            ("covered_fraction", "(covered fraction)", "the covered fraction")):
             x = g[q].to_numpy()
             lin = stats.linregress(x, np.log(p))
             put(kind, f"d_ln_P_dA_{q}", lin.slope, lin.stderr, n, "1",
-                f"d ln P / d{'A' if q == 'area_fraction' else 'C'} over the range, "
-                f"least squares of ln P on {what}")
+                f"d ln P / d{by} over the range, least squares of ln P on {what}")
             if q == "area_fraction":
                 rms = np.sqrt(np.mean((np.log(p) - lin.intercept - lin.slope * x) ** 2))
                 put(kind, "exponential_rms_ln_P", rms, math.nan, n, "1",
